@@ -1,0 +1,191 @@
+// Sim(3): similarity transforms S = (s, R, t), acting as p -> s R p + t (s > 0).
+//
+// Tangent xi = [rho; phi; sigma] (7-vector) with s = exp(sigma) and
+//   hat(xi) = [hat(phi) + sigma I, rho; 0, 0],
+//   Exp(xi) = (exp(sigma), Exp_SO3(phi), W(phi, sigma) rho),
+//   W = integral_0^1 exp(sigma u) Exp_SO3(phi u) du = a I + b hat(phi) + c hat(phi)^2.
+// Perturbations are on the right, S (+) d = S * Exp(d), as for SE(3) (see so3.h).
+// Memory layout (ToData/FromData, Ceres parameter blocks): [qx, qy, qz, qw, tx, ty, tz, s].
+// Used for monocular loop closure, where the scale of the map drifts (Strasdat et al., RSS 2010).
+#pragma once
+
+#include <Eigen/LU>
+
+#include "cairn/factors/se3.h"
+
+namespace cairn::factors {
+
+template <typename T>
+class Sim3 {
+ public:
+  using Scalar = T;
+  using Vector3 = Eigen::Matrix<T, 3, 1>;
+  using Vector7 = Eigen::Matrix<T, 7, 1>;
+  using Matrix3 = Eigen::Matrix<T, 3, 3>;
+  using Matrix7 = Eigen::Matrix<T, 7, 7>;
+  using Matrix37 = Eigen::Matrix<T, 3, 7>;
+  using Matrix4 = Eigen::Matrix<T, 4, 4>;
+  static constexpr int kDof = 7;
+  static constexpr int kAmbient = 8;
+
+  Sim3() : t_(Vector3::Zero()), s_(T(1)) {}
+  Sim3(const SO3<T>& R, const Vector3& t, const T& s) : R_(R), t_(t), s_(s) {}
+  explicit Sim3(const SE3<T>& T_rigid)
+      : R_(T_rigid.rotation()), t_(T_rigid.translation()), s_(T(1)) {}
+  // Reads [qx, qy, qz, qw, tx, ty, tz, s].
+  static Sim3 FromData(const T* data) {
+    return Sim3(SO3<T>::FromData(data), Vector3(data[4], data[5], data[6]), data[7]);
+  }
+  void ToData(T* data) const {
+    R_.ToData(data);
+    data[4] = t_.x();
+    data[5] = t_.y();
+    data[6] = t_.z();
+    data[7] = s_;
+  }
+
+  static Matrix4 Hat(const Vector7& xi) {
+    Matrix4 m = Matrix4::Zero();
+    m.template topLeftCorner<3, 3>() =
+        SO3<T>::Hat(xi.template segment<3>(3)) + xi(6) * Matrix3::Identity();
+    m.template topRightCorner<3, 1>() = xi.template head<3>();
+    return m;
+  }
+  static Vector7 Vee(const Matrix4& m) {
+    const Matrix3 A = m.template topLeftCorner<3, 3>();
+    Vector7 xi;
+    xi << m.template topRightCorner<3, 1>(), SO3<T>::Vee(A), A.trace() / T(3);
+    return xi;
+  }
+
+  static Sim3 Exp(const Vector7& xi) {
+    using std::exp;
+    const Vector3 phi = xi.template segment<3>(3);
+    const T sigma = xi(6);
+    return Sim3(SO3<T>::Exp(phi), W(phi, sigma) * xi.template head<3>(), exp(sigma));
+  }
+  Vector7 Log() const {
+    using std::log;
+    const Vector3 phi = R_.Log();
+    const T sigma = log(s_);
+    Vector7 xi;
+    xi << W(phi, sigma).lu().solve(t_), phi, sigma;
+    return xi;
+  }
+
+  Sim3 Inverse() const {
+    const SO3<T> R_inv = R_.Inverse();
+    const T s_inv = T(1) / s_;
+    return Sim3(R_inv, -(s_inv * (R_inv * t_)), s_inv);
+  }
+  Sim3 Inverse(Matrix7* d_inv_d_s) const {
+    if (d_inv_d_s != nullptr) *d_inv_d_s = -Adjoint();
+    return Inverse();
+  }
+
+  Sim3 operator*(const Sim3& b) const { return Sim3(R_ * b.R_, s_ * (R_ * b.t_) + t_, s_ * b.s_); }
+  // a * b with d_ab_d_a = Ad(b^-1) and d_ab_d_b = I.
+  Sim3 Compose(const Sim3& b, Matrix7* d_ab_d_a, Matrix7* d_ab_d_b) const {
+    if (d_ab_d_a != nullptr) *d_ab_d_a = b.Inverse().Adjoint();
+    if (d_ab_d_b != nullptr) d_ab_d_b->setIdentity();
+    return *this * b;
+  }
+
+  Vector3 operator*(const Vector3& p) const { return s_ * (R_ * p) + t_; }
+  // S p with d_sp_d_s = s R [I, -hat(p), p] and d_sp_d_p = s R.
+  Vector3 Act(const Vector3& p, Matrix37* d_sp_d_s, Matrix3* d_sp_d_p) const {
+    const Matrix3 sR = s_ * R_.Matrix();
+    if (d_sp_d_s != nullptr) {
+      d_sp_d_s->template leftCols<3>() = sR;
+      d_sp_d_s->template middleCols<3>(3) = -sR * SO3<T>::Hat(p);
+      d_sp_d_s->template rightCols<1>() = sR * p;
+    }
+    if (d_sp_d_p != nullptr) *d_sp_d_p = sR;
+    return sR * p + t_;
+  }
+
+  // Ad(S) = [s R, hat(t) R, -t; 0, R, 0; 0, 0, 1].
+  Matrix7 Adjoint() const {
+    const Matrix3 R = R_.Matrix();
+    Matrix7 ad = Matrix7::Zero();
+    ad.template block<3, 3>(0, 0) = s_ * R;
+    ad.template block<3, 3>(0, 3) = SO3<T>::Hat(t_) * R;
+    ad.template block<3, 1>(0, 6) = -t_;
+    ad.template block<3, 3>(3, 3) = R;
+    ad(6, 6) = T(1);
+    return ad;
+  }
+
+  Matrix4 Matrix() const {
+    Matrix4 m = Matrix4::Identity();
+    m.template topLeftCorner<3, 3>() = s_ * R_.Matrix();
+    m.template topRightCorner<3, 1>() = t_;
+    return m;
+  }
+
+  const SO3<T>& rotation() const { return R_; }
+  const Vector3& translation() const { return t_; }
+  const T& scale() const { return s_; }
+  // The rigid part (R, t); the scale is dropped.
+  SE3<T> Rigid() const { return SE3<T>(R_, t_); }
+
+  template <typename U>
+  Sim3<U> Cast() const {
+    return Sim3<U>(R_.template Cast<U>(), t_.template cast<U>(), U(s_));
+  }
+
+  // W(phi, sigma) = integral_0^1 exp(sigma u) Exp(phi u) du, with the limits of the closed form
+  // for small angle and/or small sigma.
+  static Matrix3 W(const Vector3& phi, const T& sigma) {
+    using std::abs;
+    using std::cos;
+    using std::exp;
+    using std::sin;
+    using std::sqrt;
+    const T theta_sq = phi.squaredNorm();
+    const T es = exp(sigma);
+    // i[n] = integral_0^1 u^n exp(sigma u) du: a power series for |sigma| < 1 (no cancellation),
+    // else the recursion i_n = (e^sigma - n i_{n-1}) / sigma, stable there.
+    constexpr int kMoments = 7;
+    T i[kMoments];
+    if (abs(sigma) < T(1)) {
+      for (int n = 0; n < kMoments; ++n) i[n] = T(0);
+      T term(1);  // sigma^k / k!
+      for (int k = 0; k < 24; ++k) {
+        for (int n = 0; n < kMoments; ++n) i[n] += term / T(n + k + 1);
+        term *= sigma / T(k + 1);
+      }
+    } else {
+      i[0] = (es - T(1)) / sigma;
+      for (int n = 1; n < kMoments; ++n) i[n] = (es - T(n) * i[n - 1]) / sigma;
+    }
+    const T a = i[0];
+    T b, c;  // b = integral exp(sigma u) sin(t u)/t du, c = integral exp(sigma u) (1-cos(t u))/t^2
+             // du
+    if (theta_sq < T(kSmallAngle * kSmallAngle)) {
+      // sin(t u)/t and (1 - cos(t u))/t^2 to O(t^4).
+      b = i[1] - theta_sq * i[3] / T(6) + theta_sq * theta_sq * i[5] / T(120);
+      c = i[2] / T(2) - theta_sq * i[4] / T(24) + theta_sq * theta_sq * i[6] / T(720);
+    } else {
+      const T theta = sqrt(theta_sq);
+      const T st = sin(theta);
+      const T ct = cos(theta);
+      const T denom = sigma * sigma + theta_sq;
+      const T int_sin = (es * (sigma * st - theta * ct) + theta) / denom;
+      const T int_cos = (es * (sigma * ct + theta * st) - sigma) / denom;
+      b = int_sin / theta;
+      c = (a - int_cos) / theta_sq;
+    }
+    const Matrix3 K = SO3<T>::Hat(phi);
+    return a * Matrix3::Identity() + b * K + c * K * K;
+  }
+
+ private:
+  SO3<T> R_;
+  Vector3 t_;
+  T s_;
+};
+
+using Sim3d = Sim3<double>;
+
+}  // namespace cairn::factors

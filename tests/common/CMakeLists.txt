@@ -1,0 +1,5 @@
+# Shared test utilities: Jacobian checkers, seeded random states, data-folder lookup.
+add_library(cairn_test_common STATIC jacobian_check.cc test_data.cc)
+target_include_directories(cairn_test_common PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(cairn_test_common PUBLIC cairn::factors GTest::gmock GTest::gtest)
+cairn_set_compile_options(cairn_test_common)
