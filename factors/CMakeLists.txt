@@ -3,4 +3,5 @@
 cairn_add_library(factors
   SOURCES
     src/pose_manifold.cc
+    src/sqrt_information.cc
   PUBLIC_DEPS Eigen3::Eigen Ceres::ceres)
