@@ -35,6 +35,9 @@ endif()
 
 # ---- Modules (see DESIGN.md for the allowed dependency direction) --------------------------------
 add_subdirectory(factors)
+add_subdirectory(backend)
+add_subdirectory(io)
+add_subdirectory(eval)
 
 if(CAIRN_BUILD_TESTS)
   add_subdirectory(tests)

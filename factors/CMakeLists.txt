@@ -2,6 +2,15 @@
 # Depends on Eigen and Ceres only.
 cairn_add_library(factors
   SOURCES
+    src/camera.cc
+    src/camera_models.cc
+    src/camera_rig.cc
+    src/imu_factor.cc
+    src/imu_preintegration.cc
     src/pose_manifold.cc
+    src/pose_prior_factor.cc
+    src/relative_pose_factors.cc
+    src/reprojection_factors.cc
+    src/marginalization_prior_factor.cc
     src/sqrt_information.cc
   PUBLIC_DEPS Eigen3::Eigen Ceres::ceres)

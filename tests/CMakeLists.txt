@@ -1,2 +1,5 @@
 add_subdirectory(common)
 add_subdirectory(factors)
+add_subdirectory(backend)
+add_subdirectory(io)
+add_subdirectory(eval)

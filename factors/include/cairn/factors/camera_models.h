@@ -7,16 +7,29 @@
 //   kType, kName, kNumParams, kParamsInfo          model identity and parameter layout
 //   template <T> bool Project(params, point, uv)   uv from a camera-frame point; false outside the
 //                                                  model's domain (behind the camera, z <=
-//                                                  kMinDepth)
+//                                                  kMinDepth; see each model for the rest)
 //   bool ProjectWithJacobian(params, point, uv, d_uv_d_point, d_uv_d_params)
 //                                                  analytic twin (row-major 2x3 and 2xkNumParams;
 //                                                  either Jacobian may be nullptr)
 //   bool Unproject(params, uv, bearing)            unit bearing vector; iterative where needed
 //   std::string CheckParams(params)                "" or a message naming the bad parameter
 // The runtime class Camera (camera.h) dispatches on kType.
+//
+// Domains. Project and ProjectWithJacobian return false (and leave uv unspecified) exactly when
+// the point is outside the model's domain, the set on which the model is a bijection onto its image
+// with a well-conditioned Jacobian; Unproject returns false when uv is not the image of a point of
+// the domain (or its iteration does not converge). Whether uv lies inside the image rectangle is a
+// separate question (Camera::IsInImage). The domain tests look at the scalar part only, so a
+// ceres::Jet point is valid exactly when its double value is. Project never takes sqrt(0) on a Jet
+// (the equidistant model switches to a Taylor series near the optical axis), so derivatives stay
+// finite everywhere inside the domain.
 #pragma once
 
+#include <cmath>
+#include <limits>
 #include <string>
+
+#include <ceres/jet.h>
 
 #include <Eigen/Core>
 
@@ -24,10 +37,55 @@ namespace cairn::factors {
 
 enum class CameraModelType { kPinhole, kRadialTangential, kEquidistant };
 
-// Points closer than this to the camera plane (metres along z) are outside every model's domain.
+// Points closer than this to the camera plane (metres along z) are outside the domain of the
+// pinhole and radial-tangential models; the equidistant model, which sees beyond 90 degrees,
+// instead rejects points closer than this to the camera centre (|point| <= kMinDepth).
 inline constexpr double kMinDepth = 1e-6;
 
+namespace internal {
+
+// The double value of a scalar or of a (possibly nested) ceres::Jet.
+inline double ScalarPart(double x) { return x; }
+template <typename T, int N>
+double ScalarPart(const ceres::Jet<T, N>& x) {
+  return ScalarPart(x.a);
+}
+
+// Radial-tangential domain: the smallest positive root s of 1 + 3 k1 s + 5 k2 s^2 (the derivative
+// of r (1 + k1 r^2 + k2 r^4) with respect to r, as a function of s = r^2), or +infinity when the
+// radial distortion is monotonic for every r.
+inline double RadialTangentialMaxRadiusSquared(double k1, double k2) {
+  const double disc = 9.0 * k1 * k1 - 20.0 * k2;
+  if (disc < 0.0) return std::numeric_limits<double>::infinity();
+  // Smallest positive root, in the cancellation-free form 2c / (-b + sqrt(b^2 - 4ac)).
+  const double denom = -3.0 * k1 + std::sqrt(disc);
+  if (!(denom > 0.0)) return std::numeric_limits<double>::infinity();
+  return 2.0 / denom;
+}
+
+// True when p(u) = sum_i b[i] C(4,i) u^i (1-u)^(4-i) > 0 on [0, 1], by Bernstein subdivision
+// (exact up to rounding and a 2^-depth resolution, where it answers false). Slow path of
+// EquidistantMonotonicUpTo.
+bool BernsteinPositive(const double* b, int depth);
+
+// Equidistant domain: true when d theta_d / d theta = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3 + 9 k4 s^4
+// (s = theta^2) is positive on [0, theta2], i.e. theta_d(theta) is strictly increasing there.
+inline bool EquidistantMonotonicUpTo(const double* k, double theta2) {
+  // Coefficients in u = s / theta2, then the Bernstein coefficients of the quartic on [0, 1].
+  const double c1 = 3.0 * k[0] * theta2;
+  const double c2 = 5.0 * k[1] * theta2 * theta2;
+  const double c3 = 7.0 * k[2] * theta2 * theta2 * theta2;
+  const double c4 = 9.0 * k[3] * theta2 * theta2 * theta2 * theta2;
+  const double b[5] = {1.0, 1.0 + c1 / 4.0, 1.0 + c1 / 2.0 + c2 / 6.0,
+                       1.0 + 0.75 * c1 + c2 / 2.0 + c3 / 4.0, 1.0 + c1 + c2 + c3 + c4};
+  if (b[1] > 0.0 && b[2] > 0.0 && b[3] > 0.0 && b[4] > 0.0) return true;  // the usual case
+  return BernsteinPositive(b, 24);
+}
+
+}  // namespace internal
+
 // Pinhole: u = fx x/z + cx, v = fy y/z + cy. Params [fx, fy, cx, cy].
+// Domain: z > kMinDepth.
 struct PinholeModel {
   static constexpr CameraModelType kType = CameraModelType::kPinhole;
   static constexpr const char* kName = "pinhole";
@@ -70,6 +128,132 @@ struct PinholeModel {
     return true;
   }
 
+  static std::string CheckParams(const double* params);
+};
+
+// Radial-tangential (Brown-Conrady): EuRoC / Kalibr "pinhole-radtan", OpenCV plumb_bob with k3 = 0.
+// Params [fx, fy, cx, cy, k1, k2, p1, p2].
+//   x = X/Z, y = Y/Z, r^2 = x^2 + y^2, radial = 1 + k1 r^2 + k2 r^4
+//   x_d = x radial + 2 p1 x y + p2 (r^2 + 2 x^2)
+//   y_d = y radial + p1 (r^2 + 2 y^2) + 2 p2 x y
+//   u = fx x_d + cx,  v = fy y_d + cy
+// Domain: Z > kMinDepth and r^2 < r2_max, where r2_max is the first radius (squared) at which the
+// radial part r * radial(r) stops increasing, i.e. the smallest positive root of
+// 1 + 3 k1 s + 5 k2 s^2 (+infinity when there is none, as for EuRoC). The tangential terms are
+// assumed small and do not enter the domain test (Unproject still checks its own convergence).
+// Unproject: Newton iterations on the 2x2 distortion, started at (x_d, y_d), at most
+// kMaxIterations, converged when the distortion residual is below kTolerance (normalised units).
+struct RadialTangentialModel {
+  static constexpr CameraModelType kType = CameraModelType::kRadialTangential;
+  static constexpr const char* kName = "radtan";
+  static constexpr int kNumParams = 8;
+  static constexpr const char* kParamsInfo = "fx, fy, cx, cy, k1, k2, p1, p2";
+  static constexpr int kMaxIterations = 30;
+  static constexpr double kTolerance = 1e-13;
+
+  template <typename T>
+  static bool Project(const T* params, const T* point, T* uv) {
+    if (point[2] <= T(kMinDepth)) return false;
+    const T inv_z = T(1) / point[2];
+    const T x = point[0] * inv_z;
+    const T y = point[1] * inv_z;
+    const T r2 = x * x + y * y;
+    if (!(internal::ScalarPart(r2) <
+          internal::RadialTangentialMaxRadiusSquared(internal::ScalarPart(params[4]),
+                                                     internal::ScalarPart(params[5])))) {
+      return false;
+    }
+    const T& p1 = params[6];
+    const T& p2 = params[7];
+    const T radial = T(1) + r2 * (params[4] + r2 * params[5]);
+    const T two_xy = T(2) * x * y;
+    const T xd = x * radial + p1 * two_xy + p2 * (r2 + T(2) * x * x);
+    const T yd = y * radial + p1 * (r2 + T(2) * y * y) + p2 * two_xy;
+    uv[0] = params[0] * xd + params[2];
+    uv[1] = params[1] * yd + params[3];
+    return true;
+  }
+
+  static bool ProjectWithJacobian(const double* params, const double* point, double* uv,
+                                  double* d_uv_d_point, double* d_uv_d_params);
+  static bool Unproject(const double* params, const double* uv, double* bearing);
+  static std::string CheckParams(const double* params);
+
+  // The distortion on normalised coordinates, (x, y) -> (x_d, y_d), with its 2x2 Jacobian
+  // (row-major, may be nullptr). Exposed for Unproject and the tests.
+  static void Distort(const double* params, double x, double y, double* xd, double* yd,
+                      double* d_xd_d_xy);
+};
+
+// Equidistant (Kannala-Brandt, 4 coefficients): TUM-VI / Kalibr "pinhole-equi" / OpenCV fisheye.
+// Params [fx, fy, cx, cy, k1, k2, k3, k4].
+//   r = sqrt(X^2 + Y^2), theta = atan2(r, Z) (angle from the optical axis, in [0, pi])
+//   theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8)
+//   u = fx theta_d X / r + cx,  v = fy theta_d Y / r + cy   (at r = 0: u = cx, v = cy)
+// Domain: |point| > kMinDepth, theta <= kMaxTheta (3 pi / 4, a 270 degree field of view, so points
+// with Z <= 0 are valid: fisheye lenses such as TUM-VI's see 195 degrees), and theta_d strictly
+// increasing on [0, theta], i.e. 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3 + 9 k4 s^4 > 0 for s in
+// [0, theta^2] (checked exactly by Bernstein bounds). The cap keeps r / |point| >= sin(pi / 4),
+// away from the singular direction -Z where X / r is undefined. Near the axis (r^2 < 1e-8 Z^2, Z >
+// 0) theta / r and theta^2 come from their Taylor series in t^2 = r^2 / Z^2, so no sqrt(0) is taken
+// and Jet derivatives are exact. Unproject: Newton iterations on theta_d(theta) = |(m_x, m_y)|, m =
+// ((u - cx) / fx, (v - cy) / fy), started at theta = theta_d, then bearing = (sin(theta) m /
+// theta_d, cos(theta)).
+struct EquidistantModel {
+  static constexpr CameraModelType kType = CameraModelType::kEquidistant;
+  static constexpr const char* kName = "equidistant";
+  static constexpr int kNumParams = 8;
+  static constexpr const char* kParamsInfo = "fx, fy, cx, cy, k1, k2, k3, k4";
+  static constexpr double kMaxTheta = 2.356194490192344929;  // 3 pi / 4
+  static constexpr double kAxisTaylorThreshold = 1e-8;       // on r^2 / Z^2
+  static constexpr int kMaxIterations = 30;
+  static constexpr double kTolerance = 1e-13;
+
+  // True when theta^2 = `theta2` lies in the domain for these parameters (double or Jet; only the
+  // scalar parts of k1..k4 are read).
+  template <typename T>
+  static bool IsValidTheta(const T* params, double theta2) {
+    if (!(theta2 <= kMaxTheta * kMaxTheta)) return false;
+    const double k[4] = {internal::ScalarPart(params[4]), internal::ScalarPart(params[5]),
+                         internal::ScalarPart(params[6]), internal::ScalarPart(params[7])};
+    return internal::EquidistantMonotonicUpTo(k, theta2);
+  }
+
+  template <typename T>
+  static bool Project(const T* params, const T* point, T* uv) {
+    using std::atan2;
+    using std::sqrt;
+    const T r2 = point[0] * point[0] + point[1] * point[1];
+    const double r2_s = internal::ScalarPart(r2);
+    const double z_s = internal::ScalarPart(point[2]);
+    if (!(r2_s + z_s * z_s > kMinDepth * kMinDepth)) return false;
+    T theta2;
+    T theta_over_r;
+    if (z_s > 0.0 && r2_s < kAxisTaylorThreshold * z_s * z_s) {
+      // atan(t) / t = 1 - t^2/3 + t^4/5 - ..., theta^2 = t^2 (1 - 2 t^2 / 3 + ...), t = r / Z.
+      const T t2 = r2 / (point[2] * point[2]);
+      theta2 = t2 * (T(1) - t2 * T(2.0 / 3.0));
+      if (!IsValidTheta(params, internal::ScalarPart(theta2))) return false;
+      theta_over_r = (T(1) - t2 * (T(1.0 / 3.0) - t2 * T(0.2))) / point[2];
+    } else {
+      const T r = sqrt(r2);  // r > 0 here whenever the point is in the domain
+      const T theta = atan2(r, point[2]);
+      theta2 = theta * theta;
+      if (!IsValidTheta(params, internal::ScalarPart(theta2))) return false;
+      theta_over_r = theta / r;
+    }
+    const T poly =
+        T(1) +
+        theta2 * (params[4] + theta2 * (params[5] + theta2 * (params[6] + theta2 * params[7])));
+    const T scale = theta_over_r * poly;  // theta_d / r
+    uv[0] = params[0] * scale * point[0] + params[2];
+    uv[1] = params[1] * scale * point[1] + params[3];
+    return true;
+  }
+
+  static bool ProjectWithJacobian(const double* params, const double* point, double* uv,
+                                  double* d_uv_d_point, double* d_uv_d_params);
+  static bool Unproject(const double* params, const double* uv, double* bearing);
   static std::string CheckParams(const double* params);
 };
 

@@ -56,15 +56,92 @@ class SE3 {
     return xi;
   }
 
-  static SE3 Exp(const Vector6& xi) {
+  // Exp(xi); optionally d_exp_d_xi = Jr(xi) (see RightJacobian).
+  static SE3 Exp(const Vector6& xi, Matrix6* d_exp_d_xi = nullptr) {
     const Vector3 phi = xi.template tail<3>();
+    if (d_exp_d_xi != nullptr) *d_exp_d_xi = RightJacobian(xi);
     return SE3(SO3<T>::Exp(phi), SO3<T>::LeftJacobian(phi) * xi.template head<3>());
   }
-  Vector6 Log() const {
+  // Log(T) with the rotation angle in [0, pi]; optionally d_log_d_t = Jr^-1(Log(T)).
+  Vector6 Log(Matrix6* d_log_d_t = nullptr) const {
     const Vector3 phi = R_.Log();
     Vector6 xi;
     xi << SO3<T>::LeftJacobianInverse(phi) * t_, phi;
+    if (d_log_d_t != nullptr) *d_log_d_t = RightJacobianInverse(xi);
     return xi;
+  }
+
+  // ad(xi) = [hat(phi), hat(rho); 0, hat(phi)]: hat(ad(x) y) = hat(x) hat(y) - hat(y) hat(x), and
+  // Ad(Exp(xi)) = exp(ad(xi)).
+  static Matrix6 SmallAdjoint(const Vector6& xi) {
+    const Matrix3 rho_hat = SO3<T>::Hat(xi.template head<3>());
+    const Matrix3 phi_hat = SO3<T>::Hat(xi.template tail<3>());
+    Matrix6 ad;
+    ad << phi_hat, rho_hat, Matrix3::Zero(), phi_hat;
+    return ad;
+  }
+
+  // Right Jacobian of SE(3): Exp(xi + d) = Exp(xi) * Exp(Jr(xi) d) + O(|d|^2),
+  //   Jr(xi) = [Jr(phi), Qr(rho, phi); 0, Jr(phi)] = sum_k (-ad(xi))^k / (k + 1)!,
+  // with Qr(rho, phi) = Q(-rho, -phi) and Q Barfoot's block of the left Jacobian ("State
+  // Estimation for Robotics", 2017, eq. 7.86); Jl(xi) = Jr(-xi) = Ad(Exp(xi)) Jr(xi).
+  static Matrix6 RightJacobian(const Vector6& xi) {
+    const Vector3 phi = xi.template tail<3>();
+    const Matrix3 J = SO3<T>::RightJacobian(phi);
+    Matrix6 jr;
+    jr << J, LeftJacobianQ(-xi.template head<3>(), -phi), Matrix3::Zero(), J;
+    return jr;
+  }
+  static Matrix6 LeftJacobian(const Vector6& xi) { return RightJacobian(-xi); }
+  // Jr(xi)^-1 = [Jr^-1(phi), -Jr^-1(phi) Qr Jr^-1(phi); 0, Jr^-1(phi)]; valid for |phi| < 2 pi.
+  static Matrix6 RightJacobianInverse(const Vector6& xi) {
+    const Vector3 phi = xi.template tail<3>();
+    const Matrix3 J_inv = SO3<T>::RightJacobianInverse(phi);
+    const Matrix3 Q = LeftJacobianQ(-xi.template head<3>(), -phi);
+    Matrix6 jr_inv;
+    jr_inv << J_inv, -J_inv * Q * J_inv, Matrix3::Zero(), J_inv;
+    return jr_inv;
+  }
+  static Matrix6 LeftJacobianInverse(const Vector6& xi) { return RightJacobianInverse(-xi); }
+
+  // Q(rho, phi), the top-right block of the left Jacobian Jl(xi) = [Jl(phi), Q; 0, Jl(phi)]:
+  //   Q = rho^/2 + b (phi^ rho^ + rho^ phi^ + phi^ rho^ phi^)
+  //       + c (phi^ phi^ rho^ + rho^ phi^ phi^ - 3 phi^ rho^ phi^)
+  //       + d (phi^ rho^ phi^ phi^ + phi^ phi^ rho^ phi^),
+  //   b = (t - sin t)/t^3, c = (t^2 + 2 cos t - 2)/(2 t^4), d = (2 t - 3 sin t + t cos t)/(2 t^5),
+  // with their Taylor series below t = 0.2 (the closed forms of c and d cancel badly there).
+  static Matrix3 LeftJacobianQ(const Vector3& rho, const Vector3& phi) {
+    using std::cos;
+    using std::sin;
+    using std::sqrt;
+    const T t2 = phi.squaredNorm();
+    T b, c, d;
+    if (t2 < T(0.04)) {
+      // b = sum (-1)^k t^2k / (2k+3)!, c = sum (-1)^k t^2k / (2k+4)!,
+      // d = sum (-1)^k (k+1) t^2k / (2k+5)!, to t^8 (error < 1e-17 at t = 0.2).
+      b = T(1.0 / 6) + t2 * (T(-1.0 / 120) + t2 * (T(1.0 / 5040) + t2 * (T(-1.0 / 362880) +
+                                                                         t2 * T(1.0 / 39916800))));
+      c = T(1.0 / 24) +
+          t2 * (T(-1.0 / 720) +
+                t2 * (T(1.0 / 40320) + t2 * (T(-1.0 / 3628800) + t2 * T(1.0 / 479001600))));
+      d = T(1.0 / 120) +
+          t2 * (T(-2.0 / 5040) +
+                t2 * (T(3.0 / 362880) + t2 * (T(-4.0 / 39916800) + t2 * T(5.0 / 6227020800.0))));
+    } else {
+      const T t = sqrt(t2);
+      const T st = sin(t);
+      const T ct = cos(t);
+      b = (t - st) / (t2 * t);
+      c = (t2 + T(2) * ct - T(2)) / (T(2) * t2 * t2);
+      d = (T(2) * t - T(3) * st + t * ct) / (T(2) * t2 * t2 * t);
+    }
+    const Matrix3 R = SO3<T>::Hat(rho);
+    const Matrix3 P = SO3<T>::Hat(phi);
+    const Matrix3 PR = P * R;
+    const Matrix3 RP = R * P;
+    const Matrix3 PRP = PR * P;
+    return T(0.5) * R + b * (PR + RP + PRP) + c * (P * PR + RP * P - T(3) * PRP) +
+           d * (PRP * P + P * PRP);
   }
 
   SE3 Inverse() const {

@@ -73,6 +73,19 @@ class Sim3 {
     return xi;
   }
 
+  // ad(xi) = [hat(phi) + sigma I, hat(rho), -rho; 0, hat(phi), 0; 0, 0, 0]:
+  // hat(ad(x) y) = hat(x) hat(y) - hat(y) hat(x), and Ad(Exp(xi)) = exp(ad(xi)).
+  static Matrix7 SmallAdjoint(const Vector7& xi) {
+    const Vector3 rho = xi.template head<3>();
+    const Matrix3 phi_hat = SO3<T>::Hat(xi.template segment<3>(3));
+    Matrix7 ad = Matrix7::Zero();
+    ad.template block<3, 3>(0, 0) = phi_hat + xi(6) * Matrix3::Identity();
+    ad.template block<3, 3>(0, 3) = SO3<T>::Hat(rho);
+    ad.template block<3, 1>(0, 6) = -rho;
+    ad.template block<3, 3>(3, 3) = phi_hat;
+    return ad;
+  }
+
   Sim3 Inverse() const {
     const SO3<T> R_inv = R_.Inverse();
     const T s_inv = T(1) / s_;
@@ -144,29 +157,33 @@ class Sim3 {
     using std::sqrt;
     const T theta_sq = phi.squaredNorm();
     const T es = exp(sigma);
-    // i[n] = integral_0^1 u^n exp(sigma u) du: a power series for |sigma| < 1 (no cancellation),
-    // else the recursion i_n = (e^sigma - n i_{n-1}) / sigma, stable there.
+    const bool small_angle = theta_sq < T(kSmallAngle * kSmallAngle);
+    // i[n] = integral_0^1 u^n exp(sigma u) du for n < num_moments (only i[0] above kSmallAngle):
+    // a power series for |sigma| < 1 (no cancellation), else the recursion
+    // i_n = (e^sigma - n i_{n-1}) / sigma, which loses at most n! / |sigma|^n <= 720 ulps there.
     constexpr int kMoments = 7;
+    const int num_moments = small_angle ? kMoments : 1;
     T i[kMoments];
     if (abs(sigma) < T(1)) {
-      for (int n = 0; n < kMoments; ++n) i[n] = T(0);
-      T term(1);  // sigma^k / k!
+      for (int n = 0; n < num_moments; ++n) i[n] = T(0);
+      T term(1);  // sigma^k / k!; the tail after k = 23 is below 1 / 24! < 1e-23.
       for (int k = 0; k < 24; ++k) {
-        for (int n = 0; n < kMoments; ++n) i[n] += term / T(n + k + 1);
+        for (int n = 0; n < num_moments; ++n) i[n] += term / T(n + k + 1);
         term *= sigma / T(k + 1);
       }
     } else {
       i[0] = (es - T(1)) / sigma;
-      for (int n = 1; n < kMoments; ++n) i[n] = (es - T(n) * i[n - 1]) / sigma;
+      for (int n = 1; n < num_moments; ++n) i[n] = (es - T(n) * i[n - 1]) / sigma;
     }
     const T a = i[0];
-    T b, c;  // b = integral exp(sigma u) sin(t u)/t du, c = integral exp(sigma u) (1-cos(t u))/t^2
-             // du
-    if (theta_sq < T(kSmallAngle * kSmallAngle)) {
-      // sin(t u)/t and (1 - cos(t u))/t^2 to O(t^4).
+    // b = integral exp(sigma u) sin(t u) / t du, c = integral exp(sigma u) (1 - cos(t u)) / t^2 du.
+    T b, c;
+    if (small_angle) {
+      // sin(t u)/t and (1 - cos(t u))/t^2 to O(t^4) (relative error < 1e-16 at t = kSmallAngle).
       b = i[1] - theta_sq * i[3] / T(6) + theta_sq * theta_sq * i[5] / T(120);
       c = i[2] / T(2) - theta_sq * i[4] / T(24) + theta_sq * theta_sq * i[6] / T(720);
     } else {
+      // Closed forms; just above kSmallAngle with |sigma| << 1 they cancel to ~1e-14 relative.
       const T theta = sqrt(theta_sq);
       const T st = sin(theta);
       const T ct = cos(theta);

@@ -1,0 +1,183 @@
+#include "cairn/backend/chordal_initialization.h"
+
+#include <queue>
+#include <stdexcept>
+#include <unordered_map>
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+#include <Eigen/SparseCholesky>
+
+namespace cairn::backend {
+namespace {
+
+using SparseMatrix = Eigen::SparseMatrix<double>;
+using Triplets = std::vector<Eigen::Triplet<double>>;
+
+// Dense index of each non-anchor vertex (anchor -> -1).
+std::unordered_map<int, int> IndexVertices(const std::vector<int>& ids, int anchor) {
+  std::unordered_map<int, int> index;
+  int next = 0;
+  for (int id : ids) index[id] = id == anchor ? -1 : next++;
+  return index;
+}
+
+void CheckConnected(const PoseGraph& graph, const std::vector<int>& ids, int anchor) {
+  std::unordered_map<int, std::vector<int>> adjacency;
+  for (const PoseGraphEdge& e : graph.edges) {
+    adjacency[e.from].push_back(e.to);
+    adjacency[e.to].push_back(e.from);
+  }
+  std::unordered_map<int, bool> seen;
+  std::queue<int> queue;
+  queue.push(anchor);
+  seen[anchor] = true;
+  while (!queue.empty()) {
+    const int v = queue.front();
+    queue.pop();
+    for (int w : adjacency[v]) {
+      if (!seen[w]) {
+        seen[w] = true;
+        queue.push(w);
+      }
+    }
+  }
+  for (int id : ids) {
+    if (!seen[id]) {
+      throw std::invalid_argument("chordal initialisation: vertex " + std::to_string(id) +
+                                  " is not connected to the anchor vertex " +
+                                  std::to_string(anchor));
+    }
+  }
+}
+
+// Solves the normal equations of A x = b (A given by triplets) for several right-hand sides.
+Eigen::MatrixXd SolveLeastSquares(int rows, int cols, const Triplets& a, const Eigen::MatrixXd& b) {
+  SparseMatrix A(rows, cols);
+  A.setFromTriplets(a.begin(), a.end());
+  const SparseMatrix At = A.transpose();
+  const SparseMatrix H = At * A;
+  Eigen::SimplicialLDLT<SparseMatrix> solver(H);
+  if (solver.info() != Eigen::Success) {
+    throw std::invalid_argument("chordal initialisation: normal equations are singular");
+  }
+  return solver.solve(At * b);
+}
+
+Eigen::Matrix3d ProjectToSO3(const Eigen::Matrix3d& M) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  return svd.matrixU() * D * svd.matrixV().transpose();
+}
+
+}  // namespace
+
+IsotropicWeights SeSyncWeights(const PoseGraphEdge& edge) {
+  const Eigen::Matrix3d info_t = edge.information.topLeftCorner<3, 3>();
+  const Eigen::Matrix3d info_q = 4.0 * edge.information.bottomRightCorner<3, 3>();
+  return {3.0 / info_t.inverse().trace(), 3.0 / (2.0 * info_q.inverse().trace())};
+}
+
+std::map<int, factors::SE3d> ChordalInitialization(const PoseGraph& graph,
+                                                   const ChordalInitializationOptions& options) {
+  const std::vector<int> ids = graph.VertexIds();
+  if (ids.empty() || graph.edges.empty()) {
+    throw std::invalid_argument("chordal initialisation: the pose graph has no edges");
+  }
+  const int anchor = options.anchor_id < 0 ? ids.front() : options.anchor_id;
+  if (!std::binary_search(ids.begin(), ids.end(), anchor)) {
+    throw std::invalid_argument("chordal initialisation: anchor vertex " + std::to_string(anchor) +
+                                " is not in the graph");
+  }
+  CheckConnected(graph, ids, anchor);
+  const std::unordered_map<int, int> index = IndexVertices(ids, anchor);
+  const int n = static_cast<int>(ids.size()) - 1;
+  const int m = static_cast<int>(graph.edges.size());
+  std::map<int, factors::SE3d> poses;
+  if (n == 0) return {{anchor, factors::SE3d()}};
+
+  // 1. Rotations: for each edge, sqrt(kappa) (x_j - R_ij^T x_i) = 0, three right-hand sides
+  // (one per row of R), anchor rows e_k moved to the right.
+  Triplets a;
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(3 * m, 3);
+  for (int k = 0; k < m; ++k) {
+    const PoseGraphEdge& e = graph.edges[k];
+    const double w = std::sqrt(SeSyncWeights(e).kappa);
+    const Eigen::Matrix3d Rt = e.from_T_to.rotation().Matrix().transpose();
+    const int i = index.at(e.from);
+    const int j = index.at(e.to);
+    for (int r = 0; r < 3; ++r) {
+      if (j >= 0) {
+        a.emplace_back(3 * k + r, 3 * j + r, w);
+      } else {
+        b(3 * k + r, r) -= w;
+      }
+      for (int c = 0; c < 3; ++c) {
+        if (i >= 0) {
+          a.emplace_back(3 * k + r, 3 * i + c, -w * Rt(r, c));
+        } else {
+          b(3 * k + r, c) += w * Rt(r, c);
+        }
+      }
+    }
+  }
+  const Eigen::MatrixXd rows = SolveLeastSquares(3 * m, 3 * n, a, b);
+  std::unordered_map<int, Eigen::Matrix3d> rotations;
+  for (int id : ids) {
+    const int i = index.at(id);
+    if (i < 0) {
+      rotations[id] = Eigen::Matrix3d::Identity();
+      continue;
+    }
+    // Column k of `rows` holds row k of R: R(k, :) = rows.block(3 i, k, 3, 1)^T.
+    rotations[id] = ProjectToSO3(rows.block<3, 3>(3 * i, 0).transpose());
+  }
+
+  // 2. Translations: sqrt(tau) (t_j - t_i) = sqrt(tau) R_i t_ij.
+  a.clear();
+  Eigen::VectorXd bt = Eigen::VectorXd::Zero(3 * m);
+  for (int k = 0; k < m; ++k) {
+    const PoseGraphEdge& e = graph.edges[k];
+    const double w = std::sqrt(SeSyncWeights(e).tau);
+    const int i = index.at(e.from);
+    const int j = index.at(e.to);
+    bt.segment<3>(3 * k) = w * rotations[e.from] * e.from_T_to.translation();
+    for (int r = 0; r < 3; ++r) {
+      if (j >= 0) a.emplace_back(3 * k + r, 3 * j + r, w);
+      if (i >= 0) a.emplace_back(3 * k + r, 3 * i + r, -w);
+    }
+  }
+  const Eigen::VectorXd t = SolveLeastSquares(3 * m, 3 * n, a, bt);
+  for (int id : ids) {
+    const int i = index.at(id);
+    const Eigen::Vector3d ti =
+        i < 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(t.segment<3>(3 * i));
+    poses.emplace(id, factors::SE3d(factors::SO3d::FromMatrix(rotations[id]), ti));
+  }
+  return poses;
+}
+
+double SeSyncObjective(const PoseGraph& graph, const std::map<int, factors::SE3d>& poses) {
+  double f = 0.0;
+  for (const PoseGraphEdge& e : graph.edges) {
+    const auto pi = poses.find(e.from);
+    const auto pj = poses.find(e.to);
+    if (pi == poses.end() || pj == poses.end()) {
+      throw std::invalid_argument("SeSyncObjective: vertex " +
+                                  std::to_string(pi == poses.end() ? e.from : e.to) +
+                                  " has no pose");
+    }
+    const IsotropicWeights w = SeSyncWeights(e);
+    const Eigen::Matrix3d Ri = pi->second.rotation().Matrix();
+    const Eigen::Matrix3d Rj = pj->second.rotation().Matrix();
+    const Eigen::Matrix3d Rij = e.from_T_to.rotation().Matrix();
+    f += w.kappa * (Rj - Ri * Rij).squaredNorm();
+    f += w.tau *
+         (pj->second.translation() - pi->second.translation() - Ri * e.from_T_to.translation())
+             .squaredNorm();
+  }
+  return f;
+}
+
+}  // namespace cairn::backend

@@ -1,0 +1,236 @@
+#include "cairn/eval/metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+namespace cairn::eval {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Matched pose lists of an association.
+void MatchedPoses(const io::Trajectory& ref, const io::Trajectory& est,
+                  const AssociationOptions& options, std::vector<factors::SE3d>* ref_poses,
+                  std::vector<factors::SE3d>* est_poses) {
+  const Association a = AssociateTrajectories(ref, est, options);
+  if (a.size() == 0) {
+    throw std::invalid_argument("evaluation: no matching timestamps between the reference (" +
+                                std::to_string(ref.size()) + " poses) and the estimate (" +
+                                std::to_string(est.size()) + " poses) with max_diff " +
+                                std::to_string(options.max_diff) + " s and offset " +
+                                std::to_string(options.offset) + " s");
+  }
+  ref_poses->clear();
+  est_poses->clear();
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ref_poses->push_back(ref[a.ref_indices[k]].world_from_body);
+    est_poses->push_back(est[a.est_indices[k]].world_from_body);
+  }
+}
+
+void CheckSameSize(std::size_t a, std::size_t b) {
+  if (a != b) {
+    throw std::invalid_argument("evaluation: ref and est must have the same number of poses (" +
+                                std::to_string(a) + " and " + std::to_string(b) + ")");
+  }
+}
+
+}  // namespace
+
+std::string ToString(PoseRelation relation) {
+  switch (relation) {
+    case PoseRelation::kTranslationPart:
+      return "trans_part";
+    case PoseRelation::kRotationPart:
+      return "rot_part";
+    case PoseRelation::kRotationAngleRad:
+      return "angle_rad";
+    case PoseRelation::kRotationAngleDeg:
+      return "angle_deg";
+    case PoseRelation::kFullTransformation:
+      return "full";
+  }
+  return "unknown";
+}
+
+PoseRelation PoseRelationFromString(const std::string& name) {
+  for (const PoseRelation r : {PoseRelation::kTranslationPart, PoseRelation::kRotationPart,
+                               PoseRelation::kRotationAngleRad, PoseRelation::kRotationAngleDeg,
+                               PoseRelation::kFullTransformation}) {
+    if (ToString(r) == name) return r;
+  }
+  throw std::invalid_argument("pose relation: unknown name '" + name +
+                              "' (known: trans_part, rot_part, angle_rad, angle_deg, full)");
+}
+
+std::string ToString(DeltaUnit unit) { return unit == DeltaUnit::kFrames ? "frames" : "m"; }
+
+DeltaUnit DeltaUnitFromString(const std::string& name) {
+  if (name == "frames") return DeltaUnit::kFrames;
+  if (name == "m") return DeltaUnit::kMeters;
+  throw std::invalid_argument("delta unit: unknown name '" + name + "' (known: frames, m)");
+}
+
+Statistics ComputeStatistics(const std::vector<double>& errors) {
+  if (errors.empty()) throw std::invalid_argument("statistics: no errors");
+  Statistics s;
+  s.count = errors.size();
+  const double n = static_cast<double>(errors.size());
+  double sum = 0.0;
+  for (const double e : errors) {
+    sum += e;
+    s.sse += e * e;
+  }
+  s.mean = sum / n;
+  s.rmse = std::sqrt(s.sse / n);
+  double var = 0.0;
+  for (const double e : errors) var += (e - s.mean) * (e - s.mean);
+  s.std = std::sqrt(var / n);
+  std::vector<double> sorted = errors;
+  std::sort(sorted.begin(), sorted.end());
+  s.min = sorted.front();
+  s.max = sorted.back();
+  const std::size_t mid = sorted.size() / 2;
+  s.median = sorted.size() % 2 == 1 ? sorted[mid] : 0.5 * (sorted[mid - 1] + sorted[mid]);
+  return s;
+}
+
+double PoseRelationError(const factors::SE3d& E, PoseRelation relation) {
+  switch (relation) {
+    case PoseRelation::kTranslationPart:
+      return E.translation().norm();
+    case PoseRelation::kRotationPart:
+      return (E.rotation().Matrix() - Eigen::Matrix3d::Identity()).norm();
+    case PoseRelation::kRotationAngleRad:
+      return E.rotation().Log().norm();
+    case PoseRelation::kRotationAngleDeg:
+      return E.rotation().Log().norm() * 180.0 / kPi;
+    case PoseRelation::kFullTransformation:
+      return (E.Matrix() - Eigen::Matrix4d::Identity()).norm();
+  }
+  throw std::invalid_argument("relation: unknown pose relation");
+}
+
+std::vector<double> AbsolutePoseErrors(const std::vector<factors::SE3d>& ref,
+                                       const std::vector<factors::SE3d>& est,
+                                       PoseRelation relation) {
+  CheckSameSize(ref.size(), est.size());
+  std::vector<double> errors(ref.size());
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    if (relation == PoseRelation::kTranslationPart) {
+      errors[i] = (est[i].translation() - ref[i].translation()).norm();
+    } else {
+      errors[i] = PoseRelationError(est[i].Inverse() * ref[i], relation);
+    }
+  }
+  return errors;
+}
+
+std::vector<std::pair<std::size_t, std::size_t>> RelativePosePairs(
+    const std::vector<factors::SE3d>& poses, double delta, DeltaUnit unit, bool all_pairs) {
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  if (!(delta > 0.0) || !std::isfinite(delta)) {
+    throw std::invalid_argument("RPE: delta must be positive");
+  }
+  if (unit == DeltaUnit::kFrames) {
+    if (delta != std::floor(delta)) {
+      throw std::invalid_argument("RPE: delta must be an integer for delta unit frames");
+    }
+    const std::size_t d = static_cast<std::size_t>(delta);
+    if (all_pairs) {
+      for (std::size_t i = 0; i + d < poses.size(); ++i) pairs.emplace_back(i, i + d);
+    } else {
+      for (std::size_t i = 0; i + d < poses.size(); i += d) pairs.emplace_back(i, i + d);
+    }
+  } else {
+    if (all_pairs) {
+      throw std::invalid_argument("RPE: all_pairs is only supported for delta unit frames");
+    }
+    std::vector<std::size_t> ids;
+    double path = 0.0;
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      if (i > 0) path += (poses[i].translation() - poses[i - 1].translation()).norm();
+      if (path >= delta) {
+        ids.push_back(i);
+        path = 0.0;
+      }
+    }
+    for (std::size_t k = 0; k + 1 < ids.size(); ++k) pairs.emplace_back(ids[k], ids[k + 1]);
+  }
+  if (pairs.empty()) {
+    throw std::invalid_argument("RPE: delta = " + std::to_string(delta) + " (" + ToString(unit) +
+                                ") produced no pairs among " + std::to_string(poses.size()) +
+                                " poses");
+  }
+  return pairs;
+}
+
+std::vector<double> RelativePoseErrors(
+    const std::vector<factors::SE3d>& ref, const std::vector<factors::SE3d>& est,
+    const std::vector<std::pair<std::size_t, std::size_t>>& pairs, PoseRelation relation) {
+  CheckSameSize(ref.size(), est.size());
+  std::vector<double> errors;
+  errors.reserve(pairs.size());
+  for (const auto& [i, j] : pairs) {
+    if (i >= ref.size() || j >= ref.size()) {
+      throw std::invalid_argument("RPE: pair index out of range");
+    }
+    const factors::SE3d ref_rel = ref[i].Inverse() * ref[j];
+    const factors::SE3d est_rel = est[i].Inverse() * est[j];
+    errors.push_back(PoseRelationError(ref_rel.Inverse() * est_rel, relation));
+  }
+  return errors;
+}
+
+void ApeOptions::Check() const {
+  association.Check();
+  alignment.Check();
+}
+
+void RpeOptions::Check() const {
+  association.Check();
+  alignment.Check();
+  if (!(delta > 0.0) || !std::isfinite(delta)) {
+    throw std::invalid_argument("RpeOptions::delta must be positive");
+  }
+  if (delta_unit == DeltaUnit::kFrames && delta != std::floor(delta)) {
+    throw std::invalid_argument("RpeOptions::delta must be an integer for delta_unit frames");
+  }
+  if (all_pairs && delta_unit != DeltaUnit::kFrames) {
+    throw std::invalid_argument("RpeOptions::all_pairs is only supported for delta_unit frames");
+  }
+}
+
+MetricResult ComputeApe(const io::Trajectory& ref, const io::Trajectory& est,
+                        const ApeOptions& options) {
+  options.Check();
+  std::vector<factors::SE3d> ref_poses, est_poses;
+  MatchedPoses(ref, est, options.association, &ref_poses, &est_poses);
+  MetricResult result;
+  result.matched_poses = ref_poses.size();
+  result.alignment = ComputeAlignment(ref_poses, est_poses, options.alignment);
+  result.errors =
+      AbsolutePoseErrors(ref_poses, ApplyAlignment(result.alignment, est_poses), options.relation);
+  result.statistics = ComputeStatistics(result.errors);
+  return result;
+}
+
+MetricResult ComputeRpe(const io::Trajectory& ref, const io::Trajectory& est,
+                        const RpeOptions& options) {
+  options.Check();
+  std::vector<factors::SE3d> ref_poses, est_poses;
+  MatchedPoses(ref, est, options.association, &ref_poses, &est_poses);
+  MetricResult result;
+  result.matched_poses = ref_poses.size();
+  result.alignment = ComputeAlignment(ref_poses, est_poses, options.alignment);
+  const std::vector<factors::SE3d> aligned = ApplyAlignment(result.alignment, est_poses);
+  result.pairs = RelativePosePairs(options.pairs_from_reference ? ref_poses : aligned,
+                                   options.delta, options.delta_unit, options.all_pairs);
+  result.errors = RelativePoseErrors(ref_poses, aligned, result.pairs, options.relation);
+  result.statistics = ComputeStatistics(result.errors);
+  return result;
+}
+
+}  // namespace cairn::eval

@@ -1,0 +1,290 @@
+#include "cairn/factors/imu_preintegration.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace cairn::factors {
+namespace {
+
+// Consecutive Integrate() intervals must meet within this [s].
+constexpr double kContinuityTolerance = 1e-6;
+
+void CheckPositive(const char* owner, const char* field, double value) {
+  if (!(std::isfinite(value) && value > 0.0)) {
+    std::ostringstream msg;
+    msg << owner << "." << field << " must be finite and positive, got " << value;
+    throw std::invalid_argument(msg.str());
+  }
+}
+
+}  // namespace
+
+void ImuNoise::Check() const {
+  CheckPositive("ImuNoise", "gyro_noise_density", gyro_noise_density);
+  CheckPositive("ImuNoise", "accel_noise_density", accel_noise_density);
+  CheckPositive("ImuNoise", "gyro_random_walk", gyro_random_walk);
+  CheckPositive("ImuNoise", "accel_random_walk", accel_random_walk);
+}
+
+void ImuPreintegrationOptions::Check() const {
+  CheckPositive("ImuPreintegrationOptions", "reintegration_gyro_bias_threshold",
+                reintegration_gyro_bias_threshold);
+  CheckPositive("ImuPreintegrationOptions", "reintegration_accel_bias_threshold",
+                reintegration_accel_bias_threshold);
+}
+
+ImuPreintegration::ImuPreintegration(const ImuNoise& noise, const ImuBias& linearization_bias,
+                                     const ImuPreintegrationOptions& options)
+    : noise_(noise), bias_(linearization_bias), options_(options) {
+  noise_.Check();
+  options_.Check();
+  if (!bias_.gyro.allFinite() || !bias_.accel.allFinite()) {
+    throw std::invalid_argument("ImuPreintegration: linearization_bias is not finite");
+  }
+}
+
+[[noreturn]] void ImuPreintegration::Fail(const char* where, const std::string& what) const {
+  std::ostringstream msg;
+  msg << "ImuPreintegration::" << where << ": sample " << samples_.size() << ": " << what;
+  throw std::invalid_argument(msg.str());
+}
+
+void ImuPreintegration::CheckSample(const char* where, double t0, double t1,
+                                    const Eigen::Vector3d& gyro,
+                                    const Eigen::Vector3d& accel) const {
+  std::ostringstream s;
+  s.precision(17);
+  if (!std::isfinite(t0) || !std::isfinite(t1)) {
+    s << "timestamp is not finite (" << t0 << ", " << t1 << ")";
+    Fail(where, s.str());
+  }
+  if (!(t1 > t0)) {
+    s << "non-increasing timestamps (" << t0 << " then " << t1 << ")";
+    Fail(where, s.str());
+  }
+  if (!samples_.empty() && std::abs(t0 - end_time()) > kContinuityTolerance) {
+    s << "interval starts at " << t0 << " but the integration ends at " << end_time();
+    Fail(where, s.str());
+  }
+  if (!gyro.allFinite()) Fail(where, "gyro measurement is not finite");
+  if (!accel.allFinite()) Fail(where, "accel measurement is not finite");
+}
+
+void ImuPreintegration::Integrate(double t0, double t1, const Eigen::Vector3d& gyro,
+                                  const Eigen::Vector3d& accel) {
+  CheckSample("Integrate", t0, t1, gyro, accel);
+  has_last_measurement_ = false;
+  if (samples_.empty()) start_time_ = t0;
+  const double dt = t1 - t0;
+  samples_.push_back({dt, gyro, accel});
+  Propagate(dt, gyro, accel);
+}
+
+void ImuPreintegration::AddMeasurement(double timestamp, const Eigen::Vector3d& gyro,
+                                       const Eigen::Vector3d& accel) {
+  if (!has_last_measurement_) {
+    // Opening sample: validated and remembered; nothing is integrated yet.
+    std::ostringstream s;
+    s.precision(17);
+    if (!std::isfinite(timestamp)) {
+      s << "timestamp is not finite (" << timestamp << ")";
+      Fail("AddMeasurement", s.str());
+    }
+    if (!samples_.empty() && std::abs(timestamp - end_time()) > kContinuityTolerance) {
+      s << "timestamp " << timestamp << " does not continue the integration ending at "
+        << end_time();
+      Fail("AddMeasurement", s.str());
+    }
+    if (!gyro.allFinite()) Fail("AddMeasurement", "gyro measurement is not finite");
+    if (!accel.allFinite()) Fail("AddMeasurement", "accel measurement is not finite");
+    has_last_measurement_ = true;
+    last_timestamp_ = timestamp;
+    last_gyro_ = gyro;
+    last_accel_ = accel;
+    return;
+  }
+  CheckSample("AddMeasurement", last_timestamp_, timestamp, gyro, accel);
+  if (samples_.empty()) start_time_ = last_timestamp_;
+  const double dt = timestamp - last_timestamp_;
+  const Eigen::Vector3d mean_gyro = 0.5 * (last_gyro_ + gyro);
+  const Eigen::Vector3d mean_accel = 0.5 * (last_accel_ + accel);
+  samples_.push_back({dt, mean_gyro, mean_accel});
+  Propagate(dt, mean_gyro, mean_accel);
+  last_timestamp_ = timestamp;
+  last_gyro_ = gyro;
+  last_accel_ = accel;
+}
+
+void ImuPreintegration::ResetIntegration() {
+  delta_t_ = 0.0;
+  delta_R_ = SO3d();
+  delta_R_matrix_.setIdentity();
+  delta_v_.setZero();
+  delta_p_.setZero();
+  cov_RR_.setZero();
+  cov_Rv_.setZero();
+  cov_Rp_.setZero();
+  cov_vv_.setZero();
+  cov_vp_.setZero();
+  cov_pp_.setZero();
+  d_R_d_bg_.setZero();
+  d_v_d_bg_.setZero();
+  d_v_d_ba_.setZero();
+  d_p_d_bg_.setZero();
+  d_p_d_ba_.setZero();
+}
+
+void ImuPreintegration::Reintegrate(const ImuBias& new_linearization_bias) {
+  if (!new_linearization_bias.gyro.allFinite() || !new_linearization_bias.accel.allFinite()) {
+    throw std::invalid_argument("ImuPreintegration::Reintegrate: bias is not finite");
+  }
+  bias_ = new_linearization_bias;
+  ResetIntegration();
+  for (const Sample& s : samples_) Propagate(s.dt, s.gyro, s.accel);
+}
+
+bool ImuPreintegration::ReintegrateIfNeeded(const ImuBias& bias) {
+  if ((bias.gyro - bias_.gyro).norm() <= options_.reintegration_gyro_bias_threshold &&
+      (bias.accel - bias_.accel).norm() <= options_.reintegration_accel_bias_threshold) {
+    return false;
+  }
+  Reintegrate(bias);
+  return true;
+}
+
+void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
+                                  const Eigen::Vector3d& accel) {
+  using Vector3 = Eigen::Vector3d;
+  const double dt2 = dt * dt;
+  const double half_dt = 0.5 * dt;
+  const Vector3 a = accel - bias_.accel;
+  const Vector3 phi = (gyro - bias_.gyro) * dt;
+  const Vector3 half_phi = 0.5 * phi;
+
+  // Half-step rotation M = Exp(phi / 2) and the full step Exp(phi) = M M.
+  const SO3d half_step = SO3d::Exp(half_phi);
+  const SO3d step = half_step * half_step;
+  const Matrix3 M = half_step.Matrix();
+  const Matrix3 step_matrix = step.Matrix();
+  const Matrix3& R = delta_R_matrix_;  // DeltaR_k
+  const Matrix3 R_mid = R * M;
+  const Vector3 a_mid = M * a;                    // M a
+  const Vector3 a_world = R * a_mid;              // R_mid a
+  const Matrix3 R_hat_Ma = R * SO3d::Hat(a_mid);  // DeltaR_k hat(M a) = R_mid hat(a) M^T
+  const Matrix3 C = -dt * R_hat_Ma;               // d(DeltaV_{k+1}) / d(dphi_k)
+
+  // Jr(phi) and Jl(phi / 2) from the shared series coefficients.
+  double ca, cb;
+  SO3d::JacobianCoefficients(phi, &ca, &cb);
+  const Matrix3 K = SO3d::Hat(phi);
+  const Matrix3 K2 = K * K;
+  const Matrix3 Jr = Matrix3::Identity() - ca * K + cb * K2;
+  // Jl(phi / 2) = I + a' hat(phi/2) + b' hat(phi/2)^2; the O(dt^2) term below only needs it to
+  // first order beyond the identity, but the exact form costs little.
+  double ha, hb;
+  SO3d::JacobianCoefficients(half_phi, &ha, &hb);
+  const Matrix3 Jl_half = Matrix3::Identity() + (0.5 * ha) * K + (0.25 * hb) * K2;
+  // d(R_mid a) / d(b_g) = R_mid hat(a) Jr(phi/2) dt/2 = R_hat_Ma Jl(phi/2) dt/2 = G dt/2.
+  const Matrix3 G = R_hat_Ma * Jl_half;
+
+  // Bias Jacobians (use the step-k values on the right-hand side).
+  const Matrix3 C_dRdbg = C * d_R_d_bg_;
+  d_p_d_ba_ += dt * d_v_d_ba_ - (0.5 * dt2) * R_mid;
+  d_p_d_bg_ += dt * d_v_d_bg_ + half_dt * C_dRdbg + (0.25 * dt2 * dt) * G;
+  d_v_d_ba_ -= dt * R_mid;
+  d_v_d_bg_ += C_dRdbg + (0.5 * dt2) * G;
+  d_R_d_bg_ = step_matrix.transpose() * d_R_d_bg_ - dt * Jr;
+
+  // Covariance, block by block: Sigma' = A Sigma A^T + noise, A = [E 0 0; C I 0; C dt/2, dt I, I]
+  // with E = Exp(phi)^T.
+  const Matrix3 Et = step_matrix.transpose();
+  const Matrix3 T1 = Et * cov_RR_;  // rows of A Sigma for dphi
+  const Matrix3 T2 = Et * cov_Rv_;
+  const Matrix3 T3 = Et * cov_Rp_;
+  const Matrix3 X = C * cov_RR_;
+  const Matrix3 Y = C * cov_Rv_;
+  const Matrix3 Z = C * cov_Rp_;
+  const Matrix3 Vr = X + cov_Rv_.transpose();  // rows of A Sigma for dv
+  const Matrix3 Vv = Y + cov_vv_;
+  const Matrix3 Vp = Z + cov_vp_;
+  const Matrix3 Pr = half_dt * X + dt * cov_Rv_.transpose() + cov_Rp_.transpose();  // for dp
+  const Matrix3 Pv = half_dt * Y + dt * cov_vv_ + cov_vp_.transpose();
+  const Matrix3 Pp = half_dt * Z + dt * cov_vp_ + cov_pp_;
+  const Matrix3 Ct = C.transpose();
+  const Matrix3 U = T1 * Ct;
+  const Matrix3 W = Vr * Ct;
+  const double gyro_var = noise_.gyro_noise_density * noise_.gyro_noise_density * dt;
+  const double accel_var = noise_.accel_noise_density * noise_.accel_noise_density * dt;
+  cov_RR_.noalias() = T1 * step_matrix;
+  cov_RR_.noalias() += gyro_var * (Jr * Jr.transpose());
+  cov_Rv_ = U + T2;
+  cov_Rp_ = half_dt * U + dt * T2 + T3;
+  cov_vv_ = W + Vv;
+  cov_vp_ = half_dt * W + dt * Vv + Vp;
+  cov_pp_.noalias() = half_dt * (Pr * Ct);
+  cov_pp_ += dt * Pv + Pp;
+  // B_a B_a^T accel_density^2 / dt: R_mid R_mid^T = I.
+  cov_vv_.diagonal().array() += accel_var;
+  cov_vp_.diagonal().array() += half_dt * accel_var;
+  cov_pp_.diagonal().array() += 0.25 * dt2 * accel_var;
+
+  // Deltas.
+  delta_p_ += dt * delta_v_ + (0.5 * dt2) * a_world;
+  delta_v_ += dt * a_world;
+  delta_R_ = delta_R_ * step;
+  delta_R_matrix_ = delta_R_.Matrix();
+  delta_t_ += dt;
+}
+
+ImuPreintegration::Matrix9 ImuPreintegration::Covariance() const {
+  Matrix9 cov;
+  cov.block<3, 3>(0, 0) = 0.5 * (cov_RR_ + cov_RR_.transpose());
+  cov.block<3, 3>(0, 3) = cov_Rv_;
+  cov.block<3, 3>(0, 6) = cov_Rp_;
+  cov.block<3, 3>(3, 0) = cov_Rv_.transpose();
+  cov.block<3, 3>(3, 3) = 0.5 * (cov_vv_ + cov_vv_.transpose());
+  cov.block<3, 3>(3, 6) = cov_vp_;
+  cov.block<3, 3>(6, 0) = cov_Rp_.transpose();
+  cov.block<3, 3>(6, 3) = cov_vp_.transpose();
+  cov.block<3, 3>(6, 6) = 0.5 * (cov_pp_ + cov_pp_.transpose());
+  return cov;
+}
+
+ImuDelta ImuPreintegration::Corrected(const ImuBias& bias) const {
+  const Eigen::Vector3d dbg = bias.gyro - bias_.gyro;
+  const Eigen::Vector3d dba = bias.accel - bias_.accel;
+  ImuDelta d;
+  d.delta_R = delta_R_ * SO3d::Exp(d_R_d_bg_ * dbg);
+  d.delta_v = delta_v_ + d_v_d_bg_ * dbg + d_v_d_ba_ * dba;
+  d.delta_p = delta_p_ + d_p_d_bg_ * dbg + d_p_d_ba_ * dba;
+  return d;
+}
+
+namespace {
+
+NavState PredictFrom(const NavState& state_i, const ImuDelta& d, double dt,
+                     const Eigen::Vector3d& gravity) {
+  const SO3d& R_i = state_i.world_from_body.rotation();
+  const Eigen::Vector3d& p_i = state_i.world_from_body.translation();
+  const Eigen::Vector3d& v_i = state_i.velocity;
+  NavState s;
+  s.world_from_body =
+      SE3d(R_i * d.delta_R, p_i + v_i * dt + 0.5 * dt * dt * gravity + R_i * d.delta_p);
+  s.velocity = v_i + gravity * dt + R_i * d.delta_v;
+  return s;
+}
+
+}  // namespace
+
+NavState ImuPreintegration::Predict(const NavState& state_i, const Eigen::Vector3d& gravity) const {
+  return PredictFrom(state_i, ImuDelta{delta_R_, delta_v_, delta_p_}, delta_t_, gravity);
+}
+
+NavState ImuPreintegration::Predict(const NavState& state_i, const ImuBias& bias,
+                                    const Eigen::Vector3d& gravity) const {
+  return PredictFrom(state_i, Corrected(bias), delta_t_, gravity);
+}
+
+}  // namespace cairn::factors

@@ -1,0 +1,355 @@
+#include "cairn/io/trajectory_io.h"
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <sstream>
+#include <string_view>
+
+#include <Eigen/SVD>
+
+namespace cairn::io {
+namespace {
+
+std::string Location(const std::string& file, std::size_t line) {
+  return line == 0 ? file : file + ":" + std::to_string(line);
+}
+
+// Reads `path` line by line, calling visit(line_number, line) for every line that is neither
+// blank nor a '#' comment (after stripping a trailing '\r').
+void ForEachDataLine(const std::string& path,
+                     const std::function<void(std::size_t, std::string_view)>& visit) {
+  std::ifstream in(path);
+  if (!in) {
+    throw ParseError(path, 0,
+                     std::string("cannot open for reading (") + std::strerror(errno) + ")");
+  }
+  std::string line;
+  std::size_t line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    std::string_view view(line);
+    if (!view.empty() && view.back() == '\r') view.remove_suffix(1);
+    const std::size_t first = view.find_first_not_of(" \t");
+    if (first == std::string_view::npos || view[first] == '#') continue;
+    visit(line_number, view.substr(first));
+  }
+  if (in.bad()) throw ParseError(path, line_number, "read error");
+}
+
+// Splits on any of `separators`, trimming blanks. With whitespace separators, runs of blanks
+// count as one separator; with ',' every comma separates (an empty field is kept, and rejected
+// later as non-numeric).
+std::vector<std::string_view> Split(std::string_view line, bool comma_separated) {
+  std::vector<std::string_view> fields;
+  if (comma_separated) {
+    std::size_t start = 0;
+    while (true) {
+      const std::size_t comma = line.find(',', start);
+      std::string_view field = line.substr(
+          start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+      const std::size_t b = field.find_first_not_of(" \t");
+      const std::size_t e = field.find_last_not_of(" \t");
+      fields.push_back(b == std::string_view::npos ? std::string_view()
+                                                   : field.substr(b, e - b + 1));
+      if (comma == std::string_view::npos) break;
+      start = comma + 1;
+    }
+  } else {
+    std::size_t pos = 0;
+    while (pos < line.size()) {
+      const std::size_t b = line.find_first_not_of(" \t", pos);
+      if (b == std::string_view::npos) break;
+      std::size_t e = line.find_first_of(" \t", b);
+      if (e == std::string_view::npos) e = line.size();
+      fields.push_back(line.substr(b, e - b));
+      pos = e;
+    }
+  }
+  return fields;
+}
+
+// Parses every field as a finite double (locale independent).
+std::vector<double> ParseNumbers(const std::vector<std::string_view>& fields,
+                                 const std::string& path, std::size_t line_number) {
+  std::vector<double> values(fields.size());
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    std::string_view f = fields[i];
+    if (!f.empty() && f.front() == '+') f.remove_prefix(1);
+    const char* end = f.data() + f.size();
+    const auto [ptr, ec] = std::from_chars(f.data(), end, values[i]);
+    if (f.empty() || ec != std::errc() || ptr != end) {
+      throw ParseError(
+          path, line_number,
+          "column " + std::to_string(i + 1) + ": '" + std::string(fields[i]) + "' is not a number");
+    }
+    if (!std::isfinite(values[i])) {
+      throw ParseError(path, line_number,
+                       "column " + std::to_string(i + 1) + ": non-finite value '" +
+                           std::string(fields[i]) + "'");
+    }
+  }
+  return values;
+}
+
+std::vector<double> ParseLine(std::string_view line, bool comma_separated,
+                              const std::vector<std::size_t>& allowed_columns,
+                              const std::string& path, std::size_t line_number) {
+  const std::vector<std::string_view> fields = Split(line, comma_separated);
+  bool ok = false;
+  for (const std::size_t n : allowed_columns) ok = ok || fields.size() == n;
+  if (!ok) {
+    std::string expected = std::to_string(allowed_columns[0]);
+    for (std::size_t i = 1; i < allowed_columns.size(); ++i) {
+      expected += " or " + std::to_string(allowed_columns[i]);
+    }
+    throw ParseError(path, line_number,
+                     "expected " + expected + " columns, found " + std::to_string(fields.size()));
+  }
+  return ParseNumbers(fields, path, line_number);
+}
+
+Eigen::Quaterniond CheckedQuaternion(double w, double x, double y, double z,
+                                     const ReadOptions& options, const std::string& path,
+                                     std::size_t line_number) {
+  const Eigen::Quaterniond q(w, x, y, z);
+  const double norm = q.norm();
+  if (!(std::abs(norm - 1.0) <= options.quaternion_norm_tolerance)) {
+    std::ostringstream msg;
+    msg << "quaternion is not unit (norm " << norm << ")";
+    throw ParseError(path, line_number, msg.str());
+  }
+  return q.normalized();
+}
+
+void CheckTimeOrder(double previous, double current, bool has_previous, const std::string& path,
+                    std::size_t line_number) {
+  if (!has_previous) return;
+  if (current == previous) {
+    std::ostringstream msg;
+    msg.precision(17);
+    msg << "duplicate timestamp " << current;
+    throw ParseError(path, line_number, msg.str());
+  }
+  if (current < previous) {
+    std::ostringstream msg;
+    msg.precision(17);
+    msg << "non-monotonic timestamp " << current << " after " << previous;
+    throw ParseError(path, line_number, msg.str());
+  }
+}
+
+// RAII FILE* for the writers.
+struct FileCloser {
+  void operator()(std::FILE* f) const {
+    if (f != nullptr) std::fclose(f);
+  }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
+
+File OpenForWriting(const std::string& path) {
+  File f(std::fopen(path.c_str(), "w"));
+  if (!f) {
+    throw std::runtime_error(path + ": cannot open for writing (" + std::strerror(errno) + ")");
+  }
+  return f;
+}
+
+void FinishWriting(File f, const std::string& path) {
+  const bool write_failed = std::ferror(f.get()) != 0;
+  const bool close_failed = std::fclose(f.release()) != 0;
+  if (write_failed || close_failed) throw std::runtime_error(path + ": write error");
+}
+
+}  // namespace
+
+ParseError::ParseError(const std::string& file, std::size_t line, const std::string& what)
+    : std::runtime_error(Location(file, line) + ": " + what), file_(file), line_(line) {}
+
+std::string ToString(TrajectoryFormat format) {
+  switch (format) {
+    case TrajectoryFormat::kTum:
+      return "tum";
+    case TrajectoryFormat::kKitti:
+      return "kitti";
+    case TrajectoryFormat::kEuroc:
+      return "euroc";
+  }
+  return "unknown";
+}
+
+TrajectoryFormat TrajectoryFormatFromString(const std::string& name) {
+  for (const TrajectoryFormat f :
+       {TrajectoryFormat::kTum, TrajectoryFormat::kKitti, TrajectoryFormat::kEuroc}) {
+    if (ToString(f) == name) return f;
+  }
+  throw std::invalid_argument("trajectory format: unknown name '" + name +
+                              "' (known: tum, kitti, euroc)");
+}
+
+void ReadOptions::Check() const {
+  if (!(quaternion_norm_tolerance >= 0.0 && quaternion_norm_tolerance < 1.0)) {
+    throw std::invalid_argument("ReadOptions::quaternion_norm_tolerance must be in [0, 1)");
+  }
+  if (!(rotation_tolerance >= 0.0 && rotation_tolerance < 1.0)) {
+    throw std::invalid_argument("ReadOptions::rotation_tolerance must be in [0, 1)");
+  }
+}
+
+Trajectory ReadTumTrajectory(const std::string& path, const ReadOptions& options) {
+  options.Check();
+  Trajectory trajectory;
+  ForEachDataLine(path, [&](std::size_t line_number, std::string_view line) {
+    const std::vector<double> v = ParseLine(line, false, {8}, path, line_number);
+    CheckTimeOrder(trajectory.empty() ? 0.0 : trajectory.back().timestamp, v[0],
+                   !trajectory.empty(), path, line_number);
+    const Eigen::Quaterniond q =
+        CheckedQuaternion(v[7], v[4], v[5], v[6], options, path, line_number);
+    trajectory.push_back({v[0], factors::SE3d(q, Eigen::Vector3d(v[1], v[2], v[3]))});
+  });
+  return trajectory;
+}
+
+Trajectory ReadKittiTrajectory(const std::string& path, const std::string& times_path,
+                               const ReadOptions& options) {
+  options.Check();
+  Trajectory trajectory;
+  std::vector<std::size_t> line_numbers;
+  ForEachDataLine(path, [&](std::size_t line_number, std::string_view line) {
+    const std::vector<double> v = ParseLine(line, false, {12}, path, line_number);
+    Eigen::Matrix3d R;
+    R << v[0], v[1], v[2], v[4], v[5], v[6], v[8], v[9], v[10];
+    const double orthogonality =
+        (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+    if (!(orthogonality <= options.rotation_tolerance) || !(R.determinant() > 0.0)) {
+      std::ostringstream msg;
+      msg << "the 3x3 block is not a rotation (max |R^T R - I| = " << orthogonality
+          << ", det = " << R.determinant() << ")";
+      throw ParseError(path, line_number, msg.str());
+    }
+    // Project onto SO(3) through the SVD (closest rotation in the Frobenius norm).
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::Matrix3d R_projected = svd.matrixU() * svd.matrixV().transpose();
+    trajectory.push_back({static_cast<double>(trajectory.size()),
+                          factors::SE3d(factors::SO3d::FromMatrix(R_projected),
+                                        Eigen::Vector3d(v[3], v[7], v[11]))});
+    line_numbers.push_back(line_number);
+  });
+  if (times_path.empty()) return trajectory;
+
+  std::size_t count = 0;
+  std::size_t last_line = 0;
+  ForEachDataLine(times_path, [&](std::size_t line_number, std::string_view line) {
+    const std::vector<double> v = ParseLine(line, false, {1}, times_path, line_number);
+    if (count >= trajectory.size()) {
+      throw ParseError(
+          times_path, line_number,
+          "more times than the " + std::to_string(trajectory.size()) + " poses of " + path);
+    }
+    CheckTimeOrder(count == 0 ? 0.0 : trajectory[count - 1].timestamp, v[0], count > 0, times_path,
+                   line_number);
+    trajectory[count].timestamp = v[0];
+    ++count;
+    last_line = line_number;
+  });
+  if (count != trajectory.size()) {
+    throw ParseError(times_path, last_line,
+                     "only " + std::to_string(count) + " times for the " +
+                         std::to_string(trajectory.size()) + " poses of " + path);
+  }
+  return trajectory;
+}
+
+Trajectory ReadEurocTrajectory(const std::string& path, const ReadOptions& options) {
+  options.Check();
+  Trajectory trajectory;
+  ForEachDataLine(path, [&](std::size_t line_number, std::string_view line) {
+    const std::vector<double> v = ParseLine(line, true, {8, 17}, path, line_number);
+    const double t = v[0] / 1e9;  // As evo: double(ns) / 1e9.
+    CheckTimeOrder(trajectory.empty() ? 0.0 : trajectory.back().timestamp, t, !trajectory.empty(),
+                   path, line_number);
+    const Eigen::Quaterniond q =
+        CheckedQuaternion(v[4], v[5], v[6], v[7], options, path, line_number);
+    trajectory.push_back({t, factors::SE3d(q, Eigen::Vector3d(v[1], v[2], v[3]))});
+  });
+  return trajectory;
+}
+
+Trajectory ReadTrajectory(const std::string& path, TrajectoryFormat format,
+                          const std::string& times_path, const ReadOptions& options) {
+  switch (format) {
+    case TrajectoryFormat::kTum:
+      return ReadTumTrajectory(path, options);
+    case TrajectoryFormat::kKitti:
+      return ReadKittiTrajectory(path, times_path, options);
+    case TrajectoryFormat::kEuroc:
+      return ReadEurocTrajectory(path, options);
+  }
+  throw std::invalid_argument("format: unknown trajectory format");
+}
+
+void WriteTumTrajectory(const std::string& path, const Trajectory& trajectory) {
+  File f = OpenForWriting(path);
+  std::fprintf(f.get(), "# timestamp tx ty tz qx qy qz qw\n");
+  for (const StampedPose& p : trajectory) {
+    const Eigen::Vector3d& t = p.world_from_body.translation();
+    const Eigen::Quaterniond& q = p.world_from_body.rotation().quaternion();
+    std::fprintf(f.get(), "%.9f %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", p.timestamp, t.x(),
+                 t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+  }
+  FinishWriting(std::move(f), path);
+}
+
+void WriteKittiTrajectory(const std::string& path, const Trajectory& trajectory) {
+  File f = OpenForWriting(path);
+  for (const StampedPose& p : trajectory) {
+    const Eigen::Matrix4d m = p.world_from_body.Matrix();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 4; ++c) {
+        std::fprintf(f.get(), (r == 2 && c == 3) ? "%.17g\n" : "%.17g ", m(r, c));
+      }
+    }
+  }
+  FinishWriting(std::move(f), path);
+}
+
+void WriteKittiTimes(const std::string& path, const Trajectory& trajectory) {
+  File f = OpenForWriting(path);
+  for (const StampedPose& p : trajectory) std::fprintf(f.get(), "%.9f\n", p.timestamp);
+  FinishWriting(std::move(f), path);
+}
+
+void WriteEurocTrajectory(const std::string& path, const Trajectory& trajectory) {
+  File f = OpenForWriting(path);
+  std::fprintf(f.get(),
+               "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],"
+               "q_RS_y [],q_RS_z []\n");
+  for (const StampedPose& p : trajectory) {
+    const Eigen::Vector3d& t = p.world_from_body.translation();
+    const Eigen::Quaterniond& q = p.world_from_body.rotation().quaternion();
+    std::fprintf(f.get(), "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                 static_cast<long long>(std::llround(p.timestamp * 1e9)), t.x(), t.y(), t.z(),
+                 q.w(), q.x(), q.y(), q.z());
+  }
+  FinishWriting(std::move(f), path);
+}
+
+void WriteTrajectory(const std::string& path, const Trajectory& trajectory,
+                     TrajectoryFormat format) {
+  switch (format) {
+    case TrajectoryFormat::kTum:
+      return WriteTumTrajectory(path, trajectory);
+    case TrajectoryFormat::kKitti:
+      return WriteKittiTrajectory(path, trajectory);
+    case TrajectoryFormat::kEuroc:
+      return WriteEurocTrajectory(path, trajectory);
+  }
+  throw std::invalid_argument("format: unknown trajectory format");
+}
+
+}  // namespace cairn::io
