@@ -5,4 +5,5 @@ cairn_add_library(backend
     src/chordal_initialization.cc
     src/g2o_io.cc
     src/pose_graph.cc
+    src/pose_graph_optimizer.cc
   PUBLIC_DEPS cairn::factors)

@@ -234,7 +234,7 @@ bool InverseDepthReprojectionCostFunction<CameraModel>::Evaluate(double const* c
                                                                  double* residuals,
                                                                  double** jacobians) const {
   const double rho = parameters[2][0];
-  if (!(rho >= 0.0)) return false;
+  if (!std::isfinite(rho)) return false;
   const SE3d world_from_host = SE3d::FromData(parameters[0]);
   const SE3d world_from_target = SE3d::FromData(parameters[1]);
   const Eigen::Matrix3d R_wh = world_from_host.rotation().Matrix();

@@ -127,13 +127,14 @@ Eigen::Quaterniond CheckedQuaternion(double w, double x, double y, double z,
   return q.normalized();
 }
 
-void CheckTimeOrder(double previous, double current, bool has_previous, const std::string& path,
-                    std::size_t line_number) {
+void CheckTimeOrder(double previous, double current, bool has_previous, const ReadOptions& options,
+                    const std::string& path, std::size_t line_number) {
   if (!has_previous) return;
-  if (current == previous) {
+  if (current == previous && !options.allow_duplicate_timestamps) {
     std::ostringstream msg;
     msg.precision(17);
-    msg << "duplicate timestamp " << current;
+    msg << "duplicate timestamp " << current
+        << " (ReadOptions::allow_duplicate_timestamps accepts it)";
     throw ParseError(path, line_number, msg.str());
   }
   if (current < previous) {
@@ -207,7 +208,7 @@ Trajectory ReadTumTrajectory(const std::string& path, const ReadOptions& options
   ForEachDataLine(path, [&](std::size_t line_number, std::string_view line) {
     const std::vector<double> v = ParseLine(line, false, {8}, path, line_number);
     CheckTimeOrder(trajectory.empty() ? 0.0 : trajectory.back().timestamp, v[0],
-                   !trajectory.empty(), path, line_number);
+                   !trajectory.empty(), options, path, line_number);
     const Eigen::Quaterniond q =
         CheckedQuaternion(v[7], v[4], v[5], v[6], options, path, line_number);
     trajectory.push_back({v[0], factors::SE3d(q, Eigen::Vector3d(v[1], v[2], v[3]))});
@@ -251,8 +252,8 @@ Trajectory ReadKittiTrajectory(const std::string& path, const std::string& times
           times_path, line_number,
           "more times than the " + std::to_string(trajectory.size()) + " poses of " + path);
     }
-    CheckTimeOrder(count == 0 ? 0.0 : trajectory[count - 1].timestamp, v[0], count > 0, times_path,
-                   line_number);
+    CheckTimeOrder(count == 0 ? 0.0 : trajectory[count - 1].timestamp, v[0], count > 0, options,
+                   times_path, line_number);
     trajectory[count].timestamp = v[0];
     ++count;
     last_line = line_number;
@@ -272,7 +273,7 @@ Trajectory ReadEurocTrajectory(const std::string& path, const ReadOptions& optio
     const std::vector<double> v = ParseLine(line, true, {8, 17}, path, line_number);
     const double t = v[0] / 1e9;  // As evo: double(ns) / 1e9.
     CheckTimeOrder(trajectory.empty() ? 0.0 : trajectory.back().timestamp, t, !trajectory.empty(),
-                   path, line_number);
+                   options, path, line_number);
     const Eigen::Quaterniond q =
         CheckedQuaternion(v[4], v[5], v[6], v[7], options, path, line_number);
     trajectory.push_back({t, factors::SE3d(q, Eigen::Vector3d(v[1], v[2], v[3]))});

@@ -107,5 +107,183 @@ TEST(EvoReference, Kitti00WithTheTimesFileGivesTheSameApe) {
   ExpectMatchesEvo(r.statistics, kOrbApe);
 }
 
+// ---- TUM RGB-D and EuRoC files --------------------------------------------------------------
+// evo ships no figures for these. The values below come from an independent pure-Python
+// re-implementation of evo's definitions (association, Umeyama/Horn alignment, APE, RPE with
+// pairs on the estimate's path, numpy statistics) that reproduces the four KITTI figures above
+// to all printed digits; they are cross-checks, not evo output. Files with duplicated times are
+// read with allow_duplicate_timestamps (evo keeps such poses).
+io::ReadOptions KeepDuplicates() {
+  io::ReadOptions options;
+  options.allow_duplicate_timestamps = true;
+  return options;
+}
+
+struct TumCase {
+  const char* gt;
+  const char* est;
+  AlignmentType alignment;
+  PoseRelation relation;
+  std::size_t matched;
+  double scale;  // Sim(3) only, else 1.
+  EvoStats stats;
+};
+
+class TumApe : public ::testing::TestWithParam<TumCase> {};
+
+io::Trajectory ReadAny(const std::string& path) {
+  const bool csv = path.size() > 4 && path.substr(path.size() - 4) == ".csv";
+  return csv ? io::ReadEurocTrajectory(path, KeepDuplicates())
+             : io::ReadTumTrajectory(path, KeepDuplicates());
+}
+
+TEST_P(TumApe, MatchesTheReimplementation) {
+  const TumCase& c = GetParam();
+  CAIRN_REQUIRE_DATA(gt, kDir + c.gt);
+  CAIRN_REQUIRE_DATA(est, kDir + c.est);
+  ApeOptions options;
+  options.alignment.type = c.alignment;
+  options.relation = c.relation;
+  const MetricResult r = ComputeApe(ReadAny(gt), ReadAny(est), options);
+  EXPECT_EQ(r.matched_poses, c.matched);
+  EXPECT_NEAR(r.alignment.scale, c.scale, kRelTol * c.scale);
+  ExpectMatchesEvo(r.statistics, c.stats);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EvoTestData, TumApe,
+    ::testing::Values(TumCase{"freiburg1_xyz-groundtruth.txt",
+                              "freiburg1_xyz-rgbdslam.txt",
+                              AlignmentType::kSE3,
+                              PoseRelation::kTranslationPart,
+                              785,
+                              1.0,
+                              {0.01347008885, 0.01202449871, 0.01118318678, 0.006070809206,
+                               0.0009550461813, 0.0347595459, 0.1424329855}},
+                      TumCase{"freiburg1_xyz-groundtruth.txt",
+                              "freiburg1_xyz-rgbdslam.txt",
+                              AlignmentType::kSE3,
+                              PoseRelation::kRotationAngleDeg,
+                              785,
+                              1.0,
+                              {2.057699602, 2.024695482, 2.000841087, 0.3670638332, 0.7419583982,
+                               3.639590831, 3323.790207}},
+                      TumCase{"freiburg1_xyz-groundtruth.txt",
+                              "freiburg1_xyz-rgbdslam_drift.txt",
+                              AlignmentType::kSE3,
+                              PoseRelation::kTranslationPart,
+                              785,
+                              1.0,
+                              {0.01347011895, 0.01202451606, 0.01118313796, 0.006070841625,
+                               0.0009555203012, 0.03475989717, 0.1424336221}},
+                      TumCase{"freiburg1_xyz-groundtruth.txt",
+                              "freiburg1_xyz-ORB_kf_mono.txt",
+                              AlignmentType::kSim3,
+                              PoseRelation::kTranslationPart,
+                              32,
+                              1.105622364,
+                              {0.009754581899, 0.008218698589, 0.00790907026, 0.005254032882,
+                               0.001876848097, 0.02792400173, 0.003044859777}},
+                      TumCase{"fr2_desk_groundtruth.txt",
+                              "fr2_desk_ORB.txt",
+                              AlignmentType::kSE3,
+                              PoseRelation::kTranslationPart,
+                              2174,
+                              1.0,
+                              {0.008118977562, 0.00749177687, 0.007414629829, 0.003129069507,
+                               0.0003496361984, 0.02429959369, 0.1433052899}},
+                      TumCase{"fr2_desk_groundtruth.txt",
+                              "fr2_desk_ORB_kf_mono.txt",
+                              AlignmentType::kSim3,
+                              PoseRelation::kTranslationPart,
+                              118,
+                              2.228021754,
+                              {0.007729264783, 0.007103615952, 0.007099822211, 0.003046337884,
+                               0.001216359698, 0.0156885576, 0.007049501023}},
+                      TumCase{"V102_groundtruth.csv",
+                              "V102.txt",
+                              AlignmentType::kSE3,
+                              PoseRelation::kTranslationPart,
+                              798,
+                              1.0,
+                              {0.09172711521, 0.08152162195, 0.07791194902, 0.04204864825,
+                               0.002619987097, 0.2558167338, 6.714263204}},
+                      TumCase{"V102_groundtruth.csv",
+                              "V102.txt",
+                              AlignmentType::kPosYaw,
+                              PoseRelation::kTranslationPart,
+                              798,
+                              1.0,
+                              {0.09184279053, 0.08175068309, 0.0776937035, 0.04185599104,
+                               0.006795930848, 0.2574973251, 6.731208341}}));
+
+struct TumRpeCase {
+  const char* gt;
+  const char* est;
+  double delta;
+  DeltaUnit unit;
+  PoseRelation relation;
+  std::size_t pairs;
+  EvoStats stats;
+};
+
+class TumRpe : public ::testing::TestWithParam<TumRpeCase> {};
+
+TEST_P(TumRpe, MatchesTheReimplementation) {
+  const TumRpeCase& c = GetParam();
+  CAIRN_REQUIRE_DATA(gt, kDir + c.gt);
+  CAIRN_REQUIRE_DATA(est, kDir + c.est);
+  RpeOptions options;
+  options.delta = c.delta;
+  options.delta_unit = c.unit;
+  options.relation = c.relation;
+  const MetricResult r = ComputeRpe(ReadAny(gt), ReadAny(est), options);
+  EXPECT_EQ(r.errors.size(), c.pairs);
+  ExpectMatchesEvo(r.statistics, c.stats);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EvoTestData, TumRpe,
+    ::testing::Values(TumRpeCase{"freiburg1_xyz-groundtruth.txt",
+                                 "freiburg1_xyz-rgbdslam.txt",
+                                 1,
+                                 DeltaUnit::kFrames,
+                                 PoseRelation::kTranslationPart,
+                                 784,
+                                 {0.005764370849, 0.00481560947, 0.004138857799, 0.003168260834,
+                                  0.0001710611535, 0.02086581453, 0.02605072949}},
+                      TumRpeCase{"freiburg1_xyz-groundtruth.txt",
+                                 "freiburg1_xyz-rgbdslam.txt",
+                                 1,
+                                 DeltaUnit::kFrames,
+                                 PoseRelation::kRotationAngleDeg,
+                                 784,
+                                 {0.353613161, 0.3003065811, 0.2621389997, 0.1867035752,
+                                  0.01693714352, 1.633296062, 98.03313785}},
+                      TumRpeCase{"freiburg1_xyz-groundtruth.txt",
+                                 "freiburg1_xyz-rgbdslam_drift.txt",
+                                 1,
+                                 DeltaUnit::kFrames,
+                                 PoseRelation::kTranslationPart,
+                                 784,
+                                 {0.005764378833, 0.004815612032, 0.004138810593, 0.003168271467,
+                                  0.0001712580426, 0.02086516593, 0.02605080165}},
+                      TumRpeCase{"fr2_desk_groundtruth.txt",
+                                 "fr2_desk_ORB.txt",
+                                 1.0,
+                                 DeltaUnit::kMeters,
+                                 PoseRelation::kTranslationPart,
+                                 18,
+                                 {0.01165347531, 0.01055666379, 0.009852635996, 0.004935619159,
+                                  0.003107052792, 0.02193402237, 0.002444462762}},
+                      TumRpeCase{"V102_groundtruth.csv",
+                                 "V102.txt",
+                                 1.0,
+                                 DeltaUnit::kMeters,
+                                 PoseRelation::kTranslationPart,
+                                 71,
+                                 {0.05323434231, 0.04463068788, 0.03576119443, 0.02901718284,
+                                  0.009379413105, 0.1406374371, 0.2012065593}}));
+
 }  // namespace
 }  // namespace cairn::eval

@@ -348,16 +348,18 @@ TYPED_TEST(CameraModelTest, AnalyticJacobiansMatchCentralDifferences) {
       ASSERT_TRUE(ProjectAnalytic<Model>(minus, point, &uv_minus, nullptr, nullptr));
       num_params.col(i) = (uv_plus - uv_minus) / (2 * h);
     }
-    const double scale_point = std::max(1.0, J_point.cwiseAbs().maxCoeff());
-    const double scale_params = std::max(1.0, J_params.cwiseAbs().maxCoeff());
-    EXPECT_LE((J_point - num_point).cwiseAbs().maxCoeff(), 1e-6 * scale_point)
-        << "analytic\n"
-        << J_point << "\nnumeric\n"
-        << num_point;
-    EXPECT_LE((J_params - num_params).cwiseAbs().maxCoeff(), 1e-6 * scale_params)
-        << "analytic\n"
-        << J_params << "\nnumeric\n"
-        << num_params;
+    // Entry-wise: 2e-6 relative plus 1e-6 absolute (the central-difference rounding noise is
+    // about 1e-16 * |uv| / h = 5e-8 px per unit).
+    for (int r = 0; r < 2; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(J_point(r, c), num_point(r, c), 2e-6 * std::abs(num_point(r, c)) + 1e-6)
+            << "d_uv_d_point(" << r << ", " << c << ")";
+      }
+      for (int c = 0; c < N; ++c) {
+        EXPECT_NEAR(J_params(r, c), num_params(r, c), 2e-6 * std::abs(num_params(r, c)) + 1e-6)
+            << "d_uv_d_params(" << r << ", " << c << ")";
+      }
+    }
   }
 }
 
@@ -378,17 +380,42 @@ TYPED_TEST(CameraModelTest, JetProjectMatchesProjectWithJacobian) {
     for (int i = 0; i < N; ++i) params_jet[i] = Jet(params[i], 3 + i);
     Jet uv_jet[2];
     ASSERT_TRUE(Model::Project(params_jet, point_jet, uv_jet));
+    // Entry-wise: 1e-9 relative to the entry plus 1e-11 of the largest one, so that a small entry
+    // (e.g. d u / d Z near the axis) cannot hide behind the large ones.
     for (int r = 0; r < 2; ++r) {
       EXPECT_NEAR(uv_jet[r].a, uv[r], 1e-9);
       ASSERT_TRUE(uv_jet[r].v.allFinite());
-      const double scale = std::max(1.0, uv_jet[r].v.cwiseAbs().maxCoeff());
-      EXPECT_LE((uv_jet[r].v.template head<3>().transpose() - J_point.row(r)).cwiseAbs().maxCoeff(),
-                1e-9 * scale);
-      EXPECT_LE(
-          (uv_jet[r].v.template tail<N>().transpose() - J_params.row(r)).cwiseAbs().maxCoeff(),
-          1e-9 * scale);
+      Eigen::Matrix<double, 3 + N, 1> analytic;
+      analytic << J_point.row(r).transpose(), J_params.row(r).transpose();
+      const double scale = analytic.cwiseAbs().maxCoeff();
+      for (int c = 0; c < 3 + N; ++c) {
+        EXPECT_NEAR(uv_jet[r].v[c], analytic[c], 1e-9 * std::abs(analytic[c]) + 1e-11 * scale)
+            << "row " << r << " column " << c;
+      }
     }
   }
+}
+
+TYPED_TEST(CameraModelTest, JacobianOnTheOpticalAxis) {
+  using Model = TypeParam;
+  const std::vector<double> params = Realistic<Model>::Params();
+  // At (0, 0, Z) every model is the pinhole to first order: d uv / d point = [fx/Z 0 0; 0 fy/Z 0].
+  const Eigen::Vector3d point(0.0, 0.0, 2.0);
+  Eigen::Vector2d uv;
+  Eigen::Matrix<double, 2, 3, Eigen::RowMajor> J_point;
+  ASSERT_TRUE(ProjectAnalytic<Model>(params, point, &uv, &J_point, nullptr));
+  Eigen::Matrix<double, 2, 3, Eigen::RowMajor> expected;
+  expected << params[0] / 2.0, 0.0, 0.0, 0.0, params[1] / 2.0, 0.0;
+  EXPECT_LE((J_point - expected).cwiseAbs().maxCoeff(), 1e-12) << J_point;
+  EXPECT_NEAR(uv.x(), params[2], 1e-12);
+  EXPECT_NEAR(uv.y(), params[3], 1e-12);
+  using Jet = ceres::Jet<double, 3>;
+  const Jet point_jet[3] = {Jet(0.0, 0), Jet(0.0, 1), Jet(2.0, 2)};
+  std::vector<Jet> params_jet(params.begin(), params.end());
+  Jet uv_jet[2];
+  ASSERT_TRUE(Model::Project(params_jet.data(), point_jet, uv_jet));
+  EXPECT_LE((uv_jet[0].v.transpose() - expected.row(0)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LE((uv_jet[1].v.transpose() - expected.row(1)).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 // ---- Parameter checks

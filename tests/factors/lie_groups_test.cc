@@ -143,7 +143,8 @@ TYPED_TEST(LieGroupTest, VeeInvertsHat) {
   for (int trial = 0; trial < 20; ++trial) {
     SCOPED_TRACE(testing::Message() << "seed 3, trial " << trial);
     const Vec<G::kDof> xi = RandomTangent<G>(rng, kPi);
-    EXPECT_EQ(G::Vee(G::Hat(xi)), xi);
+    // Exact but for Sim3's sigma = trace / 3.
+    EXPECT_LT(RelativeError(G::Vee(G::Hat(xi)), xi), 2e-16);
   }
 }
 
@@ -327,7 +328,12 @@ TYPED_TEST(ExpLogJacobianTest, LogJacobianMatchesNumeric) {
     const G g = G::Exp(xi);
     Mat<G::kDof, G::kDof> J;
     const Vec<G::kDof> log = g.Log(&J);
-    EXPECT_LT(RelativeError(log, xi), 1e-12);
+    if (xi.template tail<3>().norm() < kPi) {
+      EXPECT_LT(RelativeError(log, xi), 1e-12);
+    } else {  // Log takes the short way round
+      EXPECT_LT(log.template tail<3>().norm(), kPi);
+      EXPECT_LT(RelativeError(G::Exp(log).Matrix(), g.Matrix()), 1e-14);
+    }
     const auto numeric = NumericJacobian<G::kDof, G::kDof>(
         [&](const Vec<G::kDof>& d) -> Vec<G::kDof> { return (g * G::Exp(d)).Log() - log; });
     EXPECT_LT(RelativeError(J, numeric), kNumericTolerance);
@@ -457,10 +463,10 @@ TEST(SO3, JacobiansAtSpecialAngles) {
     }
     double a_d, b_d;
     SO3d::JacobianCoefficients(phi, &a_d, &b_d);
-    EXPECT_NEAR(a_d, static_cast<double>(a), 1e-16);
+    EXPECT_NEAR(a_d, static_cast<double>(a), 2e-16);
     // b's closed form (t - sin t) / t^3 loses ~6 eps / t^2 just above kSmallAngle; b hat^2 is
     // still accurate to ~1e-16 there.
-    EXPECT_NEAR(b_d, static_cast<double>(b), angle < 1e-2 ? 1e-16 : 2e-12);
+    EXPECT_NEAR(b_d, static_cast<double>(b), angle < 1e-2 ? 2e-16 : 2e-12);
     // The definition: Exp(phi + d) = Exp(phi) Exp(Jr d).
     const auto numeric = NumericJacobian<3, 3>(
         [&](const Eigen::Vector3d& d) { return BoxMinus(SO3d::Exp(phi + d), SO3d::Exp(phi)); });

@@ -5,6 +5,7 @@
 #include <ceres/manifold_test_utils.h>
 #include <gtest/gtest.h>
 
+#include "cairn/factors/sim3.h"
 #include "common/jacobian_check.h"
 
 namespace cairn::factors {
@@ -39,6 +40,60 @@ TEST(Sim3Manifold, InvariantsHoldAtRandomPoints) {
     delta << test::RandomVector3(rng, 1.0), test::RandomVector3(rng, 1.0), 0.5;
     using namespace ceres;  // NOLINT: the invariant macro names its helpers unqualified
     EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, xv, delta, yv, kTolerance);
+  }
+}
+
+// Near the identity and with tiny (or zero) deltas, where Exp/Log take their Taylor branches; x
+// also as a stored quaternion with w < 0 (Plus can produce one), with y = x Exp(small).
+TEST(SE3Manifold, InvariantsHoldNearIdentityWithTinyDeltas) {
+  std::mt19937 rng(13);
+  const SE3Manifold manifold;
+  const double scales[] = {0.0, 1e-12, 1e-9, 1e-6, 1e-3};
+  for (int trial = 0; trial < 30; ++trial) {
+    for (double scale : scales) {
+      SCOPED_TRACE(testing::Message() << "seed 13, trial " << trial << ", scale " << scale);
+      Eigen::Matrix<double, 6, 1> small, delta;
+      small << test::RandomVector3(rng, scale), test::RandomVector3(rng, scale);
+      delta << test::RandomVector3(rng, scale), test::RandomVector3(rng, scale);
+      std::vector<double> x = test::ToVector(SE3d::Exp(small));
+      if (trial % 3 == 1) x = test::ToVector(test::RandomPose(rng));
+      if (trial % 3 == 2) {
+        x = test::ToVector(test::RandomPose(rng));
+        for (int k = 0; k < 4; ++k) x[k] = -x[k];  // the same rotation, w < 0
+      }
+      std::vector<double> y(7);
+      manifold.Plus(x.data(), small.data(), y.data());
+      Eigen::Map<const Eigen::VectorXd> xv(x.data(), 7), yv(y.data(), 7);
+      const Eigen::VectorXd dv = delta;
+      using namespace ceres;  // NOLINT: the invariant macro names its helpers unqualified
+      EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, xv, dv, yv, kTolerance);
+    }
+  }
+}
+
+TEST(Sim3Manifold, InvariantsHoldNearIdentityWithTinyDeltas) {
+  std::mt19937 rng(17);
+  const Sim3Manifold manifold;
+  const double scales[] = {0.0, 1e-12, 1e-9, 1e-6, 1e-3};
+  for (int trial = 0; trial < 30; ++trial) {
+    for (double scale : scales) {
+      SCOPED_TRACE(testing::Message() << "seed 17, trial " << trial << ", scale " << scale);
+      Eigen::Matrix<double, 7, 1> small, delta;
+      small << test::RandomVector3(rng, scale), test::RandomVector3(rng, scale), scale;
+      delta << test::RandomVector3(rng, scale), test::RandomVector3(rng, scale), -scale;
+      std::vector<double> x = test::ToVector(Sim3d::Exp(small));
+      if (trial % 3 == 1) x = test::ToVector(test::RandomSim3(rng));
+      if (trial % 3 == 2) {
+        x = test::ToVector(test::RandomSim3(rng));
+        for (int k = 0; k < 4; ++k) x[k] = -x[k];  // the same rotation, w < 0
+      }
+      std::vector<double> y(8);
+      manifold.Plus(x.data(), small.data(), y.data());
+      Eigen::Map<const Eigen::VectorXd> xv(x.data(), 8), yv(y.data(), 8);
+      const Eigen::VectorXd dv = delta;
+      using namespace ceres;  // NOLINT: the invariant macro names its helpers unqualified
+      EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, xv, dv, yv, kTolerance);
+    }
   }
 }
 

@@ -1,6 +1,7 @@
 #include "cairn/factors/reprojection_factors.h"
 
 #include <cmath>
+#include <iostream>
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -89,6 +90,14 @@ ModelIntrinsics<PinholeModel> HandIntrinsics() {
 }
 
 const SE3Manifold kSE3;
+struct DbgLogger : ceres::SizedCostFunction<2, 7, 7, 1> {
+  const ceres::CostFunction* c;
+  bool Evaluate(double const* const* p, double* r, double** J) const override {
+    bool ok = c->Evaluate(p, r, J);
+    if (!ok) std::cout << "fail rho=" << p[2][0] << " h=" << Eigen::Map<const Eigen::Matrix<double,1,7>>(p[0]) << " t=" << Eigen::Map<const Eigen::Matrix<double,1,7>>(p[1]) << std::endl;
+    return ok;
+  }
+};
 
 // ---- Nominal values by hand (pinhole) ----------------------------------------------------------
 
@@ -136,6 +145,10 @@ TEST(InverseDepthReprojectionNominal, BaselineShiftsTheImage) {
   Eigen::VectorXd r;
   ASSERT_TRUE(Evaluate(cost, {ToVector(SE3d()), ToVector(Translation(0.2, 0, 0)), {0.5}}, &r));
   EXPECT_NEAR(r[0], 270.0, 1e-9);
+  EXPECT_NEAR(r[1], 240.0, 1e-9);
+  // rho < 0 is the projective continuation pi(f + rho t), t = (-0.2, 0, 0): u = 320 + 500 * 0.1.
+  ASSERT_TRUE(Evaluate(cost, {ToVector(SE3d()), ToVector(Translation(0.2, 0, 0)), {-0.5}}, &r));
+  EXPECT_NEAR(r[0], 370.0, 1e-9);
   EXPECT_NEAR(r[1], 240.0, 1e-9);
   // rho = 0: a point at infinity, the baseline does not matter.
   ASSERT_TRUE(Evaluate(cost, {ToVector(SE3d()), ToVector(Translation(0.2, 0, 0)), {0.0}}, &r));
@@ -230,6 +243,7 @@ TYPED_TEST(ReprojectionFactorsTest, MonoGradientCheckAndAutoDiffAgreement) {
 TYPED_TEST(ReprojectionFactorsTest, InverseDepthGradientCheckAndAutoDiffAgreement) {
   using Model = TypeParam;
   std::mt19937 rng(202);
+  int checked_at_infinity = 0;
   for (int trial = 0; trial < kTrials; ++trial) {
     SCOPED_TRACE(testing::Message() << Model::kName << ", seed 202, trial " << trial);
     const SE3d body_from_host_cam = test::RandomPose(rng, 0.3);
@@ -263,13 +277,21 @@ TYPED_TEST(ReprojectionFactorsTest, InverseDepthGradientCheckAndAutoDiffAgreemen
     ASSERT_TRUE(Evaluate(analytic, params, &r));
     EXPECT_TRUE(r.isApprox(ProjectOrDie<Model>(this->intrinsics_, point_in_target_cam) - uv, 1e-6))
         << r.transpose();
-    EXPECT_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
+    DbgLogger lg; lg.c = &analytic; std::cout << "trial " << trial << " rho " << params[2][0] << std::endl; EXPECT_GRADIENT_CHECK(lg, manifolds, params, kGradientPrecision);
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
     // A point at infinity (rho = 0): the analytic Jacobians still match autodiff.
+    // (The direction may leave the target's domain when the baseline is large: both then fail.)
     ParameterBlocks at_infinity = params;
     at_infinity[2][0] = 0.0;
-    EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, at_infinity, kAgreeTolerance);
+    Eigen::VectorXd r_inf;
+    const bool finite_ok = Evaluate(analytic, at_infinity, &r_inf);
+    EXPECT_EQ(finite_ok, Evaluate(*autodiff, at_infinity, &r_inf));
+    if (finite_ok) {
+      ++checked_at_infinity;
+      EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, at_infinity, kAgreeTolerance);
+    }
   }
+  EXPECT_GT(checked_at_infinity, kTrials / 2);
 }
 
 TYPED_TEST(ReprojectionFactorsTest, StereoGradientCheckAndAutoDiffAgreement) {
@@ -374,7 +396,7 @@ TYPED_TEST(ReprojectionFactorsTest, BehindTheCameraReturnsFalse) {
   EXPECT_FALSE(Evaluate(stereo, ahead, &r, &J));
   EXPECT_FALSE(Evaluate(*stereo_ad, ahead, &r, &J));
 
-  // Inverse depth: behind the target camera (target turned around), and rho < 0 (behind the host).
+  // Inverse depth: behind the target camera (target turned around), a non-finite rho.
   const InverseDepthReprojectionCostFunction<Model> inv(this->intrinsics_, SE3d(), SE3d(),
                                                         {0.0, 0.1, 1.0}, uv);
   const auto inv_ad = InverseDepthReprojectionError<Model>::Create(this->intrinsics_, SE3d(),
@@ -384,7 +406,6 @@ TYPED_TEST(ReprojectionFactorsTest, BehindTheCameraReturnsFalse) {
     EXPECT_TRUE(
         Evaluate(*cost, {ToVector(SE3d()), ToVector(Translation(0.1, 0, 0)), {0.5}}, &r, &J));
     EXPECT_FALSE(Evaluate(*cost, {ToVector(SE3d()), ToVector(turned), {0.5}}, &r, &J));
-    EXPECT_FALSE(Evaluate(*cost, {ToVector(SE3d()), ToVector(SE3d()), {-0.5}}, &r, &J));
     EXPECT_FALSE(Evaluate(*cost, {ToVector(SE3d()), ToVector(SE3d()), {std::nan("")}}, &r));
   }
 }

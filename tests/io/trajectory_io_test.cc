@@ -141,7 +141,7 @@ TEST_F(TrajectoryIoTest, ReadsTheHandWrittenFormats) {
   ASSERT_EQ(e.size(), 2u);
   EXPECT_EQ(e[0].timestamp, 1403715524907143168.0 / 1e9);
   EXPECT_TRUE(e[0].world_from_body.rotation().Matrix().isApprox(
-      Eigen::Vector3d(1, -1, -1).asDiagonal().toDenseMatrix(), 1e-15));  // qz = 1.
+      Eigen::Vector3d(-1, -1, 1).asDiagonal().toDenseMatrix(), 1e-15));  // qz = 1.
   EXPECT_TRUE(e[1].world_from_body.rotation().Matrix().isIdentity(1e-15));
 
   const std::string kitti = Write("k.txt", "1 0 0 10 0 1 0 20 0 0 1 30\n");
@@ -155,7 +155,11 @@ TEST_F(TrajectoryIoTest, RealFilesHaveTheDocumentedSizes) {
   CAIRN_REQUIRE_DATA(euroc, "evo_test_trajectories/V102_groundtruth.csv");
   CAIRN_REQUIRE_DATA(kitti, "evo_test_trajectories/KITTI_00_gt.txt");
   CAIRN_REQUIRE_DATA(times, "evo_test_trajectories/KITTI_00_gt_times.txt");
-  EXPECT_EQ(ReadTumTrajectory(tum).size(), 20957u);
+  // fr2/desk has a duplicated time at line 10863: rejected by default, kept on request.
+  ExpectParseError([&] { ReadTumTrajectory(tum); }, tum, 10863, "duplicate timestamp");
+  ReadOptions options;
+  options.allow_duplicate_timestamps = true;
+  EXPECT_EQ(ReadTumTrajectory(tum, options).size(), 20957u);
   EXPECT_EQ(ReadEurocTrajectory(euroc).size(), 16702u);
   const Trajectory k = ReadKittiTrajectory(kitti, times);
   ASSERT_EQ(k.size(), 4541u);
@@ -252,6 +256,19 @@ TEST_F(TrajectoryIoTest, EurocErrorsNameFileAndLine) {
     const std::string path = Write("bad" + std::to_string(k++) + ".csv", header + c.line);
     ExpectParseError([&] { ReadEurocTrajectory(path); }, path, 3, c.what);
   }
+}
+
+TEST_F(TrajectoryIoTest, DuplicatesAcceptedOnRequestButNeverDecreasingTimes) {
+  ReadOptions options;
+  options.allow_duplicate_timestamps = true;
+  const std::string dup = Write("dup.txt", "1 0 0 0 0 0 0 1\n1 5 0 0 0 0 0 1\n");
+  const Trajectory t = ReadTumTrajectory(dup, options);
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_EQ(t[1].world_from_body.translation().x(), 5.0);
+  const std::string back = Write("back.txt", "1 0 0 0 0 0 0 1\n0.5 0 0 0 0 0 0 1\n");
+  ExpectParseError([&] { ReadTumTrajectory(back, options); }, back, 2, "non-monotonic");
+  const std::string csv = Write("dup.csv", "5,0,0,0,1,0,0,0\n5,0,0,0,1,0,0,0\n");
+  EXPECT_EQ(ReadEurocTrajectory(csv, options).size(), 2u);
 }
 
 TEST_F(TrajectoryIoTest, CorruptedCopiesOfRealFiles) {

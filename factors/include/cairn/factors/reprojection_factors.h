@@ -143,10 +143,13 @@ std::unique_ptr<ceres::CostFunction> MakeMonoReprojectionFactor(
 // Host and target may be different cameras of a rig (separate body_from_host_cam and
 // body_from_target_cam); only the target camera's model and intrinsics enter the residual.
 // Implementation: every camera model is central (pi(s p) = pi(p) for s > 0), so the residual is
-// evaluated as pi_t(rho p_tc) = pi_t(R f + rho t), (R, t) = target_cam_from_host_cam, which
-// equals the formula above for rho > 0 and stays finite at rho = 0 (a point at infinity, whose
-// image depends on the rotations only). rho < 0 (the point behind the host camera) or a
-// non-finite rho returns false; so does rho p_tc behind the target camera.
+// evaluated in homogeneous form, pi_t(rho p_tc) = pi_t(R f + rho t) with (R, t) =
+// target_cam_from_host_cam, which equals the formula above for rho > 0 and stays finite and smooth
+// at rho = 0 (a point at infinity, whose image depends on the rotations only). rho < 0 (a point
+// behind the host camera) is NOT rejected: the residual is its smooth projective continuation
+// pi_t(R f + rho t), so that a solver step that crosses rho = 0 for a distant landmark is not
+// refused; callers discard landmarks that converge to rho < 0. Evaluate returns false for a
+// non-finite rho and when R f + rho t is outside the target camera model's domain.
 //
 // Parameter blocks: world_from_host_body (7, SE3Manifold), world_from_target_body (7,
 // SE3Manifold), inverse_depth (1, 1/metres).
@@ -170,8 +173,9 @@ class InverseDepthReprojectionError {
   bool operator()(const T* world_from_host_body, const T* world_from_target_body,
                   const T* inverse_depth, T* residuals) const {
     using Vector3 = Eigen::Matrix<T, 3, 1>;
+    using std::isfinite;
     const T rho = inverse_depth[0];
-    if (!(rho >= T(0))) return false;
+    if (!isfinite(rho)) return false;
     const SE3<T> world_from_host = SE3<T>::FromData(world_from_host_body);
     const SE3<T> world_from_target = SE3<T>::FromData(world_from_target_body);
     // Every vector below is rho times the landmark in the named frame.

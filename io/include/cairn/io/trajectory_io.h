@@ -23,9 +23,10 @@
 // numbers; quaternions must have a norm within ReadOptions::quaternion_norm_tolerance of 1 (they
 // are then normalised); KITTI rotation blocks must satisfy |R^T R - I|_max <=
 // rotation_tolerance and det(R) > 0 (they are then projected onto SO(3)); timestamps must be
-// strictly increasing. Any violation throws ParseError with the message "<file>:<line>: <what>"
-// (line numbers start at 1). A file that cannot be opened throws ParseError with line 0 and the
-// message "<file>: cannot open for reading (<reason>)".
+// strictly increasing (non-decreasing with ReadOptions::allow_duplicate_timestamps). Any violation
+// throws ParseError with the message "<file>:<line>: <what>" (line numbers start at 1). A file that
+// cannot be opened throws ParseError with line 0 and the message "<file>: cannot open for reading
+// (<reason>)".
 //
 // Writers create or truncate the file at the path given (an existing file there is overwritten,
 // on purpose: the caller chooses the path) and throw std::runtime_error naming the file if it
@@ -49,7 +50,8 @@ struct StampedPose {
   factors::SE3d world_from_body;  // Body (sensor) pose in the world (trajectory) frame.
 };
 
-// A trajectory: poses in strictly increasing time order (readers enforce this).
+// A trajectory: poses in increasing time order (readers enforce this; equal consecutive times
+// only with ReadOptions::allow_duplicate_timestamps).
 using Trajectory = std::vector<StampedPose>;
 
 // A malformed trajectory file (or one that cannot be opened).
@@ -77,6 +79,10 @@ struct ReadOptions {
   double quaternion_norm_tolerance = 1e-2;
   // Largest accepted entry of |R^T R - I| of a stored rotation block (KITTI), and det(R) > 0.
   double rotation_tolerance = 1e-2;
+  // Accept equal consecutive timestamps (kept in file order), as evo does. Real files have them
+  // (TUM fr2/desk groundtruth.txt line 10863; the evo V1_02 estimate). Decreasing timestamps are
+  // always rejected.
+  bool allow_duplicate_timestamps = false;
   // Throws std::invalid_argument naming the bad field.
   void Check() const;
 };

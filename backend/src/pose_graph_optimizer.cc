@@ -1,0 +1,239 @@
+#include "cairn/backend/pose_graph_optimizer.h"
+
+#include <chrono>
+#include <memory>
+#include <stdexcept>
+
+#include <ceres/autodiff_cost_function.h>
+#include <ceres/loss_function.h>
+#include <ceres/problem.h>
+#include <ceres/solver.h>
+
+#include "cairn/factors/pose_manifold.h"
+#include "cairn/factors/relative_pose_factors.h"
+
+namespace cairn::backend {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+// SE-Sync's chordal edge cost: r = [sqrt(tau) (t_j - t_i - R_i t_ij); sqrt(kappa) vec(R_j - R_i
+// R_ij)], so that |r|^2 is the edge's term of SeSyncObjective.
+struct ChordalEdgeCost {
+  ChordalEdgeCost(const factors::SE3d& from_T_to, const IsotropicWeights& w)
+      : R_ij(from_T_to.rotation().Matrix()),
+        t_ij(from_T_to.translation()),
+        sqrt_tau(std::sqrt(w.tau)),
+        sqrt_kappa(std::sqrt(w.kappa)) {}
+
+  template <typename T>
+  bool operator()(const T* pose_i, const T* pose_j, T* residuals) const {
+    const factors::SE3<T> Ti = factors::SE3<T>::FromData(pose_i);
+    const factors::SE3<T> Tj = factors::SE3<T>::FromData(pose_j);
+    const Eigen::Matrix<T, 3, 3> Ri = Ti.rotation().Matrix();
+    Eigen::Map<Eigen::Matrix<T, 12, 1>> r(residuals);
+    r.template head<3>() =
+        T(sqrt_tau) * (Tj.translation() - Ti.translation() - Ri * t_ij.template cast<T>());
+    const Eigen::Matrix<T, 3, 3> D = Tj.rotation().Matrix() - Ri * R_ij.template cast<T>();
+    for (int c = 0; c < 3; ++c) r.template segment<3>(3 + 3 * c) = T(sqrt_kappa) * D.col(c);
+    return true;
+  }
+
+  Eigen::Matrix3d R_ij;
+  Eigen::Vector3d t_ij;
+  double sqrt_tau;
+  double sqrt_kappa;
+};
+
+ceres::Solver::Options SolverOptions(const PoseGraphOptimizerOptions& o) {
+  ceres::Solver::Options s;
+  s.trust_region_strategy_type = o.strategy;
+  s.linear_solver_type = o.linear_solver;
+  s.max_num_iterations = o.max_iterations;
+  s.function_tolerance = o.function_tolerance;
+  s.gradient_tolerance = o.gradient_tolerance;
+  s.parameter_tolerance = o.parameter_tolerance;
+  s.num_threads = o.num_threads;
+  s.logging_type = ceres::SILENT;
+  return s;
+}
+
+void FillSummary(const ceres::Solver::Summary& s, PoseGraphSummary* out) {
+  out->initial_cost = s.initial_cost;
+  out->final_cost = s.final_cost;
+  out->iterations = static_cast<int>(s.iterations.size()) - 1;
+  out->converged = s.termination_type == ceres::CONVERGENCE;
+  out->ceres_report = s.BriefReport();
+}
+
+int AnchorId(const PoseGraphOptimizerOptions& options, const std::vector<int>& ids) {
+  if (options.anchor_id < 0) return ids.front();
+  if (!std::binary_search(ids.begin(), ids.end(), options.anchor_id)) {
+    throw std::invalid_argument("pose graph: anchor_id " + std::to_string(options.anchor_id) +
+                                " is not a vertex of the graph");
+  }
+  return options.anchor_id;
+}
+
+}  // namespace
+
+const char* ToString(PoseGraphCost cost) {
+  return cost == PoseGraphCost::kGeodesic ? "geodesic" : "chordal";
+}
+
+PoseGraphCost PoseGraphCostFromString(const std::string& name) {
+  if (name == "geodesic") return PoseGraphCost::kGeodesic;
+  if (name == "chordal") return PoseGraphCost::kChordal;
+  throw std::invalid_argument("unknown pose graph cost '" + name + "' (known: geodesic, chordal)");
+}
+
+const char* ToString(PoseGraphInitialization init) {
+  switch (init) {
+    case PoseGraphInitialization::kGiven:
+      return "given";
+    case PoseGraphInitialization::kChordal:
+      return "chordal";
+    case PoseGraphInitialization::kGivenOrChordal:
+      return "given-or-chordal";
+  }
+  return "?";
+}
+
+PoseGraphInitialization PoseGraphInitializationFromString(const std::string& name) {
+  if (name == "given") return PoseGraphInitialization::kGiven;
+  if (name == "chordal") return PoseGraphInitialization::kChordal;
+  if (name == "given-or-chordal") return PoseGraphInitialization::kGivenOrChordal;
+  throw std::invalid_argument("unknown pose graph initialisation '" + name +
+                              "' (known: given, chordal, given-or-chordal)");
+}
+
+void PoseGraphOptimizerOptions::Check() const {
+  if (max_iterations < 0) throw std::invalid_argument("max_iterations must be >= 0");
+  if (!(function_tolerance >= 0.0)) throw std::invalid_argument("function_tolerance must be >= 0");
+  if (!(gradient_tolerance >= 0.0)) throw std::invalid_argument("gradient_tolerance must be >= 0");
+  if (!(parameter_tolerance >= 0.0)) {
+    throw std::invalid_argument("parameter_tolerance must be >= 0");
+  }
+  if (!(huber_delta >= 0.0)) throw std::invalid_argument("huber_delta must be >= 0");
+  if (num_threads < 1) throw std::invalid_argument("num_threads must be >= 1");
+  if (strategy != ceres::LEVENBERG_MARQUARDT && strategy != ceres::DOGLEG) {
+    throw std::invalid_argument("strategy must be LEVENBERG_MARQUARDT or DOGLEG");
+  }
+}
+
+PoseGraphSummary OptimizePoseGraph(const PoseGraphOptimizerOptions& options, PoseGraph* graph) {
+  options.Check();
+  graph->Check();
+  const std::vector<int> ids = graph->VertexIds();
+  if (ids.empty()) throw std::invalid_argument("pose graph is empty");
+  const int anchor = AnchorId(options, ids);
+  PoseGraphSummary summary;
+
+  const auto t_init = Clock::now();
+  const bool all_given = graph->poses.size() == ids.size();
+  bool use_chordal =
+      options.initialization == PoseGraphInitialization::kChordal ||
+      (options.initialization == PoseGraphInitialization::kGivenOrChordal && !all_given);
+  if (options.initialization == PoseGraphInitialization::kGiven && !all_given) {
+    throw std::invalid_argument(
+        "pose graph: initialization 'given' but some vertices have no pose");
+  }
+  if (use_chordal) {
+    ChordalInitializationOptions chordal;
+    chordal.anchor_id = anchor;
+    const auto poses = ChordalInitialization(*graph, chordal);
+    // Keep the anchor where the graph had it, if it had one.
+    const factors::SE3d world_from_anchor =
+        graph->poses.count(anchor) ? graph->poses.at(anchor) : factors::SE3d();
+    for (const auto& [id, T] : poses) graph->poses[id] = world_from_anchor * T;
+  }
+  summary.initialization = use_chordal ? "chordal" : "given";
+  summary.initialization_seconds = Seconds(t_init);
+
+  std::map<int, std::array<double, 7>> params;
+  for (const auto& [id, T] : graph->poses) T.ToData(params[id].data());
+
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  factors::SE3Manifold manifold;
+  for (const PoseGraphEdge& e : graph->edges) {
+    std::unique_ptr<ceres::CostFunction> cost;
+    if (options.cost == PoseGraphCost::kGeodesic) {
+      cost = factors::RelativeSE3CostWithInformation(e.from_T_to, e.information);
+    } else {
+      cost = std::make_unique<ceres::AutoDiffCostFunction<ChordalEdgeCost, 12, 7, 7>>(
+          new ChordalEdgeCost(e.from_T_to, SeSyncWeights(e)));
+    }
+    ceres::LossFunction* loss =
+        options.huber_delta > 0.0 ? new ceres::HuberLoss(options.huber_delta) : nullptr;
+    problem.AddResidualBlock(cost.release(), loss, params[e.from].data(), params[e.to].data());
+  }
+  for (auto& [id, p] : params) {
+    if (!problem.HasParameterBlock(p.data())) continue;
+    problem.SetManifold(p.data(), &manifold);
+  }
+  if (problem.HasParameterBlock(params[anchor].data())) {
+    problem.SetParameterBlockConstant(params[anchor].data());
+  }
+
+  const auto t_solve = Clock::now();
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(SolverOptions(options), &problem, &ceres_summary);
+  summary.solve_seconds = Seconds(t_solve);
+  FillSummary(ceres_summary, &summary);
+  for (const auto& [id, p] : params) graph->poses[id] = factors::SE3d::FromData(p.data());
+  return summary;
+}
+
+PoseGraphSummary OptimizeSim3PoseGraph(const PoseGraphOptimizerOptions& options,
+                                       Sim3PoseGraph* graph) {
+  options.Check();
+  if (options.cost != PoseGraphCost::kGeodesic) {
+    throw std::invalid_argument("Sim(3) pose graph: only the geodesic cost is available");
+  }
+  if (graph->poses.empty()) throw std::invalid_argument("Sim(3) pose graph has no vertices");
+  std::vector<int> ids;
+  for (const auto& [id, S] : graph->poses) ids.push_back(id);
+  const int anchor = AnchorId(options, ids);
+  PoseGraphSummary summary;
+  summary.initialization = "given";
+
+  std::map<int, std::array<double, 8>> params;
+  for (const auto& [id, S] : graph->poses) S.ToData(params[id].data());
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  factors::Sim3Manifold manifold;
+  for (size_t k = 0; k < graph->edges.size(); ++k) {
+    const Sim3PoseGraphEdge& e = graph->edges[k];
+    if (params.count(e.from) == 0 || params.count(e.to) == 0) {
+      throw std::invalid_argument("Sim(3) pose graph edge " + std::to_string(k) +
+                                  " refers to a vertex without a pose");
+    }
+    ceres::LossFunction* loss =
+        options.huber_delta > 0.0 ? new ceres::HuberLoss(options.huber_delta) : nullptr;
+    problem.AddResidualBlock(
+        factors::RelativeSim3CostWithInformation(e.from_S_to, e.information).release(), loss,
+        params[e.from].data(), params[e.to].data());
+  }
+  for (auto& [id, p] : params) {
+    if (problem.HasParameterBlock(p.data())) problem.SetManifold(p.data(), &manifold);
+  }
+  if (problem.HasParameterBlock(params[anchor].data())) {
+    problem.SetParameterBlockConstant(params[anchor].data());
+  }
+  const auto t_solve = Clock::now();
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(SolverOptions(options), &problem, &ceres_summary);
+  summary.solve_seconds = Seconds(t_solve);
+  FillSummary(ceres_summary, &summary);
+  for (const auto& [id, p] : params) graph->poses[id] = factors::Sim3d::FromData(p.data());
+  return summary;
+}
+
+}  // namespace cairn::backend
