@@ -1,1 +1,2 @@
 add_subdirectory(factors)
+add_subdirectory(backend)
