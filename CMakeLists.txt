@@ -45,6 +45,9 @@ endif()
 if(CAIRN_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+if(CAIRN_BUILD_EXAMPLES)
+  add_subdirectory(examples/cairn)
+endif()
 
 # ---- Install / export ----------------------------------------------------------------------------
 include(CMakePackageConfigHelpers)

@@ -1,6 +1,6 @@
 // Micro benchmarks of the Lie groups (so3.h, se3.h, sim3.h): Exp/Log with and without their
-// Jacobians, composition and action with Jacobians, and Sim3::W in its small- and large-angle
-// branches.
+// Jacobians (Sim3's right Jacobian is a series), composition and action with Jacobians, and Sim3::W
+// in its small- and large-angle branches.
 #include <benchmark/benchmark.h>
 
 #include "cairn/factors/sim3.h"
@@ -92,6 +92,17 @@ void BM_Sim3_ExpLog(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Sim3_ExpLog);
+
+void BM_Sim3_ExpWithJacobian(benchmark::State& state) {
+  const Eigen::Matrix<double, 7, 1> xi = SimTwist();
+  Eigen::Matrix<double, 7, 7> J;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(xi);
+    benchmark::DoNotOptimize(Sim3d::Exp(xi, &J));
+    benchmark::DoNotOptimize(J);
+  }
+}
+BENCHMARK(BM_Sim3_ExpWithJacobian);
 
 void BM_Sim3_ComposeWithJacobians(benchmark::State& state) {
   const Sim3d a = Sim3d::Exp(SimTwist());

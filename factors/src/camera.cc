@@ -51,7 +51,7 @@ Camera Camera::Create(CameraModelType model_type, int width, int height,
     throw std::invalid_argument("camera height must be positive, got " + std::to_string(height));
   }
   CheckCameraParams(model_type, params);
-  return Camera(model_type, width, height, std::move(params));
+  return {model_type, width, height, std::move(params)};
 }
 
 void Camera::SetParams(std::vector<double> params) {

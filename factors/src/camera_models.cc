@@ -27,7 +27,7 @@ std::string CheckFinite(const char* name, double value) {
 // Checks [fx, fy, cx, cy] followed by finite coefficients named in `names`.
 std::string CheckIntrinsics(const double* params, int num_params, const char* const* names) {
   for (int i = 0; i < num_params; ++i) {
-    const std::string message =
+    std::string message =
         i < 2 ? CheckPositive(names[i], params[i]) : CheckFinite(names[i], params[i]);
     if (!message.empty()) return message;
   }

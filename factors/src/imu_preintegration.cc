@@ -54,19 +54,18 @@ ImuPreintegration::ImuPreintegration(const ImuNoise& noise, const ImuBias& linea
 void ImuPreintegration::CheckSample(const char* where, double t0, double t1,
                                     const Eigen::Vector3d& gyro,
                                     const Eigen::Vector3d& accel) const {
-  std::ostringstream s;
-  s.precision(17);
-  if (!std::isfinite(t0) || !std::isfinite(t1)) {
-    s << "timestamp is not finite (" << t0 << ", " << t1 << ")";
+  // The message stream is only built on failure (this runs once per sample).
+  const auto fail_with_times = [&](const char* what, double a, double b) {
+    std::ostringstream s;
+    s.precision(17);
+    s << what << " (" << a << ", " << b << ")";
     Fail(where, s.str());
-  }
-  if (!(t1 > t0)) {
-    s << "non-increasing timestamps (" << t0 << " then " << t1 << ")";
-    Fail(where, s.str());
-  }
+  };
+  if (!std::isfinite(t0) || !std::isfinite(t1)) fail_with_times("timestamp is not finite", t0, t1);
+  if (!(t1 > t0)) fail_with_times("non-increasing timestamps", t0, t1);
   if (!samples_.empty() && std::abs(t0 - end_time()) > kContinuityTolerance) {
-    s << "interval starts at " << t0 << " but the integration ends at " << end_time();
-    Fail(where, s.str());
+    fail_with_times("interval start does not continue the integration (start, integration ends at)",
+                    t0, end_time());
   }
   if (!gyro.allFinite()) Fail(where, "gyro measurement is not finite");
   if (!accel.allFinite()) Fail(where, "accel measurement is not finite");
@@ -119,7 +118,7 @@ void ImuPreintegration::AddMeasurement(double timestamp, const Eigen::Vector3d& 
 
 void ImuPreintegration::ResetIntegration() {
   delta_t_ = 0.0;
-  delta_R_ = SO3d();
+  delta_q_.setIdentity();
   delta_R_matrix_.setIdentity();
   delta_v_.setZero();
   delta_p_.setZero();
@@ -134,6 +133,17 @@ void ImuPreintegration::ResetIntegration() {
   d_v_d_ba_.setZero();
   d_p_d_bg_.setZero();
   d_p_d_ba_.setZero();
+}
+
+void ImuPreintegration::Reset(const ImuBias& linearization_bias) {
+  if (!linearization_bias.gyro.allFinite() || !linearization_bias.accel.allFinite()) {
+    throw std::invalid_argument("ImuPreintegration::Reset: linearization_bias is not finite");
+  }
+  bias_ = linearization_bias;
+  samples_.clear();
+  start_time_ = 0.0;
+  has_last_measurement_ = false;
+  ResetIntegration();
 }
 
 void ImuPreintegration::Reintegrate(const ImuBias& new_linearization_bias) {
@@ -154,6 +164,26 @@ bool ImuPreintegration::ReintegrateIfNeeded(const ImuBias& bias) {
   return true;
 }
 
+namespace {
+
+// Exp(phi) as a unit quaternion; series below 0.05 rad (error < 1e-17), so that the hot loop
+// avoids sin, cos and sqrt for IMU-rate steps.
+Eigen::Quaterniond SmallExp(const Eigen::Vector3d& phi) {
+  const double u = phi.squaredNorm();
+  Eigen::Quaterniond q;
+  if (u < 2.5e-3) {
+    q.w() = 1.0 - u * (1.0 / 8.0 - u * (1.0 / 384.0 - u * (1.0 / 46080.0)));
+    q.vec() = phi * (0.5 - u * (1.0 / 48.0 - u * (1.0 / 3840.0 - u * (1.0 / 645120.0))));
+  } else {
+    const double theta = std::sqrt(u);
+    q.w() = std::cos(0.5 * theta);
+    q.vec() = phi * (std::sin(0.5 * theta) / theta);
+  }
+  return q;
+}
+
+}  // namespace
+
 void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
                                   const Eigen::Vector3d& accel) {
   using Vector3 = Eigen::Vector3d;
@@ -161,13 +191,12 @@ void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
   const double half_dt = 0.5 * dt;
   const Vector3 a = accel - bias_.accel;
   const Vector3 phi = (gyro - bias_.gyro) * dt;
-  const Vector3 half_phi = 0.5 * phi;
 
   // Half-step rotation M = Exp(phi / 2) and the full step Exp(phi) = M M.
-  const SO3d half_step = SO3d::Exp(half_phi);
-  const SO3d step = half_step * half_step;
-  const Matrix3 M = half_step.Matrix();
-  const Matrix3 step_matrix = step.Matrix();
+  const Eigen::Quaterniond half_q = SmallExp(0.5 * phi);
+  const Eigen::Quaterniond step_q = half_q * half_q;
+  const Matrix3 M = half_q.toRotationMatrix();
+  const Matrix3 step_matrix = step_q.toRotationMatrix();
   const Matrix3& R = delta_R_matrix_;  // DeltaR_k
   const Matrix3 R_mid = R * M;
   const Vector3 a_mid = M * a;                    // M a
@@ -175,19 +204,15 @@ void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
   const Matrix3 R_hat_Ma = R * SO3d::Hat(a_mid);  // DeltaR_k hat(M a) = R_mid hat(a) M^T
   const Matrix3 C = -dt * R_hat_Ma;               // d(DeltaV_{k+1}) / d(dphi_k)
 
-  // Jr(phi) and Jl(phi / 2) from the shared series coefficients.
-  double ca, cb;
+  // Jr(phi) = I - ca K + cb K^2 and Jl(phi / 2) = I + ha K / 2 + hb K^2 / 4, K = hat(phi).
+  double ca, cb, ha, hb;
   SO3d::JacobianCoefficients(phi, &ca, &cb);
+  SO3d::JacobianCoefficients(0.5 * phi, &ha, &hb);
   const Matrix3 K = SO3d::Hat(phi);
-  const Matrix3 K2 = K * K;
+  const Matrix3 K2 = phi * phi.transpose() - phi.squaredNorm() * Matrix3::Identity();  // K^2
   const Matrix3 Jr = Matrix3::Identity() - ca * K + cb * K2;
-  // Jl(phi / 2) = I + a' hat(phi/2) + b' hat(phi/2)^2; the O(dt^2) term below only needs it to
-  // first order beyond the identity, but the exact form costs little.
-  double ha, hb;
-  SO3d::JacobianCoefficients(half_phi, &ha, &hb);
-  const Matrix3 Jl_half = Matrix3::Identity() + (0.5 * ha) * K + (0.25 * hb) * K2;
   // d(R_mid a) / d(b_g) = R_mid hat(a) Jr(phi/2) dt/2 = R_hat_Ma Jl(phi/2) dt/2 = G dt/2.
-  const Matrix3 G = R_hat_Ma * Jl_half;
+  const Matrix3 G = R_hat_Ma + R_hat_Ma * ((0.5 * ha) * K + (0.25 * hb) * K2);
 
   // Bias Jacobians (use the step-k values on the right-hand side).
   const Matrix3 C_dRdbg = C * d_R_d_bg_;
@@ -195,11 +220,10 @@ void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
   d_p_d_bg_ += dt * d_v_d_bg_ + half_dt * C_dRdbg + (0.25 * dt2 * dt) * G;
   d_v_d_ba_ -= dt * R_mid;
   d_v_d_bg_ += C_dRdbg + (0.5 * dt2) * G;
-  d_R_d_bg_ = step_matrix.transpose() * d_R_d_bg_ - dt * Jr;
+  const Matrix3 Et = step_matrix.transpose();  // Exp(phi)^T
+  d_R_d_bg_ = Et * d_R_d_bg_ - dt * Jr;
 
-  // Covariance, block by block: Sigma' = A Sigma A^T + noise, A = [E 0 0; C I 0; C dt/2, dt I, I]
-  // with E = Exp(phi)^T.
-  const Matrix3 Et = step_matrix.transpose();
+  // Covariance, block by block: Sigma' = A Sigma A^T + noise, A = [Et 0 0; C I 0; C dt/2, dt I, I].
   const Matrix3 T1 = Et * cov_RR_;  // rows of A Sigma for dphi
   const Matrix3 T2 = Et * cov_Rv_;
   const Matrix3 T3 = Et * cov_Rp_;
@@ -217,8 +241,11 @@ void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
   const Matrix3 W = Vr * Ct;
   const double gyro_var = noise_.gyro_noise_density * noise_.gyro_noise_density * dt;
   const double accel_var = noise_.accel_noise_density * noise_.accel_noise_density * dt;
+  // Jr Jr^T = I + (2 cb - ca^2 - cb^2 |phi|^2) K^2 (K^T = -K, K^4 = -|phi|^2 K^2).
+  const double jj = 2.0 * cb - ca * ca - cb * cb * phi.squaredNorm();
   cov_RR_.noalias() = T1 * step_matrix;
-  cov_RR_.noalias() += gyro_var * (Jr * Jr.transpose());
+  cov_RR_ += (gyro_var * jj) * K2;
+  cov_RR_.diagonal().array() += gyro_var;
   cov_Rv_ = U + T2;
   cov_Rp_ = half_dt * U + dt * T2 + T3;
   cov_vv_ = W + Vv;
@@ -230,11 +257,12 @@ void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
   cov_vp_.diagonal().array() += half_dt * accel_var;
   cov_pp_.diagonal().array() += 0.25 * dt2 * accel_var;
 
-  // Deltas.
+  // Deltas; the quaternion is re-normalised to first order (it stays within 1e-16 of unit).
   delta_p_ += dt * delta_v_ + (0.5 * dt2) * a_world;
   delta_v_ += dt * a_world;
-  delta_R_ = delta_R_ * step;
-  delta_R_matrix_ = delta_R_.Matrix();
+  delta_q_ = delta_q_ * step_q;
+  delta_q_.coeffs() *= 0.5 * (3.0 - delta_q_.squaredNorm());
+  delta_R_matrix_ = delta_q_.toRotationMatrix();
   delta_t_ += dt;
 }
 
@@ -256,7 +284,7 @@ ImuDelta ImuPreintegration::Corrected(const ImuBias& bias) const {
   const Eigen::Vector3d dbg = bias.gyro - bias_.gyro;
   const Eigen::Vector3d dba = bias.accel - bias_.accel;
   ImuDelta d;
-  d.delta_R = delta_R_ * SO3d::Exp(d_R_d_bg_ * dbg);
+  d.delta_R = DeltaR() * SO3d::Exp(d_R_d_bg_ * dbg);
   d.delta_v = delta_v_ + d_v_d_bg_ * dbg + d_v_d_ba_ * dba;
   d.delta_p = delta_p_ + d_p_d_bg_ * dbg + d_p_d_ba_ * dba;
   return d;
@@ -279,7 +307,7 @@ NavState PredictFrom(const NavState& state_i, const ImuDelta& d, double dt,
 }  // namespace
 
 NavState ImuPreintegration::Predict(const NavState& state_i, const Eigen::Vector3d& gravity) const {
-  return PredictFrom(state_i, ImuDelta{delta_R_, delta_v_, delta_p_}, delta_t_, gravity);
+  return PredictFrom(state_i, ImuDelta{DeltaR(), delta_v_, delta_p_}, delta_t_, gravity);
 }
 
 NavState ImuPreintegration::Predict(const NavState& state_i, const ImuBias& bias,

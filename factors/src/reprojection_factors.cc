@@ -30,6 +30,16 @@ const Derived& CheckFinite(const Eigen::MatrixBase<Derived>& m, const char* fact
   return m.derived();
 }
 
+// Finite, and accepted by the model's CheckParams (whose message names the bad parameter).
+template <typename CameraModel>
+const ModelIntrinsics<CameraModel>& CheckIntrinsics(const ModelIntrinsics<CameraModel>& intrinsics,
+                                                    const char* factor, const char* field) {
+  CheckFinite(intrinsics, factor, field);
+  const std::string message = CameraModel::CheckParams(intrinsics.data());
+  if (!message.empty()) ThrowInvalid(factor, field, "(" + message + ")");
+  return intrinsics;
+}
+
 const SE3d& CheckPose(const SE3d& pose, const char* factor, const char* field) {
   if (!pose.rotation().quaternion().coeffs().allFinite() || !pose.translation().allFinite()) {
     ThrowInvalid(factor, field, "is not finite");
@@ -102,7 +112,7 @@ template <typename CameraModel>
 MonoReprojectionError<CameraModel>::MonoReprojectionError(
     const ModelIntrinsics<CameraModel>& intrinsics, const SE3d& body_from_cam,
     const Eigen::Vector2d& uv_observed)
-    : intrinsics_(CheckFinite(intrinsics, kMono, "intrinsics")),
+    : intrinsics_(CheckIntrinsics<CameraModel>(intrinsics, kMono, "intrinsics")),
       cam_from_body_rotation_(
           CheckPose(body_from_cam, kMono, "body_from_cam").Inverse().rotation().Matrix()),
       cam_from_body_translation_(body_from_cam.Inverse().translation()),
@@ -120,7 +130,7 @@ template <typename CameraModel>
 MonoReprojectionCostFunction<CameraModel>::MonoReprojectionCostFunction(
     const ModelIntrinsics<CameraModel>& intrinsics, const SE3d& body_from_cam,
     const Eigen::Vector2d& uv_observed)
-    : intrinsics_(CheckFinite(intrinsics, kMono, "intrinsics")),
+    : intrinsics_(CheckIntrinsics<CameraModel>(intrinsics, kMono, "intrinsics")),
       cam_from_body_rotation_(
           CheckPose(body_from_cam, kMono, "body_from_cam").Inverse().rotation().Matrix()),
       cam_from_body_translation_(body_from_cam.Inverse().translation()),
@@ -183,7 +193,8 @@ InverseDepthReprojectionError<CameraModel>::InverseDepthReprojectionError(
     const ModelIntrinsics<CameraModel>& target_intrinsics, const SE3d& body_from_host_cam,
     const SE3d& body_from_target_cam, const Eigen::Vector3d& bearing_in_host_cam,
     const Eigen::Vector2d& uv_observed)
-    : target_intrinsics_(CheckFinite(target_intrinsics, kInverseDepth, "target_intrinsics")),
+    : target_intrinsics_(
+          CheckIntrinsics<CameraModel>(target_intrinsics, kInverseDepth, "target_intrinsics")),
       body_from_host_cam_translation_(
           CheckPose(body_from_host_cam, kInverseDepth, "body_from_host_cam").translation()),
       target_cam_from_body_rotation_(
@@ -211,7 +222,8 @@ InverseDepthReprojectionCostFunction<CameraModel>::InverseDepthReprojectionCostF
     const ModelIntrinsics<CameraModel>& target_intrinsics, const SE3d& body_from_host_cam,
     const SE3d& body_from_target_cam, const Eigen::Vector3d& bearing_in_host_cam,
     const Eigen::Vector2d& uv_observed)
-    : target_intrinsics_(CheckFinite(target_intrinsics, kInverseDepth, "target_intrinsics")),
+    : target_intrinsics_(
+          CheckIntrinsics<CameraModel>(target_intrinsics, kInverseDepth, "target_intrinsics")),
       body_from_host_cam_translation_(
           CheckPose(body_from_host_cam, kInverseDepth, "body_from_host_cam").translation()),
       target_cam_from_body_rotation_(
@@ -312,8 +324,9 @@ StereoReprojectionError<CameraModel>::StereoReprojectionError(
     const ModelIntrinsics<CameraModel>& left_intrinsics, const SE3d& body_from_left_cam,
     const ModelIntrinsics<CameraModel>& right_intrinsics, const SE3d& body_from_right_cam,
     const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right)
-    : left_intrinsics_(CheckFinite(left_intrinsics, kStereo, "left_intrinsics")),
-      right_intrinsics_(CheckFinite(right_intrinsics, kStereo, "right_intrinsics")),
+    : left_intrinsics_(CheckIntrinsics<CameraModel>(left_intrinsics, kStereo, "left_intrinsics")),
+      right_intrinsics_(
+          CheckIntrinsics<CameraModel>(right_intrinsics, kStereo, "right_intrinsics")),
       left_from_body_rotation_(CheckPose(body_from_left_cam, kStereo, "body_from_left_cam")
                                    .Inverse()
                                    .rotation()
@@ -342,8 +355,9 @@ StereoReprojectionCostFunction<CameraModel>::StereoReprojectionCostFunction(
     const ModelIntrinsics<CameraModel>& left_intrinsics, const SE3d& body_from_left_cam,
     const ModelIntrinsics<CameraModel>& right_intrinsics, const SE3d& body_from_right_cam,
     const Eigen::Vector2d& uv_left, const Eigen::Vector2d& uv_right)
-    : left_intrinsics_(CheckFinite(left_intrinsics, kStereo, "left_intrinsics")),
-      right_intrinsics_(CheckFinite(right_intrinsics, kStereo, "right_intrinsics")),
+    : left_intrinsics_(CheckIntrinsics<CameraModel>(left_intrinsics, kStereo, "left_intrinsics")),
+      right_intrinsics_(
+          CheckIntrinsics<CameraModel>(right_intrinsics, kStereo, "right_intrinsics")),
       left_from_body_rotation_(CheckPose(body_from_left_cam, kStereo, "body_from_left_cam")
                                    .Inverse()
                                    .rotation()
@@ -427,7 +441,7 @@ template <typename CameraModel>
 DepthReprojectionError<CameraModel>::DepthReprojectionError(
     const ModelIntrinsics<CameraModel>& intrinsics, const SE3d& body_from_cam,
     const Eigen::Vector2d& uv_observed, double depth_observed)
-    : intrinsics_(CheckFinite(intrinsics, kDepth, "intrinsics")),
+    : intrinsics_(CheckIntrinsics<CameraModel>(intrinsics, kDepth, "intrinsics")),
       cam_from_body_rotation_(
           CheckPose(body_from_cam, kDepth, "body_from_cam").Inverse().rotation().Matrix()),
       cam_from_body_translation_(body_from_cam.Inverse().translation()),
@@ -446,7 +460,7 @@ template <typename CameraModel>
 DepthReprojectionCostFunction<CameraModel>::DepthReprojectionCostFunction(
     const ModelIntrinsics<CameraModel>& intrinsics, const SE3d& body_from_cam,
     const Eigen::Vector2d& uv_observed, double depth_observed)
-    : intrinsics_(CheckFinite(intrinsics, kDepth, "intrinsics")),
+    : intrinsics_(CheckIntrinsics<CameraModel>(intrinsics, kDepth, "intrinsics")),
       cam_from_body_rotation_(
           CheckPose(body_from_cam, kDepth, "body_from_cam").Inverse().rotation().Matrix()),
       cam_from_body_translation_(body_from_cam.Inverse().translation()),
@@ -544,6 +558,8 @@ std::unique_ptr<ceres::CostFunction> MakeDepthReprojectionFactor(
       const Eigen::Matrix3d&);
 
 CAIRN_INSTANTIATE_REPROJECTION_FACTORS(PinholeModel)
+CAIRN_INSTANTIATE_REPROJECTION_FACTORS(RadialTangentialModel)
+CAIRN_INSTANTIATE_REPROJECTION_FACTORS(EquidistantModel)
 
 #undef CAIRN_INSTANTIATE_REPROJECTION_FACTORS
 

@@ -198,6 +198,16 @@ TYPED_TEST(CameraModelTest, PointsOnOrBehindTheCameraPlane) {
   }
 }
 
+TYPED_TEST(CameraModelTest, UnprojectRejectsNonFinitePixels) {
+  using Model = TypeParam;
+  const std::vector<double> params = Realistic<Model>::Params();
+  const double nan_uv[] = {std::nan(""), 100.0};
+  const double inf_uv[] = {100.0, HUGE_VAL};
+  double bearing[3];
+  EXPECT_FALSE(Model::Unproject(params.data(), nan_uv, bearing));
+  EXPECT_FALSE(Model::Unproject(params.data(), inf_uv, bearing));
+}
+
 TEST(CameraModels, RadialTangentialDomainEndsWhereTheRadialDistortionTurns) {
   // k1 = -0.5, k2 = 0: r (1 - 0.5 r^2) peaks at r^2 = 2/3.
   std::vector<double> params = {400.0, 400.0, 320.0, 240.0, -0.5, 0.0, 0.0, 0.0};

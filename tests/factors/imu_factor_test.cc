@@ -42,7 +42,8 @@ Vector15 Residual(const ceres::CostFunction& cost, const test::ParameterBlocks& 
 struct Trajectory {
   SO3d R0 = SO3d::Exp(Vector3d(0.2, -0.1, 0.4));
   Vector3d Alpha(double t) const {
-    return {0.3 * std::sin(0.7 * t), 0.2 * std::cos(0.9 * t) - 0.2, 0.5 * t + 0.1 * std::sin(1.3 * t)};
+    return {0.3 * std::sin(0.7 * t), 0.2 * std::cos(0.9 * t) - 0.2,
+            0.5 * t + 0.1 * std::sin(1.3 * t)};
   }
   Vector3d AlphaDot(double t) const {
     return {0.21 * std::cos(0.7 * t), -0.18 * std::sin(0.9 * t), 0.5 + 0.13 * std::cos(1.3 * t)};

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 namespace cairn::factors {
 namespace {
@@ -37,7 +37,8 @@ void IntegrateSequence(ImuPreintegration* p, int n, double dt, const ImuBias& of
 double RotationDistance(const SO3d& a, const SO3d& b) { return (a.Inverse() * b).Log().norm(); }
 
 // Expects `fn` to throw std::invalid_argument whose message contains every one of `needles`.
-void ExpectInvalidArgument(const std::function<void()>& fn, const std::vector<std::string>& needles) {
+void ExpectInvalidArgument(const std::function<void()>& fn,
+                           const std::vector<std::string>& needles) {
   try {
     fn();
     ADD_FAILURE() << "no exception thrown";
@@ -230,12 +231,12 @@ TEST(ImuPreintegration, BiasJacobiansMatchNumericDifferences) {
     }
   }
   EXPECT_LT((p.d_R_d_bg() - num_R_g).cwiseAbs().maxCoeff(), 1e-7) << p.d_R_d_bg() << "\n"
-                                                                   << num_R_g;
+                                                                  << num_R_g;
   EXPECT_LT((p.d_v_d_bg() - num_v_g).cwiseAbs().maxCoeff(), 1e-6) << p.d_v_d_bg() << "\n"
-                                                                   << num_v_g;
+                                                                  << num_v_g;
   EXPECT_LT((p.d_v_d_ba() - num_v_a).cwiseAbs().maxCoeff(), 1e-7);
   EXPECT_LT((p.d_p_d_bg() - num_p_g).cwiseAbs().maxCoeff(), 1e-6) << p.d_p_d_bg() << "\n"
-                                                                   << num_p_g;
+                                                                  << num_p_g;
   EXPECT_LT((p.d_p_d_ba() - num_p_a).cwiseAbs().maxCoeff(), 1e-7);
   // Sanity: over 1 s the Jacobians are O(1) (dR/dbg ~ -I, dv/dba ~ -R, dp/dba ~ -R/2).
   EXPECT_GT(p.d_R_d_bg().norm(), 1.0);
@@ -265,7 +266,9 @@ TEST(ImuPreintegration, CorrectedAgreesWithReintegrateToSecondOrder) {
                        (corrected.delta_v - exact.DeltaV()).norm() +
                        (corrected.delta_p - exact.DeltaP()).norm();
     EXPECT_LT(gap, 1e-2 * first_order);
-    if (previous_gap > 0.0) EXPECT_LT(gap, 0.35 * previous_gap);  // ~1/4: quadratic
+    if (previous_gap > 0.0) {
+      EXPECT_LT(gap, 0.35 * previous_gap);  // ~1/4: quadratic
+    }
     previous_gap = gap;
   }
   // Corrected at the linearisation point is the raw preintegration.
@@ -298,12 +301,34 @@ TEST(ImuPreintegration, ReintegrateIfNeededUsesTheThresholds) {
   EXPECT_LT((p.d_p_d_bg() - fresh.d_p_d_bg()).norm(), 1e-15);
 }
 
+TEST(ImuPreintegration, ResetStartsAFreshIntegration) {
+  ImuBias bias;
+  bias.accel = Vector3d(0.1, 0.0, 0.0);
+  ImuPreintegration p;
+  p.Reserve(100);
+  IntegrateSequence(&p, 80, 0.005);
+  p.Reset(bias);
+  EXPECT_EQ(p.num_samples(), 0);
+  EXPECT_EQ(p.delta_t(), 0.0);
+  EXPECT_EQ(p.Covariance().norm(), 0.0);
+  // A new start time is accepted after Reset().
+  for (int k = 0; k < 40; ++k)
+    p.Integrate(7.0 + k * 0.005, 7.0 + (k + 1) * 0.005, GyroAt(0), AccelAt(0));
+  ImuPreintegration fresh(ImuNoise(), bias);
+  for (int k = 0; k < 40; ++k) fresh.Integrate(k * 0.005, (k + 1) * 0.005, GyroAt(0), AccelAt(0));
+  EXPECT_DOUBLE_EQ(p.start_time(), 7.0);
+  EXPECT_LT((p.DeltaP() - fresh.DeltaP()).norm(), 1e-12);
+  EXPECT_LT((p.Covariance() - fresh.Covariance()).norm(), 1e-18);
+  EXPECT_LT((p.d_v_d_bg() - fresh.d_v_d_bg()).norm(), 1e-12);
+}
+
 TEST(ImuPreintegration, PredictKeepsAStaticBodyAtRest) {
   // At rest the accelerometer measures -g in the body frame.
   const SO3d R = SO3d::Exp(Vector3d(0.3, -0.5, 0.2));
   const Vector3d g = DefaultGravity();
   ImuPreintegration p;
-  for (int k = 0; k < 100; ++k) p.Integrate(k * 0.01, (k + 1) * 0.01, Vector3d::Zero(), -(R.Inverse() * g));
+  for (int k = 0; k < 100; ++k)
+    p.Integrate(k * 0.01, (k + 1) * 0.01, Vector3d::Zero(), -(R.Inverse() * g));
   NavState s;
   s.world_from_body = SE3d(R, Vector3d(1.0, 2.0, 3.0));
   const NavState j = p.Predict(s, g);
@@ -350,7 +375,8 @@ TEST(ImuPreintegration, RejectsBadInput) {
   for (int k = 0; k < 3; ++k) p.Integrate(k * 0.01, (k + 1) * 0.01, w, a);
   const Vector3d v_before = p.DeltaV();
   ExpectInvalidArgument([&] { p.Integrate(0.03, 0.025, w, a); }, {"sample 3", "non-increasing"});
-  ExpectInvalidArgument([&] { p.Integrate(0.05, 0.06, w, a); }, {"sample 3", "ends at"});
+  ExpectInvalidArgument([&] { p.Integrate(0.05, 0.06, w, a); },
+                        {"sample 3", "integration ends at"});
   ExpectInvalidArgument([&] { p.Integrate(0.03, 0.04, Vector3d(nan, 0, 0), a); },
                         {"sample 3", "gyro"});
   ExpectInvalidArgument([&] { p.Integrate(0.03, 0.04, w, Vector3d(0, inf, 0)); },
@@ -366,10 +392,17 @@ TEST(ImuPreintegration, RejectsBadInput) {
   ExpectInvalidArgument([&] { s.AddMeasurement(5.005, w, a); }, {"sample 1", "non-increasing"});
   ExpectInvalidArgument([&] { s.AddMeasurement(5.01, Vector3d(0, 0, nan), a); },
                         {"sample 1", "gyro"});
-  ExpectInvalidArgument([&] { ImuPreintegration q; q.AddMeasurement(0.0, w, Vector3d(nan, 0, 0)); },
-                        {"sample 0", "accel"});
-  ExpectInvalidArgument([&] { p.Reintegrate(ImuBias{Vector3d(nan, 0, 0), Vector3d::Zero()}); },
-                        {"bias"});
+  ExpectInvalidArgument(
+      [&] {
+        ImuPreintegration q;
+        q.AddMeasurement(0.0, w, Vector3d(nan, 0, 0));
+      },
+      {"sample 0", "accel"});
+  ExpectInvalidArgument(
+      [&] {
+        p.Reintegrate(ImuBias{Vector3d(nan, 0, 0), Vector3d::Zero()});
+      },
+      {"bias"});
 }
 
 }  // namespace

@@ -269,12 +269,22 @@ TYPED_TEST(LieGroupTest, ActJacobiansMatchNumeric) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Exp and Log Jacobians (SO3 and SE3 have them).
+// Exp and Log Jacobians and the right/left Jacobians of the three groups.
 
 template <typename G>
 class ExpLogJacobianTest : public testing::Test {};
-using GroupsWithExpJacobian = testing::Types<SO3d, SE3d>;
+using GroupsWithExpJacobian = testing::Types<SO3d, SE3d, Sim3d>;
 TYPED_TEST_SUITE(ExpLogJacobianTest, GroupsWithExpJacobian);
+
+// The rotation part phi of a tangent vector ([phi], [rho; phi] or [rho; phi; sigma]).
+template <int kDof>
+Eigen::Ref<Vec<3>> PhiOf(Vec<kDof>& xi) {
+  return xi.template segment<3>(kDof == 3 ? 0 : 3);
+}
+template <int kDof>
+Vec<3> PhiOf(const Vec<kDof>& xi) {
+  return xi.template segment<3>(kDof == 3 ? 0 : 3);
+}
 
 // Tangent vectors with rotation angles on both sides of every branch switch, up to near pi.
 template <typename G>
@@ -286,7 +296,7 @@ std::vector<Vec<G::kDof>> SpecialTangents(std::mt19937& rng) {
   for (double angle : angles) {
     for (int rep = 0; rep < 3; ++rep) {
       Vec<G::kDof> xi = RandomTangent<G>(rng, 1.0);
-      xi.template tail<3>() = RandomAxis(rng) * angle;
+      PhiOf<G::kDof>(xi) = RandomAxis(rng) * angle;
       out.push_back(xi);
     }
   }
@@ -328,10 +338,10 @@ TYPED_TEST(ExpLogJacobianTest, LogJacobianMatchesNumeric) {
     const G g = G::Exp(xi);
     Mat<G::kDof, G::kDof> J;
     const Vec<G::kDof> log = g.Log(&J);
-    if (xi.template tail<3>().norm() < kPi) {
+    if (PhiOf<G::kDof>(xi).norm() < kPi) {
       EXPECT_LT(RelativeError(log, xi), 1e-12);
     } else {  // Log takes the short way round
-      EXPECT_LT(log.template tail<3>().norm(), kPi);
+      EXPECT_LT(PhiOf<G::kDof>(log).norm(), kPi);
       EXPECT_LT(RelativeError(G::Exp(log).Matrix(), g.Matrix()), 1e-14);
     }
     const auto numeric = NumericJacobian<G::kDof, G::kDof>(
@@ -344,6 +354,7 @@ TYPED_TEST(ExpLogJacobianTest, LogJacobianMatchesNumeric) {
 // Jr(xi) = sum_k (-ad(xi))^k / (k + 1)!, for SO3 ad = Hat.
 Mat<3, 3> SmallAdjointOf(const Vec<3>& phi) { return SO3d::Hat(phi); }
 Mat<6, 6> SmallAdjointOf(const Vec<6>& xi) { return SE3d::SmallAdjoint(xi); }
+Mat<7, 7> SmallAdjointOf(const Vec<7>& xi) { return Sim3d::SmallAdjoint(xi); }
 
 TYPED_TEST(ExpLogJacobianTest, RightJacobianIsSeriesOfSmallAdjoint) {
   using G = TypeParam;

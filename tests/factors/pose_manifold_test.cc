@@ -43,12 +43,16 @@ TEST(Sim3Manifold, InvariantsHoldAtRandomPoints) {
   }
 }
 
-// Near the identity and with tiny (or zero) deltas, where Exp/Log take their Taylor branches; x
-// also as a stored quaternion with w < 0 (Plus can produce one), with y = x Exp(small).
+// Near the identity and with tiny (or zero) deltas, where Exp/Log take their Taylor branches.
+// Ceres checks Minus(Plus(x, d), x) = d RELATIVE to |d|, while the ambient rounding of Plus is
+// ~1e-15 absolute at a general x (translations ~2; and in the stored scale s ~ 1 of Sim3 always),
+// so deltas below 1e-4 are only checked where the ambient coordinates that carry them are near
+// zero: x near the identity, and no sigma part for Sim3. x is also tried as a stored quaternion
+// with w < 0 (Plus can produce one); y = Plus(x, small).
 TEST(SE3Manifold, InvariantsHoldNearIdentityWithTinyDeltas) {
   std::mt19937 rng(13);
   const SE3Manifold manifold;
-  const double scales[] = {0.0, 1e-12, 1e-9, 1e-6, 1e-3};
+  const double scales[] = {0.0, 1e-12, 1e-9, 1e-6, 1e-4, 1e-2};
   for (int trial = 0; trial < 30; ++trial) {
     for (double scale : scales) {
       SCOPED_TRACE(testing::Message() << "seed 13, trial " << trial << ", scale " << scale);
@@ -56,10 +60,13 @@ TEST(SE3Manifold, InvariantsHoldNearIdentityWithTinyDeltas) {
       small << test::RandomVector3(rng, scale), test::RandomVector3(rng, scale);
       delta << test::RandomVector3(rng, scale), test::RandomVector3(rng, scale);
       std::vector<double> x = test::ToVector(SE3d::Exp(small));
-      if (trial % 3 == 1) x = test::ToVector(test::RandomPose(rng));
-      if (trial % 3 == 2) {
+      const bool near_identity = trial % 3 == 0;
+      if (!near_identity) {
+        if (scale > 0.0 && scale < 1e-4) continue;
         x = test::ToVector(test::RandomPose(rng));
-        for (int k = 0; k < 4; ++k) x[k] = -x[k];  // the same rotation, w < 0
+        if (trial % 3 == 2) {
+          for (int k = 0; k < 4; ++k) x[k] = -x[k];  // the same rotation, w < 0
+        }
       }
       std::vector<double> y(7);
       manifold.Plus(x.data(), small.data(), y.data());
@@ -74,18 +81,24 @@ TEST(SE3Manifold, InvariantsHoldNearIdentityWithTinyDeltas) {
 TEST(Sim3Manifold, InvariantsHoldNearIdentityWithTinyDeltas) {
   std::mt19937 rng(17);
   const Sim3Manifold manifold;
-  const double scales[] = {0.0, 1e-12, 1e-9, 1e-6, 1e-3};
+  const double scales[] = {0.0, 1e-12, 1e-9, 1e-6, 1e-4, 1e-2};
   for (int trial = 0; trial < 30; ++trial) {
     for (double scale : scales) {
       SCOPED_TRACE(testing::Message() << "seed 17, trial " << trial << ", scale " << scale);
+      const bool near_identity = trial % 3 == 0;
+      const bool tiny = scale > 0.0 && scale < 1e-4;
+      if (!near_identity && tiny) continue;
+      // sigma = log(s) of a tiny delta is lost in s = exp(sigma) ~ 1 to 1e-16 absolute.
+      const double sigma_scale = tiny ? 0.0 : scale;
       Eigen::Matrix<double, 7, 1> small, delta;
-      small << test::RandomVector3(rng, scale), test::RandomVector3(rng, scale), scale;
-      delta << test::RandomVector3(rng, scale), test::RandomVector3(rng, scale), -scale;
+      small << test::RandomVector3(rng, scale), test::RandomVector3(rng, scale), sigma_scale;
+      delta << test::RandomVector3(rng, scale), test::RandomVector3(rng, scale), -sigma_scale;
       std::vector<double> x = test::ToVector(Sim3d::Exp(small));
-      if (trial % 3 == 1) x = test::ToVector(test::RandomSim3(rng));
-      if (trial % 3 == 2) {
+      if (!near_identity) {
         x = test::ToVector(test::RandomSim3(rng));
-        for (int k = 0; k < 4; ++k) x[k] = -x[k];  // the same rotation, w < 0
+        if (trial % 3 == 2) {
+          for (int k = 0; k < 4; ++k) x[k] = -x[k];  // the same rotation, w < 0
+        }
       }
       std::vector<double> y(8);
       manifold.Plus(x.data(), small.data(), y.data());

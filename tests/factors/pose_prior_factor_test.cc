@@ -81,7 +81,7 @@ TEST(SE3Prior, GradientCheckAndAutodiffAgreeAtRandomStates) {
     const SE3PriorCostFunction analytic(prior);
     const auto autodiff = SE3PriorFactor::Create(prior);
     if (!pose_test::IsExactTrial(trial)) {
-      EXPECT_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
+      EXPECT_POSE_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
     }
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
   }
@@ -155,7 +155,7 @@ TEST(Sim3Prior, GradientCheckAndAutodiffAgreeAtRandomStates) {
     const Sim3PriorCostFunction analytic(prior);
     const auto autodiff = Sim3PriorFactor::Create(prior);
     if (!pose_test::IsExactTrial(trial)) {
-      EXPECT_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
+      EXPECT_POSE_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
     }
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
   }

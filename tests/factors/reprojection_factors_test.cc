@@ -1,13 +1,14 @@
 #include "cairn/factors/reprojection_factors.h"
 
 #include <cmath>
-#include <iostream>
 #include <memory>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
+#include <ceres/gradient_checker.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -35,6 +36,28 @@ struct ModelTraits<PinholeModel> {
   static ModelIntrinsics<PinholeModel> Intrinsics() {
     ModelIntrinsics<PinholeModel> k;
     k << 458.654, 457.296, 367.215, 248.375;
+    return k;
+  }
+};
+
+// EuRoC cam0 (Kalibr pinhole-radtan).
+template <>
+struct ModelTraits<RadialTangentialModel> {
+  static ModelIntrinsics<RadialTangentialModel> Intrinsics() {
+    ModelIntrinsics<RadialTangentialModel> k;
+    k << 458.654, 457.296, 367.215, 248.375, -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
+    return k;
+  }
+};
+
+// TUM-VI cam0 (Kalibr pinhole-equi).
+template <>
+struct ModelTraits<EquidistantModel> {
+  static ModelIntrinsics<EquidistantModel> Intrinsics() {
+    ModelIntrinsics<EquidistantModel> k;
+    k << 190.97847715128717, 190.9733070521226, 254.93170605935475, 256.8974428996504,
+        0.0034823894022493434, 0.0007150348452162257, -0.0020532361418706202,
+        0.00020293673591811182;
     return k;
   }
 };
@@ -90,14 +113,38 @@ ModelIntrinsics<PinholeModel> HandIntrinsics() {
 }
 
 const SE3Manifold kSE3;
-struct DbgLogger : ceres::SizedCostFunction<2, 7, 7, 1> {
-  const ceres::CostFunction* c;
-  bool Evaluate(double const* const* p, double* r, double** J) const override {
-    bool ok = c->Evaluate(p, r, J);
-    if (!ok) std::cout << "fail rho=" << p[2][0] << " h=" << Eigen::Map<const Eigen::Matrix<double,1,7>>(p[0]) << " t=" << Eigen::Map<const Eigen::Matrix<double,1,7>>(p[1]) << std::endl;
-    return ok;
+
+// ceres::GradientChecker like test::GradientCheck, but with Ridders' initial step at 1e-3 of each
+// coordinate's magnitude (at least 1e-3). test::GradientCheck keeps Ceres' default of 1e-2, which
+// makes Ridders' first probes +-0.32 on every coordinate (32 x 1e-2): rotations of ~37 degrees for
+// a quaternion component. There the distorted models' tableaux stop at relative errors of 1e-3 to
+// 1e-2 in the rotation columns (the analytic and autodiff Jacobians agree to 1e-9 at the same
+// states), while the pinhole model passes both checkers. With 1e-3 the worst error is ~1e-9.
+std::string FineStepGradientCheck(const ceres::CostFunction& cost,
+                                  std::vector<const ceres::Manifold*> manifolds,
+                                  const ParameterBlocks& parameters, double precision) {
+  ceres::NumericDiffOptions options;
+  options.ridders_relative_initial_step_size = 1e-3;
+  manifolds.resize(parameters.size(), nullptr);
+  ceres::GradientChecker checker(&cost, &manifolds, options);
+  ceres::GradientChecker::ProbeResults results;
+  std::vector<const double*> params;
+  for (const auto& p : parameters) params.push_back(p.data());
+  if (checker.Probe(params.data(), precision, &results)) return {};
+  return results.error_log.empty() ? "gradient check failed (evaluation failed)"
+                                   : results.error_log;
+}
+
+// Both checkers for the pinhole model, the fine-step one for every model.
+template <typename Model>
+void ExpectGradientsMatchNumeric(const ceres::CostFunction& cost,
+                                 const std::vector<const ceres::Manifold*>& manifolds,
+                                 const ParameterBlocks& parameters) {
+  EXPECT_EQ(FineStepGradientCheck(cost, manifolds, parameters, kGradientPrecision), std::string());
+  if constexpr (std::is_same_v<Model, PinholeModel>) {
+    EXPECT_GRADIENT_CHECK(cost, manifolds, parameters, kGradientPrecision);
   }
-};
+}
 
 // ---- Nominal values by hand (pinhole) ----------------------------------------------------------
 
@@ -215,7 +262,7 @@ class ReprojectionFactorsTest : public ::testing::Test {
   const ModelIntrinsics<Model> intrinsics_ = ModelTraits<Model>::Intrinsics();
 };
 
-using CameraModels = ::testing::Types<PinholeModel>;
+using CameraModels = ::testing::Types<PinholeModel, RadialTangentialModel, EquidistantModel>;
 TYPED_TEST_SUITE(ReprojectionFactorsTest, CameraModels);
 
 TYPED_TEST(ReprojectionFactorsTest, MonoGradientCheckAndAutoDiffAgreement) {
@@ -235,7 +282,7 @@ TYPED_TEST(ReprojectionFactorsTest, MonoGradientCheckAndAutoDiffAgreement) {
     const ParameterBlocks params = {ToVector(world_from_body),
                                     {point_in_world.x(), point_in_world.y(), point_in_world.z()}};
     const std::vector<const ceres::Manifold*> manifolds = {&kSE3, nullptr};
-    EXPECT_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
+    ExpectGradientsMatchNumeric<Model>(analytic, manifolds, params);
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
   }
 }
@@ -246,19 +293,23 @@ TYPED_TEST(ReprojectionFactorsTest, InverseDepthGradientCheckAndAutoDiffAgreemen
   int checked_at_infinity = 0;
   for (int trial = 0; trial < kTrials; ++trial) {
     SCOPED_TRACE(testing::Message() << Model::kName << ", seed 202, trial " << trial);
-    const SE3d body_from_host_cam = test::RandomPose(rng, 0.3);
-    const SE3d body_from_target_cam = test::RandomPose(rng, 0.3);
+    const SE3d body_from_host_cam = test::RandomPose(rng, 0.2);
+    const SE3d body_from_target_cam = test::RandomPose(rng, 0.2);
     const SE3d world_from_host = test::RandomPose(rng);
-    // The landmark in front of the host camera, then a target camera that sees it in its domain.
-    const Eigen::Vector3d point_in_host_cam = RandomPointInCam(rng);
-    const Eigen::Vector3d point_in_world =
-        world_from_host * (body_from_host_cam * point_in_host_cam);
-    const Eigen::Vector3d point_in_target_cam = RandomPointInCam(rng);
-    const SO3d world_from_target_cam_rotation = test::RandomRotation(rng);
-    const SE3d world_from_target_cam(
-        world_from_target_cam_rotation,
-        point_in_world - world_from_target_cam_rotation * point_in_target_cam);
-    const SE3d world_from_target = world_from_target_cam * body_from_target_cam.Inverse();
+    // A keyframe pair as tracking produces it: the target camera within ~0.3 m and 0.2 rad of the
+    // host camera, and the landmark 1.5 to 2.5 m ahead of the host camera. (The gradient checker
+    // uses Ridders' method, whose first steps are +-0.32 on every coordinate: a wide baseline or
+    // rho < 0.32 would take its probes out of the camera's domain.)
+    const SE3d host_cam_from_target_cam(test::RandomRotation(rng, 0.2),
+                                        test::RandomVector3(rng, 0.3));
+    const SE3d world_from_target = world_from_host * body_from_host_cam * host_cam_from_target_cam *
+                                   body_from_target_cam.Inverse();
+    std::uniform_real_distribution<double> depth(1.5, 2.5);
+    std::uniform_real_distribution<double> slope(-0.3, 0.3);
+    const double z = depth(rng);
+    const Eigen::Vector3d point_in_host_cam(slope(rng) * z, slope(rng) * z, z);
+    const Eigen::Vector3d point_in_target_cam =
+        host_cam_from_target_cam.Inverse() * point_in_host_cam;
     // Alternate unit bearings (rho = 1 / distance) and z = 1 rays (rho = 1 / depth).
     const bool unit = trial % 2 == 0;
     const double scale = unit ? point_in_host_cam.norm() : point_in_host_cam.z();
@@ -277,7 +328,7 @@ TYPED_TEST(ReprojectionFactorsTest, InverseDepthGradientCheckAndAutoDiffAgreemen
     ASSERT_TRUE(Evaluate(analytic, params, &r));
     EXPECT_TRUE(r.isApprox(ProjectOrDie<Model>(this->intrinsics_, point_in_target_cam) - uv, 1e-6))
         << r.transpose();
-    DbgLogger lg; lg.c = &analytic; std::cout << "trial " << trial << " rho " << params[2][0] << std::endl; EXPECT_GRADIENT_CHECK(lg, manifolds, params, kGradientPrecision);
+    ExpectGradientsMatchNumeric<Model>(analytic, manifolds, params);
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
     // A point at infinity (rho = 0): the analytic Jacobians still match autodiff.
     // (The direction may leave the target's domain when the baseline is large: both then fail.)
@@ -328,7 +379,7 @@ TYPED_TEST(ReprojectionFactorsTest, StereoGradientCheckAndAutoDiffAgreement) {
     const ParameterBlocks params = {ToVector(world_from_body),
                                     {point_in_world.x(), point_in_world.y(), point_in_world.z()}};
     const std::vector<const ceres::Manifold*> manifolds = {&kSE3, nullptr};
-    EXPECT_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
+    ExpectGradientsMatchNumeric<Model>(analytic, manifolds, params);
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
   }
   EXPECT_EQ(checked, kTrials);
@@ -354,7 +405,7 @@ TYPED_TEST(ReprojectionFactorsTest, DepthGradientCheckAndAutoDiffAgreement) {
     const ParameterBlocks params = {ToVector(world_from_body),
                                     {point_in_world.x(), point_in_world.y(), point_in_world.z()}};
     const std::vector<const ceres::Manifold*> manifolds = {&kSE3, nullptr};
-    EXPECT_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
+    ExpectGradientsMatchNumeric<Model>(analytic, manifolds, params);
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
   }
 }
@@ -431,6 +482,38 @@ TYPED_TEST(ReprojectionFactorsTest, PartialJacobianRequests) {
   EXPECT_EQ(r_full, r_only);
   EXPECT_EQ(r_full, r_partial);
   EXPECT_EQ(J_pose, J_pose_partial);
+}
+
+// The equidistant model sees beyond 90 degrees: points with z < 0 are inside its domain and the
+// factors' Jacobians hold there too.
+TEST(EquidistantReprojection, PointsBeyondNinetyDegrees) {
+  const ModelIntrinsics<EquidistantModel> k = ModelTraits<EquidistantModel>::Intrinsics();
+  std::mt19937 rng(707);
+  std::uniform_real_distribution<double> angle(0.0, 2.0 * kPi);
+  std::uniform_real_distribution<double> off_axis(1.7, 2.0);  // 97 to 115 degrees
+  std::uniform_real_distribution<double> distance(1.5, 4.0);
+  for (int trial = 0; trial < kTrials; ++trial) {
+    SCOPED_TRACE(testing::Message() << "seed 707, trial " << trial);
+    const double theta = off_axis(rng);
+    const double phi = angle(rng);
+    const Eigen::Vector3d point_in_cam =
+        distance(rng) * Eigen::Vector3d(std::sin(theta) * std::cos(phi),
+                                        std::sin(theta) * std::sin(phi), std::cos(theta));
+    ASSERT_LT(point_in_cam.z(), 0.0);
+    const SE3d world_from_body = test::RandomPose(rng);
+    const SE3d body_from_cam = test::RandomPose(rng, 0.3);
+    const Eigen::Vector3d point_in_world = world_from_body * (body_from_cam * point_in_cam);
+    const Eigen::Vector2d uv = ProjectOrDie<EquidistantModel>(k, point_in_cam);
+    const MonoReprojectionCostFunction<EquidistantModel> analytic(k, body_from_cam, uv);
+    const auto autodiff = MonoReprojectionError<EquidistantModel>::Create(k, body_from_cam, uv);
+    const ParameterBlocks params = {ToVector(world_from_body),
+                                    {point_in_world.x(), point_in_world.y(), point_in_world.z()}};
+    const std::vector<const ceres::Manifold*> manifolds = {&kSE3, nullptr};
+    Eigen::VectorXd r;
+    ASSERT_TRUE(Evaluate(analytic, params, &r));
+    EXPECT_LT(r.norm(), 1e-6);
+    EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
+  }
 }
 
 // ---- Whitening factories -----------------------------------------------------------------------
@@ -559,6 +642,11 @@ TEST(ReprojectionFactorsInput, BadArgumentsThrowNamingTheField) {
               }),
               HasSubstr("uv_observed"));
   ModelIntrinsics<PinholeModel> bad_k = k;
+  bad_k[0] = -500.0;
+  EXPECT_THAT(
+      ThrownMessage([&] { MonoReprojectionError<PinholeModel>::Create(bad_k, SE3d(), uv); }),
+      HasSubstr("fx"));
+  bad_k[0] = 500.0;
   bad_k[2] = nan;
   EXPECT_THAT(
       ThrownMessage([&] { MonoReprojectionError<PinholeModel>::Create(bad_k, SE3d(), uv); }),

@@ -29,6 +29,7 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cairn/eval/alignment.h"

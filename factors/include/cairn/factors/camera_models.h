@@ -16,13 +16,13 @@
 // The runtime class Camera (camera.h) dispatches on kType.
 //
 // Domains. Project and ProjectWithJacobian return false (and leave uv unspecified) exactly when
-// the point is outside the model's domain, the set on which the model is a bijection onto its image
-// with a well-conditioned Jacobian; Unproject returns false when uv is not the image of a point of
-// the domain (or its iteration does not converge). Whether uv lies inside the image rectangle is a
-// separate question (Camera::IsInImage). The domain tests look at the scalar part only, so a
-// ceres::Jet point is valid exactly when its double value is. Project never takes sqrt(0) on a Jet
-// (the equidistant model switches to a Taylor series near the optical axis), so derivatives stay
-// finite everywhere inside the domain.
+// the point is outside the model's domain, the set on which its (radial) distortion is strictly
+// monotonic, hence invertible (see each model); Unproject returns false when uv is not the image of
+// a point of the domain (or its iteration does not converge). Whether uv lies inside the image
+// rectangle is a separate question (Camera::IsInImage). The domain tests look at the scalar part
+// only, so a ceres::Jet point is valid exactly when its double value is. Inside the domain Project
+// never differentiates sqrt at 0 (the equidistant model switches to a Taylor series near the
+// optical axis), so Jet derivatives are finite and exact everywhere in it.
 #pragma once
 
 #include <cmath>
@@ -124,6 +124,7 @@ struct PinholeModel {
   static bool Unproject(const double* params, const double* uv, double* bearing) {
     Eigen::Map<Eigen::Vector3d> b(bearing);
     b << (uv[0] - params[2]) / params[0], (uv[1] - params[3]) / params[1], 1.0;
+    if (!b.allFinite()) return false;
     b.normalize();
     return true;
   }
@@ -190,15 +191,22 @@ struct RadialTangentialModel {
 //   r = sqrt(X^2 + Y^2), theta = atan2(r, Z) (angle from the optical axis, in [0, pi])
 //   theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8)
 //   u = fx theta_d X / r + cx,  v = fy theta_d Y / r + cy   (at r = 0: u = cx, v = cy)
-// Domain: |point| > kMinDepth, theta <= kMaxTheta (3 pi / 4, a 270 degree field of view, so points
-// with Z <= 0 are valid: fisheye lenses such as TUM-VI's see 195 degrees), and theta_d strictly
-// increasing on [0, theta], i.e. 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3 + 9 k4 s^4 > 0 for s in
-// [0, theta^2] (checked exactly by Bernstein bounds). The cap keeps r / |point| >= sin(pi / 4),
-// away from the singular direction -Z where X / r is undefined. Near the axis (r^2 < 1e-8 Z^2, Z >
-// 0) theta / r and theta^2 come from their Taylor series in t^2 = r^2 / Z^2, so no sqrt(0) is taken
-// and Jet derivatives are exact. Unproject: Newton iterations on theta_d(theta) = |(m_x, m_y)|, m =
-// ((u - cx) / fx, (v - cy) / fy), started at theta = theta_d, then bearing = (sin(theta) m /
-// theta_d, cos(theta)).
+//
+// Domain: |point| > kMinDepth, theta <= kMaxTheta = 3 pi / 4 (a 270 degree field of view), and
+// theta_d strictly increasing on [0, theta], i.e.
+//   1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3 + 9 k4 s^4 > 0 for every s in [0, theta^2]
+// (checked on the whole interval, by Bernstein bounds, not only at theta). Points with Z <= 0 are
+// therefore valid: fisheye lenses such as TUM-VI's see 195 degrees, and the corners of its
+// 512 x 512 image are 116 degrees off the axis. The cap keeps points behind the camera at least 45
+// degrees away from the direction -Z, where X / r is undefined.
+//
+// Near the axis (r^2 < kAxisTaylorThreshold Z^2, Z > 0), theta / r and theta^2 come from their
+// Taylor series in t^2 = r^2 / Z^2, so no sqrt(0) is taken and Jet derivatives are exact.
+//
+// Unproject: Newton iterations on theta_d(theta) = |m|, m = ((u - cx) / fx, (v - cy) / fy),
+// started at theta = |m|, at most kMaxIterations, converged when |theta_d(theta) - |m|| <
+// kTolerance; then bearing = (sin(theta) m / |m|, cos(theta)). False when it does not converge or
+// theta is outside the domain.
 struct EquidistantModel {
   static constexpr CameraModelType kType = CameraModelType::kEquidistant;
   static constexpr const char* kName = "equidistant";

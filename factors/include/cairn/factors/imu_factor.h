@@ -1,5 +1,5 @@
-// IMU factor between two keyframe states (Forster et al., TRO 2017, Sec. VI; see
-// imu_preintegration.h for the preintegrated measurements and their bias Jacobians).
+// IMU factor between two keyframe states (Forster et al., TRO 2017; see imu_preintegration.h
+// for the preintegrated measurements and their bias Jacobians).
 //
 // Parameter blocks (6):
 //   pose_i [7]  world_from_body at t_i, [qx qy qz qw tx ty tz] (SE3Manifold, tangent [rho; phi])

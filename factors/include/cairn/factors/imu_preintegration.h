@@ -7,7 +7,7 @@
 // rate gyro = w_B + b_g + n_g [rad/s] and specific force accel = R_WB^T (a_W - g) + b_a + n_a
 // [m/s^2], with gravity g in the world frame (e.g. (0, 0, -9.81)). Times are double seconds.
 // Between times t_i and t_j = t_i + delta_t the preintegrated measurements are, with the bias
-// held at the linearisation point b_bar (Forster eq. 33),
+// held at the linearisation point b_bar,
 //   DeltaR = R_i^T R_j,
 //   DeltaV = R_i^T (v_j - v_i - g delta_t),
 //   DeltaP = R_i^T (p_j - p_i - v_i delta_t - 1/2 g delta_t^2),
@@ -17,14 +17,14 @@
 // held constant over it. With w = gyro - b_g, a = accel - b_a, phi = w dt, M = Exp(phi / 2) and the
 // mid-interval rotation R_mid = DeltaR_k M, one step is
 //   DeltaP += DeltaV dt + 1/2 R_mid a dt^2,   DeltaV += R_mid a dt,   DeltaR = DeltaR_k Exp(phi).
-// Using R_mid instead of Forster's DeltaR_k (eq. 35) makes the step exact to O(dt^3) for a constant
-// measurement (global error O(dt^2)); at 200 Hz and 1 rad/s Forster's Euler step would leave a
-// bias of ~ dt |w| |a| / 2 ~ 2.5 cm/s per second in DeltaV, more than the accelerometer noise.
+// Using R_mid instead of DeltaR_k (Forster's Euler step) makes the step exact to O(dt^3) for a
+// constant measurement (global error O(dt^2)); at 200 Hz and 1 rad/s the Euler step would leave
+// a bias of ~ dt |w| |a| / 2 ~ 2.5 cm/s per second in DeltaV, more than the accelerometer noise.
 // AddMeasurement() feeds a stream of samples: each interval between two consecutive samples uses
 // the mean of the two samples ("midpoint on samples").
 //
 // Noise. ImuNoise holds continuous-time densities as in Kalibr/EuRoC yaml files. The discrete
-// noise of an interval has covariance density^2 / dt (Forster eq. 47). The error state is
+// noise of an interval has covariance density^2 / dt. The error state is
 //   DeltaR_meas = DeltaR Exp(dphi),  DeltaV_meas = DeltaV + dv,  DeltaP_meas = DeltaP + dp,
 // ordered [dphi, dv, dp] (9). Per step, x' = A x + B_g n_g + B_a n_a with
 //   A   = [Exp(phi)^T 0 0;  C 1 0;  C dt/2  dt 1],   C = -DeltaR_k hat(M a) dt,
@@ -33,16 +33,17 @@
 // accel_density^2/dt. (The gyro noise also reaches dv, dp through M; that term is O(dt^2) smaller
 // and is neglected in the covariance, but kept in the bias Jacobians.)
 //
-// Bias Jacobians (Forster eq. 44, adapted to the step above). With delta_bg = b_g - b_bar_g and
-// delta_ba = b_a - b_bar_a the bias-corrected measurements are, to first order,
+// Bias Jacobians (as in Forster et al., adapted to the step above). With delta_bg = b_g - b_bar_g
+// and delta_ba = b_a - b_bar_a the bias-corrected measurements are, to first order,
 //   DeltaR(b) = DeltaR Exp(d_R_d_bg delta_bg),
 //   DeltaV(b) = DeltaV + d_v_d_bg delta_bg + d_v_d_ba delta_ba,
 //   DeltaP(b) = DeltaP + d_p_d_bg delta_bg + d_p_d_ba delta_ba.
 // When the bias estimate moves farther than the options' thresholds from b_bar, Reintegrate()
 // re-runs the integration from the stored samples at the new linearisation point.
 //
-// Cost: one interval is a few hundred flops on fixed-size Eigen types; the only allocation is the
-// (amortised) growth of the stored sample vector.
+// Cost: one interval is ~1000 flops on fixed-size Eigen types (no sin/cos/sqrt below 0.1 rad per
+// step); the only allocation is the growth of the stored sample vector, which Reserve() and
+// Reset() (keeps the capacity) avoid in a long-lived object.
 #pragma once
 
 #include <string>
@@ -145,6 +146,12 @@ class ImuPreintegration {
   // first sample must be at end_time(). Same errors as Integrate() (timestamps must increase).
   void AddMeasurement(double timestamp, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel);
 
+  // Starts a new, empty integration at `linearization_bias` (same noise and options), keeping the
+  // sample buffer's capacity so that a long-lived object integrates without allocating.
+  void Reset(const ImuBias& linearization_bias);
+  // Reserves room for `num_samples` stored samples.
+  void Reserve(int num_samples) { samples_.reserve(num_samples); }
+
   // Re-integrates every stored sample at the new linearisation point (resets deltas, covariance
   // and Jacobians, keeps the samples and start time).
   void Reintegrate(const ImuBias& new_linearization_bias);
@@ -171,7 +178,7 @@ class ImuPreintegration {
   const ImuBias& linearization_bias() const { return bias_; }
   const ImuPreintegrationOptions& options() const { return options_; }
 
-  const SO3d& DeltaR() const { return delta_R_; }
+  SO3d DeltaR() const { return SO3d(delta_q_); }
   const Eigen::Vector3d& DeltaV() const { return delta_v_; }
   const Eigen::Vector3d& DeltaP() const { return delta_p_; }
   // Covariance of [dphi, dv, dp] (9x9, symmetric).
@@ -205,7 +212,7 @@ class ImuPreintegration {
   Eigen::Vector3d last_gyro_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_accel_ = Eigen::Vector3d::Zero();
 
-  SO3d delta_R_;
+  Eigen::Quaterniond delta_q_ = Eigen::Quaterniond::Identity();  // DeltaR
   Matrix3 delta_R_matrix_ = Matrix3::Identity();
   Eigen::Vector3d delta_v_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d delta_p_ = Eigen::Vector3d::Zero();

@@ -21,12 +21,25 @@
 //    with the model's d_uv_d_point and lifted to the 7 ambient columns with LiftSE3Jacobian
 //    (pose_manifold.h).
 //  - Numerical failure contract: Evaluate / operator() return false when a point leaves the
-//    camera model's domain (behind the camera, z <= kMinDepth, or outside the distortion's valid
-//    range), so that Ceres rejects the step.
+//    camera model's domain (camera_models.h: behind the camera, z <= kMinDepth, for pinhole and
+//    radtan; beyond 135 degrees off axis or a non-monotonic distortion for equidistant), so that
+//    Ceres rejects the step.
 //  - Bad construction arguments (non-finite intrinsics, observations, extrinsics; sigma <= 0;
 //    covariance not SPD) throw std::invalid_argument naming the field.
-//  - Explicit instantiations for every camera model live in src/reprojection_factors.cc; a new
-//    model needs one line there.
+//  - Explicit instantiations for every camera model (PinholeModel, RadialTangentialModel,
+//    EquidistantModel) live in src/reprojection_factors.cc, so that the Ceres autodiff code is
+//    compiled once (hence `Create` is declared here and defined there, rather than inherited from
+//    the header-only CRTP base of pose_factor_common.h); a new model needs one line there.
+//
+// Usage (Ceres takes ownership of the cost function; set SE3Manifold on every pose block):
+//   problem.AddResidualBlock(
+//       MakeMonoReprojectionFactor<PinholeModel>(intrinsics, body_from_cam, uv, 1.0).release(),
+//       new ceres::HuberLoss(1.0), world_from_body, point_in_world);
+//   problem.SetManifold(world_from_body, &se3_manifold);
+// From a run-time Camera (camera.h): VisitCameraModel(camera.model_type(), [&](auto model) {
+//   using Model = decltype(model);
+//   const ModelIntrinsics<Model> k = Eigen::Map<const ModelIntrinsics<Model>>(
+//       camera.params().data());  ... });
 #pragma once
 
 #include <memory>
@@ -154,11 +167,14 @@ std::unique_ptr<ceres::CostFunction> MakeMonoReprojectionFactor(
 // Parameter blocks: world_from_host_body (7, SE3Manifold), world_from_target_body (7,
 // SE3Manifold), inverse_depth (1, 1/metres).
 //
-// HOST == TARGET BODY: the two pose blocks must be different parameter blocks. Ceres forbids the
-// same pointer twice in one residual block (AddResidualBlock aborts), so an observation of the
-// landmark in another camera of the host keyframe's own rig must not be added with this factor
-// (its residual does not depend on that pose at all, only on rho); an observation in the host
-// camera itself carries no information on rho and is not a residual either.
+// HOST == TARGET BODY is not allowed: the two pose blocks must be different parameter blocks.
+// Ceres forbids the same pointer twice in one residual block (AddResidualBlock aborts), so the
+// caller must not add an observation made by the host keyframe itself with this factor. In the
+// host camera it carries no information on rho (r does not depend on rho). In another camera of
+// the host keyframe's rig (the right image of a stereo pair) it does constrain rho, but then
+// world_from_target^-1 * world_from_host = I and the residual depends on rho alone: it needs a
+// factor on the inverse_depth block only (not provided here). Never pass a constant copy of the
+// host pose as the target block instead: that would tie the host pose to the stale copy.
 template <typename CameraModel>
 class InverseDepthReprojectionError {
  public:
@@ -233,11 +249,13 @@ class InverseDepthReprojectionCostFunction final : public ceres::SizedCostFuncti
   const Eigen::Vector2d uv_observed_;
 };
 
+// Whitened inverse-depth factor, isotropic pixel noise in the target image: r / pixel_sigma.
 template <typename CameraModel>
 std::unique_ptr<ceres::CostFunction> MakeInverseDepthReprojectionFactor(
     const ModelIntrinsics<CameraModel>& target_intrinsics, const SE3d& body_from_host_cam,
     const SE3d& body_from_target_cam, const Eigen::Vector3d& bearing_in_host_cam,
     const Eigen::Vector2d& uv_observed, double pixel_sigma);
+// Whitened inverse-depth factor with a 2x2 pixel covariance (pixels^2, SPD).
 template <typename CameraModel>
 std::unique_ptr<ceres::CostFunction> MakeInverseDepthReprojectionFactor(
     const ModelIntrinsics<CameraModel>& target_intrinsics, const SE3d& body_from_host_cam,
@@ -349,9 +367,10 @@ std::unique_ptr<ceres::CostFunction> MakeStereoReprojectionFactor(
 //   registered depth image stores it).
 //
 // The residual mixes units, so the whitening must carry them: a pixel sigma for the first two
-// rows and a depth sigma in metres for the third, e.g. the quadratic structured-light model
-// sigma_d = k * d^2 (k ~ 1.5e-3 / m for a Kinect-type sensor) evaluated at the observed depth.
-// Parameter blocks: world_from_body (7, SE3Manifold), point_in_world (3).
+// rows and a depth sigma in metres for the third that grows with depth, e.g. the quadratic
+// structured-light model sigma_d = k * d^2 (k ~ 1.4e-3 / m for a Kinect v1, Khoshelham and
+// Elberink, Sensors 2012) evaluated at the observed depth. Parameter blocks: world_from_body (7,
+// SE3Manifold), point_in_world (3).
 template <typename CameraModel>
 class DepthReprojectionError {
  public:

@@ -15,6 +15,28 @@
 
 namespace cairn::factors {
 
+namespace internal {
+
+// Power series of the moments integral_0^1 u^n exp(sigma u) du = sum_k sigma^k / (k! (n + k + 1))
+// for |sigma| < 1; 20 terms leave a tail below 1 / (20! 21) < 1e-19.
+inline constexpr int kMomentSeriesTerms = 20;
+struct MomentSeries {
+  double coeffs[kMomentSeriesTerms];
+};
+constexpr MomentSeries MakeMomentSeries(int n) {
+  MomentSeries series{};
+  double factorial = 1.0;
+  for (int k = 0; k < kMomentSeriesTerms; ++k) {
+    series.coeffs[k] = 1.0 / (factorial * (n + k + 1));
+    factorial *= k + 1;
+  }
+  return series;
+}
+inline constexpr MomentSeries kMomentSeries0 = MakeMomentSeries(0);
+inline constexpr MomentSeries kMomentSeries6 = MakeMomentSeries(6);
+
+}  // namespace internal
+
 template <typename T>
 class Sim3 {
  public:
@@ -58,20 +80,51 @@ class Sim3 {
     return xi;
   }
 
-  static Sim3 Exp(const Vector7& xi) {
+  // Exp(xi); optionally d_exp_d_xi = Jr(xi) (see RightJacobian; a series, ~2 us).
+  static Sim3 Exp(const Vector7& xi, Matrix7* d_exp_d_xi = nullptr) {
     using std::exp;
     const Vector3 phi = xi.template segment<3>(3);
     const T sigma = xi(6);
+    if (d_exp_d_xi != nullptr) *d_exp_d_xi = RightJacobian(xi);
     return Sim3(SO3<T>::Exp(phi), W(phi, sigma) * xi.template head<3>(), exp(sigma));
   }
-  Vector7 Log() const {
+  // Log(S) with the rotation angle in [0, pi]; optionally d_log_d_s = Jr(Log(S))^-1.
+  Vector7 Log(Matrix7* d_log_d_s = nullptr) const {
     using std::log;
     const Vector3 phi = R_.Log();
     const T sigma = log(s_);
     Vector7 xi;
     xi << W(phi, sigma).lu().solve(t_), phi, sigma;
+    if (d_log_d_s != nullptr) *d_log_d_s = RightJacobianInverse(xi);
     return xi;
   }
+
+  // Right Jacobian of Sim(3): Exp(xi + d) = Exp(xi) * Exp(Jr(xi) d) + O(|d|^2), summed as the
+  // series Jr(xi) = sum_k (-ad(xi))^k / (k + 1)! until the terms drop below 1e-17 of the sum
+  // (entire, so it converges for every xi; ~20-40 products of 7x7 matrices). Jl(xi) = Jr(-xi).
+  static Matrix7 RightJacobian(const Vector7& xi) {
+    using std::abs;
+    using std::max;
+    const Matrix7 minus_ad = -SmallAdjoint(xi);
+    Matrix7 term = Matrix7::Identity();
+    Matrix7 sum = Matrix7::Identity();
+    for (int k = 1; k < 100; ++k) {
+      term = (term * minus_ad) / T(k + 1);
+      sum += term;
+      T term_max(0), sum_max(1);
+      for (int i = 0; i < 49; ++i) {
+        term_max = max(term_max, abs(term(i)));
+        sum_max = max(sum_max, abs(sum(i)));
+      }
+      if (term_max < T(1e-17) * sum_max) break;
+    }
+    return sum;
+  }
+  static Matrix7 LeftJacobian(const Vector7& xi) { return RightJacobian(-xi); }
+  // By LU; singular only where an eigenvalue of ad(xi) is 2 pi k i, k != 0 (|phi| = 2 pi, sigma =
+  // 0).
+  static Matrix7 RightJacobianInverse(const Vector7& xi) { return RightJacobian(xi).inverse(); }
+  static Matrix7 LeftJacobianInverse(const Vector7& xi) { return RightJacobianInverse(-xi); }
 
   // ad(xi) = [hat(phi) + sigma I, hat(rho), -rho; 0, hat(phi), 0; 0, 0, 0]:
   // hat(ad(x) y) = hat(x) hat(y) - hat(y) hat(x), and Ad(Exp(xi)) = exp(ad(xi)).
@@ -158,22 +211,24 @@ class Sim3 {
     const T theta_sq = phi.squaredNorm();
     const T es = exp(sigma);
     const bool small_angle = theta_sq < T(kSmallAngle * kSmallAngle);
-    // i[n] = integral_0^1 u^n exp(sigma u) du for n < num_moments (only i[0] above kSmallAngle):
-    // a power series for |sigma| < 1 (no cancellation), else the recursion
-    // i_n = (e^sigma - n i_{n-1}) / sigma, which loses at most n! / |sigma|^n <= 720 ulps there.
+    // i[n] = integral_0^1 u^n exp(sigma u) du for n <= last (only i[0] above kSmallAngle).
     constexpr int kMoments = 7;
-    const int num_moments = small_angle ? kMoments : 1;
+    const int last = small_angle ? kMoments - 1 : 0;
     T i[kMoments];
     if (abs(sigma) < T(1)) {
-      for (int n = 0; n < num_moments; ++n) i[n] = T(0);
-      T term(1);  // sigma^k / k!; the tail after k = 23 is below 1 / 24! < 1e-23.
-      for (int k = 0; k < 24; ++k) {
-        for (int n = 0; n < num_moments; ++n) i[n] += term / T(n + k + 1);
-        term *= sigma / T(k + 1);
-      }
+      // i[last] by its power series sum_k sigma^k / (k! (last + k + 1)) (Horner), then the
+      // downward recursion i_{n-1} = (e^sigma - sigma i_n) / n, which damps errors by |sigma| / n.
+      const double* coeffs =
+          last == 0 ? internal::kMomentSeries0.coeffs : internal::kMomentSeries6.coeffs;
+      T sum(coeffs[internal::kMomentSeriesTerms - 1]);
+      for (int k = internal::kMomentSeriesTerms - 2; k >= 0; --k) sum = sum * sigma + T(coeffs[k]);
+      i[last] = sum;
+      for (int n = last; n > 0; --n) i[n - 1] = (es - sigma * i[n]) / T(n);
     } else {
+      // The upward recursion i_n = (e^sigma - n i_{n-1}) / sigma: it amplifies errors by at most
+      // n! / |sigma|^n <= 720 here, and i[n] only enters W multiplied by t^2 or t^4 <= 1e-4.
       i[0] = (es - T(1)) / sigma;
-      for (int n = 1; n < num_moments; ++n) i[n] = (es - T(n) * i[n - 1]) / sigma;
+      for (int n = 1; n <= last; ++n) i[n] = (es - T(n) * i[n - 1]) / sigma;
     }
     const T a = i[0];
     // b = integral exp(sigma u) sin(t u) / t du, c = integral exp(sigma u) (1 - cos(t u)) / t^2 du.

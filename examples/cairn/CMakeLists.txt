@@ -1,0 +1,30 @@
+# The `cairn` command-line tool (CLI11 + nlohmann-json; Debian libcli11-dev, nlohmann-json3-dev).
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+
+add_executable(cairn main.cc)
+target_link_libraries(cairn PRIVATE cairn::eval cairn::io CLI11::CLI11 nlohmann_json::nlohmann_json)
+cairn_set_compile_options(cairn)
+install(TARGETS cairn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Smoke tests of the tool against evo's KITTI 00 figures (only when the data are present).
+set(_cairn_evo_data "${PROJECT_SOURCE_DIR}/../shared/data/evo_test_trajectories")
+if(CAIRN_BUILD_TESTS)
+  add_test(NAME examples/cairn_missing_file
+           COMMAND cairn eval ate --gt does_not_exist.txt --est does_not_exist.txt)
+  set_tests_properties(examples/cairn_missing_file PROPERTIES
+    PASS_REGULAR_EXPRESSION "cairn: does_not_exist.txt: cannot open")
+  if(EXISTS "${_cairn_evo_data}/KITTI_00_gt.txt")
+    add_test(NAME examples/cairn_eval_ate_kitti
+             COMMAND cairn eval ate --gt ${_cairn_evo_data}/KITTI_00_gt.txt
+                     --est ${_cairn_evo_data}/KITTI_00_ORB.txt --format kitti --align se3 --json)
+    set_tests_properties(examples/cairn_eval_ate_kitti PROPERTIES
+      PASS_REGULAR_EXPRESSION "\"rmse\": 1\\.30344[0-9]*.*\"matched_poses\": 4541")
+    add_test(NAME examples/cairn_eval_rpe_kitti
+             COMMAND cairn eval rpe --gt ${_cairn_evo_data}/KITTI_00_gt.txt
+                     --est ${_cairn_evo_data}/KITTI_00_SPTAM.txt --format kitti
+                     --delta 10 --delta-unit m --json)
+    set_tests_properties(examples/cairn_eval_rpe_kitti PROPERTIES
+      PASS_REGULAR_EXPRESSION "\"rmse\": 0\\.27607")
+  endif()
+endif()

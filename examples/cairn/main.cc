@@ -1,0 +1,168 @@
+// The `cairn` command-line tool. The only place in Cairn that prints.
+//
+//   cairn eval ate --gt F --est F [--format tum|kitti|euroc] [--align se3|sim3|posyaw|none]
+//   [--json] cairn eval rpe --gt F --est F --delta D --delta-unit frames|m [...] [--json]
+//
+// Prints rmse, mean, median, std, min, max and matched_poses (with --json: one JSON object with
+// exactly those keys). Errors go to stderr with exit status 1.
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "cairn/eval/metrics.h"
+#include "cairn/io/trajectory_io.h"
+
+namespace {
+
+struct TrajectoryArgs {
+  std::string gt, est;
+  std::string format = "tum";
+  std::string gt_format, est_format;  // Override --format per file.
+  std::string gt_times, est_times;    // KITTI times files.
+  bool allow_duplicates = false;
+};
+
+struct CommonArgs {
+  TrajectoryArgs files;
+  std::string align = "se3";
+  bool align_origin = false;
+  int n_to_align = -1;
+  std::string pose_relation = "trans_part";
+  double t_max_diff = 0.01;
+  double t_offset = 0.0;
+  bool json = false;
+};
+
+void AddCommonOptions(CLI::App* app, CommonArgs* args, const std::string& default_align) {
+  args->align = default_align;
+  app->add_option("--gt,--ref", args->files.gt, "reference trajectory file")->required();
+  app->add_option("--est", args->files.est, "estimated trajectory file")->required();
+  app->add_option("--format", args->files.format, "file format of both files")
+      ->check(CLI::IsMember({"tum", "kitti", "euroc"}))
+      ->capture_default_str();
+  app->add_option("--gt-format", args->files.gt_format, "format of --gt (overrides --format)")
+      ->check(CLI::IsMember({"tum", "kitti", "euroc"}));
+  app->add_option("--est-format", args->files.est_format, "format of --est (overrides --format)")
+      ->check(CLI::IsMember({"tum", "kitti", "euroc"}));
+  app->add_option("--gt-times", args->files.gt_times, "KITTI times file of --gt");
+  app->add_option("--est-times", args->files.est_times, "KITTI times file of --est");
+  app->add_flag("--allow-duplicate-timestamps", args->files.allow_duplicates,
+                "accept equal consecutive timestamps (as evo does)");
+  app->add_option("--align", args->align, "alignment of the estimate")
+      ->check(CLI::IsMember({"none", "se3", "sim3", "posyaw"}))
+      ->capture_default_str();
+  app->add_flag("--align-origin", args->align_origin,
+                "also move the estimate's first pose onto the reference's");
+  app->add_option("--n-to-align", args->n_to_align,
+                  "number of poses used for the alignment (-1: all)")
+      ->capture_default_str();
+  app->add_option("--pose-relation", args->pose_relation, "error measure")
+      ->check(CLI::IsMember({"trans_part", "rot_part", "angle_rad", "angle_deg", "full"}))
+      ->capture_default_str();
+  app->add_option("--t-max-diff", args->t_max_diff, "max. timestamp difference [s]")
+      ->capture_default_str();
+  app->add_option("--t-offset", args->t_offset, "time offset added to --est [s]")
+      ->capture_default_str();
+  app->add_flag("--json", args->json, "print one JSON object");
+}
+
+cairn::io::Trajectory Read(const std::string& path, const std::string& format,
+                           const std::string& times, bool allow_duplicates) {
+  cairn::io::ReadOptions options;
+  options.allow_duplicate_timestamps = allow_duplicates;
+  return cairn::io::ReadTrajectory(path, cairn::io::TrajectoryFormatFromString(format), times,
+                                   options);
+}
+
+void ReadBoth(const TrajectoryArgs& f, cairn::io::Trajectory* ref, cairn::io::Trajectory* est) {
+  *ref = Read(f.gt, f.gt_format.empty() ? f.format : f.gt_format, f.gt_times, f.allow_duplicates);
+  *est =
+      Read(f.est, f.est_format.empty() ? f.format : f.est_format, f.est_times, f.allow_duplicates);
+}
+
+void Configure(const CommonArgs& args, cairn::eval::AssociationOptions* association,
+               cairn::eval::AlignmentOptions* alignment, cairn::eval::PoseRelation* relation) {
+  association->max_diff = args.t_max_diff;
+  association->offset = args.t_offset;
+  alignment->type = cairn::eval::AlignmentTypeFromString(args.align);
+  alignment->align_origin = args.align_origin;
+  alignment->num_poses = args.n_to_align;
+  *relation = cairn::eval::PoseRelationFromString(args.pose_relation);
+}
+
+void Print(const cairn::eval::MetricResult& r, bool json) {
+  const cairn::eval::Statistics& s = r.statistics;
+  if (json) {
+    const nlohmann::ordered_json j = {{"rmse", s.rmse},
+                                      {"mean", s.mean},
+                                      {"median", s.median},
+                                      {"std", s.std},
+                                      {"min", s.min},
+                                      {"max", s.max},
+                                      {"matched_poses", r.matched_poses}};
+    std::cout << j.dump(2) << std::endl;
+    return;
+  }
+  std::printf("%14s %.9g\n%14s %.9g\n%14s %.9g\n%14s %.9g\n%14s %.9g\n%14s %.9g\n%14s %zu\n",
+              "rmse", s.rmse, "mean", s.mean, "median", s.median, "std", s.std, "min", s.min, "max",
+              s.max, "matched_poses", r.matched_poses);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Cairn: smoother-centric SLAM tools"};
+  app.require_subcommand(1);
+  CLI::App* eval = app.add_subcommand("eval", "trajectory evaluation with evo's definitions");
+  eval->require_subcommand(1);
+
+  CommonArgs ate_args;
+  CLI::App* ate = eval->add_subcommand("ate", "absolute trajectory (pose) error, evo_ape");
+  AddCommonOptions(ate, &ate_args, "se3");
+
+  CommonArgs rpe_args;
+  double delta = 1.0;
+  std::string delta_unit = "frames";
+  bool all_pairs = false;
+  bool pairs_from_reference = false;
+  CLI::App* rpe = eval->add_subcommand("rpe", "relative pose error, evo_rpe");
+  AddCommonOptions(rpe, &rpe_args, "none");
+  rpe->add_option("--delta", delta, "pair distance, in --delta-unit")->capture_default_str();
+  rpe->add_option("--delta-unit", delta_unit, "unit of --delta")
+      ->check(CLI::IsMember({"frames", "m"}))
+      ->capture_default_str();
+  rpe->add_flag("--all-pairs", all_pairs, "all pairs (i, i + delta) instead of consecutive ones");
+  rpe->add_flag("--pairs-from-reference", pairs_from_reference,
+                "choose the pairs on the reference's path instead of the estimate's");
+
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    cairn::io::Trajectory ref, est;
+    if (ate->parsed()) {
+      cairn::eval::ApeOptions options;
+      Configure(ate_args, &options.association, &options.alignment, &options.relation);
+      options.Check();
+      ReadBoth(ate_args.files, &ref, &est);
+      Print(cairn::eval::ComputeApe(ref, est, options), ate_args.json);
+    } else {
+      cairn::eval::RpeOptions options;
+      Configure(rpe_args, &options.association, &options.alignment, &options.relation);
+      options.delta = delta;
+      options.delta_unit = cairn::eval::DeltaUnitFromString(delta_unit);
+      options.all_pairs = all_pairs;
+      options.pairs_from_reference = pairs_from_reference;
+      options.Check();
+      ReadBoth(rpe_args.files, &ref, &est);
+      Print(cairn::eval::ComputeRpe(ref, est, options), rpe_args.json);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "cairn: " << e.what() << std::endl;
+    return 1;
+  }
+  return 0;
+}
