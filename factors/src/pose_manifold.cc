@@ -29,11 +29,12 @@ Eigen::Matrix<double, 3, 4> QuaternionLift(const double* q) {
 }
 
 // Log of a unit quaternion that keeps its sign (angle in [0, 2 pi)), so that Exp(Log(q)) = q in
-// ambient coordinates and Plus(x, Minus(y, x)) = y holds for either sign of y.
+// ambient coordinates and Plus(x, Minus(y, x)) = y holds for either sign of y. At q = -1 (y the
+// same rotation as x stored with the opposite sign, 2 pi away in the double cover) it returns the
+// short way, zero, instead of an undefined axis: the rotation is right, the stored sign is not.
 Eigen::Vector3d SignPreservingLog(const Eigen::Quaterniond& q) {
   const double n = q.vec().norm();
-  if (n < 1e-8 && q.w() > 0.0)
-    return q.vec() * (2.0 / q.w()) * (1.0 - n * n / (3.0 * q.w() * q.w()));
+  if (n < 1e-8) return q.vec() * (2.0 / q.w()) * (1.0 - n * n / (3.0 * q.w() * q.w()));
   return q.vec() * (2.0 * std::atan2(n, q.w()) / n);
 }
 

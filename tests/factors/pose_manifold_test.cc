@@ -123,5 +123,26 @@ TEST(PoseLift, IsLeftInverseOfPlusJacobian) {
   }
 }
 
+// y is x's rotation stored with the opposite quaternion sign: Minus is finite and measures only
+// the translation offset (the rotation is the same).
+TEST(PoseManifolds, MinusOfOppositeQuaternionSignIsFinite) {
+  std::mt19937 rng(17);
+  for (int trial = 0; trial < 10; ++trial) {
+    std::vector<double> x = test::ToVector(test::RandomSim3(rng));
+    std::vector<double> y = x;
+    for (int k = 0; k < 4; ++k) y[k] = -y[k];
+    y[4] += 0.1;
+    Eigen::Matrix<double, 6, 1> d6;
+    ASSERT_TRUE(SE3Manifold().Minus(y.data(), x.data(), d6.data()));
+    EXPECT_TRUE(d6.allFinite());
+    EXPECT_LT(d6.tail<3>().norm(), 1e-12);
+    EXPECT_NEAR(d6.head<3>().norm(), 0.1, 1e-12);
+    Eigen::Matrix<double, 7, 1> d7;
+    ASSERT_TRUE(Sim3Manifold().Minus(y.data(), x.data(), d7.data()));
+    EXPECT_TRUE(d7.allFinite());
+    EXPECT_LT(d7.segment<3>(3).norm(), 1e-12);
+  }
+}
+
 }  // namespace
 }  // namespace cairn::factors

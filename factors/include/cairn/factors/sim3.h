@@ -121,8 +121,7 @@ class Sim3 {
     return sum;
   }
   static Matrix7 LeftJacobian(const Vector7& xi) { return RightJacobian(-xi); }
-  // By LU; singular only where an eigenvalue of ad(xi) is 2 pi k i, k != 0 (|phi| = 2 pi, sigma =
-  // 0).
+  // By LU; Jr is singular only at |phi| = 2 pi k, k != 0 (ad(xi) then has eigenvalues 2 pi k i).
   static Matrix7 RightJacobianInverse(const Vector7& xi) { return RightJacobian(xi).inverse(); }
   static Matrix7 LeftJacobianInverse(const Vector7& xi) { return RightJacobianInverse(-xi); }
 
