@@ -18,6 +18,9 @@ function(cairn_set_compile_options target)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
                                              -fno-sanitize-recover=undefined)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+    # Eigen turns its hand-made aligned allocator on under ASan; Ceres (not instrumented) uses
+    # plain malloc, and Eigen objects cross that boundary. glibc's malloc is 16-byte aligned.
+    target_compile_definitions(${target} PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
   endif()
 endfunction()
 

@@ -50,11 +50,26 @@ std::string GradientCheck(const ceres::CostFunction& cost,
   ceres::GradientChecker::ProbeResults results;
   std::vector<const double*> params;
   for (const auto& p : parameters) params.push_back(p.data());
-  if (!checker.Probe(params.data(), relative_precision, &results)) {
-    return results.error_log.empty() ? std::string("gradient check failed (evaluation failed)")
-                                     : results.error_log;
+  checker.Probe(params.data(), relative_precision, &results);
+  if (!results.return_value) return "gradient check: the cost function failed to evaluate";
+  // Ceres flags entries by their own relative error, which misfires on entries that are zero
+  // analytically and ~1e-17 vs ~1e-14 numerically. Judge each block's tangent Jacobian against
+  // the numeric one relative to the block's magnitude instead.
+  std::ostringstream out;
+  for (size_t i = 0; i < results.local_jacobians.size(); ++i) {
+    const Eigen::MatrixXd& analytic = results.local_jacobians[i];
+    const Eigen::MatrixXd& numeric = results.local_numeric_jacobians[i];
+    if (analytic.size() == 0) continue;
+    const double scale = std::max(1.0, numeric.cwiseAbs().maxCoeff());
+    const double error = (analytic - numeric).cwiseAbs().maxCoeff();
+    if (!(error <= relative_precision * scale)) {
+      out << "tangent Jacobian of block " << i << " differs from numeric differences by " << error
+          << " (scale " << scale << "):\nanalytic\n"
+          << analytic << "\nnumeric\n"
+          << numeric << "\n";
+    }
   }
-  return {};
+  return out.str();
 }
 
 std::string CompareCostFunctions(const ceres::CostFunction& a, const ceres::CostFunction& b,
@@ -65,9 +80,10 @@ std::string CompareCostFunctions(const ceres::CostFunction& a, const ceres::Cost
   if (!EvaluateTangent(a, manifolds, parameters, &ra, &ja)) return "first cost function failed";
   if (!EvaluateTangent(b, manifolds, parameters, &rb, &jb)) return "second cost function failed";
   std::ostringstream out;
-  if (ra.size() != rb.size() || !ra.isApprox(rb, tolerance) && (ra - rb).norm() > tolerance) {
+  if (ra.size() != rb.size() || (!ra.isApprox(rb, tolerance) && (ra - rb).norm() > tolerance)) {
     out << "residuals differ:\n" << ra.transpose() << "\nvs\n" << rb.transpose() << "\n";
   }
+  if (ja.size() != jb.size()) out << "different numbers of parameter blocks\n";
   for (size_t i = 0; i < ja.size() && i < jb.size(); ++i) {
     const double diff = (ja[i] - jb[i]).cwiseAbs().maxCoeff();
     const double scale = std::max(1.0, ja[i].cwiseAbs().maxCoeff());
