@@ -62,7 +62,7 @@ double CheckPositive(double value, const char* factor, const char* field) {
   return value;
 }
 
-// Diagonal sqrt information diag(1 / sigma_i) for residual blocks of the given sizes.
+// The sqrt information I / sigma of `size` residuals with the same sigma.
 Eigen::MatrixXd IsotropicSqrtInformation(int size, double sigma, const char* factor,
                                          const char* field) {
   CheckPositive(sigma, factor, field);

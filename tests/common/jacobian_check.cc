@@ -42,8 +42,12 @@ bool EvaluateTangent(const ceres::CostFunction& cost,
 std::string GradientCheck(const ceres::CostFunction& cost,
                           const std::vector<const ceres::Manifold*>& manifolds,
                           const ParameterBlocks& parameters, double relative_precision) {
+  // GradientChecker differentiates with Ridders' extrapolation, whose first probe is
+  // 2^5 * ridders_relative_initial_step_size * max(1, |x|) per coordinate: with the default 1e-2
+  // that is >= 0.32 on a quaternion component, far outside the linear range. 1e-4 keeps the probes
+  // local (the extrapolation then reaches ~1e-9 on every factor here).
   ceres::NumericDiffOptions options;
-  options.relative_step_size = 1e-6;
+  options.ridders_relative_initial_step_size = 1e-4;
   std::vector<const ceres::Manifold*> padded = manifolds;
   padded.resize(parameters.size(), nullptr);
   ceres::GradientChecker checker(&cost, &padded, options);

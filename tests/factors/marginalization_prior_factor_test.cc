@@ -120,9 +120,7 @@ TEST(MarginalizationPrior, GradientCheckAndAutodiffAgreeOnMixedBlocks) {
     const test::ParameterBlocks params = {test::ToVector(T), test::ToVector(S), ToStd(e)};
     const MarginalizationPriorCostFunction analytic(prior);
     const auto autodiff = MarginalizationPriorFactor::Create(prior);
-    if (!exact) {
-      EXPECT_POSE_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
-    }
+    EXPECT_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
     if (exact) {
       // At x0: r = r0 and the tangent Jacobian is J itself.

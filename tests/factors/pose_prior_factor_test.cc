@@ -80,9 +80,7 @@ TEST(SE3Prior, GradientCheckAndAutodiffAgreeAtRandomStates) {
     const test::ParameterBlocks params = {test::ToVector(pose)};
     const SE3PriorCostFunction analytic(prior);
     const auto autodiff = SE3PriorFactor::Create(prior);
-    if (!pose_test::IsExactTrial(trial)) {
-      EXPECT_POSE_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
-    }
+    EXPECT_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
   }
 }
@@ -154,9 +152,7 @@ TEST(Sim3Prior, GradientCheckAndAutodiffAgreeAtRandomStates) {
     const test::ParameterBlocks params = {test::ToVector(pose)};
     const Sim3PriorCostFunction analytic(prior);
     const auto autodiff = Sim3PriorFactor::Create(prior);
-    if (!pose_test::IsExactTrial(trial)) {
-      EXPECT_POSE_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
-    }
+    EXPECT_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
   }
 }

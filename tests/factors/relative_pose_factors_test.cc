@@ -77,9 +77,7 @@ TEST(RelativeSE3, GradientCheckAndAutodiffAgreeAtRandomStates) {
     const test::ParameterBlocks params = {test::ToVector(Ti), test::ToVector(Tj)};
     const RelativeSE3CostFunction analytic(Z);
     const auto autodiff = RelativeSE3Factor::Create(Z);
-    if (!pose_test::IsExactTrial(trial)) {
-      EXPECT_POSE_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
-    }
+    EXPECT_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
   }
 }
@@ -100,9 +98,9 @@ TEST(RelativeSE3, WhitenedFactoriesApplySqrtInformation) {
   EXPECT_LT((Residuals(*from_information, params) - expected).norm(), 1e-9);
   EXPECT_LT((Residuals(*from_covariance, params) - expected).norm(), 1e-9);
   const SE3Manifold manifold;
-  EXPECT_POSE_GRADIENT_CHECK(*from_information,
-                             (std::vector<const ceres::Manifold*>{&manifold, &manifold}), params,
-                             kGradientPrecision);
+  EXPECT_GRADIENT_CHECK(*from_information,
+                        (std::vector<const ceres::Manifold*>{&manifold, &manifold}), params,
+                        kGradientPrecision);
 }
 
 TEST(RelativeSE3, BadInputThrowsOrFails) {
@@ -162,9 +160,7 @@ TEST(RelativeSim3, GradientCheckAndAutodiffAgreeAtRandomStates) {
     const test::ParameterBlocks params = {test::ToVector(Si), test::ToVector(Sj)};
     const RelativeSim3CostFunction analytic(Z);
     const auto autodiff = RelativeSim3Factor::Create(Z);
-    if (!pose_test::IsExactTrial(trial)) {
-      EXPECT_POSE_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
-    }
+    EXPECT_GRADIENT_CHECK(analytic, manifolds, params, kGradientPrecision);
     EXPECT_COST_FUNCTIONS_AGREE(analytic, *autodiff, manifolds, params, kAgreeTolerance);
   }
 }

@@ -8,7 +8,6 @@
 #include <type_traits>
 #include <vector>
 
-#include <ceres/gradient_checker.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -114,36 +113,12 @@ ModelIntrinsics<PinholeModel> HandIntrinsics() {
 
 const SE3Manifold kSE3;
 
-// ceres::GradientChecker like test::GradientCheck, but with Ridders' initial step at 1e-3 of each
-// coordinate's magnitude (at least 1e-3). test::GradientCheck keeps Ceres' default of 1e-2, which
-// makes Ridders' first probes +-0.32 on every coordinate (32 x 1e-2): rotations of ~37 degrees for
-// a quaternion component. There the distorted models' tableaux stop at relative errors of 1e-3 to
-// 1e-2 in the rotation columns (the analytic and autodiff Jacobians agree to 1e-9 at the same
-// states), while the pinhole model passes both checkers. With 1e-3 the worst error is ~1e-9.
-std::string FineStepGradientCheck(const ceres::CostFunction& cost,
-                                  std::vector<const ceres::Manifold*> manifolds,
-                                  const ParameterBlocks& parameters, double precision) {
-  ceres::NumericDiffOptions options;
-  options.ridders_relative_initial_step_size = 1e-3;
-  manifolds.resize(parameters.size(), nullptr);
-  ceres::GradientChecker checker(&cost, &manifolds, options);
-  ceres::GradientChecker::ProbeResults results;
-  std::vector<const double*> params;
-  for (const auto& p : parameters) params.push_back(p.data());
-  if (checker.Probe(params.data(), precision, &results)) return {};
-  return results.error_log.empty() ? "gradient check failed (evaluation failed)"
-                                   : results.error_log;
-}
-
-// Both checkers for the pinhole model, the fine-step one for every model.
+// The shared gradient check (Ridders' initial step 1e-3, per-block tolerance) for every model.
 template <typename Model>
 void ExpectGradientsMatchNumeric(const ceres::CostFunction& cost,
                                  const std::vector<const ceres::Manifold*>& manifolds,
                                  const ParameterBlocks& parameters) {
-  EXPECT_EQ(FineStepGradientCheck(cost, manifolds, parameters, kGradientPrecision), std::string());
-  if constexpr (std::is_same_v<Model, PinholeModel>) {
-    EXPECT_GRADIENT_CHECK(cost, manifolds, parameters, kGradientPrecision);
-  }
+  EXPECT_GRADIENT_CHECK(cost, manifolds, parameters, kGradientPrecision);
 }
 
 // ---- Nominal values by hand (pinhole) ----------------------------------------------------------
