@@ -173,22 +173,13 @@ TEST(ImuFactor, ResidualIsSmallForTheTrueTrajectory) {
   EXPECT_LT(Residual(*MakeImuFactor(p, g), truth).squaredNorm(), 50.0);
 }
 
-// ceres::GradientChecker compares entry by entry with a relative tolerance and treats only exact
-// zeros absolutely. The lift L(x) P(x) = I + O(eps) turns the structural zeros that share a row
-// with non-zeros (the diagonal of hat(R_i^T dv), the off-diagonals of d r_p / d rho_i = -I) into
-// ~1e-17 against ~1e-14 of numeric noise: a relative error of 1 that is no Jacobian error. The
-// check therefore runs on Q r for a fixed dense, well-conditioned Q, where every entry of Q J is
-// generic; a wrong entry of J changes its whole column of Q J.
 TEST(ImuFactor, AnalyticJacobiansPassGradientCheck) {
   std::mt19937 rng(42);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Eigen::MatrixXd Q = 3.0 * Eigen::MatrixXd::Identity(15, 15);
-  for (int k = 0; k < 15 * 15; ++k) Q(k / 15, k % 15) += u(rng);
   for (int trial = 0; trial < 100; ++trial) {
     SCOPED_TRACE(testing::Message() << "seed 42, trial " << trial);
     const RandomCase c = MakeRandomCase(rng);
-    const SqrtInformationWeighted mixed(std::make_unique<ImuCostFunction>(c.preintegration), Q);
-    EXPECT_GRADIENT_CHECK(mixed, kManifolds, c.parameters, 1e-6);
+    EXPECT_GRADIENT_CHECK(ImuCostFunction(c.preintegration), kManifolds, c.parameters, 1e-6);
+    EXPECT_GRADIENT_CHECK(*MakeImuFactor(c.preintegration), kManifolds, c.parameters, 1e-6);
   }
 }
 
