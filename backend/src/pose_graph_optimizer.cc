@@ -79,6 +79,36 @@ int AnchorId(const PoseGraphOptimizerOptions& options, const std::vector<int>& i
   return options.anchor_id;
 }
 
+// Sets `manifold` (which must outlive the call) on every pose block, holds the anchor constant,
+// solves, and fills `summary`.
+template <size_t kAmbient>
+void SolveAnchored(const PoseGraphOptimizerOptions& options, ceres::Manifold* manifold, int anchor,
+                   std::map<int, std::array<double, kAmbient>>* params, ceres::Problem* problem,
+                   PoseGraphSummary* summary) {
+  for (auto& [id, p] : *params) {
+    if (problem->HasParameterBlock(p.data())) {
+      problem->SetManifold(p.data(), manifold);
+    }
+  }
+  double* anchor_block = (*params)[anchor].data();
+  if (problem->HasParameterBlock(anchor_block)) problem->SetParameterBlockConstant(anchor_block);
+  const auto t_solve = Clock::now();
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(SolverOptions(options), problem, &ceres_summary);
+  summary->solve_seconds = Seconds(t_solve);
+  FillSummary(ceres_summary, summary);
+}
+
+ceres::LossFunction* EdgeLoss(const PoseGraphOptimizerOptions& options) {
+  return options.huber_delta > 0.0 ? new ceres::HuberLoss(options.huber_delta) : nullptr;
+}
+
+ceres::Problem::Options ProblemOptions() {
+  ceres::Problem::Options o;
+  o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  return o;
+}
+
 }  // namespace
 
 const char* ToString(PoseGraphCost cost) {
@@ -120,9 +150,6 @@ void PoseGraphOptimizerOptions::Check() const {
   }
   if (!(huber_delta >= 0.0)) throw std::invalid_argument("huber_delta must be >= 0");
   if (num_threads < 1) throw std::invalid_argument("num_threads must be >= 1");
-  if (strategy != ceres::LEVENBERG_MARQUARDT && strategy != ceres::DOGLEG) {
-    throw std::invalid_argument("strategy must be LEVENBERG_MARQUARDT or DOGLEG");
-  }
 }
 
 PoseGraphSummary OptimizePoseGraph(const PoseGraphOptimizerOptions& options, PoseGraph* graph) {
@@ -157,10 +184,8 @@ PoseGraphSummary OptimizePoseGraph(const PoseGraphOptimizerOptions& options, Pos
   std::map<int, std::array<double, 7>> params;
   for (const auto& [id, T] : graph->poses) T.ToData(params[id].data());
 
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  factors::SE3Manifold manifold;
+  factors::SE3Manifold manifold;  // outlives the problem
+  ceres::Problem problem(ProblemOptions());
   for (const PoseGraphEdge& e : graph->edges) {
     std::unique_ptr<ceres::CostFunction> cost;
     if (options.cost == PoseGraphCost::kGeodesic) {
@@ -169,23 +194,10 @@ PoseGraphSummary OptimizePoseGraph(const PoseGraphOptimizerOptions& options, Pos
       cost = std::make_unique<ceres::AutoDiffCostFunction<ChordalEdgeCost, 12, 7, 7>>(
           new ChordalEdgeCost(e.from_T_to, SeSyncWeights(e)));
     }
-    ceres::LossFunction* loss =
-        options.huber_delta > 0.0 ? new ceres::HuberLoss(options.huber_delta) : nullptr;
-    problem.AddResidualBlock(cost.release(), loss, params[e.from].data(), params[e.to].data());
+    problem.AddResidualBlock(cost.release(), EdgeLoss(options), params[e.from].data(),
+                             params[e.to].data());
   }
-  for (auto& [id, p] : params) {
-    if (!problem.HasParameterBlock(p.data())) continue;
-    problem.SetManifold(p.data(), &manifold);
-  }
-  if (problem.HasParameterBlock(params[anchor].data())) {
-    problem.SetParameterBlockConstant(params[anchor].data());
-  }
-
-  const auto t_solve = Clock::now();
-  ceres::Solver::Summary ceres_summary;
-  ceres::Solve(SolverOptions(options), &problem, &ceres_summary);
-  summary.solve_seconds = Seconds(t_solve);
-  FillSummary(ceres_summary, &summary);
+  SolveAnchored(options, &manifold, anchor, &params, &problem, &summary);
   for (const auto& [id, p] : params) graph->poses[id] = factors::SE3d::FromData(p.data());
   return summary;
 }
@@ -205,33 +217,19 @@ PoseGraphSummary OptimizeSim3PoseGraph(const PoseGraphOptimizerOptions& options,
 
   std::map<int, std::array<double, 8>> params;
   for (const auto& [id, S] : graph->poses) S.ToData(params[id].data());
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  factors::Sim3Manifold manifold;
+  factors::Sim3Manifold manifold;  // outlives the problem
+  ceres::Problem problem(ProblemOptions());
   for (size_t k = 0; k < graph->edges.size(); ++k) {
     const Sim3PoseGraphEdge& e = graph->edges[k];
     if (params.count(e.from) == 0 || params.count(e.to) == 0) {
       throw std::invalid_argument("Sim(3) pose graph edge " + std::to_string(k) +
                                   " refers to a vertex without a pose");
     }
-    ceres::LossFunction* loss =
-        options.huber_delta > 0.0 ? new ceres::HuberLoss(options.huber_delta) : nullptr;
     problem.AddResidualBlock(
-        factors::RelativeSim3CostWithInformation(e.from_S_to, e.information).release(), loss,
-        params[e.from].data(), params[e.to].data());
+        factors::RelativeSim3CostWithInformation(e.from_S_to, e.information).release(),
+        EdgeLoss(options), params[e.from].data(), params[e.to].data());
   }
-  for (auto& [id, p] : params) {
-    if (problem.HasParameterBlock(p.data())) problem.SetManifold(p.data(), &manifold);
-  }
-  if (problem.HasParameterBlock(params[anchor].data())) {
-    problem.SetParameterBlockConstant(params[anchor].data());
-  }
-  const auto t_solve = Clock::now();
-  ceres::Solver::Summary ceres_summary;
-  ceres::Solve(SolverOptions(options), &problem, &ceres_summary);
-  summary.solve_seconds = Seconds(t_solve);
-  FillSummary(ceres_summary, &summary);
+  SolveAnchored(options, &manifold, anchor, &params, &problem, &summary);
   for (const auto& [id, p] : params) graph->poses[id] = factors::Sim3d::FromData(p.data());
   return summary;
 }

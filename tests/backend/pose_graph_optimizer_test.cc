@@ -123,7 +123,7 @@ TEST(PoseGraphOptimizer, OptionsAreChecked) {
   o.max_iterations = -1;
   EXPECT_THROW(o.Check(), std::invalid_argument);
   o = {};
-  o.strategy = ceres::TrustRegionStrategyType(99);
+  o.num_threads = 0;
   EXPECT_THROW(o.Check(), std::invalid_argument);
   EXPECT_THROW(PoseGraphCostFromString("foo"), std::invalid_argument);
   EXPECT_EQ(PoseGraphCostFromString("chordal"), PoseGraphCost::kChordal);
