@@ -182,6 +182,16 @@ Eigen::Quaterniond SmallExp(const Eigen::Vector3d& phi) {
   return q;
 }
 
+// A 3x3 product written out so that it is inlined and unrolled: Eigen leaves fixed 3x3 products
+// in this function as out-of-line loops, about a third of a step's time.
+inline Eigen::Matrix3d Mul(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  Eigen::Matrix3d c;
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) c(i, j) = a(i, 0) * b(0, j) + a(i, 1) * b(1, j) + a(i, 2) * b(2, j);
+  }
+  return c;
+}
+
 }  // namespace
 
 void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
@@ -198,11 +208,11 @@ void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
   const Matrix3 M = half_q.toRotationMatrix();
   const Matrix3 step_matrix = step_q.toRotationMatrix();
   const Matrix3& R = delta_R_matrix_;  // DeltaR_k
-  const Matrix3 R_mid = R * M;
-  const Vector3 a_mid = M * a;                    // M a
-  const Vector3 a_world = R * a_mid;              // R_mid a
-  const Matrix3 R_hat_Ma = R * SO3d::Hat(a_mid);  // DeltaR_k hat(M a) = R_mid hat(a) M^T
-  const Matrix3 C = -dt * R_hat_Ma;               // d(DeltaV_{k+1}) / d(dphi_k)
+  const Matrix3 R_mid = Mul(R, M);
+  const Vector3 a_mid = M * a;                        // M a
+  const Vector3 a_world = R * a_mid;                  // R_mid a
+  const Matrix3 R_hat_Ma = Mul(R, SO3d::Hat(a_mid));  // DeltaR_k hat(M a) = R_mid hat(a) M^T
+  const Matrix3 C = -dt * R_hat_Ma;                   // d(DeltaV_{k+1}) / d(dphi_k)
 
   // Jr(phi) = I - ca K + cb K^2 and Jl(phi / 2) = I + ha K / 2 + hb K^2 / 4, K = hat(phi).
   double ca, cb, ha, hb;
@@ -212,24 +222,24 @@ void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
   const Matrix3 K2 = phi * phi.transpose() - phi.squaredNorm() * Matrix3::Identity();  // K^2
   const Matrix3 Jr = Matrix3::Identity() - ca * K + cb * K2;
   // d(R_mid a) / d(b_g) = R_mid hat(a) Jr(phi/2) dt/2 = R_hat_Ma Jl(phi/2) dt/2 = G dt/2.
-  const Matrix3 G = R_hat_Ma + R_hat_Ma * ((0.5 * ha) * K + (0.25 * hb) * K2);
+  const Matrix3 G = R_hat_Ma + Mul(R_hat_Ma, (0.5 * ha) * K + (0.25 * hb) * K2);
 
   // Bias Jacobians (use the step-k values on the right-hand side).
-  const Matrix3 C_dRdbg = C * d_R_d_bg_;
+  const Matrix3 C_dRdbg = Mul(C, d_R_d_bg_);
   d_p_d_ba_ += dt * d_v_d_ba_ - (0.5 * dt2) * R_mid;
   d_p_d_bg_ += dt * d_v_d_bg_ + half_dt * C_dRdbg + (0.25 * dt2 * dt) * G;
   d_v_d_ba_ -= dt * R_mid;
   d_v_d_bg_ += C_dRdbg + (0.5 * dt2) * G;
   const Matrix3 Et = step_matrix.transpose();  // Exp(phi)^T
-  d_R_d_bg_ = Et * d_R_d_bg_ - dt * Jr;
+  d_R_d_bg_ = Mul(Et, d_R_d_bg_) - dt * Jr;
 
   // Covariance, block by block: Sigma' = A Sigma A^T + noise, A = [Et 0 0; C I 0; C dt/2, dt I, I].
-  const Matrix3 T1 = Et * cov_RR_;  // rows of A Sigma for dphi
-  const Matrix3 T2 = Et * cov_Rv_;
-  const Matrix3 T3 = Et * cov_Rp_;
-  const Matrix3 X = C * cov_RR_;
-  const Matrix3 Y = C * cov_Rv_;
-  const Matrix3 Z = C * cov_Rp_;
+  const Matrix3 T1 = Mul(Et, cov_RR_);  // rows of A Sigma for dphi
+  const Matrix3 T2 = Mul(Et, cov_Rv_);
+  const Matrix3 T3 = Mul(Et, cov_Rp_);
+  const Matrix3 X = Mul(C, cov_RR_);
+  const Matrix3 Y = Mul(C, cov_Rv_);
+  const Matrix3 Z = Mul(C, cov_Rp_);
   const Matrix3 Vr = X + cov_Rv_.transpose();  // rows of A Sigma for dv
   const Matrix3 Vv = Y + cov_vv_;
   const Matrix3 Vp = Z + cov_vp_;
@@ -237,20 +247,20 @@ void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
   const Matrix3 Pv = half_dt * Y + dt * cov_vv_ + cov_vp_.transpose();
   const Matrix3 Pp = half_dt * Z + dt * cov_vp_ + cov_pp_;
   const Matrix3 Ct = C.transpose();
-  const Matrix3 U = T1 * Ct;
-  const Matrix3 W = Vr * Ct;
+  const Matrix3 U = Mul(T1, Ct);
+  const Matrix3 W = Mul(Vr, Ct);
   const double gyro_var = noise_.gyro_noise_density * noise_.gyro_noise_density * dt;
   const double accel_var = noise_.accel_noise_density * noise_.accel_noise_density * dt;
   // Jr Jr^T = I + (2 cb - ca^2 - cb^2 |phi|^2) K^2 (K^T = -K, K^4 = -|phi|^2 K^2).
   const double jj = 2.0 * cb - ca * ca - cb * cb * phi.squaredNorm();
-  cov_RR_.noalias() = T1 * step_matrix;
+  cov_RR_ = Mul(T1, step_matrix);
   cov_RR_ += (gyro_var * jj) * K2;
   cov_RR_.diagonal().array() += gyro_var;
   cov_Rv_ = U + T2;
   cov_Rp_ = half_dt * U + dt * T2 + T3;
   cov_vv_ = W + Vv;
   cov_vp_ = half_dt * W + dt * Vv + Vp;
-  cov_pp_.noalias() = half_dt * (Pr * Ct);
+  cov_pp_ = half_dt * Mul(Pr, Ct);
   cov_pp_ += dt * Pv + Pp;
   // B_a B_a^T accel_density^2 / dt: R_mid R_mid^T = I.
   cov_vv_.diagonal().array() += accel_var;
