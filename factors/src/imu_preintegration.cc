@@ -194,6 +194,10 @@ inline Eigen::Matrix3d Mul(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
 
 }  // namespace
 
+// flatten: inline every Eigen kernel of the step (GCC leaves the 3x3 products out of line).
+#if defined(__GNUC__)
+__attribute__((flatten))
+#endif
 void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
                                   const Eigen::Vector3d& accel) {
   using Vector3 = Eigen::Vector3d;
