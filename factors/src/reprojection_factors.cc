@@ -99,6 +99,25 @@ bool WantsJacobians(double** jacobians, int num_blocks) {
   return false;
 }
 
+// The front half of the pose + world-point factors (blocks [world_from_body, point_in_world]):
+// p_b = T_wb^-1 p_w, p_c = cam_from_body p_b, uv = pi(p_c), with d uv / d p_c when requested.
+// False outside the camera model's domain.
+template <typename CameraModel>
+bool ProjectWorldPoint(const double* intrinsics, const Eigen::Matrix3d& cam_from_body_rotation,
+                       const Eigen::Vector3d& cam_from_body_translation,
+                       double const* const* parameters, Eigen::Matrix3d* R_wb,
+                       Eigen::Vector3d* point_in_body, Eigen::Vector3d* point_in_cam, double* uv,
+                       RowMatrix23* d_uv_d_point_in_cam) {
+  const SE3d world_from_body = SE3d::FromData(parameters[0]);
+  *R_wb = world_from_body.rotation().Matrix();
+  const Eigen::Map<const Eigen::Vector3d> point_in_world(parameters[1]);
+  *point_in_body = R_wb->transpose() * (point_in_world - world_from_body.translation());
+  *point_in_cam = cam_from_body_rotation * *point_in_body + cam_from_body_translation;
+  return CameraModel::ProjectWithJacobian(
+      intrinsics, point_in_cam->data(), uv,
+      d_uv_d_point_in_cam != nullptr ? d_uv_d_point_in_cam->data() : nullptr, nullptr);
+}
+
 constexpr const char* kMono = "MonoReprojection";
 constexpr const char* kInverseDepth = "InverseDepthReprojection";
 constexpr const char* kStereo = "StereoReprojection";
@@ -140,19 +159,15 @@ template <typename CameraModel>
 bool MonoReprojectionCostFunction<CameraModel>::Evaluate(double const* const* parameters,
                                                          double* residuals,
                                                          double** jacobians) const {
-  const SE3d world_from_body = SE3d::FromData(parameters[0]);
-  const Eigen::Matrix3d R_wb = world_from_body.rotation().Matrix();
-  const Eigen::Map<const Eigen::Vector3d> point_in_world(parameters[1]);
-  const Eigen::Vector3d point_in_body =
-      R_wb.transpose() * (point_in_world - world_from_body.translation());
-  const Eigen::Vector3d point_in_cam =
-      cam_from_body_rotation_ * point_in_body + cam_from_body_translation_;
   const bool wants_jacobians = WantsJacobians(jacobians, 2);
+  Eigen::Matrix3d R_wb;
+  Eigen::Vector3d point_in_body, point_in_cam;
   RowMatrix23 d_uv_d_point_in_cam;
   double uv[2];
-  if (!CameraModel::ProjectWithJacobian(intrinsics_.data(), point_in_cam.data(), uv,
-                                        wants_jacobians ? d_uv_d_point_in_cam.data() : nullptr,
-                                        nullptr)) {
+  if (!ProjectWorldPoint<CameraModel>(intrinsics_.data(), cam_from_body_rotation_,
+                                      cam_from_body_translation_, parameters, &R_wb, &point_in_body,
+                                      &point_in_cam, uv,
+                                      wants_jacobians ? &d_uv_d_point_in_cam : nullptr)) {
     return false;
   }
   residuals[0] = uv[0] - uv_observed_[0];
@@ -471,19 +486,15 @@ template <typename CameraModel>
 bool DepthReprojectionCostFunction<CameraModel>::Evaluate(double const* const* parameters,
                                                           double* residuals,
                                                           double** jacobians) const {
-  const SE3d world_from_body = SE3d::FromData(parameters[0]);
-  const Eigen::Matrix3d R_wb = world_from_body.rotation().Matrix();
-  const Eigen::Map<const Eigen::Vector3d> point_in_world(parameters[1]);
-  const Eigen::Vector3d point_in_body =
-      R_wb.transpose() * (point_in_world - world_from_body.translation());
-  const Eigen::Vector3d point_in_cam =
-      cam_from_body_rotation_ * point_in_body + cam_from_body_translation_;
   const bool wants_jacobians = WantsJacobians(jacobians, 2);
+  Eigen::Matrix3d R_wb;
+  Eigen::Vector3d point_in_body, point_in_cam;
   RowMatrix23 d_uv_d_point_in_cam;
   double uv[2];
-  if (!CameraModel::ProjectWithJacobian(intrinsics_.data(), point_in_cam.data(), uv,
-                                        wants_jacobians ? d_uv_d_point_in_cam.data() : nullptr,
-                                        nullptr)) {
+  if (!ProjectWorldPoint<CameraModel>(intrinsics_.data(), cam_from_body_rotation_,
+                                      cam_from_body_translation_, parameters, &R_wb, &point_in_body,
+                                      &point_in_cam, uv,
+                                      wants_jacobians ? &d_uv_d_point_in_cam : nullptr)) {
     return false;
   }
   residuals[0] = uv[0] - uv_observed_[0];
