@@ -213,10 +213,12 @@ void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
   const Matrix3 step_matrix = step_q.toRotationMatrix();
   const Matrix3& R = delta_R_matrix_;  // DeltaR_k
   const Matrix3 R_mid = Mul(R, M);
-  const Vector3 a_mid = M * a;                        // M a
-  const Vector3 a_world = R * a_mid;                  // R_mid a
-  const Matrix3 R_hat_Ma = Mul(R, SO3d::Hat(a_mid));  // DeltaR_k hat(M a) = R_mid hat(a) M^T
-  const Matrix3 C = -dt * R_hat_Ma;                   // d(DeltaV_{k+1}) / d(dphi_k)
+  const Vector3 a_mid = M * a;        // M a
+  const Vector3 a_world = R * a_mid;  // R_mid a
+  // DeltaR_k hat(M a) = hat(DeltaR_k M a) DeltaR_k: column-wise cross products with a_world.
+  Matrix3 R_hat_Ma;
+  for (int c = 0; c < 3; ++c) R_hat_Ma.col(c) = a_world.cross(R.col(c));
+  const Matrix3 C = -dt * R_hat_Ma;  // d(DeltaV_{k+1}) / d(dphi_k)
 
   // Jr(phi) = I - ca K + cb K^2 and Jl(phi / 2) = I + ha K / 2 + hb K^2 / 4, K = hat(phi).
   double ca, cb, ha, hb;
