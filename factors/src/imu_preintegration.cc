@@ -192,6 +192,17 @@ inline Eigen::Matrix3d Mul(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return c;
 }
 
+// hat(w) X: the cross product of w with each column of X.
+inline Eigen::Matrix3d CrossCols(const Eigen::Vector3d& w, const Eigen::Matrix3d& X) {
+  Eigen::Matrix3d Y;
+  for (int c = 0; c < 3; ++c) {
+    Y(0, c) = w(1) * X(2, c) - w(2) * X(1, c);
+    Y(1, c) = w(2) * X(0, c) - w(0) * X(2, c);
+    Y(2, c) = w(0) * X(1, c) - w(1) * X(0, c);
+  }
+  return Y;
+}
+
 }  // namespace
 
 // flatten: inline every Eigen kernel of the step (GCC leaves the 3x3 products out of line).
@@ -239,36 +250,36 @@ void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
   const Matrix3 Et = step_matrix.transpose();  // Exp(phi)^T
   d_R_d_bg_ = Mul(Et, d_R_d_bg_) - dt * Jr;
 
-  // Covariance, block by block: Sigma' = A Sigma A^T + noise, A = [Et 0 0; C I 0; C dt/2, dt I, I].
-  const Matrix3 T1 = Mul(Et, cov_RR_);  // rows of A Sigma for dphi
-  const Matrix3 T2 = Mul(Et, cov_Rv_);
-  const Matrix3 T3 = Mul(Et, cov_Rp_);
-  const Matrix3 X = Mul(C, cov_RR_);
-  const Matrix3 Y = Mul(C, cov_Rv_);
-  const Matrix3 Z = Mul(C, cov_Rp_);
-  const Matrix3 Vr = X + cov_Rv_.transpose();  // rows of A Sigma for dv
-  const Matrix3 Vv = Y + cov_vv_;
-  const Matrix3 Vp = Z + cov_vp_;
+  // Covariance. It is propagated for the rotation error expressed in the start frame,
+  // dtheta = DeltaR dphi (the other blocks unchanged), where the step matrix is
+  //   A' = [I 0 0; C' I 0; C' dt/2, dt I, I],  C' = C DeltaR_k^T = hat(c),  c = -dt DeltaR_k M a,
+  // so that every product with it is a set of cross products; Covariance() maps back to dphi.
+  // The gyro noise enters as DeltaR_{k+1} Jr dt n_g, with covariance
+  //   gyro_var (DeltaR_{k+1} Jr Jr^T DeltaR_{k+1}^T) = gyro_var (I + jj hat(DeltaR_{k+1} phi)^2).
+  const Vector3 c_vec = -dt * a_world;
+  const Matrix3 X = CrossCols(c_vec, cov_RR_);  // C' RR
+  const Matrix3 Vr = X + cov_Rv_.transpose();   // rows of A' Sigma for dv
+  const Matrix3 CRv = CrossCols(c_vec, cov_Rv_);
+  const Matrix3 CRp = CrossCols(c_vec, cov_Rp_);
+  const Matrix3 Vv = CRv + cov_vv_;
+  const Matrix3 Vp = CRp + cov_vp_;
   const Matrix3 Pr = half_dt * X + dt * cov_Rv_.transpose() + cov_Rp_.transpose();  // for dp
-  const Matrix3 Pv = half_dt * Y + dt * cov_vv_ + cov_vp_.transpose();
-  const Matrix3 Pp = half_dt * Z + dt * cov_vp_ + cov_pp_;
-  const Matrix3 Ct = C.transpose();
-  const Matrix3 U = Mul(T1, Ct);
-  const Matrix3 W = Mul(Vr, Ct);
+  const Matrix3 Pv = half_dt * CRv + dt * cov_vv_ + cov_vp_.transpose();
+  const Matrix3 Pp = half_dt * CRp + dt * cov_vp_ + cov_pp_;
+  // Right products by C'^T: M C'^T = (C' M^T)^T.
+  const Matrix3 Xt = X.transpose();                                // RR C'^T (RR symmetric)
+  const Matrix3 W = CrossCols(c_vec, Vr.transpose()).transpose();  // Vr C'^T
+  const Matrix3 Q = CrossCols(c_vec, Pr.transpose()).transpose();  // Pr C'^T
   const double gyro_var = noise_.gyro_noise_density * noise_.gyro_noise_density * dt;
   const double accel_var = noise_.accel_noise_density * noise_.accel_noise_density * dt;
   // Jr Jr^T = I + (2 cb - ca^2 - cb^2 |phi|^2) K^2 (K^T = -K, K^4 = -|phi|^2 K^2).
   const double jj = 2.0 * cb - ca * ca - cb * cb * phi.squaredNorm();
-  cov_RR_ = Mul(T1, step_matrix);
-  cov_RR_ += (gyro_var * jj) * K2;
-  cov_RR_.diagonal().array() += gyro_var;
-  cov_Rv_ = U + T2;
-  cov_Rp_ = half_dt * U + dt * T2 + T3;
-  cov_vv_ = W + Vv;
+  cov_pp_ = half_dt * Q + dt * Pv + Pp;
   cov_vp_ = half_dt * W + dt * Vv + Vp;
-  cov_pp_ = half_dt * Mul(Pr, Ct);
-  cov_pp_ += dt * Pv + Pp;
-  // B_a B_a^T accel_density^2 / dt: R_mid R_mid^T = I.
+  cov_vv_ = W + Vv;
+  cov_Rp_ = half_dt * Xt + dt * cov_Rv_ + cov_Rp_;
+  cov_Rv_ = Xt + cov_Rv_;
+  // B_a B_a^T accel_density^2 / dt: R_mid R_mid^T = I. cov_RR_ gets only the gyro noise (below).
   cov_vv_.diagonal().array() += accel_var;
   cov_vp_.diagonal().array() += half_dt * accel_var;
   cov_pp_.diagonal().array() += 0.25 * dt2 * accel_var;
@@ -280,17 +291,25 @@ void ImuPreintegration::Propagate(double dt, const Eigen::Vector3d& gyro,
   delta_q_.coeffs() *= 0.5 * (3.0 - delta_q_.squaredNorm());
   delta_R_matrix_ = delta_q_.toRotationMatrix();
   delta_t_ += dt;
+  const Vector3 phi_start = delta_R_matrix_ * phi;  // hat(phi_start)^2 = DeltaR K^2 DeltaR^T
+  cov_RR_ += (gyro_var * jj) * (phi_start * phi_start.transpose());
+  cov_RR_.diagonal().array() += gyro_var * (1.0 - jj * phi_start.squaredNorm());
 }
 
 ImuPreintegration::Matrix9 ImuPreintegration::Covariance() const {
+  // The blocks hold the start-frame rotation error dtheta = DeltaR dphi (see Propagate).
+  const Matrix3 Rt = delta_R_matrix_.transpose();
+  const Matrix3 cov_phi_phi = Rt * cov_RR_ * delta_R_matrix_;
+  const Matrix3 cov_phi_v = Rt * cov_Rv_;
+  const Matrix3 cov_phi_p = Rt * cov_Rp_;
   Matrix9 cov;
-  cov.block<3, 3>(0, 0) = 0.5 * (cov_RR_ + cov_RR_.transpose());
-  cov.block<3, 3>(0, 3) = cov_Rv_;
-  cov.block<3, 3>(0, 6) = cov_Rp_;
-  cov.block<3, 3>(3, 0) = cov_Rv_.transpose();
+  cov.block<3, 3>(0, 0) = 0.5 * (cov_phi_phi + cov_phi_phi.transpose());
+  cov.block<3, 3>(0, 3) = cov_phi_v;
+  cov.block<3, 3>(0, 6) = cov_phi_p;
+  cov.block<3, 3>(3, 0) = cov_phi_v.transpose();
   cov.block<3, 3>(3, 3) = 0.5 * (cov_vv_ + cov_vv_.transpose());
   cov.block<3, 3>(3, 6) = cov_vp_;
-  cov.block<3, 3>(6, 0) = cov_Rp_.transpose();
+  cov.block<3, 3>(6, 0) = cov_phi_p.transpose();
   cov.block<3, 3>(6, 3) = cov_vp_.transpose();
   cov.block<3, 3>(6, 6) = 0.5 * (cov_pp_ + cov_pp_.transpose());
   return cov;

@@ -31,7 +31,10 @@
 //   B_g = [Jr(phi) dt; 0; 0],   B_a = [0; R_mid dt; R_mid dt^2 / 2],
 // and Covariance' = A Covariance A^T + B_g B_g^T gyro_density^2 / dt + B_a B_a^T
 // accel_density^2/dt. (The gyro noise also reaches dv, dp through M; that term is O(dt^2) smaller
-// and is neglected in the covariance, but kept in the bias Jacobians.)
+// and is neglected in the covariance, but kept in the bias Jacobians.) Internally the covariance
+// is propagated for the start-frame rotation error dtheta = DeltaR dphi, where A becomes
+// [I 0 0; C' I 0; C' dt/2, dt I, I] with C' = -dt hat(DeltaR_k M a) and every product with it is
+// a cross product; Covariance() maps it back to [dphi, dv, dp].
 //
 // Bias Jacobians (as in Forster et al., adapted to the step above). With delta_bg = b_g - b_bar_g
 // and delta_ba = b_a - b_bar_a the bias-corrected measurements are, to first order,
