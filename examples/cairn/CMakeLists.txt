@@ -3,17 +3,30 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 
 add_executable(cairn main.cc)
-target_link_libraries(cairn PRIVATE cairn::eval cairn::io CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(cairn PRIVATE cairn::backend cairn::eval cairn::io CLI11::CLI11 nlohmann_json::nlohmann_json)
 cairn_set_compile_options(cairn)
 install(TARGETS cairn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Smoke tests of the tool against evo's KITTI 00 figures (only when the data are present).
 set(_cairn_evo_data "${PROJECT_SOURCE_DIR}/../shared/data/evo_test_trajectories")
+set(_cairn_pose_graphs "${PROJECT_SOURCE_DIR}/../shared/data/pose_graph_benchmarks_sesync")
 if(CAIRN_BUILD_TESTS)
   add_test(NAME examples/cairn_missing_file
            COMMAND cairn eval ate --gt does_not_exist.txt --est does_not_exist.txt)
   set_tests_properties(examples/cairn_missing_file PROPERTIES
     PASS_REGULAR_EXPRESSION "cairn: does_not_exist.txt: cannot open")
+  if(EXISTS "${_cairn_pose_graphs}/tinyGrid3D.g2o")
+    add_test(NAME examples/cairn_posegraph_tiny
+             COMMAND cairn posegraph --input ${_cairn_pose_graphs}/tinyGrid3D.g2o
+                     --output ${CMAKE_CURRENT_BINARY_DIR}/tinyGrid3D_optimised.g2o --force)
+    set_tests_properties(examples/cairn_posegraph_tiny PROPERTIES
+      PASS_REGULAR_EXPRESSION "9 vertices, 11 edges.*converged")
+    add_test(NAME examples/cairn_posegraph_keeps_existing_output
+             COMMAND cairn posegraph --input ${_cairn_pose_graphs}/tinyGrid3D.g2o
+                     --output ${_cairn_pose_graphs}/tinyGrid3D.g2o)
+    set_tests_properties(examples/cairn_posegraph_keeps_existing_output PROPERTIES
+      PASS_REGULAR_EXPRESSION "the output is the input file")
+  endif()
   if(EXISTS "${_cairn_evo_data}/KITTI_00_gt.txt")
     add_test(NAME examples/cairn_eval_ate_kitti
              COMMAND cairn eval ate --gt ${_cairn_evo_data}/KITTI_00_gt.txt

@@ -4,15 +4,24 @@
 //   [--json] cairn eval rpe --gt F --est F --delta D --delta-unit frames|m [...] [--json]
 //
 // Prints rmse, mean, median, std, min, max and matched_poses (with --json: one JSON object with
-// exactly those keys). Errors go to stderr with exit status 1.
+// exactly those keys).
+//
+//   cairn posegraph --input in.g2o --output out.g2o [--cost geodesic|chordal]
+//                   [--init given|chordal|given-or-chordal] [--strategy lm|dogleg] [--force]
+//
+// Optimises an SE(3) pose graph and writes it; an existing output is kept unless --force.
+// Errors go to stderr with exit status 1.
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 #include <string>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "cairn/backend/g2o_io.h"
+#include "cairn/backend/pose_graph_optimizer.h"
 #include "cairn/eval/metrics.h"
 #include "cairn/io/trajectory_io.h"
 
@@ -112,6 +121,58 @@ void Print(const cairn::eval::MetricResult& r, bool json) {
               s.max, "matched_poses", r.matched_poses);
 }
 
+struct PoseGraphArgs {
+  std::string input, output;
+  std::string cost = "geodesic";
+  std::string init = "given-or-chordal";
+  std::string strategy = "lm";
+  int max_iterations = 200;
+  bool force = false;
+};
+
+void AddPoseGraphOptions(CLI::App* app, PoseGraphArgs* a) {
+  app->add_option("--input", a->input, "g2o file to optimise")->required();
+  app->add_option("--output", a->output, "g2o file to write")->required();
+  app->add_option("--cost", a->cost, "geodesic (full information) or chordal (SE-Sync)")
+      ->check(CLI::IsMember({"geodesic", "chordal"}))
+      ->capture_default_str();
+  app->add_option("--init", a->init, "initial poses")
+      ->check(CLI::IsMember({"given", "chordal", "given-or-chordal"}))
+      ->capture_default_str();
+  app->add_option("--strategy", a->strategy, "trust region")
+      ->check(CLI::IsMember({"lm", "dogleg"}))
+      ->capture_default_str();
+  app->add_option("--max-iterations", a->max_iterations, "trust-region iterations")
+      ->capture_default_str();
+  app->add_flag("--force", a->force, "overwrite an existing output file");
+}
+
+void RunPoseGraph(const PoseGraphArgs& a) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(a.output, ec) && fs::equivalent(a.input, a.output, ec)) {
+    throw std::invalid_argument(a.output + ": the output is the input file; choose another path");
+  }
+  if (fs::exists(a.output, ec) && !a.force) {
+    throw std::invalid_argument(a.output + ": exists; pass --force to overwrite it");
+  }
+  cairn::backend::PoseGraph graph = cairn::backend::ReadG2o(a.input);
+  cairn::backend::PoseGraphOptimizerOptions options;
+  options.cost = cairn::backend::PoseGraphCostFromString(a.cost);
+  options.initialization = cairn::backend::PoseGraphInitializationFromString(a.init);
+  options.strategy = a.strategy == "lm" ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
+  options.max_iterations = a.max_iterations;
+  const cairn::backend::PoseGraphSummary s = cairn::backend::OptimizePoseGraph(options, &graph);
+  cairn::backend::WriteG2o(a.output, graph);
+  std::printf("%zu vertices, %zu edges, initialisation %s\n", graph.poses.size(),
+              graph.edges.size(), s.initialization.c_str());
+  std::printf("cost %.9g -> %.9g in %d iterations (%s), SE-Sync objective %.9g\n", s.initial_cost,
+              s.final_cost, s.iterations, s.converged ? "converged" : "not converged",
+              cairn::backend::SeSyncObjective(graph, graph.poses));
+  std::printf("time: initialisation %.3f s, solve %.3f s; wrote %s\n", s.initialization_seconds,
+              s.solve_seconds, a.output.c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -139,11 +200,17 @@ int main(int argc, char** argv) {
   rpe->add_flag("--pairs-from-reference", pairs_from_reference,
                 "choose the pairs on the reference's path instead of the estimate's");
 
+  PoseGraphArgs pose_graph_args;
+  CLI::App* posegraph = app.add_subcommand("posegraph", "optimise an SE(3) g2o pose graph");
+  AddPoseGraphOptions(posegraph, &pose_graph_args);
+
   CLI11_PARSE(app, argc, argv);
 
   try {
     cairn::io::Trajectory ref, est;
-    if (ate->parsed()) {
+    if (posegraph->parsed()) {
+      RunPoseGraph(pose_graph_args);
+    } else if (ate->parsed()) {
       cairn::eval::ApeOptions options;
       Configure(ate_args, &options.association, &options.alignment, &options.relation);
       options.Check();
