@@ -37,6 +37,19 @@ void CheckSameSize(std::size_t a, std::size_t b) {
   }
 }
 
+// Associates ref and est, aligns est to ref (result->alignment, result->matched_poses) and returns
+// the matched reference poses and the aligned estimate poses.
+void MatchAndAlign(const io::Trajectory& ref, const io::Trajectory& est,
+                   const AssociationOptions& association, const AlignmentOptions& alignment,
+                   std::vector<factors::SE3d>* ref_poses, std::vector<factors::SE3d>* aligned,
+                   MetricResult* result) {
+  std::vector<factors::SE3d> est_poses;
+  MatchedPoses(ref, est, association, ref_poses, &est_poses);
+  result->matched_poses = ref_poses->size();
+  result->alignment = ComputeAlignment(*ref_poses, est_poses, alignment);
+  *aligned = ApplyAlignment(result->alignment, est_poses);
+}
+
 }  // namespace
 
 std::string ToString(PoseRelation relation) {
@@ -206,13 +219,10 @@ void RpeOptions::Check() const {
 MetricResult ComputeApe(const io::Trajectory& ref, const io::Trajectory& est,
                         const ApeOptions& options) {
   options.Check();
-  std::vector<factors::SE3d> ref_poses, est_poses;
-  MatchedPoses(ref, est, options.association, &ref_poses, &est_poses);
+  std::vector<factors::SE3d> ref_poses, aligned;
   MetricResult result;
-  result.matched_poses = ref_poses.size();
-  result.alignment = ComputeAlignment(ref_poses, est_poses, options.alignment);
-  result.errors =
-      AbsolutePoseErrors(ref_poses, ApplyAlignment(result.alignment, est_poses), options.relation);
+  MatchAndAlign(ref, est, options.association, options.alignment, &ref_poses, &aligned, &result);
+  result.errors = AbsolutePoseErrors(ref_poses, aligned, options.relation);
   result.statistics = ComputeStatistics(result.errors);
   return result;
 }
@@ -220,12 +230,9 @@ MetricResult ComputeApe(const io::Trajectory& ref, const io::Trajectory& est,
 MetricResult ComputeRpe(const io::Trajectory& ref, const io::Trajectory& est,
                         const RpeOptions& options) {
   options.Check();
-  std::vector<factors::SE3d> ref_poses, est_poses;
-  MatchedPoses(ref, est, options.association, &ref_poses, &est_poses);
+  std::vector<factors::SE3d> ref_poses, aligned;
   MetricResult result;
-  result.matched_poses = ref_poses.size();
-  result.alignment = ComputeAlignment(ref_poses, est_poses, options.alignment);
-  const std::vector<factors::SE3d> aligned = ApplyAlignment(result.alignment, est_poses);
+  MatchAndAlign(ref, est, options.association, options.alignment, &ref_poses, &aligned, &result);
   result.pairs = RelativePosePairs(options.pairs_from_reference ? ref_poses : aligned,
                                    options.delta, options.delta_unit, options.all_pairs);
   result.errors = RelativePoseErrors(ref_poses, aligned, result.pairs, options.relation);

@@ -47,6 +47,12 @@ const SE3d& CheckPose(const SE3d& pose, const char* factor, const char* field) {
   return pose;
 }
 
+// The rotation of cam_from_body, after checking body_from_cam (the factors store R and t apart).
+Eigen::Matrix3d CamFromBodyRotation(const SE3d& body_from_cam, const char* factor,
+                                    const char* field) {
+  return CheckPose(body_from_cam, factor, field).Inverse().rotation().Matrix();
+}
+
 const Eigen::Vector3d& CheckBearing(const Eigen::Vector3d& bearing, const char* factor) {
   CheckFinite(bearing, factor, "bearing_in_host_cam");
   if (bearing.squaredNorm() == 0.0) ThrowInvalid(factor, "bearing_in_host_cam", "is zero");
@@ -132,8 +138,7 @@ MonoReprojectionError<CameraModel>::MonoReprojectionError(
     const ModelIntrinsics<CameraModel>& intrinsics, const SE3d& body_from_cam,
     const Eigen::Vector2d& uv_observed)
     : intrinsics_(CheckIntrinsics<CameraModel>(intrinsics, kMono, "intrinsics")),
-      cam_from_body_rotation_(
-          CheckPose(body_from_cam, kMono, "body_from_cam").Inverse().rotation().Matrix()),
+      cam_from_body_rotation_(CamFromBodyRotation(body_from_cam, kMono, "body_from_cam")),
       cam_from_body_translation_(body_from_cam.Inverse().translation()),
       uv_observed_(CheckFinite(uv_observed, kMono, "uv_observed")) {}
 
@@ -150,8 +155,7 @@ MonoReprojectionCostFunction<CameraModel>::MonoReprojectionCostFunction(
     const ModelIntrinsics<CameraModel>& intrinsics, const SE3d& body_from_cam,
     const Eigen::Vector2d& uv_observed)
     : intrinsics_(CheckIntrinsics<CameraModel>(intrinsics, kMono, "intrinsics")),
-      cam_from_body_rotation_(
-          CheckPose(body_from_cam, kMono, "body_from_cam").Inverse().rotation().Matrix()),
+      cam_from_body_rotation_(CamFromBodyRotation(body_from_cam, kMono, "body_from_cam")),
       cam_from_body_translation_(body_from_cam.Inverse().translation()),
       uv_observed_(CheckFinite(uv_observed, kMono, "uv_observed")) {}
 
@@ -213,10 +217,7 @@ InverseDepthReprojectionError<CameraModel>::InverseDepthReprojectionError(
       body_from_host_cam_translation_(
           CheckPose(body_from_host_cam, kInverseDepth, "body_from_host_cam").translation()),
       target_cam_from_body_rotation_(
-          CheckPose(body_from_target_cam, kInverseDepth, "body_from_target_cam")
-              .Inverse()
-              .rotation()
-              .Matrix()),
+          CamFromBodyRotation(body_from_target_cam, kInverseDepth, "body_from_target_cam")),
       target_cam_from_body_translation_(body_from_target_cam.Inverse().translation()),
       bearing_in_host_body_(body_from_host_cam.rotation() *
                             CheckBearing(bearing_in_host_cam, kInverseDepth)),
@@ -242,10 +243,7 @@ InverseDepthReprojectionCostFunction<CameraModel>::InverseDepthReprojectionCostF
       body_from_host_cam_translation_(
           CheckPose(body_from_host_cam, kInverseDepth, "body_from_host_cam").translation()),
       target_cam_from_body_rotation_(
-          CheckPose(body_from_target_cam, kInverseDepth, "body_from_target_cam")
-              .Inverse()
-              .rotation()
-              .Matrix()),
+          CamFromBodyRotation(body_from_target_cam, kInverseDepth, "body_from_target_cam")),
       target_cam_from_body_translation_(body_from_target_cam.Inverse().translation()),
       bearing_in_host_body_(body_from_host_cam.rotation() *
                             CheckBearing(bearing_in_host_cam, kInverseDepth)),
@@ -342,15 +340,11 @@ StereoReprojectionError<CameraModel>::StereoReprojectionError(
     : left_intrinsics_(CheckIntrinsics<CameraModel>(left_intrinsics, kStereo, "left_intrinsics")),
       right_intrinsics_(
           CheckIntrinsics<CameraModel>(right_intrinsics, kStereo, "right_intrinsics")),
-      left_from_body_rotation_(CheckPose(body_from_left_cam, kStereo, "body_from_left_cam")
-                                   .Inverse()
-                                   .rotation()
-                                   .Matrix()),
+      left_from_body_rotation_(
+          CamFromBodyRotation(body_from_left_cam, kStereo, "body_from_left_cam")),
       left_from_body_translation_(body_from_left_cam.Inverse().translation()),
-      right_from_body_rotation_(CheckPose(body_from_right_cam, kStereo, "body_from_right_cam")
-                                    .Inverse()
-                                    .rotation()
-                                    .Matrix()),
+      right_from_body_rotation_(
+          CamFromBodyRotation(body_from_right_cam, kStereo, "body_from_right_cam")),
       right_from_body_translation_(body_from_right_cam.Inverse().translation()),
       uv_left_(CheckFinite(uv_left, kStereo, "uv_left")),
       uv_right_(CheckFinite(uv_right, kStereo, "uv_right")) {}
@@ -373,15 +367,11 @@ StereoReprojectionCostFunction<CameraModel>::StereoReprojectionCostFunction(
     : left_intrinsics_(CheckIntrinsics<CameraModel>(left_intrinsics, kStereo, "left_intrinsics")),
       right_intrinsics_(
           CheckIntrinsics<CameraModel>(right_intrinsics, kStereo, "right_intrinsics")),
-      left_from_body_rotation_(CheckPose(body_from_left_cam, kStereo, "body_from_left_cam")
-                                   .Inverse()
-                                   .rotation()
-                                   .Matrix()),
+      left_from_body_rotation_(
+          CamFromBodyRotation(body_from_left_cam, kStereo, "body_from_left_cam")),
       left_from_body_translation_(body_from_left_cam.Inverse().translation()),
-      right_from_body_rotation_(CheckPose(body_from_right_cam, kStereo, "body_from_right_cam")
-                                    .Inverse()
-                                    .rotation()
-                                    .Matrix()),
+      right_from_body_rotation_(
+          CamFromBodyRotation(body_from_right_cam, kStereo, "body_from_right_cam")),
       right_from_body_translation_(body_from_right_cam.Inverse().translation()),
       uv_left_(CheckFinite(uv_left, kStereo, "uv_left")),
       uv_right_(CheckFinite(uv_right, kStereo, "uv_right")) {}
@@ -457,8 +447,7 @@ DepthReprojectionError<CameraModel>::DepthReprojectionError(
     const ModelIntrinsics<CameraModel>& intrinsics, const SE3d& body_from_cam,
     const Eigen::Vector2d& uv_observed, double depth_observed)
     : intrinsics_(CheckIntrinsics<CameraModel>(intrinsics, kDepth, "intrinsics")),
-      cam_from_body_rotation_(
-          CheckPose(body_from_cam, kDepth, "body_from_cam").Inverse().rotation().Matrix()),
+      cam_from_body_rotation_(CamFromBodyRotation(body_from_cam, kDepth, "body_from_cam")),
       cam_from_body_translation_(body_from_cam.Inverse().translation()),
       uv_observed_(CheckFinite(uv_observed, kDepth, "uv_observed")),
       depth_observed_(CheckPositive(depth_observed, kDepth, "depth_observed")) {}
@@ -476,8 +465,7 @@ DepthReprojectionCostFunction<CameraModel>::DepthReprojectionCostFunction(
     const ModelIntrinsics<CameraModel>& intrinsics, const SE3d& body_from_cam,
     const Eigen::Vector2d& uv_observed, double depth_observed)
     : intrinsics_(CheckIntrinsics<CameraModel>(intrinsics, kDepth, "intrinsics")),
-      cam_from_body_rotation_(
-          CheckPose(body_from_cam, kDepth, "body_from_cam").Inverse().rotation().Matrix()),
+      cam_from_body_rotation_(CamFromBodyRotation(body_from_cam, kDepth, "body_from_cam")),
       cam_from_body_translation_(body_from_cam.Inverse().translation()),
       uv_observed_(CheckFinite(uv_observed, kDepth, "uv_observed")),
       depth_observed_(CheckPositive(depth_observed, kDepth, "depth_observed")) {}
