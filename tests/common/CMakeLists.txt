@@ -2,4 +2,6 @@
 add_library(cairn_test_common STATIC jacobian_check.cc test_data.cc)
 target_include_directories(cairn_test_common PUBLIC ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(cairn_test_common PUBLIC cairn::factors GTest::gmock GTest::gtest)
+target_compile_definitions(cairn_test_common PRIVATE
+  CAIRN_CONFIGURED_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 cairn_set_compile_options(cairn_test_common)

@@ -15,6 +15,10 @@ std::optional<std::string> DataDir() {
   if (const char* src = std::getenv("CAIRN_SOURCE_DIR"); src != nullptr && *src != '\0') {
     candidates.push_back(fs::path(src) / ".." / "shared" / "data");
   }
+#ifdef CAIRN_CONFIGURED_SOURCE_DIR
+  // So that a test binary run by hand (outside CTest) finds the data too.
+  candidates.push_back(fs::path(CAIRN_CONFIGURED_SOURCE_DIR) / ".." / "shared" / "data");
+#endif
   candidates.emplace_back(fs::path("..") / "shared" / "data");
   for (const fs::path& p : candidates) {
     std::error_code ec;

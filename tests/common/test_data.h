@@ -6,8 +6,9 @@
 
 namespace cairn::test {
 
-// The data folder: $CAIRN_DATA_DIR if set, else <source>/../shared/data, else ../shared/data
-// relative to the working directory; std::nullopt when none exists.
+// The data folder: $CAIRN_DATA_DIR if set, else <source>/../shared/data (source from
+// $CAIRN_SOURCE_DIR, then the configured source tree), else ../shared/data relative to the
+// working directory; std::nullopt when none exists.
 std::optional<std::string> DataDir();
 
 // Full path of `relative` inside the data folder, or std::nullopt when it is absent.
