@@ -24,6 +24,7 @@
 #include "cairn/backend/pose_graph_optimizer.h"
 #include "cairn/eval/metrics.h"
 #include "cairn/io/trajectory_io.h"
+#include "commands.h"
 
 namespace {
 
@@ -204,11 +205,23 @@ int main(int argc, char** argv) {
   CLI::App* posegraph = app.add_subcommand("posegraph", "optimise an SE(3) g2o pose graph");
   AddPoseGraphOptions(posegraph, &pose_graph_args);
 
-  CLI11_PARSE(app, argc, argv);
+  // Subcommands defined in their own files (commands.h) run from their CLI11 callbacks.
+  RegisterExtraCommands(&app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::cerr << "cairn: " << e.what() << std::endl;
+    return 1;
+  }
 
   try {
     cairn::io::Trajectory ref, est;
-    if (posegraph->parsed()) {
+    if (!eval->parsed() && !posegraph->parsed()) {
+      return 0;  // A command from commands.h already ran in its callback.
+    } else if (posegraph->parsed()) {
       RunPoseGraph(pose_graph_args);
     } else if (ate->parsed()) {
       cairn::eval::ApeOptions options;

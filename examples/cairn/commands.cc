@@ -1,0 +1,5 @@
+#include "commands.h"
+
+void RegisterExtraCommands(CLI::App* app) {
+  (void)app;  // Commands register here, one line each (e.g. RegisterSimCommand(app)).
+}

@@ -1,0 +1,9 @@
+// Subcommands of the `cairn` tool that live in their own files. Each Register...Command adds one
+// subcommand to `app` and does its work in the subcommand's CLI11 callback; a std::exception thrown
+// there is printed by main() as "cairn: <what>" with exit status 1.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+// Registers every subcommand below; one line per command in commands.cc.
+void RegisterExtraCommands(CLI::App* app);
