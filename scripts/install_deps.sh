@@ -8,7 +8,11 @@ packages=(
   libeigen3-dev libceres-dev libsuitesparse-dev libopencv-dev libopengv-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
+  python3-onnx python3-numpy
 )
+# scripts/install_onnxruntime.sh fetches ONNX Runtime with `npm pack`; Debian's nodejs lacks npm
+# (a NodeSource nodejs bundles it, and conflicts with Debian's npm package).
+command -v npm >/dev/null 2>&1 || packages+=(npm)
 
 missing=()
 for p in "${packages[@]}"; do

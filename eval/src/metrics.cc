@@ -13,7 +13,7 @@ constexpr double kPi = 3.14159265358979323846;
 // Matched pose lists of an association.
 void MatchedPoses(const io::Trajectory& ref, const io::Trajectory& est,
                   const AssociationOptions& options, std::vector<factors::SE3d>* ref_poses,
-                  std::vector<factors::SE3d>* est_poses) {
+                  std::vector<factors::SE3d>* est_poses, std::vector<double>* timestamps) {
   const Association a = AssociateTrajectories(ref, est, options);
   if (a.size() == 0) {
     throw std::invalid_argument("evaluation: no matching timestamps between the reference (" +
@@ -24,7 +24,9 @@ void MatchedPoses(const io::Trajectory& ref, const io::Trajectory& est,
   }
   ref_poses->clear();
   est_poses->clear();
+  timestamps->clear();
   for (std::size_t k = 0; k < a.size(); ++k) {
+    timestamps->push_back(ref[a.ref_indices[k]].timestamp);
     ref_poses->push_back(ref[a.ref_indices[k]].world_from_body);
     est_poses->push_back(est[a.est_indices[k]].world_from_body);
   }
@@ -44,10 +46,16 @@ void MatchAndAlign(const io::Trajectory& ref, const io::Trajectory& est,
                    std::vector<factors::SE3d>* ref_poses, std::vector<factors::SE3d>* aligned,
                    MetricResult* result) {
   std::vector<factors::SE3d> est_poses;
-  MatchedPoses(ref, est, association, ref_poses, &est_poses);
+  MatchedPoses(ref, est, association, ref_poses, &est_poses, &result->timestamps);
   result->matched_poses = ref_poses->size();
   result->alignment = ComputeAlignment(*ref_poses, est_poses, alignment);
   *aligned = ApplyAlignment(result->alignment, est_poses);
+  result->ref_positions.clear();
+  result->est_positions.clear();
+  for (std::size_t k = 0; k < aligned->size(); ++k) {
+    result->ref_positions.push_back((*ref_poses)[k].translation());
+    result->est_positions.push_back((*aligned)[k].translation());
+  }
 }
 
 }  // namespace

@@ -2,8 +2,8 @@
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 
-add_executable(cairn main.cc commands.cc)
-target_link_libraries(cairn PRIVATE cairn::backend cairn::eval cairn::io CLI11::CLI11 nlohmann_json::nlohmann_json)
+add_executable(cairn main.cc commands.cc sim_command.cc)
+target_link_libraries(cairn PRIVATE cairn::backend cairn::eval cairn::io cairn::sim CLI11::CLI11 nlohmann_json::nlohmann_json)
 cairn_set_compile_options(cairn)
 install(TARGETS cairn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

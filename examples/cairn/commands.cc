@@ -2,4 +2,5 @@
 
 void RegisterExtraCommands(CLI::App* app) {
   (void)app;  // Commands register here, one line each (e.g. RegisterSimCommand(app)).
+  RegisterSimCommand(app);
 }

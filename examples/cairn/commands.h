@@ -7,3 +7,6 @@
 
 // Registers every subcommand below; one line per command in commands.cc.
 void RegisterExtraCommands(CLI::App* app);
+
+// `cairn sim`: render a simulated sequence (sim_command.cc).
+void RegisterSimCommand(CLI::App* app);

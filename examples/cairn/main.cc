@@ -2,6 +2,7 @@
 //
 //   cairn eval ate --gt F --est F [--format tum|kitti|euroc] [--align se3|sim3|posyaw|none]
 //   [--json] cairn eval rpe --gt F --est F --delta D --delta-unit frames|m [...] [--json]
+//   (both: [--plot out.png] writes a top view of the aligned estimate and the error over time)
 //
 // Prints rmse, mean, median, std, min, max and matched_poses (with --json: one JSON object with
 // exactly those keys).
@@ -23,6 +24,7 @@
 #include "cairn/backend/g2o_io.h"
 #include "cairn/backend/pose_graph_optimizer.h"
 #include "cairn/eval/metrics.h"
+#include "cairn/eval/plot.h"
 #include "cairn/io/trajectory_io.h"
 #include "commands.h"
 
@@ -45,6 +47,7 @@ struct CommonArgs {
   double t_max_diff = 0.01;
   double t_offset = 0.0;
   bool json = false;
+  std::string plot;  // PNG path, empty for none
 };
 
 void AddCommonOptions(CLI::App* app, CommonArgs* args, const std::string& default_align) {
@@ -78,6 +81,25 @@ void AddCommonOptions(CLI::App* app, CommonArgs* args, const std::string& defaul
   app->add_option("--t-offset", args->t_offset, "time offset added to --est [s]")
       ->capture_default_str();
   app->add_flag("--json", args->json, "print one JSON object");
+  app->add_option("--plot", args->plot,
+                  "also write a PNG: top view of the aligned estimate and the error over time");
+}
+
+// Writes the --plot PNG of `r` when asked; `metric` is "APE" or "RPE".
+void Plot(const cairn::eval::MetricResult& r, const CommonArgs& args, const std::string& metric) {
+  if (args.plot.empty()) return;
+  const std::string& relation = args.pose_relation;
+  const std::string unit = relation == "trans_part"  ? " [m]"
+                           : relation == "angle_deg" ? " [deg]"
+                           : relation == "angle_rad" ? " [rad]"
+                                                     : "";
+  cairn::eval::PlotOptions options;
+  options.error_name = metric;
+  options.error_label = metric + " " + relation + unit;
+  options.title = metric + " (" + relation + "), align " + args.align + ": " +
+                  std::filesystem::path(args.files.est).filename().string() + " vs " +
+                  std::filesystem::path(args.files.gt).filename().string();
+  cairn::eval::WriteTrajectoryPlot(args.plot, r, options);
 }
 
 cairn::io::Trajectory Read(const std::string& path, const std::string& format,
@@ -228,7 +250,9 @@ int main(int argc, char** argv) {
       Configure(ate_args, &options.association, &options.alignment, &options.relation);
       options.Check();
       ReadBoth(ate_args.files, &ref, &est);
-      Print(cairn::eval::ComputeApe(ref, est, options), ate_args.json);
+      const cairn::eval::MetricResult result = cairn::eval::ComputeApe(ref, est, options);
+      Print(result, ate_args.json);
+      Plot(result, ate_args, "APE");
     } else {
       cairn::eval::RpeOptions options;
       Configure(rpe_args, &options.association, &options.alignment, &options.relation);
@@ -238,7 +262,9 @@ int main(int argc, char** argv) {
       options.pairs_from_reference = pairs_from_reference;
       options.Check();
       ReadBoth(rpe_args.files, &ref, &est);
-      Print(cairn::eval::ComputeRpe(ref, est, options), rpe_args.json);
+      const cairn::eval::MetricResult result = cairn::eval::ComputeRpe(ref, est, options);
+      Print(result, rpe_args.json);
+      Plot(result, rpe_args, "RPE");
     }
   } catch (const std::exception& e) {
     std::cerr << "cairn: " << e.what() << std::endl;

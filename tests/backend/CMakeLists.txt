@@ -1,3 +1,7 @@
 cairn_add_test(backend g2o_io SOURCES g2o_io_test.cc DEPS cairn::backend)
 cairn_add_test(backend chordal_initialization SOURCES chordal_initialization_test.cc DEPS cairn::backend)
 cairn_add_test(backend pose_graph_optimizer SOURCES pose_graph_optimizer_test.cc DEPS cairn::backend)
+cairn_add_test(backend map SOURCES map_test.cc DEPS cairn::backend)
+cairn_add_test(backend bal_problem SOURCES bal_problem_test.cc DEPS cairn::backend)
+cairn_add_test(backend bundle_adjuster SOURCES bundle_adjuster_test.cc DEPS cairn::backend cairn_synthetic)
+cairn_add_test(backend smoother SOURCES smoother_test.cc DEPS cairn::backend cairn_synthetic)

@@ -5,3 +5,9 @@ target_link_libraries(cairn_test_common PUBLIC cairn::factors GTest::gmock GTest
 target_compile_definitions(cairn_test_common PRIVATE
   CAIRN_CONFIGURED_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 cairn_set_compile_options(cairn_test_common)
+
+# Synthetic scenes and streams for tests AND benchmarks (no GoogleTest dependency).
+add_library(cairn_synthetic STATIC synthetic_scene.cc synthetic_stereo_stream.cc)
+target_include_directories(cairn_synthetic PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(cairn_synthetic PUBLIC cairn::factors)
+cairn_set_compile_options(cairn_synthetic)

@@ -7,6 +7,7 @@ cairn_add_test(factors relative_pose_factors SOURCES relative_pose_factors_test.
 cairn_add_test(factors pose_prior_factor SOURCES pose_prior_factor_test.cc DEPS cairn::factors)
 cairn_add_test(factors marginalization_prior_factor SOURCES marginalization_prior_factor_test.cc DEPS cairn::factors)
 cairn_add_test(factors reprojection_factors SOURCES reprojection_factors_test.cc DEPS cairn::factors)
+cairn_add_test(factors snavely_reprojection_factor SOURCES snavely_reprojection_factor_test.cc DEPS cairn::factors)
 cairn_add_test(factors imu_preintegration SOURCES imu_preintegration_test.cc DEPS cairn::factors)
 cairn_add_test(factors imu_factor SOURCES imu_factor_test.cc DEPS cairn::factors)
 cairn_add_test(factors imu_real_data SOURCES imu_real_data_test.cc DEPS cairn::factors)

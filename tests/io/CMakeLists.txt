@@ -1,1 +1,6 @@
 cairn_add_test(io trajectory_io SOURCES trajectory_io_test.cc DEPS cairn::io)
+cairn_add_test(io config SOURCES config_test.cc DEPS cairn::io)
+cairn_add_test(io calibration SOURCES calibration_test.cc DEPS cairn::io)
+cairn_add_test(io euroc SOURCES euroc_test.cc DEPS cairn::io opencv_imgcodecs)
+cairn_add_test(io tum_rgbd SOURCES tum_rgbd_test.cc DEPS cairn::io opencv_imgcodecs)
+cairn_add_test(io kitti SOURCES kitti_test.cc DEPS cairn::io opencv_imgcodecs)

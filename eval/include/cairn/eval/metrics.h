@@ -32,6 +32,8 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "cairn/eval/alignment.h"
 #include "cairn/eval/association.h"
 #include "cairn/factors/se3.h"
@@ -114,6 +116,12 @@ struct MetricResult {
   Similarity alignment;           // Applied to the estimate.
   // RPE only: the index pairs into the matched poses.
   std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  // Per matched pose (matched_poses entries, association order): the reference timestamp
+  // (seconds), the reference position and the ALIGNED estimate position (metres, reference world
+  // frame). For plots (plot.h).
+  std::vector<double> timestamps;
+  std::vector<Eigen::Vector3d> ref_positions;
+  std::vector<Eigen::Vector3d> est_positions;
 };
 
 // Associates, aligns and evaluates. Throws std::invalid_argument when no poses match.

@@ -1,0 +1,176 @@
+// backend::Smoother: the incremental keyframe smoother (local window bundle adjustment, optionally
+// visual-inertial) at the heart of Cairn.
+//
+// InsertKeyframe(keyframe, new_landmarks) does, in order:
+//  1. build: adds the new landmarks and the keyframe (with its observations) to the Map under the
+//     write lock, then, under the read lock, copies the state of the ACTIVE WINDOW out of the Map:
+//     the last `window_size` keyframes inserted (the new one included), plus in kFix mode up to
+//     `num_covisible_keyframes` keyframes selected by covisibility with the new keyframe (weight
+//     >= min_covisibility_weight); the landmarks they observe; every observation of those
+//     landmarks.
+//  2. solve: Levenberg-Marquardt (Ceres) over the window's poses (and velocities/biases where IMU
+//     factors or priors touch them) and landmarks, with the residuals below, landmarks eliminated
+//     first (Schur complement, DENSE_SCHUR or SPARSE_SCHUR).
+//  3. outlier rejection: every visual residual whose whitened squared norm exceeds the chi-square
+//     threshold of its dimension (or that cannot be evaluated, e.g. behind the camera) is removed,
+//     then 4. re-solve (when any was removed).
+//  5. write-back: poses, velocities, biases and points into the Map under the write lock; the
+//     rejected observations are removed from the Map (a landmark left without observations too).
+//  6. leave: when the window holds window_size keyframes, the oldest leaves it:
+//     - kFix (ORB-SLAM local BA): it stays in the Map and becomes a FIXED keyframe of later solves
+//       whenever it observes a window landmark (as do all keyframes outside the window that do);
+//     - kMarginalize (VINS-Mono / OKVIS): it is marginalised (see below).
+//
+// Residuals (all whitened by the observation's sigma, pixels -> unitless):
+//  - mono: factors::MonoReprojectionCostFunction, 2 rows, chi2_mono (5.991 = chi2(2, 0.95));
+//  - stereo (uv_right set): factors::StereoReprojectionCostFunction, 4 rows [uL vL uR vR] (a
+//  general
+//    rig; both cameras of the same model), chi2_stereo (9.488 = chi2(4, 0.95); ORB-SLAM's 7.815 is
+//    for its 3-row rectified [uL vL uR] residual);
+//  - depth (depth set): factors::DepthReprojectionCostFunction, 3 rows, chi2_depth (7.815);
+//  - IMU (keyframe.preintegration set, from the previously inserted keyframe):
+//    factors::MakeImuFactor, 15 rows, on (pose, velocity, bias) of both keyframes;
+//  - marginalisation priors (kMarginalize).
+// Landmarks are optimised as world points whatever their Map parameterisation (inverse-depth ones
+// are written back as inverse depth along the new host ray, Map::SetLandmarkPoint). A landmark
+// enters the window only with >= 2 active observations or one stereo/depth observation.
+// Gauge: when no keyframe of the problem is fixed and no prior exists (the start), the oldest
+// window keyframe is held constant.
+//
+// MARGINALISATION (kMarginalize) and CONSISTENCY. When keyframe K leaves, the variables removed are
+// K's pose, velocity and bias and every landmark K observes in the window (VINS-style: the oldest
+// keyframe is every such landmark's oldest active observer); the factors removed with them are all
+// the window observations of those landmarks, K's IMU factor and every prior touching K. They are
+// linearised at the just-optimised estimate x0 and reduced by the Schur complement
+// (LinearizeAndMarginalize, marginalization.h) to a linear prior r = J delta(x) + r0 on the other
+// window keyframes (factors::MarginalizationPriorCostFunction). Consistency is kept by
+// FIRST-ESTIMATE JACOBIANS: the prior's J and r0 are frozen at x0 and its states are only ever
+// evaluated relative to x0 (delta = x ominus x0), so later relinearisation cannot create
+// information along directions that were unobservable at x0 (Huang et al. ICRA 2008; OKVIS, IJRR
+// 2015). A marginalised landmark's observations are consumed: observations made before its
+// marginalisation never re-enter; if it is observed again later it re-enters as a NEW variable
+// initialised from the Map, constrained only by the new observations (information is lost, never
+// counted twice). Priors only grow over the window's keyframes (dense 6-15 dof blocks), never over
+// landmarks, so the Schur structure is kept. ResetMarginalization() drops them (after a loop
+// closure moved the window).
+//
+// Threading: see map.h. InsertKeyframe must be called from one thread at a time (the smoother's
+// worker); other threads read map() under map().ReadLock() at any time, and may write under
+// WriteLock() (e.g. a loop closer); write-back skips keyframes/landmarks removed meanwhile.
+#pragma once
+
+#include <deque>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <ceres/types.h>
+
+#include <Eigen/Core>
+
+#include "cairn/backend/map.h"
+#include "cairn/factors/camera_rig.h"
+#include "cairn/factors/marginalization_prior_factor.h"
+#include "cairn/factors/pose_manifold.h"
+
+namespace cairn::backend {
+
+enum class LeavePolicy { kFix, kMarginalize };
+const char* ToString(LeavePolicy policy);
+// "fix", "marginalize"; throws std::invalid_argument listing the known names.
+LeavePolicy LeavePolicyFromString(const std::string& name);
+
+enum class RobustLoss { kNone, kHuber, kCauchy };
+const char* ToString(RobustLoss loss);
+// "none", "huber", "cauchy"; throws std::invalid_argument listing the known names.
+RobustLoss RobustLossFromString(const std::string& name);
+
+struct SmootherOptions {
+  int window_size = 10;              // keyframes optimised per update (>= 2)
+  int num_covisible_keyframes = 0;   // kFix only: extra optimised keyframes (>= 0)
+  int min_covisibility_weight = 15;  // shared landmarks to be selected (>= 1)
+  LeavePolicy leave_policy = LeavePolicy::kFix;
+  ceres::LinearSolverType linear_solver = ceres::DENSE_SCHUR;  // or SPARSE_SCHUR
+  RobustLoss loss = RobustLoss::kHuber;                        // on the visual residuals
+  double loss_scale = 2.447;                                   // whitened units (sqrt(5.991)); > 0
+  bool reject_outliers = true;                                 // chi-square test then re-solve
+  double chi2_mono = 5.991;                                    // 2 dof, 95 %
+  double chi2_stereo = 9.488;                                  // 4 dof, 95 %
+  double chi2_depth = 7.815;                                   // 3 dof, 95 %
+  int max_iterations = 10;                                     // first solve (>= 1)
+  int max_resolve_iterations = 5;    // solve after outlier rejection (>= 1)
+  double function_tolerance = 1e-6;  // Ceres stopping criteria (>= 0)
+  double gradient_tolerance = 1e-10;
+  double parameter_tolerance = 1e-8;
+  int num_threads = 1;                                     // Ceres threads (>= 1)
+  Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);  // world frame, IMU factors
+  factors::MarginalizationOptions marginalization;         // kMarginalize
+  // Throws std::invalid_argument naming the bad field.
+  void Check() const;
+};
+
+struct SmootherSummary {
+  KeyframeId keyframe_id = -1;          // the inserted keyframe
+  int iterations = 0;                   // both solves
+  double initial_cost = 0.0;            // Ceres cost before the first solve
+  double final_cost = 0.0;              // after the last solve
+  int outliers_removed = 0;             // observations rejected (and removed from the Map)
+  int window_size = 0;                  // optimised keyframes
+  int num_fixed_keyframes = 0;          // constant keyframes in the problem
+  int num_landmarks = 0;                // optimised landmarks
+  int num_residuals = 0;                // residual blocks (visual, IMU, priors)
+  std::vector<KeyframeId> left_window;  // keyframes that left the window in this update
+  int marginalized_keyframes = 0;       // of which marginalised (kMarginalize)
+  int marginalized_landmarks = 0;
+  double build_seconds = 0.0;  // map insertion + problem construction
+  double solve_seconds = 0.0;
+  double outlier_seconds = 0.0;
+  double resolve_seconds = 0.0;
+  double write_back_seconds = 0.0;
+  double marginalization_seconds = 0.0;
+  double total_seconds = 0.0;
+};
+
+class Smoother {
+ public:
+  // Calls options.Check(); throws std::invalid_argument for a rig without cameras.
+  Smoother(SmootherOptions options, factors::CameraRig rig);
+  ~Smoother();
+
+  // Inserts `keyframe` (its observations may reference `new_landmarks` and landmarks already in
+  // the map; camera indices must exist in the rig) and optimises the window. Throws
+  // std::invalid_argument for bad input, before anything is changed.
+  SmootherSummary InsertKeyframe(Keyframe keyframe, std::vector<Landmark> new_landmarks = {});
+
+  // The map (see the threading contract in map.h).
+  const Map& map() const { return map_; }
+  Map* mutable_map() { return &map_; }
+  const SmootherOptions& options() const { return options_; }
+  const factors::CameraRig& rig() const { return rig_; }
+  // Keyframes of the active window, oldest first.
+  std::vector<KeyframeId> Window() const { return {window_.begin(), window_.end()}; }
+  int num_priors() const { return static_cast<int>(priors_.size()); }
+  // Drops the marginalisation priors (the next solve holds its oldest keyframe fixed instead).
+  void ResetMarginalization() { priors_.clear(); }
+
+ private:
+  struct Problem;
+  struct Prior {
+    factors::MarginalizationPrior prior;
+    std::vector<std::pair<KeyframeId, int>> blocks;  // (keyframe, 0 pose | 1 velocity | 2 bias)
+  };
+
+  SmootherOptions options_;
+  factors::CameraRig rig_;
+  Map map_;
+  factors::SE3Manifold se3_manifold_;
+  std::deque<KeyframeId> window_;
+  std::map<KeyframeId, KeyframeId> previous_keyframe_;  // insertion order, for IMU factors
+  KeyframeId last_inserted_ = -1;
+  std::vector<Prior> priors_;
+  // kMarginalize: observations of a landmark by keyframes with id <= this were marginalised.
+  std::map<LandmarkId, KeyframeId> consumed_until_;
+};
+
+}  // namespace cairn::backend

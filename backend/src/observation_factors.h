@@ -1,0 +1,28 @@
+// Internal: the whitened analytic cost function of a Map observation, and robust losses; shared by
+// the smoother and global bundle adjustment.
+#pragma once
+
+#include <memory>
+
+#include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
+
+#include "cairn/backend/map.h"
+#include "cairn/backend/smoother.h"
+#include "cairn/factors/camera_rig.h"
+
+namespace cairn::backend::internal {
+
+// Mono, stereo (uv_right) or depth (depth) reprojection factor on (world_from_body, point) of
+// `observation`, whitened by its sigma; *dof is its residual count (2, 4, 3). Throws
+// std::invalid_argument for a camera index outside the rig or a stereo pair of different models.
+std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRig& rig,
+                                                         const Observation& observation, int* dof);
+
+// Throws std::invalid_argument naming the observation when its camera indices are not in the rig.
+void CheckObservationCameras(const factors::CameraRig& rig, const Observation& observation);
+
+// nullptr for kNone.
+ceres::LossFunction* MakeLoss(RobustLoss loss, double scale);
+
+}  // namespace cairn::backend::internal

@@ -1,0 +1,232 @@
+// cairn_bench_smoother: runs backend::Smoother over a synthetic stereo stream (752 x 480 pinhole,
+// f = 460 px, baseline 0.11 m, ~150 observations per keyframe, pixel noise sigma 0.7 px) with both
+// leave policies and prints, per policy, the per-keyframe update latency (median, p95, max), the
+// final ATE (RMSE of keyframe positions after SE(3) Umeyama alignment, eval::) and the ATE of a
+// full batch bundle adjustment (GlobalBundleAdjustment) over the same data.
+//
+//   cairn_bench_smoother [--keyframes 300] [--window 10] [--observations 150] [--sigma 0.7]
+//                        [--solver dense|sparse] [--iterations 10] [--threads 1] [--seed 1]
+//                        [--json]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "backend/synthetic_stream_map.h"
+#include "cairn/backend/global_bundle_adjustment.h"
+#include "cairn/backend/smoother.h"
+#include "cairn/eval/alignment.h"
+#include "cairn/eval/metrics.h"
+#include "common/synthetic_stereo_stream.h"
+
+namespace {
+
+using namespace cairn;  // NOLINT: a benchmark driver
+using factors::SE3d;
+
+struct Row {
+  std::string policy;
+  int keyframes = 0;
+  double median_ms = 0, p95_ms = 0, max_ms = 0, mean_iterations = 0, mean_observations = 0;
+  double ate = 0, batch_ate = 0, ratio = 0, batch_seconds = 0;
+  int outliers = 0;
+  double cpu_median_ms = 0, cpu_p95_ms = 0, build_ms = 0, solve_ms = 0, outlier_ms = 0,
+         resolve_ms = 0, marg_ms = 0, cpu_ms = 0;
+};
+
+// CPU time of the calling thread (ms): the latency without the other processes of a shared
+// machine (the smoother runs single-threaded unless --threads > 1).
+double ThreadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+double Percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const size_t i = static_cast<size_t>(pos);
+  const double f = pos - static_cast<double>(i);
+  return i + 1 < v.size() ? (1 - f) * v[i] + f * v[i + 1] : v[i];
+}
+
+double Ate(const std::vector<SE3d>& truth, const std::vector<SE3d>& estimate) {
+  Eigen::Matrix3Xd est(3, estimate.size()), ref(3, truth.size());
+  for (size_t i = 0; i < truth.size(); ++i) {
+    est.col(static_cast<Eigen::Index>(i)) = estimate[i].translation();
+    ref.col(static_cast<Eigen::Index>(i)) = truth[i].translation();
+  }
+  const eval::Similarity S = eval::UmeyamaAlignment(est, ref, /*with_scale=*/false);
+  std::vector<SE3d> aligned;
+  for (const SE3d& T : estimate) aligned.push_back(S.Apply(T));
+  return eval::ComputeStatistics(
+             eval::AbsolutePoseErrors(truth, aligned, eval::PoseRelation::kTranslationPart))
+      .rmse;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Incremental smoother on a synthetic stereo stream"};
+  int num_keyframes = 300, window = 10, observations = 150, iterations = 10, threads = 1;
+  unsigned seed = 1;
+  double sigma = 0.7;
+  std::string solver = "dense";
+  bool json = false;
+  app.add_option("--keyframes", num_keyframes, "keyframes in the stream")
+      ->check(CLI::Range(3, 100000));
+  app.add_option("--window", window, "window size")->check(CLI::Range(2, 1000));
+  app.add_option("--observations", observations, "observations per keyframe")
+      ->check(CLI::Range(10, 100000));
+  app.add_option("--sigma", sigma, "pixel noise sigma")->check(CLI::Range(0.0, 10.0));
+  app.add_option("--solver", solver, "dense (DENSE_SCHUR) or sparse (SPARSE_SCHUR)")
+      ->check(CLI::IsMember({"dense", "sparse"}));
+  app.add_option("--iterations", iterations, "max iterations of the first solve")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--threads", threads, "Ceres threads")->check(CLI::Range(1, 64));
+  app.add_option("--seed", seed, "stream seed");
+  app.add_flag("--json", json, "print JSON instead of a table");
+  CLI11_PARSE(app, argc, argv);
+
+  test::StereoStreamOptions stream_options;
+  stream_options.num_keyframes = num_keyframes;
+  stream_options.target_observations = observations;
+  stream_options.pixel_sigma = sigma;
+  stream_options.seed = seed;
+  const test::SyntheticStereoStream stream = test::SyntheticStereoStream::Generate(stream_options);
+  const double sigma_model = std::max(sigma, 0.1);
+  std::vector<SE3d> truth;
+  for (const auto& kf : stream.keyframes) truth.push_back(kf.world_from_body_true);
+
+  std::vector<Row> rows;
+  for (const backend::LeavePolicy policy :
+       {backend::LeavePolicy::kFix, backend::LeavePolicy::kMarginalize}) {
+    backend::SmootherOptions options;
+    options.window_size = window;
+    options.leave_policy = policy;
+    options.linear_solver = solver == "dense" ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
+    options.max_iterations = iterations;
+    options.num_threads = threads;
+    backend::Smoother smoother(options, stream.rig);
+    std::vector<double> latency_ms, cpu_ms;
+    std::vector<SE3d> estimate;
+    Row row;
+    row.policy = backend::ToString(policy);
+    double sum_iterations = 0, sum_obs = 0;
+    for (size_t k = 0; k < stream.keyframes.size(); ++k) {
+      const auto& kf = stream.keyframes[k];
+      SE3d init = kf.world_from_body_true;
+      if (k == 1) {
+        init = estimate[0] * (truth[0].Inverse() * truth[1]);
+      } else if (k >= 2) {
+        init = test::PredictConstantVelocity(estimate[k - 2], estimate[k - 1]);
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = ThreadCpuMs();
+      const backend::SmootherSummary s =
+          smoother.InsertKeyframe(test::ToBackendKeyframe(kf, init, sigma_model, &smoother.map()),
+                                  test::ToBackendLandmarks(kf, init));
+      cpu_ms.push_back(ThreadCpuMs() - c0);
+      latency_ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      sum_iterations += s.iterations;
+      sum_obs += static_cast<double>(kf.observations.size());
+      row.outliers += s.outliers_removed;
+      row.build_ms += 1e3 * s.build_seconds;
+      row.solve_ms += 1e3 * s.solve_seconds;
+      row.outlier_ms += 1e3 * s.outlier_seconds;
+      row.resolve_ms += 1e3 * s.resolve_seconds;
+      row.marg_ms += 1e3 * s.marginalization_seconds;
+      estimate.clear();
+      const auto lock = smoother.map().ReadLock();
+      for (size_t j = 0; j <= k; ++j) {
+        estimate.push_back(
+            smoother.map().keyframe(static_cast<backend::KeyframeId>(j)).WorldFromBody());
+      }
+    }
+    row.keyframes = static_cast<int>(latency_ms.size());
+    for (double* x :
+         {&row.build_ms, &row.solve_ms, &row.outlier_ms, &row.resolve_ms, &row.marg_ms}) {
+      *x /= row.keyframes;
+    }
+    row.median_ms = Percentile(latency_ms, 0.5);
+    row.p95_ms = Percentile(latency_ms, 0.95);
+    row.cpu_median_ms = Percentile(cpu_ms, 0.5);
+    row.cpu_p95_ms = Percentile(cpu_ms, 0.95);
+    row.max_ms = *std::max_element(latency_ms.begin(), latency_ms.end());
+    row.mean_iterations = sum_iterations / row.keyframes;
+    row.mean_observations = sum_obs / row.keyframes;
+    row.ate = Ate(truth, estimate);
+
+    // Full batch BA over the same data, started from the smoother's estimate.
+    backend::Map batch;
+    for (const auto& kf : stream.keyframes) {
+      for (backend::Landmark l : test::ToBackendLandmarks(kf, estimate[kf.id])) {
+        const auto lock = smoother.map().ReadLock();
+        if (smoother.map().HasLandmark(l.id)) {
+          l.point_in_world = smoother.map().landmark(l.id).point_in_world;
+        }
+        batch.AddLandmark(l);
+      }
+      batch.AddKeyframe(test::ToBackendKeyframe(kf, estimate[kf.id], sigma_model));
+    }
+    backend::GlobalBundleAdjustmentOptions ba_options;
+    ba_options.reject_outliers = true;
+    ba_options.num_threads = threads;
+    const auto t0 = std::chrono::steady_clock::now();
+    backend::GlobalBundleAdjustment(stream.rig, &batch, ba_options);
+    row.batch_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::vector<SE3d> batch_estimate;
+    for (const auto& kf : stream.keyframes)
+      batch_estimate.push_back(batch.keyframe(kf.id).WorldFromBody());
+    row.batch_ate = Ate(truth, batch_estimate);
+    row.ratio = row.ate / row.batch_ate;
+    rows.push_back(row);
+  }
+
+  if (json) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const Row& r : rows) {
+      out.push_back({{"policy", r.policy},
+                     {"keyframes", r.keyframes},
+                     {"window", window},
+                     {"solver", solver},
+                     {"observations_per_keyframe", r.mean_observations},
+                     {"latency_median_ms", r.median_ms},
+                     {"latency_p95_ms", r.p95_ms},
+                     {"latency_max_ms", r.max_ms},
+                     {"mean_iterations", r.mean_iterations},
+                     {"outliers_removed", r.outliers},
+                     {"ate_rmse_m", r.ate},
+                     {"batch_ate_rmse_m", r.batch_ate},
+                     {"ate_ratio", r.ratio},
+                     {"batch_seconds", r.batch_seconds}});
+      nlohmann::json stages;
+      stages["build"] = r.build_ms;
+      stages["solve"] = r.solve_ms;
+      stages["outlier_rejection"] = r.outlier_ms;
+      stages["resolve"] = r.resolve_ms;
+      stages["marginalization"] = r.marg_ms;
+      out.back()["mean_stage_ms"] = stages;
+      out.back()["cpu_latency_median_ms"] = r.cpu_median_ms;
+      out.back()["cpu_latency_p95_ms"] = r.cpu_p95_ms;
+    }
+    std::printf("%s\n", out.dump(2).c_str());
+    return 0;
+  }
+  std::printf("%-12s %5s %6s %9s %9s %9s %6s %8s %11s %11s %7s %8s\n", "policy", "kfs", "obs/kf",
+              "median ms", "p95 ms", "max ms", "iters", "outliers", "ATE m", "batch ATE m", "ratio",
+              "batch s");
+  for (const Row& r : rows) {
+    std::printf("%-12s %5d %6.0f %9.2f %9.2f %9.2f %6.1f %8d %11.4f %11.4f %7.3f %8.2f\n",
+                r.policy.c_str(), r.keyframes, r.mean_observations, r.median_ms, r.p95_ms, r.max_ms,
+                r.mean_iterations, r.outliers, r.ate, r.batch_ate, r.ratio, r.batch_seconds);
+  }
+  return 0;
+}

@@ -1,0 +1,8 @@
+# cairn_frontend_benchmark: ORB extraction (752x480 EuRoC frames) and matching (brute force,
+# projection-guided), created through the plugin registry.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
+cairn_add_benchmark(cairn_frontend_benchmark
+  SOURCES orb_benchmark.cc
+  DEPS cairn::plugins cairn::plugin_orb opencv_imgcodecs opencv_imgproc benchmark::benchmark_main)
+target_compile_definitions(cairn_frontend_benchmark PRIVATE
+  CAIRN_CONFIGURED_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,67 @@
+// Pose-only optimisation: the body pose of one frame from 2D-3D correspondences with fixed
+// landmarks, robustified, with chi-square inlier classification (ORB-SLAM's PoseOptimization).
+//
+// Residuals (factors/reprojection_factors.h, whitened by the observation's pixel sigma):
+//  - mono:   MonoReprojectionFactor, 2 rows, outlier when r^T r > chi2_mono (5.991 = chi2(2, .95));
+//  - stereo: StereoReprojectionFactor (uv_right in camera right_camera_index), 4 rows,
+//            chi2_stereo (9.488 = chi2(4, .95));
+//  - depth:  DepthReprojectionFactor (pixels / pixel sigma, metres / depth sigma), 3 rows,
+//            chi2_depth (7.815 = chi2(3, .95)).
+// The pose block is world_from_body [qx qy qz qw tx ty tz] on SE3Manifold; the points are constant
+// blocks. Algorithm: `rounds` rounds of Levenberg-Marquardt (Ceres, DENSE_QR, at most
+// iterations_per_round iterations) over the current inliers with a Huber loss of scale
+// sqrt(chi2) of the residual's dimension (none in the last `rounds_without_loss` rounds); after
+// every round ALL observations are re-classified by their chi-square value at the new pose (an
+// outlier may come back). Observations whose point is behind the camera are outliers.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "cairn/factors/camera_rig.h"
+#include "cairn/factors/se3.h"
+
+namespace cairn::frontend {
+
+// One 2D-3D correspondence of a frame.
+struct PoseObservation {
+  int camera_index = 0;                          // rig camera of uv
+  Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // pixels
+  std::optional<Eigen::Vector2d> uv_right;       // stereo: pixel in right_camera_index
+  int right_camera_index = 1;
+  std::optional<double> depth;  // RGB-D: depth along camera z (m)
+  double depth_sigma = 0.01;    // m, > 0
+  double sigma = 1.0;           // pixels, > 0
+  Eigen::Vector3d point_in_world = Eigen::Vector3d::Zero();
+};
+
+struct PoseOptimizerOptions {
+  int rounds = 4;                 // classification rounds (>= 1)
+  int iterations_per_round = 10;  // LM iterations per round (>= 1)
+  int rounds_without_loss = 2;    // last rounds without the robust loss (>= 0)
+  double chi2_mono = 5.991;
+  double chi2_stereo = 9.488;
+  double chi2_depth = 7.815;
+  // Throws std::invalid_argument naming the bad field.
+  void Check() const;
+};
+
+struct PoseOptimizerSummary {
+  int num_observations = 0;
+  int num_inliers = 0;
+  int iterations = 0;
+  double final_cost = 0.0;
+  bool success = false;  // at least one solve ran and the pose is finite
+};
+
+// Refines *world_from_body (initial value in, result out). inliers (resized to
+// observations.size()) gets the final classification. Throws std::invalid_argument for a camera
+// index outside the rig.
+PoseOptimizerSummary OptimizePose(const factors::CameraRig& rig,
+                                  const std::vector<PoseObservation>& observations,
+                                  const PoseOptimizerOptions& options,
+                                  factors::SE3d* world_from_body, std::vector<bool>* inliers);
+
+}  // namespace cairn::frontend

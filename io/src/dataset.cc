@@ -1,0 +1,296 @@
+#include "cairn/io/dataset.h"
+
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "recorded_dataset.h"
+#include "text_file.h"
+
+namespace cairn::io {
+
+// Readers (euroc.cc, tum_rgbd.cc, kitti.cc).
+namespace internal {
+std::unique_ptr<Dataset> OpenEuroc(const std::string& path, const DatasetOptions& options,
+                                   bool tum_vi);
+std::unique_ptr<Dataset> OpenTumRgbd(const std::string& path, const DatasetOptions& options);
+std::unique_ptr<Dataset> OpenKitti(const std::string& path, const DatasetOptions& options);
+}  // namespace internal
+
+namespace {
+
+namespace fs = std::filesystem;
+
+template <typename Enum, std::size_t N>
+Enum FromName(const std::string& name, const Enum (&values)[N], const char* what) {
+  std::string known;
+  for (const Enum v : values) {
+    if (ToString(v) == name) return v;
+    known += (known.empty() ? "" : ", ") + ToString(v);
+  }
+  throw std::invalid_argument(std::string(what) + ": unknown name '" + name + "' (known: " + known +
+                              ")");
+}
+
+constexpr DatasetKind kKinds[] = {DatasetKind::kEuroc, DatasetKind::kTumRgbd, DatasetKind::kTumVi,
+                                  DatasetKind::kKitti};
+constexpr ImageMode kImageModes[] = {ImageMode::kUnchanged, ImageMode::kGray, ImageMode::kColor};
+constexpr TumIntrinsics kTumIntrinsics[] = {TumIntrinsics::kAuto, TumIntrinsics::kFreiburg1,
+                                            TumIntrinsics::kFreiburg2, TumIntrinsics::kFreiburg3,
+                                            TumIntrinsics::kRosDefault};
+
+[[noreturn]] void FailAt(const internal::Source& source, const std::string& path,
+                         const std::string& what) {
+  if (source.file.empty()) throw ParseError(path, 0, what);
+  throw ParseError(source.file, source.line, what);
+}
+
+cv::Mat Decode(const std::string& path, int flags, const internal::Source& source) {
+  cv::Mat image;
+  try {
+    image = cv::imread(path, flags);
+  } catch (const cv::Exception& e) {
+    FailAt(source, path, "cannot decode image '" + path + "' (" + e.what() + ")");
+  }
+  if (image.empty()) {
+    FailAt(source, path,
+           "cannot decode image '" + path + "' (missing, unreadable, truncated or corrupt)");
+  }
+  return image;
+}
+
+}  // namespace
+
+std::int64_t Measurement::timestamp_ns() const {
+  if (const CameraFrame* f = frame()) return f->timestamp_ns;
+  return std::get<ImuSample>(data).timestamp_ns;
+}
+
+std::string ToString(DatasetKind kind) {
+  switch (kind) {
+    case DatasetKind::kEuroc:
+      return "euroc";
+    case DatasetKind::kTumRgbd:
+      return "tum_rgbd";
+    case DatasetKind::kTumVi:
+      return "tum_vi";
+    case DatasetKind::kKitti:
+      return "kitti";
+  }
+  return "unknown";
+}
+
+DatasetKind DatasetKindFromString(const std::string& name) {
+  return FromName(name, kKinds, "dataset kind");
+}
+
+std::string ToString(ImageMode mode) {
+  switch (mode) {
+    case ImageMode::kUnchanged:
+      return "unchanged";
+    case ImageMode::kGray:
+      return "gray";
+    case ImageMode::kColor:
+      return "color";
+  }
+  return "unknown";
+}
+
+ImageMode ImageModeFromString(const std::string& name) {
+  return FromName(name, kImageModes, "image mode");
+}
+
+std::string ToString(TumIntrinsics intrinsics) {
+  switch (intrinsics) {
+    case TumIntrinsics::kAuto:
+      return "auto";
+    case TumIntrinsics::kFreiburg1:
+      return "fr1";
+    case TumIntrinsics::kFreiburg2:
+      return "fr2";
+    case TumIntrinsics::kFreiburg3:
+      return "fr3";
+    case TumIntrinsics::kRosDefault:
+      return "ros_default";
+  }
+  return "unknown";
+}
+
+TumIntrinsics TumIntrinsicsFromString(const std::string& name) {
+  return FromName(name, kTumIntrinsics, "TUM intrinsics");
+}
+
+void DatasetOptions::Check() const {
+  if (!(max_association_difference >= 0.0 && std::isfinite(max_association_difference))) {
+    throw std::invalid_argument(
+        "DatasetOptions::max_association_difference must be finite and >= 0");
+  }
+  if (!(depth_scale > 0.0 && std::isfinite(depth_scale))) {
+    throw std::invalid_argument("DatasetOptions::depth_scale must be finite and positive");
+  }
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    if (cameras[i].empty()) throw std::invalid_argument("DatasetOptions::cameras: empty name");
+    for (std::size_t j = 0; j < i; ++j) {
+      if (cameras[i] == cameras[j]) {
+        throw std::invalid_argument("DatasetOptions::cameras: '" + cameras[i] + "' given twice");
+      }
+    }
+  }
+}
+
+void BindDatasetOptions(const ConfigNode& node, DatasetOptions* o) {
+  node.Get("load_images", &o->load_images);
+  node.GetEnum("image_mode", &o->image_mode, &ImageModeFromString);
+  node.Get("cameras", &o->cameras);
+  node.Get("ground_truth_path", &o->ground_truth_path);
+  TrajectoryFormat format = TrajectoryFormat::kTum;
+  if (node.GetEnum("ground_truth_format", &format, &TrajectoryFormatFromString)) {
+    o->ground_truth_format = format;
+  }
+  node.Get("calibration_path", &o->calibration_path);
+  node.Get("imu_calibration_path", &o->imu_calibration_path);
+  node.Get("trim_unmatched_camera_ends", &o->trim_unmatched_camera_ends);
+  node.Get("use_imu", &o->use_imu);
+  node.Get("max_association_difference", &o->max_association_difference);
+  node.Get("depth_scale", &o->depth_scale);
+  node.Get("keep_frames_without_depth", &o->keep_frames_without_depth);
+  node.GetEnum("tum_intrinsics", &o->tum_intrinsics, &TumIntrinsicsFromString);
+  node.Get("times_path", &o->times_path);
+}
+
+std::unique_ptr<Dataset> OpenDataset(DatasetKind kind, const std::string& path,
+                                     const DatasetOptions& options) {
+  options.Check();
+  switch (kind) {
+    case DatasetKind::kEuroc:
+      return internal::OpenEuroc(path, options, /*tum_vi=*/false);
+    case DatasetKind::kTumVi:
+      return internal::OpenEuroc(path, options, /*tum_vi=*/true);
+    case DatasetKind::kTumRgbd:
+      return internal::OpenTumRgbd(path, options);
+    case DatasetKind::kKitti:
+      return internal::OpenKitti(path, options);
+  }
+  throw std::invalid_argument("OpenDataset: unknown DatasetKind value");
+}
+
+namespace internal {
+
+RecordedDataset::RecordedDataset(DatasetKind kind, std::string name, factors::CameraRig rig,
+                                 std::optional<ImuCalibration> imu, Trajectory ground_truth,
+                                 std::vector<FrameRecord> frames,
+                                 std::vector<ImuSample> imu_samples, const DatasetOptions& options)
+    : kind_(kind),
+      name_(std::move(name)),
+      rig_(std::move(rig)),
+      imu_(std::move(imu)),
+      ground_truth_(std::move(ground_truth)),
+      frames_(std::move(frames)),
+      imu_samples_(std::move(imu_samples)),
+      options_(options) {}
+
+std::vector<std::int64_t> RecordedDataset::frame_timestamps_ns() const {
+  std::vector<std::int64_t> out;
+  out.reserve(frames_.size());
+  for (const FrameRecord& f : frames_) out.push_back(f.timestamp_ns);
+  return out;
+}
+
+std::optional<Measurement> RecordedDataset::Next() {
+  const bool have_frame = next_frame_ < frames_.size();
+  const bool have_imu = next_imu_ < imu_samples_.size();
+  if (!have_frame && !have_imu) return std::nullopt;
+  if (have_imu &&
+      (!have_frame || imu_samples_[next_imu_].timestamp_ns <= frames_[next_frame_].timestamp_ns)) {
+    return Measurement{imu_samples_[next_imu_++]};
+  }
+  Measurement m{LoadFrame(next_frame_)};  // May throw; the stream then stays at this frame.
+  ++next_frame_;
+  return m;
+}
+
+CameraFrame RecordedDataset::LoadFrame(std::size_t index) const {
+  if (index >= frames_.size()) {
+    throw std::out_of_range("Dataset::LoadFrame: index " + std::to_string(index) +
+                            " >= " + std::to_string(frames_.size()) + " frames");
+  }
+  const FrameRecord& record = frames_[index];
+  CameraFrame frame;
+  frame.timestamp_ns = record.timestamp_ns;
+  frame.index = index;
+  frame.image_paths = record.image_paths;
+  frame.images.resize(record.image_paths.size());
+  frame.depth_path = record.depth_path;
+  frame.depth_timestamp_ns = record.depth_timestamp_ns;
+  if (!options_.load_images) return frame;
+  const int flags = options_.image_mode == ImageMode::kGray    ? cv::IMREAD_GRAYSCALE
+                    : options_.image_mode == ImageMode::kColor ? cv::IMREAD_COLOR
+                                                               : cv::IMREAD_UNCHANGED;
+  for (std::size_t c = 0; c < record.image_paths.size(); ++c) {
+    const std::string& path = record.image_paths[c];
+    cv::Mat image = Decode(path, flags, record.sources[c]);
+    const factors::Camera& camera = rig_.camera(static_cast<int>(c));
+    if (image.cols != camera.width() || image.rows != camera.height()) {
+      FailAt(record.sources[c], path,
+             "image '" + path + "' is " + std::to_string(image.cols) + "x" +
+                 std::to_string(image.rows) + ", the calibration of camera '" +
+                 rig_.name(static_cast<int>(c)) + "' says " + std::to_string(camera.width()) + "x" +
+                 std::to_string(camera.height()));
+    }
+    frame.images[c] = std::move(image);
+  }
+  if (!record.depth_path.empty()) {
+    const cv::Mat raw = Decode(record.depth_path, cv::IMREAD_ANYDEPTH, record.depth_source);
+    if (raw.type() != CV_16UC1) {
+      FailAt(record.depth_source, record.depth_path,
+             "depth image '" + record.depth_path + "' is not a 16-bit single-channel PNG");
+    }
+    if (raw.size() != frame.images[0].size()) {
+      FailAt(record.depth_source, record.depth_path,
+             "depth image '" + record.depth_path + "' is " + std::to_string(raw.cols) + "x" +
+                 std::to_string(raw.rows) + ", the colour image " +
+                 std::to_string(frame.images[0].cols) + "x" + std::to_string(frame.images[0].rows));
+    }
+    raw.convertTo(frame.depth, CV_32FC1, 1.0 / options_.depth_scale);
+  }
+  return frame;
+}
+
+void RequireFile(const std::string& path, const Source& source, const std::string& what) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) return;
+  FailAt(source, path, what + " '" + path + "' does not exist");
+}
+
+void RequireFolder(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return;
+  throw ParseError(path, 0, "missing folder (" + what + ")");
+}
+
+Trajectory ReadGroundTruth(const std::string& path, const DatasetOptions& options,
+                           TrajectoryFormat default_format, bool by_extension,
+                           const std::string& times_path) {
+  TrajectoryFormat format = default_format;
+  if (options.ground_truth_format) {
+    format = *options.ground_truth_format;
+  } else if (by_extension) {
+    format =
+        fs::path(path).extension() == ".csv" ? TrajectoryFormat::kEuroc : TrajectoryFormat::kTum;
+  }
+  return ReadTrajectory(path, format, format == TrajectoryFormat::kKitti ? times_path : "");
+}
+
+std::string BaseName(const std::string& path) {
+  fs::path p(path);
+  while (!p.empty() && p.filename().empty()) p = p.parent_path();
+  p = fs::absolute(p).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  return p.filename().string();
+}
+
+}  // namespace internal
+}  // namespace cairn::io

@@ -1,0 +1,212 @@
+// EuRoC/ASL and TUM-VI readers (the same mav0/ layout).
+#include <algorithm>
+#include <filesystem>
+
+#include "cairn/io/calibration.h"
+#include "cairn/io/dataset.h"
+#include "recorded_dataset.h"
+#include "text_file.h"
+
+namespace cairn::io::internal {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CsvRow {
+  std::int64_t timestamp_ns;
+  std::string image_path;
+  std::size_t line;
+};
+
+struct CameraStream {
+  std::string name;    // Folder name, e.g. "cam0".
+  std::string folder;  // mav0/cam0
+  std::string index;   // mav0/cam0/data.csv
+  std::vector<CsvRow> rows;
+};
+
+// mav0/camN/data.csv: "timestamp [ns],filename", images in mav0/camN/data/.
+std::vector<CsvRow> ReadImageIndex(const std::string& index, const std::string& data_folder) {
+  std::vector<CsvRow> rows;
+  ForEachDataLine(index, [&](std::size_t line_number, std::string_view line) {
+    const std::vector<std::string_view> f = SplitExactly(line, true, 2, index, line_number);
+    const std::int64_t t = ParseNanoseconds(f[0], "column 1", index, line_number);
+    CheckIncreasing(rows.empty() ? 0 : rows.back().timestamp_ns, t, !rows.empty(), index,
+                    line_number);
+    if (f[1].empty()) throw ParseError(index, line_number, "column 2: empty file name");
+    rows.push_back({t, (fs::path(data_folder) / std::string(f[1])).string(), line_number});
+  });
+  return rows;
+}
+
+// mav0/imu0/data.csv: "timestamp [ns], w_x, w_y, w_z [rad/s], a_x, a_y, a_z [m/s^2]".
+std::vector<ImuSample> ReadImuCsv(const std::string& path) {
+  std::vector<ImuSample> samples;
+  ForEachDataLine(path, [&](std::size_t line_number, std::string_view line) {
+    std::vector<std::string_view> f = SplitExactly(line, true, 7, path, line_number);
+    ImuSample s;
+    s.timestamp_ns = ParseNanoseconds(f[0], "column 1", path, line_number);
+    f[0] = "0";  // Keeps the column numbers of ParseNumbers' messages.
+    const std::vector<double> v = ParseNumbers(f, path, line_number);
+    CheckIncreasing(samples.empty() ? 0 : samples.back().timestamp_ns, s.timestamp_ns,
+                    !samples.empty(), path, line_number);
+    s.gyro = Eigen::Vector3d(v[1], v[2], v[3]);
+    s.accel = Eigen::Vector3d(v[4], v[5], v[6]);
+    samples.push_back(s);
+  });
+  return samples;
+}
+
+bool Exists(const fs::path& p) {
+  std::error_code ec;
+  return fs::exists(p, ec);
+}
+
+}  // namespace
+
+std::unique_ptr<Dataset> OpenEuroc(const std::string& path, const DatasetOptions& options,
+                                   bool tum_vi) {
+  RequireFolder(path, "dataset folder");
+  fs::path root(path);
+  fs::path mav0 = root / "mav0";
+  std::string name = BaseName(path);
+  if (!Exists(mav0) && name == "mav0") {
+    mav0 = root;
+    name = BaseName(fs::absolute(root).lexically_normal().parent_path().string());
+  }
+  RequireFolder(mav0.string(), "the EuRoC/ASL layout <sequence>/mav0/{cam0,cam1,imu0}");
+
+  // Camera streams.
+  std::vector<std::string> names = options.cameras;
+  if (names.empty()) {
+    names.push_back("cam0");
+    if (Exists(mav0 / "cam1")) names.push_back("cam1");
+  }
+  std::vector<CameraStream> streams;
+  for (const std::string& cam : names) {
+    CameraStream s;
+    s.name = cam;
+    s.folder = (mav0 / cam).string();
+    RequireFolder(s.folder, "camera '" + cam + "'");
+    s.index = (mav0 / cam / "data.csv").string();
+    s.rows = ReadImageIndex(s.index, (mav0 / cam / "data").string());
+    if (s.rows.empty()) throw ParseError(s.index, 0, "no images listed");
+    streams.push_back(std::move(s));
+  }
+
+  // Synchronise: identical timestamps in every camera, ends trimmed to the common interval.
+  std::int64_t first = streams[0].rows.front().timestamp_ns;
+  std::int64_t last = streams[0].rows.back().timestamp_ns;
+  for (const CameraStream& s : streams) {
+    first = std::max(first, s.rows.front().timestamp_ns);
+    last = std::min(last, s.rows.back().timestamp_ns);
+  }
+  if (options.trim_unmatched_camera_ends && streams.size() > 1) {
+    for (CameraStream& s : streams) {
+      if (first > last) {
+        throw ParseError(s.index, 0, "no time common to all cameras (mismatched stereo streams)");
+      }
+      s.rows.erase(std::remove_if(s.rows.begin(), s.rows.end(),
+                                  [&](const CsvRow& r) {
+                                    return r.timestamp_ns < first || r.timestamp_ns > last;
+                                  }),
+                   s.rows.end());
+    }
+  }
+  const CameraStream& reference = streams[0];
+  for (std::size_t c = 1; c < streams.size(); ++c) {
+    const CameraStream& other = streams[c];
+    const std::string counts = " (" + std::to_string(reference.rows.size()) + " rows in " +
+                               reference.index + " vs " + std::to_string(other.rows.size()) +
+                               " in " + other.index + ": mismatched stereo streams)";
+    std::size_t i = 0, j = 0;
+    while (i < reference.rows.size() || j < other.rows.size()) {
+      if (j == other.rows.size() || (i < reference.rows.size() &&
+                                     reference.rows[i].timestamp_ns < other.rows[j].timestamp_ns)) {
+        throw ParseError(reference.index, reference.rows[i].line,
+                         "timestamp " + std::to_string(reference.rows[i].timestamp_ns) +
+                             " has no frame in " + other.index + counts);
+      }
+      if (i == reference.rows.size() ||
+          other.rows[j].timestamp_ns < reference.rows[i].timestamp_ns) {
+        throw ParseError(other.index, other.rows[j].line,
+                         "timestamp " + std::to_string(other.rows[j].timestamp_ns) +
+                             " has no frame in " + reference.index + counts);
+      }
+      ++i;
+      ++j;
+    }
+  }
+  std::vector<FrameRecord> frames(reference.rows.size());
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    frames[k].timestamp_ns = reference.rows[k].timestamp_ns;
+    for (const CameraStream& s : streams) {
+      const Source source{s.index, s.rows[k].line};
+      RequireFile(s.rows[k].image_path, source, "image");
+      frames[k].image_paths.push_back(s.rows[k].image_path);
+      frames[k].sources.push_back(source);
+    }
+  }
+
+  // Calibration.
+  factors::CameraRig rig;
+  std::string camchain = options.calibration_path;
+  if (tum_vi && camchain.empty() && Exists(root / "dso" / "camchain.yaml")) {
+    camchain = (root / "dso" / "camchain.yaml").string();
+  }
+  if (!camchain.empty()) {
+    const RigCalibration calibration =
+        tum_vi ? ReadKalibrCamchain(camchain) : ReadRigYaml(camchain);
+    for (std::size_t c = 0; c < streams.size(); ++c) {
+      int index = calibration.rig.FindCamera(streams[c].name);
+      if (index < 0 && static_cast<int>(c) < calibration.rig.num_cameras()) {
+        index = static_cast<int>(c);
+      }
+      if (index < 0) {
+        throw ParseError(camchain, 0, "no calibration for camera '" + streams[c].name + "'");
+      }
+      rig.AddCamera(streams[c].name, calibration.rig.camera(index),
+                    calibration.rig.body_from_cam(index));
+    }
+  } else {
+    for (const CameraStream& s : streams) {
+      const CameraCalibration c =
+          ReadEurocCameraYaml((fs::path(s.folder) / "sensor.yaml").string(), s.name);
+      rig.AddCamera(s.name, c.camera, c.body_from_cam);
+    }
+  }
+
+  // IMU.
+  std::optional<ImuCalibration> imu;
+  std::vector<ImuSample> samples;
+  if (options.use_imu && Exists(mav0 / "imu0")) {
+    samples = ReadImuCsv((mav0 / "imu0" / "data.csv").string());
+    std::string imu_yaml = options.imu_calibration_path;
+    if (imu_yaml.empty()) {
+      for (const fs::path& p : {mav0 / "imu0" / "sensor.yaml", root / "dso" / "imu_config.yaml"}) {
+        if (Exists(p)) {
+          imu_yaml = p.string();
+          break;
+        }
+      }
+    }
+    imu = imu_yaml.empty() ? ImuCalibration() : ReadImuYaml(imu_yaml);
+  }
+
+  // Ground truth.
+  Trajectory ground_truth;
+  if (!options.ground_truth_path.empty()) {
+    ground_truth =
+        ReadGroundTruth(options.ground_truth_path, options, TrajectoryFormat::kEuroc, true);
+  } else {
+    const fs::path gt =
+        tum_vi ? mav0 / "mocap0" / "data.csv" : mav0 / "state_groundtruth_estimate0" / "data.csv";
+    if (Exists(gt)) ground_truth = ReadEurocTrajectory(gt.string());
+  }
+
+  return std::make_unique<RecordedDataset>(tum_vi ? DatasetKind::kTumVi : DatasetKind::kEuroc, name,
+                                           std::move(rig), std::move(imu), std::move(ground_truth),
+                                           std::move(frames), std::move(samples), options);
+}
+
+}  // namespace cairn::io::internal

@@ -1,0 +1,83 @@
+// ORB feature extractor (plugin "orb"), after ORB-SLAM2/3's ORBextractor.
+//
+// Algorithm (Rublee et al., "ORB: an efficient alternative to SIFT or SURF", ICCV 2011;
+// Mur-Artal et al., "ORB-SLAM", T-RO 2015):
+//  1. Scale pyramid: level l is the input resized by 1 / scale_factor^l (bilinear), l < num_levels.
+//  2. Per level, FAST-9 corners (with non-maximum suppression) at least kEdgeThreshold pixels from
+//     the level border. The level is divided into cells of about cell_size pixels; a cell keeps
+//     its corners at initial_fast_threshold, or, when it has none, FAST runs again on the cell at
+//     min_fast_threshold (the per-cell adaptive threshold: weakly textured cells still
+//     contribute). Corners outside the optional mask (looked up at full resolution) are dropped.
+//  3. Uniform distribution: level l gets a share of num_features proportional to
+//     (1/scale_factor)^l; its corners are distributed with ORB-SLAM's quad-tree (nodes split until
+//     there are as many nodes as the share, then the strongest corner of each node is kept).
+//  4. Orientation: intensity centroid over a circular patch of radius 15 pixels at the level,
+//     angle = atan2(m01, m10).
+//  5. Descriptor: rotated BRIEF, 256 bits (32 bytes, CV_8U), computed by OpenCV's ORB with the
+//     keypoint's angle on the Gaussian-smoothed level (OpenCV's learned pattern, the one ORB-SLAM
+//     and its DBoW2 vocabularies use).
+// Keypoints are returned in full-resolution pixels (level coordinates times scale_factor^l),
+// level by level; Keypoint::size = 31 * scale.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include "cairn/frontend/feature_extractor.h"
+#include "cairn/frontend/registry.h"
+
+namespace cairn::plugins::orb {
+
+// Pixels between a keypoint and the border of its pyramid level (room for the rotated 31x31
+// BRIEF patch and the smoothing kernel).
+inline constexpr int kEdgeThreshold = 19;
+inline constexpr int kPatchSize = 31;
+
+struct OrbExtractorOptions {
+  int num_features = 1000;          // target number of keypoints over all levels, >= 1
+  double scale_factor = 1.2;        // ratio between consecutive pyramid levels, > 1
+  int num_levels = 8;               // pyramid levels, in [1, 32]
+  int initial_fast_threshold = 20;  // FAST threshold tried first in every cell, in [1, 255]
+  int min_fast_threshold = 7;       // fallback threshold for cells with no corner, in [1, initial]
+  int cell_size = 35;               // side of the adaptive-threshold cells (pixels), >= 8
+
+  // Throws std::invalid_argument naming the bad field.
+  void Check() const;
+  // Reads the fields of the same names from `options` (defaults for absent keys) and Check()s;
+  // unknown keys are errors.
+  static OrbExtractorOptions FromPluginOptions(const frontend::PluginOptions& options);
+};
+
+class OrbExtractor final : public frontend::FeatureExtractor {
+ public:
+  explicit OrbExtractor(const OrbExtractorOptions& options = OrbExtractorOptions());
+
+  frontend::FeatureSet Extract(const cv::Mat& gray, const cv::Mat& mask = cv::Mat()) override;
+  std::string name() const override { return "orb"; }
+
+  const OrbExtractorOptions& options() const { return options_; }
+  // Features assigned to each level (sum num_features).
+  const std::vector<int>& features_per_level() const { return features_per_level_; }
+
+ private:
+  OrbExtractorOptions options_;
+  std::vector<float> level_scales_;
+  std::vector<int> features_per_level_;
+  std::vector<int> umax_;  // half-widths of the circular orientation patch, per row
+  cv::Ptr<cv::ORB> orb_;   // descriptor computation only (one level at a time)
+  std::vector<cv::Mat> pyramid_;
+  std::vector<cv::KeyPoint> cell_corners_;  // scratch
+};
+
+// Quad-tree distribution (ORB-SLAM's DistributeOctTree): keeps at most `target` keypoints of
+// `keypoints` spread over the rectangle [min_x, max_x) x [min_y, max_y), the strongest
+// (largest response) of each quad-tree node. Exposed for tests.
+std::vector<cv::KeyPoint> DistributeQuadTree(const std::vector<cv::KeyPoint>& keypoints,
+                                             float min_x, float max_x, float min_y, float max_y,
+                                             int target);
+
+}  // namespace cairn::plugins::orb

@@ -1,0 +1,345 @@
+#include "cairn/plugins/orb/orb_extractor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <opencv2/imgproc.hpp>
+
+namespace cairn::plugins::orb {
+namespace {
+
+constexpr int kOrientationRadius = 15;  // circular patch of the intensity centroid
+constexpr double kTwoPi = 6.283185307179586;
+
+void Require(bool ok, const std::string& message) {
+  if (!ok) throw std::invalid_argument("OrbExtractorOptions." + message);
+}
+
+struct QuadNode {
+  float x0, x1, y0, y1;
+  std::vector<int> indices;
+  bool Splittable() const { return indices.size() > 1 && (x1 - x0) > 1.0f && (y1 - y0) > 1.0f; }
+};
+
+// Splits `node` into up to four non-empty children, appended to `out`.
+void SplitNode(const QuadNode& node, const std::vector<cv::KeyPoint>& keypoints,
+               std::vector<QuadNode>* out) {
+  const float mx = 0.5f * (node.x0 + node.x1);
+  const float my = 0.5f * (node.y0 + node.y1);
+  QuadNode children[4] = {{node.x0, mx, node.y0, my, {}},
+                          {mx, node.x1, node.y0, my, {}},
+                          {node.x0, mx, my, node.y1, {}},
+                          {mx, node.x1, my, node.y1, {}}};
+  for (int i : node.indices) {
+    const cv::Point2f& p = keypoints[i].pt;
+    children[(p.x < mx ? 0 : 1) + (p.y < my ? 0 : 2)].indices.push_back(i);
+  }
+  for (QuadNode& child : children) {
+    if (!child.indices.empty()) out->push_back(std::move(child));
+  }
+}
+
+}  // namespace
+
+void OrbExtractorOptions::Check() const {
+  Require(num_features >= 1, "num_features must be >= 1");
+  Require(std::isfinite(scale_factor) && scale_factor > 1.0, "scale_factor must be > 1");
+  Require(num_levels >= 1 && num_levels <= 32, "num_levels must be in [1, 32]");
+  Require(initial_fast_threshold >= 1 && initial_fast_threshold <= 255,
+          "initial_fast_threshold must be in [1, 255]");
+  Require(min_fast_threshold >= 1 && min_fast_threshold <= initial_fast_threshold,
+          "min_fast_threshold must be in [1, initial_fast_threshold]");
+  Require(cell_size >= 8, "cell_size must be >= 8");
+}
+
+OrbExtractorOptions OrbExtractorOptions::FromPluginOptions(const frontend::PluginOptions& options) {
+  options.CheckKnownKeys({"num_features", "scale_factor", "num_levels", "initial_fast_threshold",
+                          "min_fast_threshold", "cell_size"},
+                         "orb extractor");
+  OrbExtractorOptions o;
+  o.num_features = options.GetInt("num_features", o.num_features);
+  o.scale_factor = options.GetDouble("scale_factor", o.scale_factor);
+  o.num_levels = options.GetInt("num_levels", o.num_levels);
+  o.initial_fast_threshold = options.GetInt("initial_fast_threshold", o.initial_fast_threshold);
+  o.min_fast_threshold = options.GetInt("min_fast_threshold", o.min_fast_threshold);
+  o.cell_size = options.GetInt("cell_size", o.cell_size);
+  o.Check();
+  return o;
+}
+
+std::vector<cv::KeyPoint> DistributeQuadTree(const std::vector<cv::KeyPoint>& keypoints,
+                                             float min_x, float max_x, float min_y, float max_y,
+                                             int target) {
+  if (keypoints.empty() || target <= 0) return {};
+  const float width = max_x - min_x;
+  const float height = max_y - min_y;
+  const int num_initial =
+      std::max(1, static_cast<int>(std::lround(width / std::max(height, 1.0f))));
+  const float step = width / num_initial;
+  std::vector<QuadNode> nodes(num_initial);
+  for (int i = 0; i < num_initial; ++i) {
+    nodes[i] = {min_x + i * step, min_x + (i + 1) * step, min_y, max_y, {}};
+  }
+  for (int i = 0; i < static_cast<int>(keypoints.size()); ++i) {
+    const int n =
+        std::clamp(static_cast<int>((keypoints[i].pt.x - min_x) / step), 0, num_initial - 1);
+    nodes[n].indices.push_back(i);
+  }
+  nodes.erase(std::remove_if(nodes.begin(), nodes.end(),
+                             [](const QuadNode& n) { return n.indices.empty(); }),
+              nodes.end());
+
+  // Breadth-first rounds split every splittable node while that cannot overshoot the target;
+  // the last round splits the fullest nodes first until the target is reached (ORB-SLAM).
+  while (static_cast<int>(nodes.size()) < target) {
+    int splittable = 0;
+    for (const QuadNode& n : nodes) splittable += n.Splittable() ? 1 : 0;
+    if (splittable == 0) break;
+    if (static_cast<int>(nodes.size()) + 3 * splittable <= target) {
+      std::vector<QuadNode> next;
+      next.reserve(nodes.size() + 3 * splittable);
+      for (QuadNode& n : nodes) {
+        if (n.Splittable()) {
+          SplitNode(n, keypoints, &next);
+        } else {
+          next.push_back(std::move(n));
+        }
+      }
+      nodes = std::move(next);
+      continue;
+    }
+    // Last round: a max-heap on the number of keypoints.
+    const auto fuller = [&nodes](int a, int b) {
+      return nodes[a].indices.size() < nodes[b].indices.size();
+    };
+    std::priority_queue<int, std::vector<int>, decltype(fuller)> heap(fuller);
+    for (int i = 0; i < static_cast<int>(nodes.size()); ++i) {
+      if (nodes[i].Splittable()) heap.push(i);
+    }
+    int count = static_cast<int>(nodes.size());
+    std::vector<QuadNode> children;
+    while (count < target && !heap.empty()) {
+      const int i = heap.top();
+      heap.pop();
+      children.clear();
+      SplitNode(nodes[i], keypoints, &children);
+      count += static_cast<int>(children.size()) - 1;
+      nodes[i] = std::move(children[0]);
+      if (nodes[i].Splittable()) heap.push(i);
+      for (size_t c = 1; c < children.size(); ++c) {
+        nodes.push_back(std::move(children[c]));
+        if (nodes.back().Splittable()) heap.push(static_cast<int>(nodes.size()) - 1);
+      }
+    }
+    break;
+  }
+
+  std::vector<cv::KeyPoint> kept;
+  kept.reserve(nodes.size());
+  for (const QuadNode& n : nodes) {
+    int best = n.indices.front();
+    for (int i : n.indices) {
+      if (keypoints[i].response > keypoints[best].response) best = i;
+    }
+    kept.push_back(keypoints[best]);
+  }
+  if (static_cast<int>(kept.size()) > target) {
+    std::stable_sort(kept.begin(), kept.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
+      return a.response > b.response;
+    });
+    kept.resize(target);
+  }
+  return kept;
+}
+
+OrbExtractor::OrbExtractor(const OrbExtractorOptions& options) : options_(options) {
+  options_.Check();
+  const int levels = options_.num_levels;
+  level_scales_.resize(levels);
+  level_scales_[0] = 1.0f;
+  for (int l = 1; l < levels; ++l) {
+    level_scales_[l] = static_cast<float>(std::pow(options_.scale_factor, l));
+  }
+  // Share of level l proportional to (1/scale_factor)^l (geometric series, as ORB-SLAM).
+  features_per_level_.resize(levels);
+  const double f = 1.0 / options_.scale_factor;
+  double share = options_.num_features * (1.0 - f) / (1.0 - std::pow(f, levels));
+  int assigned = 0;
+  for (int l = 0; l < levels - 1; ++l) {
+    features_per_level_[l] = static_cast<int>(std::lround(share));
+    assigned += features_per_level_[l];
+    share *= f;
+  }
+  features_per_level_[levels - 1] = std::max(0, options_.num_features - assigned);
+
+  // Circular patch: |(u, v)| <= r + 0.5, symmetric in u and v by construction.
+  const double r2 = (kOrientationRadius + 0.5) * (kOrientationRadius + 0.5);
+  umax_.resize(kOrientationRadius + 1);
+  for (int v = 0; v <= kOrientationRadius; ++v) {
+    umax_[v] = static_cast<int>(std::floor(std::sqrt(r2 - v * v)));
+  }
+  orb_ = cv::ORB::create(options_.num_features, 1.2f, 1, kEdgeThreshold, 0, 2,
+                         cv::ORB::HARRIS_SCORE, kPatchSize, options_.initial_fast_threshold);
+}
+
+frontend::FeatureSet OrbExtractor::Extract(const cv::Mat& gray, const cv::Mat& mask) {
+  frontend::CheckExtractorInput(gray, mask, "orb extractor");
+  const int levels = options_.num_levels;
+  pyramid_.resize(levels);
+  pyramid_[0] = gray;
+  for (int l = 1; l < levels; ++l) {
+    const cv::Size size(static_cast<int>(std::lround(gray.cols / level_scales_[l])),
+                        static_cast<int>(std::lround(gray.rows / level_scales_[l])));
+    if (size.width < 1 || size.height < 1) {
+      pyramid_[l].release();
+      continue;
+    }
+    cv::resize(pyramid_[l - 1].empty() ? gray : pyramid_[l - 1], pyramid_[l], size, 0, 0,
+               cv::INTER_LINEAR);
+  }
+
+  frontend::FeatureSet set;
+  set.metric = frontend::DescriptorMetric::kHamming;
+  set.descriptor_type = "orb";
+  set.has_orientation = true;
+  set.image_size = gray.size();
+  set.level_scales = level_scales_;
+  std::vector<cv::Mat> level_descriptors;
+  level_descriptors.reserve(levels);
+
+  std::vector<cv::KeyPoint> corners;
+  std::vector<cv::KeyPoint> selected;
+  for (int l = 0; l < levels; ++l) {
+    const cv::Mat& image = pyramid_[l];
+    if (image.empty()) continue;
+    // FAST-9 inside [kEdgeThreshold, size - kEdgeThreshold): the ROIs are 3 pixels larger on
+    // each side because FAST never reports its outermost 3 pixels.
+    const int b = kEdgeThreshold - 3;
+    if (image.cols - 2 * b < 7 || image.rows - 2 * b < 7) continue;
+    // Full-resolution mapping with pixel centres aligned (cv::resize's convention; exact for
+    // the composition of resizes since the ratios multiply).
+    const float sx = static_cast<float>(gray.cols) / image.cols;
+    const float sy = static_cast<float>(gray.rows) / image.rows;
+    const auto masked_out = [&](const cv::KeyPoint& kp) {
+      if (mask.empty()) return false;
+      const int x = std::clamp(static_cast<int>(std::lround((kp.pt.x + 0.5f) * sx - 0.5f)), 0,
+                               gray.cols - 1);
+      const int y = std::clamp(static_cast<int>(std::lround((kp.pt.y + 0.5f) * sy - 0.5f)), 0,
+                               gray.rows - 1);
+      return mask.at<uint8_t>(y, x) == 0;
+    };
+    const float min_x = kEdgeThreshold;
+    const float min_y = kEdgeThreshold;
+    const float max_x = image.cols - kEdgeThreshold;
+    const float max_y = image.rows - kEdgeThreshold;
+    const int cells_x =
+        std::max(1, static_cast<int>(std::lround((max_x - min_x) / options_.cell_size)));
+    const int cells_y =
+        std::max(1, static_cast<int>(std::lround((max_y - min_y) / options_.cell_size)));
+    const float cell_w = (max_x - min_x) / cells_x;
+    const float cell_h = (max_y - min_y) / cells_y;
+    const auto cell_of = [&](const cv::KeyPoint& kp) {
+      const int cx = std::clamp(static_cast<int>((kp.pt.x - min_x) / cell_w), 0, cells_x - 1);
+      const int cy = std::clamp(static_cast<int>((kp.pt.y - min_y) / cell_h), 0, cells_y - 1);
+      return cy * cells_x + cx;
+    };
+
+    // Per-cell adaptive threshold: the whole level at initial_fast_threshold, then the cells
+    // that got no corner again at min_fast_threshold (ORB-SLAM runs both per cell; one pass
+    // over the level finds the same strong corners faster).
+    corners.clear();
+    cv::FAST(image(cv::Rect(b, b, image.cols - 2 * b, image.rows - 2 * b)), corners,
+             options_.initial_fast_threshold, true, cv::FastFeatureDetector::TYPE_9_16);
+    for (cv::KeyPoint& kp : corners) kp.pt += cv::Point2f(b, b);
+    corners.erase(std::remove_if(corners.begin(), corners.end(), masked_out), corners.end());
+    std::vector<char> has_corner(cells_x * cells_y, 0);
+    for (const cv::KeyPoint& kp : corners) has_corner[cell_of(kp)] = 1;
+    for (int cy = 0; cy < cells_y; ++cy) {
+      for (int cx = 0; cx < cells_x; ++cx) {
+        if (has_corner[cy * cells_x + cx]) continue;
+        // The cell [x0, x1) x [y0, y1) and 3 pixels around it.
+        const int x0 = static_cast<int>(std::floor(min_x + cx * cell_w));
+        const int y0 = static_cast<int>(std::floor(min_y + cy * cell_h));
+        const int x1 = cx + 1 == cells_x ? static_cast<int>(max_x)
+                                         : static_cast<int>(std::floor(min_x + (cx + 1) * cell_w));
+        const int y1 = cy + 1 == cells_y ? static_cast<int>(max_y)
+                                         : static_cast<int>(std::floor(min_y + (cy + 1) * cell_h));
+        if (x1 <= x0 || y1 <= y0) continue;
+        cell_corners_.clear();
+        cv::FAST(image(cv::Rect(x0 - 3, y0 - 3, x1 - x0 + 6, y1 - y0 + 6)), cell_corners_,
+                 options_.min_fast_threshold, true, cv::FastFeatureDetector::TYPE_9_16);
+        for (cv::KeyPoint& kp : cell_corners_) {
+          kp.pt += cv::Point2f(x0 - 3, y0 - 3);
+          if (kp.pt.x < x0 || kp.pt.x >= x1 || kp.pt.y < y0 || kp.pt.y >= y1) continue;
+          if (masked_out(kp)) continue;
+          corners.push_back(kp);
+        }
+      }
+    }
+
+    selected = DistributeQuadTree(corners, min_x, max_x, min_y, max_y, features_per_level_[l]);
+    if (selected.empty()) continue;
+
+    // Orientation by intensity centroid.
+    const int step = static_cast<int>(image.step1());
+    for (cv::KeyPoint& kp : selected) {
+      const uint8_t* center =
+          image.ptr<uint8_t>(static_cast<int>(kp.pt.y)) + static_cast<int>(kp.pt.x);
+      int m10 = 0;
+      int m01 = 0;
+      for (int u = -kOrientationRadius; u <= kOrientationRadius; ++u) m10 += u * center[u];
+      for (int v = 1; v <= kOrientationRadius; ++v) {
+        int v_sum = 0;
+        const int d = umax_[v];
+        for (int u = -d; u <= d; ++u) {
+          const int below = center[u + v * step];
+          const int above = center[u - v * step];
+          v_sum += below - above;
+          m10 += u * (below + above);
+        }
+        m01 += v * v_sum;
+      }
+      double angle = std::atan2(static_cast<double>(m01), static_cast<double>(m10));
+      if (angle < 0.0) angle += kTwoPi;
+      if (angle >= kTwoPi) angle = 0.0;
+      kp.angle = static_cast<float>(angle * 180.0 / CV_PI);  // OpenCV: degrees
+      kp.octave = 0;                                         // the single level given to orb_
+      kp.size = static_cast<float>(kPatchSize);
+    }
+
+    // Rotated BRIEF on this level (OpenCV smooths it and keeps the provided angles).
+    std::vector<cv::KeyPoint> described = selected;
+    cv::Mat descriptors;
+    orb_->compute(image, described, descriptors);
+    if (described.size() != selected.size()) {
+      throw std::logic_error("orb extractor: OpenCV ORB dropped keypoints at level " +
+                             std::to_string(l));
+    }
+    level_descriptors.push_back(descriptors);
+    for (const cv::KeyPoint& kp : described) {
+      frontend::Keypoint out;
+      out.x = (kp.pt.x + 0.5f) * sx - 0.5f;
+      out.y = (kp.pt.y + 0.5f) * sy - 0.5f;
+      out.octave = l;
+      out.scale = level_scales_[l];
+      double angle = kp.angle * CV_PI / 180.0;
+      if (angle >= kTwoPi || angle < 0.0) angle = std::fmod(angle + kTwoPi, kTwoPi);
+      out.angle = static_cast<float>(angle);
+      out.response = kp.response;
+      out.size = kPatchSize * level_scales_[l];
+      set.keypoints.push_back(out);
+    }
+  }
+  if (!level_descriptors.empty()) {
+    cv::vconcat(level_descriptors, set.descriptors);
+  } else {
+    set.descriptors = cv::Mat(0, 32, CV_8U);
+  }
+  return set;
+}
+
+}  // namespace cairn::plugins::orb

@@ -1,0 +1,298 @@
+#include "cairn/plugins/superpoint_lightglue/superpoint.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+#include <opencv2/imgproc.hpp>
+
+namespace cairn::plugins::superpoint_lightglue {
+
+const std::vector<std::string> kPluginOptionKeys = {
+    "extractor_model",    "model_kind", "input_width",    "input_height",  "detection_threshold",
+    "adaptive_threshold", "nms_radius", "remove_borders", "max_keypoints", "cell_size",
+    "binary_descriptors", "threads",    "matcher_model",  "min_score",     "matcher_threads"};
+
+const char* ToString(SuperPointModelKind kind) {
+  switch (kind) {
+    case SuperPointModelKind::kAuto:
+      return "auto";
+    case SuperPointModelKind::kEndToEnd:
+      return "end2end";
+    case SuperPointModelKind::kRawHeads:
+      return "raw";
+  }
+  return "auto";
+}
+
+SuperPointModelKind SuperPointModelKindFromString(const std::string& name) {
+  if (name == "auto") return SuperPointModelKind::kAuto;
+  if (name == "end2end") return SuperPointModelKind::kEndToEnd;
+  if (name == "raw") return SuperPointModelKind::kRawHeads;
+  throw std::invalid_argument("superpoint_lightglue: unknown model_kind '" + name +
+                              "' (known: auto, end2end, raw)");
+}
+
+void SuperPointOptions::Check() const {
+  auto fail = [](const std::string& what) {
+    throw std::invalid_argument("SuperPointOptions::" + what);
+  };
+  if (model.empty()) {
+    fail(
+        "model (plugin option extractor_model) is required: the path of a SuperPoint ONNX file "
+        "(docs/superpoint_lightglue.md)");
+  }
+  const bool native = input_width == 0 && input_height == 0;
+  if (!native && (input_width < 16 || input_height < 16)) {
+    fail("input_width/input_height must both be 0 (native size) or both >= 16, got " +
+         std::to_string(input_width) + " x " + std::to_string(input_height));
+  }
+  if (!(detection_threshold >= 0.0f && detection_threshold < 1.0f)) {
+    fail("detection_threshold must be in [0, 1), got " + std::to_string(detection_threshold));
+  }
+  if (nms_radius < 0) fail("nms_radius must be >= 0, got " + std::to_string(nms_radius));
+  if (remove_borders < 0) {
+    fail("remove_borders must be >= 0, got " + std::to_string(remove_borders));
+  }
+  if (max_keypoints < 1) fail("max_keypoints must be >= 1, got " + std::to_string(max_keypoints));
+  if (!(cell_size >= 0.0f)) fail("cell_size must be >= 0, got " + std::to_string(cell_size));
+  if (threads < 1) fail("threads must be >= 1, got " + std::to_string(threads));
+  adaptive.Check();
+}
+
+SuperPointOptions SuperPointOptions::FromPluginOptions(const frontend::PluginOptions& options) {
+  options.CheckKnownKeys(kPluginOptionKeys, "superpoint_lightglue");
+  SuperPointOptions o;
+  o.model = options.GetString("extractor_model", o.model);
+  o.model_kind = SuperPointModelKindFromString(options.GetString("model_kind", "auto"));
+  o.input_width = options.GetInt("input_width", o.input_width);
+  o.input_height = options.GetInt("input_height", o.input_height);
+  o.detection_threshold =
+      static_cast<float>(options.GetDouble("detection_threshold", o.detection_threshold));
+  o.adaptive_threshold = options.GetBool("adaptive_threshold", o.adaptive_threshold);
+  o.nms_radius = options.GetInt("nms_radius", o.nms_radius);
+  o.remove_borders = options.GetInt("remove_borders", o.remove_borders);
+  o.max_keypoints = options.GetInt("max_keypoints", o.max_keypoints);
+  o.cell_size = static_cast<float>(options.GetDouble("cell_size", o.cell_size));
+  o.binary_descriptors = options.GetBool("binary_descriptors", o.binary_descriptors);
+  o.threads = options.GetInt("threads", o.threads);
+  o.adaptive.min_threshold = o.detection_threshold;
+  o.Check();
+  return o;
+}
+
+SuperPointExtractor::SuperPointExtractor(const SuperPointOptions& options) : options_(options) {
+  options_.Check();
+  OnnxModelOptions model_options;
+  model_options.intra_op_threads = options_.threads;
+  model_ = std::make_unique<OnnxModel>(options_.model, model_options);
+  const OnnxModel& m = *model_;
+  const TensorInfo& image = m.ExpectInput("image", ElementType::kFloat32, {1, 1, -1, -1});
+  m.ExpectInputCount(1);
+  fixed_height_ = static_cast<int>(image.shape[2]);
+  fixed_width_ = static_cast<int>(image.shape[3]);
+  if ((fixed_width_ > 0) != (fixed_height_ > 0)) {
+    throw std::invalid_argument(m.path() + ": input 'image' " + ShapeToString(image.shape) +
+                                " must have both or neither spatial dimension fixed");
+  }
+  const bool configured = options_.input_width > 0;
+  if (fixed_width_ > 0 && configured &&
+      (fixed_width_ != options_.input_width || fixed_height_ != options_.input_height)) {
+    throw std::invalid_argument(
+        m.path() + ": input 'image' has the fixed size " + std::to_string(fixed_width_) + " x " +
+        std::to_string(fixed_height_) + " (W x H), but input_width x input_height is " +
+        std::to_string(options_.input_width) + " x " + std::to_string(options_.input_height) +
+        "; set them to the model's size (or 0 x 0) or export a dynamic model");
+  }
+
+  const bool has_e2e =
+      m.FindOutput("keypoints") && m.FindOutput("scores") && m.FindOutput("descriptors");
+  kind_ = options_.model_kind;
+  if (kind_ == SuperPointModelKind::kAuto) {
+    kind_ = has_e2e || m.outputs().size() != 2 ? SuperPointModelKind::kEndToEnd
+                                               : SuperPointModelKind::kRawHeads;
+  }
+  if (kind_ == SuperPointModelKind::kEndToEnd) {
+    m.ExpectOutput("keypoints", ElementType::kInt64, {1, -1, 2});
+    m.ExpectOutput("scores", ElementType::kFloat32, {1, -1});
+    m.ExpectOutput("descriptors", ElementType::kFloat32, {1, -1, kSuperPointDescriptorDim});
+  } else {
+    m.ExpectOutputCount(2);
+    for (const TensorInfo& out : m.outputs()) {
+      const bool rank4 = out.type == ElementType::kFloat32 && out.shape.size() == 4;
+      if (rank4 && out.shape[1] == 65) {
+        semi_name_ = out.name;
+      } else if (rank4 && out.shape[1] == kSuperPointDescriptorDim) {
+        desc_name_ = out.name;
+      }
+    }
+    if (semi_name_.empty() || desc_name_.empty()) {
+      throw std::invalid_argument(
+          m.path() +
+          ": a raw-head SuperPoint model needs two float32 outputs [1,65,H/8,W/8] "
+          "(detector logits) and [1,256,H/8,W/8] (descriptors); it has " +
+          m.DescribeOutputs());
+    }
+  }
+}
+
+cv::Size SuperPointExtractor::NetworkSize(cv::Size image_size) const {
+  if (options_.input_width > 0) return {options_.input_width, options_.input_height};
+  if (fixed_width_ > 0) return {fixed_width_, fixed_height_};
+  return image_size;
+}
+
+SuperPointDetections SuperPointExtractor::RunNetwork(const cv::Mat& image01) {
+  if (image01.type() != CV_32FC1 || image01.empty()) {
+    throw std::invalid_argument(model_->path() + ": input 'image' must be a non-empty CV_32FC1");
+  }
+  if (image01.cols < 16 || image01.rows < 16) {
+    throw std::invalid_argument(model_->path() + ": input 'image' of " +
+                                std::to_string(image01.cols) + " x " +
+                                std::to_string(image01.rows) + " is too small (>= 16 x 16)");
+  }
+  if (fixed_width_ > 0 && (image01.cols != fixed_width_ || image01.rows != fixed_height_)) {
+    throw std::invalid_argument(
+        model_->path() + ": input 'image' must be " + std::to_string(fixed_width_) + " x " +
+        std::to_string(fixed_height_) + ", got " + std::to_string(image01.cols) + " x " +
+        std::to_string(image01.rows));
+  }
+  Tensor input;
+  input.type = ElementType::kFloat32;
+  input.shape = {1, 1, image01.rows, image01.cols};
+  input.floats.resize(static_cast<std::size_t>(image01.total()));
+  for (int y = 0; y < image01.rows; ++y) {
+    const float* row = image01.ptr<float>(y);
+    std::copy(row, row + image01.cols, input.floats.begin() + std::size_t(y) * image01.cols);
+  }
+
+  SuperPointDetections out;
+  const std::string& path = model_->path();
+  if (kind_ == SuperPointModelKind::kEndToEnd) {
+    std::vector<Tensor> r =
+        model_->Run({"image"}, {&input}, {"keypoints", "scores", "descriptors"});
+    const Tensor &kp = r[0], &sc = r[1], &ds = r[2];
+    if (kp.shape.size() != 3 || kp.dim(0) != 1 || kp.dim(2) != 2 ||
+        kp.type != ElementType::kInt64) {
+      throw std::runtime_error(path + ": output 'keypoints' has shape " + ShapeToString(kp.shape) +
+                               ", expected int64 [1,N,2]");
+    }
+    const int64_t n = kp.dim(1);
+    if (sc.shape != std::vector<int64_t>{1, n}) {
+      throw std::runtime_error(path + ": output 'scores' has shape " + ShapeToString(sc.shape) +
+                               ", expected [1," + std::to_string(n) + "]");
+    }
+    if (ds.shape != std::vector<int64_t>{1, n, kSuperPointDescriptorDim}) {
+      throw std::runtime_error(path + ": output 'descriptors' has shape " +
+                               ShapeToString(ds.shape) + ", expected [1," + std::to_string(n) +
+                               ",256]");
+    }
+    out.descriptors.create(static_cast<int>(n), kSuperPointDescriptorDim, CV_32F);
+    for (int64_t i = 0; i < n; ++i) {
+      const int64_t x = kp.ints[2 * i], y = kp.ints[2 * i + 1];
+      if (x < 0 || y < 0 || x >= image01.cols || y >= image01.rows) {
+        throw std::runtime_error(path + ": output 'keypoints' holds (" + std::to_string(x) + ", " +
+                                 std::to_string(y) + "), outside the " +
+                                 std::to_string(image01.cols) + " x " +
+                                 std::to_string(image01.rows) + " input");
+      }
+      out.keypoints.emplace_back(static_cast<float>(x), static_cast<float>(y));
+      out.scores.push_back(sc.floats[i]);
+      std::copy(ds.floats.begin() + i * kSuperPointDescriptorDim,
+                ds.floats.begin() + (i + 1) * kSuperPointDescriptorDim,
+                out.descriptors.ptr<float>(static_cast<int>(i)));
+    }
+  } else {
+    std::vector<Tensor> r = model_->Run({"image"}, {&input}, {semi_name_, desc_name_});
+    const Tensor &semi = r[0], &desc = r[1];
+    if (semi.shape.size() != 4 || desc.shape.size() != 4 || semi.dim(2) != desc.dim(2) ||
+        semi.dim(3) != desc.dim(3) || semi.dim(0) != 1 || desc.dim(0) != 1) {
+      throw std::runtime_error(path + ": outputs '" + semi_name_ + "' " +
+                               ShapeToString(semi.shape) + " and '" + desc_name_ + "' " +
+                               ShapeToString(desc.shape) + " do not agree");
+    }
+    RawHeadOptions raw;
+    raw.threshold = options_.detection_threshold;
+    raw.nms_radius = options_.nms_radius;
+    raw.remove_borders = options_.remove_borders;
+    out = PostProcessRawHeads(semi.floats.data(), desc.floats.data(), static_cast<int>(desc.dim(1)),
+                              static_cast<int>(semi.dim(2)), static_cast<int>(semi.dim(3)), raw);
+  }
+  return out;
+}
+
+frontend::FeatureSet SuperPointExtractor::Extract(const cv::Mat& gray, const cv::Mat& mask) {
+  frontend::CheckExtractorInput(gray, mask, "superpoint_lightglue extractor");
+  const cv::Size net = NetworkSize(gray.size());
+  cv::Mat resized = gray;
+  if (net != gray.size()) {
+    const bool shrink = net.width <= gray.cols && net.height <= gray.rows;
+    cv::resize(gray, resized, net, 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+  }
+  cv::Mat image01(resized.size(), CV_32F);
+  for (int y = 0; y < resized.rows; ++y) {
+    const uint8_t* src = resized.ptr<uint8_t>(y);
+    float* dst = image01.ptr<float>(y);
+    for (int x = 0; x < resized.cols; ++x) dst[x] = static_cast<float>(src[x]) / 255.0f;
+  }
+  last_network_output_ = RunNetwork(image01);
+  const SuperPointDetections& det = last_network_output_;
+
+  AdaptiveThresholdOptions adaptive = options_.adaptive;
+  adaptive.min_threshold = std::max<double>(adaptive.min_threshold, options_.detection_threshold);
+  last_threshold_ = options_.adaptive_threshold
+                        ? AdaptiveThreshold(det.scores, last_matches_, adaptive)
+                        : options_.detection_threshold;
+
+  const float sx = static_cast<float>(gray.cols) / static_cast<float>(net.width);
+  const float sy = static_cast<float>(gray.rows) / static_cast<float>(net.height);
+  std::vector<cv::Point2f> points;
+  std::vector<float> scores;
+  std::vector<int> source;
+  for (int i = 0; i < det.size(); ++i) {
+    if (det.scores[i] < last_threshold_) continue;
+    const cv::Point2f p((det.keypoints[i].x + 0.5f) * sx - 0.5f,
+                        (det.keypoints[i].y + 0.5f) * sy - 0.5f);
+    const int px = std::clamp(static_cast<int>(std::lround(p.x)), 0, gray.cols - 1);
+    const int py = std::clamp(static_cast<int>(std::lround(p.y)), 0, gray.rows - 1);
+    if (!mask.empty() && mask.at<uint8_t>(py, px) == 0) continue;
+    points.push_back(p);
+    scores.push_back(det.scores[i]);
+    source.push_back(i);
+  }
+  float cell = options_.cell_size;
+  if (cell <= 0.0f) {
+    cell = 2.0f * std::sqrt(static_cast<float>(gray.cols) * gray.rows / options_.max_keypoints);
+  }
+  const std::vector<int> chosen =
+      SelectUniform(points, scores, gray.size(), cell, options_.max_keypoints);
+
+  frontend::FeatureSet set;
+  set.image_size = gray.size();
+  set.has_orientation = false;
+  set.level_scales = {1.0f};
+  cv::Mat floats(static_cast<int>(chosen.size()), kSuperPointDescriptorDim, CV_32F);
+  for (std::size_t k = 0; k < chosen.size(); ++k) {
+    const int i = chosen[k];
+    frontend::Keypoint kp;
+    kp.x = std::clamp(points[i].x, 0.0f, static_cast<float>(gray.cols - 1));
+    kp.y = std::clamp(points[i].y, 0.0f, static_cast<float>(gray.rows - 1));
+    kp.response = scores[i];
+    kp.size = kSuperPointCell * std::max(sx, sy);
+    set.keypoints.push_back(kp);
+    det.descriptors.row(source[i]).copyTo(floats.row(static_cast<int>(k)));
+  }
+  if (options_.binary_descriptors) {
+    set.descriptors = BinarizeDescriptors(floats);
+    set.metric = frontend::DescriptorMetric::kHamming;
+    set.descriptor_type = "superpoint_binary";
+  } else {
+    set.descriptors = floats;
+    set.metric = frontend::DescriptorMetric::kL2;
+    set.descriptor_type = "superpoint";
+  }
+  return set;
+}
+
+}  // namespace cairn::plugins::superpoint_lightglue

@@ -1,0 +1,489 @@
+#include "cairn/sim/sequence_writer.h"
+
+#include <algorithm>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+#include <utility>
+
+#include <opencv2/imgcodecs.hpp>
+
+namespace cairn::sim {
+namespace {
+
+namespace fs = std::filesystem;
+using factors::SE3d;
+
+// The shortest of %.15g, %.16g, %.17g that reads back as exactly x.
+std::string Num(double x) {
+  char buffer[40];
+  for (int precision = 15; precision <= 17; ++precision) {
+    std::snprintf(buffer, sizeof(buffer), "%.*g", precision, x);
+    if (std::strtod(buffer, nullptr) == x) break;
+  }
+  return buffer;
+}
+
+// Buffered text output to one file; throws std::runtime_error naming the file.
+class TextFile {
+ public:
+  explicit TextFile(std::string path) : path_(std::move(path)) {}
+  TextFile& operator<<(const std::string& s) {
+    text_ += s;
+    return *this;
+  }
+  void Write() const {
+    std::ofstream out(path_, std::ios::binary | std::ios::trunc);
+    out << text_;
+    out.close();
+    if (!out) throw std::runtime_error(path_ + ": cannot write");
+  }
+
+ private:
+  std::string path_;
+  std::string text_;
+};
+
+void MakeDirectories(const fs::path& path) {
+  std::error_code error;
+  fs::create_directories(path, error);
+  if (error) {
+    throw std::runtime_error(path.string() + ": cannot create folder (" + error.message() + ")");
+  }
+}
+
+void WritePng(const fs::path& path, const cv::Mat& image) {
+  bool ok = false;
+  try {
+    ok = cv::imwrite(path.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 3});
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path.string() + ": cannot write image (" + e.what() + ")");
+  }
+  if (!ok) throw std::runtime_error(path.string() + ": cannot write image");
+}
+
+// Row-major 4x4 of a transform, EuRoC T_BS layout (4 numbers per line).
+std::string EurocMatrix(const SE3d& T, const std::string& indent) {
+  const Eigen::Matrix4d m = T.Matrix();
+  std::string s = "[";
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      s += Num(m(r, c));
+      if (r == 3 && c == 3) break;
+      s += c == 3 ? ",\n" + indent : ", ";
+    }
+  }
+  return s + "]";
+}
+
+std::string FlatMatrix(const SE3d& T) {
+  const Eigen::Matrix4d m = T.Matrix();
+  std::string s = "[";
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) s += Num(m(r, c)) + (r == 3 && c == 3 ? "" : ", ");
+  }
+  return s + "]";
+}
+
+std::string List(const std::vector<double>& v) {
+  std::string s = "[";
+  for (std::size_t k = 0; k < v.size(); ++k) s += (k ? ", " : "") + Num(v[k]);
+  return s + "]";
+}
+
+void WriteEurocCameraYaml(const fs::path& path, const std::string& name,
+                          const factors::Camera& camera, const SE3d& body_from_cam,
+                          double rate_hz) {
+  const std::vector<double>& p = camera.params();
+  std::string distortion_model = "radial-tangential";
+  std::vector<double> coefficients(4, 0.0);
+  if (camera.model_type() == factors::CameraModelType::kRadialTangential) {
+    coefficients.assign(p.begin() + 4, p.end());
+  } else if (camera.model_type() == factors::CameraModelType::kEquidistant) {
+    distortion_model = "equidistant";
+    coefficients.assign(p.begin() + 4, p.end());
+  }
+  TextFile f(path.string());
+  f << "%YAML:1.0\n"
+    << "# General sensor definitions.\n"
+    << "sensor_type: camera\n"
+    << "comment: Cairn simulated camera " << name << "\n\n"
+    << "# Sensor extrinsics wrt. the body-frame.\n"
+    << "T_BS:\n  cols: 4\n  rows: 4\n  data: " << EurocMatrix(body_from_cam, "         ") << "\n\n"
+    << "# Camera specific definitions.\n"
+    << "rate_hz: " << Num(rate_hz) << "\n"
+    << "resolution: [" << std::to_string(camera.width()) << ", " << std::to_string(camera.height())
+    << "]\n"
+    << "camera_model: pinhole\n"
+    << "intrinsics: " << List({p[0], p[1], p[2], p[3]}) << " #fu, fv, cu, cv\n"
+    << "distortion_model: " << distortion_model << "\n"
+    << "distortion_coefficients: " << List(coefficients) << "\n";
+  f.Write();
+}
+
+void WriteEurocImuYaml(const fs::path& path, const factors::ImuNoise& noise, double rate_hz) {
+  TextFile f(path.string());
+  f << "%YAML:1.0\n"
+    << "#Default imu sensor yaml file\n"
+    << "sensor_type: imu\n"
+    << "comment: Cairn simulated IMU\n\n"
+    << "# Sensor extrinsics wrt. the body-frame.\n"
+    << "T_BS:\n  cols: 4\n  rows: 4\n  data: " << EurocMatrix(SE3d(), "         ") << "\n"
+    << "rate_hz: " << Num(rate_hz) << "\n\n"
+    << "# inertial sensor noise model parameters (static)\n"
+    << "gyroscope_noise_density: " << Num(noise.gyro_noise_density)
+    << "     # [ rad / s / sqrt(Hz) ]   ( gyro \"white noise\" )\n"
+    << "gyroscope_random_walk: " << Num(noise.gyro_random_walk)
+    << "       # [ rad / s^2 / sqrt(Hz) ] ( gyro bias diffusion )\n"
+    << "accelerometer_noise_density: " << Num(noise.accel_noise_density)
+    << "  # [ m / s^2 / sqrt(Hz) ]   ( accel \"white noise\" )\n"
+    << "accelerometer_random_walk: " << Num(noise.accel_random_walk)
+    << "    # [ m / s^3 / sqrt(Hz) ].  ( accel bias diffusion )\n";
+  f.Write();
+}
+
+// Cairn rig YAML (io/calibration.h).
+void WriteRigYaml(const fs::path& path, const factors::CameraRig& rig,
+                  const std::vector<int>& cameras, bool identity_extrinsics, double camera_rate_hz,
+                  const factors::ImuNoise* noise, double imu_rate_hz) {
+  TextFile f(path.string());
+  f << "# Cairn rig YAML, written by the simulator (cairn sim).\ncameras:\n";
+  for (const int i : cameras) {
+    const factors::Camera& camera = rig.camera(i);
+    f << "  - name: " << rig.name(i) << "\n"
+      << "    model: " << factors::CameraModelTypeToString(camera.model_type()) << "\n"
+      << "    resolution: [" << std::to_string(camera.width()) << ", "
+      << std::to_string(camera.height()) << "]\n"
+      << "    params: " << List(camera.params()) << "\n"
+      << "    body_from_cam: " << FlatMatrix(identity_extrinsics ? SE3d() : rig.body_from_cam(i))
+      << "\n"
+      << "    rate_hz: " << Num(camera_rate_hz) << "\n";
+  }
+  if (noise != nullptr) {
+    f << "imu:\n"
+      << "  rate_hz: " << Num(imu_rate_hz) << "\n"
+      << "  body_from_imu: " << FlatMatrix(SE3d()) << "\n"
+      << "  gyroscope_noise_density: " << Num(noise->gyro_noise_density) << "\n"
+      << "  gyroscope_random_walk: " << Num(noise->gyro_random_walk) << "\n"
+      << "  accelerometer_noise_density: " << Num(noise->accel_noise_density) << "\n"
+      << "  accelerometer_random_walk: " << Num(noise->accel_random_walk) << "\n";
+  }
+  f.Write();
+}
+
+std::string TumLine(const std::string& time, const SE3d& pose) {
+  const Eigen::Vector3d& t = pose.translation();
+  const Eigen::Quaterniond& q = pose.rotation().quaternion();
+  return time + " " + Num(t.x()) + " " + Num(t.y()) + " " + Num(t.z()) + " " + Num(q.x()) + " " +
+         Num(q.y()) + " " + Num(q.z()) + " " + Num(q.w()) + "\n";
+}
+
+// Timestamps start_ns + round(k * period) while <= end_ns.
+std::vector<std::int64_t> Clock(std::int64_t start_ns, std::int64_t end_ns, double rate_hz) {
+  std::vector<std::int64_t> times;
+  const double period_ns = 1e9 / rate_hz;
+  for (std::int64_t k = 0;; ++k) {
+    const std::int64_t ns = start_ns + std::llround(k * period_ns);
+    if (ns > end_ns) break;
+    times.push_back(ns);
+  }
+  return times;
+}
+
+bool IsNonEmptyDirectory(const fs::path& path) {
+  std::error_code error;
+  if (!fs::exists(path, error)) return false;
+  if (!fs::is_directory(path, error)) return true;  // A file is in the way: also refused.
+  return fs::directory_iterator(path, error) != fs::directory_iterator();
+}
+
+}  // namespace
+
+std::string NanosecondsToSecondsString(std::int64_t ns) {
+  const bool negative = ns < 0;
+  // Magnitude in unsigned arithmetic (also for INT64_MIN).
+  const std::uint64_t magnitude =
+      negative ? ~static_cast<std::uint64_t>(ns) + 1 : static_cast<std::uint64_t>(ns);
+  char buffer[40];
+  std::snprintf(buffer, sizeof(buffer), "%s%" PRIu64 ".%09" PRIu64, negative ? "-" : "",
+                magnitude / 1000000000ull, magnitude % 1000000000ull);
+  return buffer;
+}
+
+void SequenceWriterOptions::Check() const {
+  if (!(camera_rate_hz > 0.0) || !std::isfinite(camera_rate_hz)) {
+    throw std::invalid_argument(
+        "SequenceWriterOptions.camera_rate_hz must be finite and > 0 (got " + Num(camera_rate_hz) +
+        ")");
+  }
+  imu.Check();
+  render.Check();
+}
+
+std::string SequenceSummary::ToString() const {
+  std::ostringstream s;
+  s << output_dir << ": " << num_frames << " frames x " << num_cameras << " cameras, "
+    << num_imu_samples << " IMU samples" << (imu_from_log ? " (real log)" : " (synthesised)")
+    << ", " << duration << " s";
+  return s.str();
+}
+
+SequenceSummary WriteSequence(const std::string& output_dir, const World& world,
+                              const factors::CameraRig& rig, const SE3Spline& trajectory,
+                              const SequenceWriterOptions& options,
+                              const std::vector<ImuSample>* imu_log,
+                              ImuLogAlignment imu_log_alignment,
+                              const SequenceProgressCallback& progress) {
+  options.Check();
+  if (output_dir.empty()) throw std::invalid_argument("WriteSequence: output_dir is empty");
+  if (rig.num_cameras() == 0) throw std::invalid_argument("WriteSequence: the rig has no camera");
+  const std::vector<std::int64_t> frame_ns =
+      Clock(trajectory.start_ns(), trajectory.end_ns(), options.camera_rate_hz);
+  if (frame_ns.size() < 2) {
+    throw std::invalid_argument("WriteSequence: the trajectory (" + Num(trajectory.duration()) +
+                                " s) is shorter than one camera period");
+  }
+
+  // IMU: synthesised or a real log aligned to the trajectory (before anything is written).
+  SequenceSummary summary;
+  std::vector<ImuSample> imu;
+  if (imu_log != nullptr) {
+    ImuLogAlignmentResult aligned = AlignImuLog(*imu_log, trajectory, imu_log_alignment);
+    imu = std::move(aligned.samples);
+    summary.imu_from_log = true;
+    summary.imu_log_offset_ns = aligned.offset_ns;
+  } else {
+    ImuSynthesisOptions imu_options = options.imu;
+    imu_options.seed = options.seed * 0x9E3779B97F4A7C15ull + 0x494D55ull;
+    imu = SynthesizeImu(trajectory, imu_options);
+  }
+
+  const fs::path root(output_dir);
+  if (IsNonEmptyDirectory(root)) {
+    if (!options.force) {
+      throw std::runtime_error(output_dir +
+                               ": the output folder exists and is not empty (force overwriting "
+                               "with --force / SequenceWriterOptions::force)");
+    }
+    std::error_code error;
+    if (!fs::is_directory(root, error)) {
+      throw std::runtime_error(output_dir + ": exists and is not a folder");
+    }
+    for (const char* entry : {"mav0", "rgbd", "groundtruth.txt", "rig.yaml"}) {
+      fs::remove_all(root / entry, error);
+      if (error) {
+        throw std::runtime_error((root / entry).string() + ": cannot remove (" + error.message() +
+                                 ")");
+      }
+    }
+  }
+  const fs::path mav0 = root / "mav0";
+  MakeDirectories(mav0);
+  {
+    TextFile body((mav0 / "body.yaml").string());
+    body << "%YAML:1.0\ncomment: Cairn simulated sensor head\n";
+    body.Write();
+  }
+  const int num_cameras = rig.num_cameras();
+  std::vector<fs::path> camera_dirs;
+  std::vector<TextFile> camera_csv;
+  for (int i = 0; i < num_cameras; ++i) {
+    const fs::path dir = mav0 / ("cam" + std::to_string(i));
+    MakeDirectories(dir / "data");
+    if (options.write_masks) MakeDirectories(dir / "mask");
+    WriteEurocCameraYaml(dir / "sensor.yaml", rig.name(i), rig.camera(i), rig.body_from_cam(i),
+                         options.camera_rate_hz);
+    camera_dirs.push_back(dir);
+    camera_csv.emplace_back((dir / "data.csv").string());
+    camera_csv.back() << "#timestamp [ns],filename\n";
+  }
+  std::vector<int> all_cameras;
+  for (int i = 0; i < num_cameras; ++i) all_cameras.push_back(i);
+  const double imu_rate_hz =
+      summary.imu_from_log && imu.size() > 1
+          ? 1e9 * (imu.size() - 1) /
+                static_cast<double>(imu.back().timestamp_ns - imu.front().timestamp_ns)
+          : options.imu.rate_hz;
+  WriteRigYaml(root / "rig.yaml", rig, all_cameras, false, options.camera_rate_hz,
+               &options.imu.noise, imu_rate_hz);
+
+  // IMU, ground truth (state_groundtruth_estimate0 and TUM), at the IMU times.
+  {
+    const fs::path imu_dir = mav0 / "imu0";
+    const fs::path gt_dir = mav0 / "state_groundtruth_estimate0";
+    MakeDirectories(imu_dir);
+    MakeDirectories(gt_dir);
+    WriteEurocImuYaml(imu_dir / "sensor.yaml", options.imu.noise, imu_rate_hz);
+    {
+      TextFile gt_yaml((gt_dir / "sensor.yaml").string());
+      gt_yaml << "%YAML:1.0\n"
+              << "# General sensor definitions.\n"
+              << "sensor_type: visual-inertial\n"
+              << "comment: Exact ground truth of the Cairn simulator (the trajectory spline).\n\n"
+              << "# Sensor extrinsics wrt. the body-frame.\n"
+              << "T_BS:\n  cols: 4\n  rows: 4\n  data: " << EurocMatrix(SE3d(), "         ")
+              << "\n";
+      gt_yaml.Write();
+    }
+    TextFile imu_csv((imu_dir / "data.csv").string());
+    imu_csv << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+               "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+    TextFile gt_csv((gt_dir / "data.csv").string());
+    gt_csv << "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], "
+              "q_RS_y [], q_RS_z [], v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], "
+              "b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], b_w_RS_S_z [rad s^-1], "
+              "b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n";
+    TextFile tum((root / "groundtruth.txt").string());
+    tum << "# timestamp tx ty tz qx qy qz qw (world_from_body, body = IMU; Cairn simulator)\n";
+    for (const ImuSample& s : imu) {
+      const std::string ns = std::to_string(s.timestamp_ns);
+      imu_csv << ns << "," << Num(s.gyro.x()) << "," << Num(s.gyro.y()) << "," << Num(s.gyro.z())
+              << "," << Num(s.accel.x()) << "," << Num(s.accel.y()) << "," << Num(s.accel.z())
+              << "\n";
+      const SplineState state = trajectory.Evaluate(trajectory.TimeFromNs(s.timestamp_ns));
+      const Eigen::Vector3d& p = state.world_from_body.translation();
+      const Eigen::Quaterniond& q = state.world_from_body.rotation().quaternion();
+      const Eigen::Vector3d& v = state.velocity;
+      gt_csv << ns << "," << Num(p.x()) << "," << Num(p.y()) << "," << Num(p.z()) << ","
+             << Num(q.w()) << "," << Num(q.x()) << "," << Num(q.y()) << "," << Num(q.z()) << ","
+             << Num(v.x()) << "," << Num(v.y()) << "," << Num(v.z()) << "," << Num(s.bias.gyro.x())
+             << "," << Num(s.bias.gyro.y()) << "," << Num(s.bias.gyro.z()) << ","
+             << Num(s.bias.accel.x()) << "," << Num(s.bias.accel.y()) << ","
+             << Num(s.bias.accel.z()) << "\n";
+      tum << TumLine(NanosecondsToSecondsString(s.timestamp_ns), state.world_from_body);
+    }
+    imu_csv.Write();
+    gt_csv.Write();
+    tum.Write();
+  }
+
+  // TUM RGB-D layout of camera 0.
+  const fs::path rgbd = root / "rgbd";
+  TextFile rgb_txt((rgbd / "rgb.txt").string());
+  TextFile depth_txt((rgbd / "depth.txt").string());
+  TextFile rgbd_gt((rgbd / "groundtruth.txt").string());
+  if (options.write_depth) {
+    MakeDirectories(rgbd / "rgb");
+    MakeDirectories(rgbd / "depth");
+    if (options.write_masks) MakeDirectories(rgbd / "mask");
+    WriteRigYaml(rgbd / "rig.yaml", rig, {0}, true, options.camera_rate_hz, nullptr, 0.0);
+    rgb_txt << "# color images (8-bit grey), Cairn simulator\n# timestamp filename\n";
+    depth_txt << "# depth maps (16-bit, metres * 5000), Cairn simulator\n# timestamp filename\n";
+    rgbd_gt << "# ground truth trajectory of " << rig.name(0)
+            << " (world_from_cam), Cairn simulator\n# timestamp tx ty tz qx qy qz qw\n";
+  }
+
+  // Frames.
+  RenderOptions render_options = options.render;
+  render_options.seed = options.seed;
+  render_options.depth = options.write_depth;
+  const Renderer renderer(world, render_options);
+  const double t0 = trajectory.start_time();
+  const int num_frames = static_cast<int>(frame_ns.size());
+  if (progress) progress({0, num_frames});
+  for (int k = 0; k < num_frames; ++k) {
+    const std::int64_t ns = frame_ns[k];
+    const double t = trajectory.TimeFromNs(ns);
+    const double sequence_time = t - t0;
+    const std::string name = std::to_string(ns) + ".png";
+    for (int i = 0; i < num_cameras; ++i) {
+      const SE3d body_from_cam = rig.body_from_cam(i);
+      const auto world_from_cam_at = [&](double tau) {
+        const double time = std::clamp(t0 + tau, trajectory.start_time(), trajectory.end_time());
+        return trajectory.Pose(time) * body_from_cam;
+      };
+      const RenderedFrame frame = renderer.Render(rig.camera(i), world_from_cam_at, sequence_time);
+      WritePng(camera_dirs[i] / "data" / name, frame.image);
+      if (options.write_masks) WritePng(camera_dirs[i] / "mask" / name, frame.dynamic_mask);
+      camera_csv[i] << std::to_string(ns) << "," << name << "\n";
+      if (i == 0 && options.write_depth) {
+        const std::string seconds = NanosecondsToSecondsString(ns);
+        cv::Mat depth16(frame.depth.size(), CV_16UC1);
+        for (int r = 0; r < frame.depth.rows; ++r) {
+          const float* in = frame.depth.ptr<float>(r);
+          std::uint16_t* out = depth16.ptr<std::uint16_t>(r);
+          for (int c = 0; c < frame.depth.cols; ++c) {
+            const double value = std::round(static_cast<double>(in[c]) * 5000.0);
+            out[c] = value > 0.0 ? static_cast<std::uint16_t>(std::min(value, 65535.0)) : 0;
+          }
+        }
+        WritePng(rgbd / "rgb" / (seconds + ".png"), frame.image);
+        WritePng(rgbd / "depth" / (seconds + ".png"), depth16);
+        if (options.write_masks) WritePng(rgbd / "mask" / (seconds + ".png"), frame.dynamic_mask);
+        rgb_txt << seconds << " rgb/" << seconds << ".png\n";
+        depth_txt << seconds << " depth/" << seconds << ".png\n";
+        rgbd_gt << TumLine(seconds, trajectory.Pose(t) * body_from_cam);
+      }
+    }
+    if (progress) progress({k + 1, num_frames});
+  }
+  for (const TextFile& csv : camera_csv) csv.Write();
+  if (options.write_depth) {
+    rgb_txt.Write();
+    depth_txt.Write();
+    rgbd_gt.Write();
+  }
+
+  summary.output_dir = output_dir;
+  summary.num_cameras = num_cameras;
+  summary.num_frames = num_frames;
+  summary.num_imu_samples = static_cast<int>(imu.size());
+  summary.duration = trajectory.duration();
+  return summary;
+}
+
+std::vector<ImuSample> ReadAslImuCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open for reading");
+  std::vector<ImuSample> samples;
+  std::string line;
+  std::size_t line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::size_t first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line[first] == '#') continue;
+    const std::string where = path + ":" + std::to_string(line_number) + ": ";
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    std::string field;
+    while (std::getline(ss, field, ',')) fields.push_back(field);
+    if (fields.size() != 7) {
+      throw std::runtime_error(where + "expected 7 columns, found " +
+                               std::to_string(fields.size()));
+    }
+    ImuSample sample;
+    try {
+      std::size_t used = 0;
+      sample.timestamp_ns = std::stoll(fields[0], &used);
+      if (fields[0].find_first_not_of(" \t", used) != std::string::npos) throw std::exception();
+      double values[6];
+      for (int k = 0; k < 6; ++k) {
+        values[k] = std::stod(fields[k + 1], &used);
+        if (fields[k + 1].find_first_not_of(" \t", used) != std::string::npos ||
+            !std::isfinite(values[k])) {
+          throw std::exception();
+        }
+      }
+      sample.gyro = Eigen::Vector3d(values[0], values[1], values[2]);
+      sample.accel = Eigen::Vector3d(values[3], values[4], values[5]);
+    } catch (const std::exception&) {
+      throw std::runtime_error(where + "malformed number in '" + line + "'");
+    }
+    if (!samples.empty() && sample.timestamp_ns <= samples.back().timestamp_ns) {
+      throw std::runtime_error(where + "timestamp " + std::to_string(sample.timestamp_ns) +
+                               " does not increase");
+    }
+    samples.push_back(sample);
+  }
+  return samples;
+}
+
+}  // namespace cairn::sim

@@ -1,0 +1,9 @@
+# cairn::system: the System facade (tracker + smoother, real-time or deterministic) and its
+# YAML-bound options.
+find_package(Threads REQUIRED)
+cairn_add_library(system
+  SOURCES
+    src/config.cc
+    src/system.cc
+  PUBLIC_DEPS cairn::frontend cairn::backend cairn::io cairn::eval cairn::sim cairn::plugins
+              Threads::Threads)

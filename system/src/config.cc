@@ -1,0 +1,125 @@
+// YAML binding of SystemOptions (io/config.h mechanism). The key names are the field names.
+#include <stdexcept>
+#include <string>
+
+#include <ceres/types.h>
+
+#include "cairn/system/system.h"
+
+namespace cairn::system {
+
+namespace {
+
+ceres::LinearSolverType LinearSolverFromString(const std::string& name) {
+  if (name == "dense_schur") return ceres::DENSE_SCHUR;
+  if (name == "sparse_schur") return ceres::SPARSE_SCHUR;
+  throw std::invalid_argument("unknown linear solver '" + name +
+                              "' (known: dense_schur, sparse_schur)");
+}
+
+void BindPluginOptions(const io::ConfigNode& node, const std::string& key,
+                       frontend::PluginOptions* options) {
+  std::optional<io::ConfigNode> child = node.Child(key);
+  if (!child) return;
+  if (!child->IsMap()) child->Fail("expected a mapping of plugin options");
+  for (const std::string& k : child->Keys()) {
+    std::string value;
+    child->Get(k, &value);
+    options->Set(k, value);
+  }
+}
+
+void BindFloat(const io::ConfigNode& node, const std::string& key, float* field) {
+  double value = *field;
+  if (node.Get(key, &value)) *field = static_cast<float>(value);
+}
+
+void BindPose(const io::ConfigNode& node, frontend::PoseOptimizerOptions* o) {
+  node.Get("rounds", &o->rounds);
+  node.Get("iterations_per_round", &o->iterations_per_round);
+  node.Get("rounds_without_loss", &o->rounds_without_loss);
+  node.Get("chi2_mono", &o->chi2_mono);
+  node.Get("chi2_stereo", &o->chi2_stereo);
+  node.Get("chi2_depth", &o->chi2_depth);
+}
+
+void BindStereo(const io::ConfigNode& node, frontend::StereoMatchingOptions* o) {
+  BindFloat(node, "row_tolerance", &o->row_tolerance);
+  BindFloat(node, "min_disparity", &o->min_disparity);
+  BindFloat(node, "max_disparity", &o->max_disparity);
+  BindFloat(node, "max_descriptor_distance", &o->max_descriptor_distance);
+  node.Get("window_radius", &o->window_radius);
+  node.Get("search_range", &o->search_range);
+}
+
+void BindInitializer(const io::ConfigNode& node, frontend::MapInitializerOptions* o) {
+  node.Get("sigma", &o->sigma);
+  node.Get("ransac_iterations", &o->ransac_iterations);
+  node.Get("homography_ratio", &o->homography_ratio);
+  node.Get("min_triangulated", &o->min_triangulated);
+  node.Get("min_parallax_degrees", &o->min_parallax_degrees);
+}
+
+void BindTracker(const io::ConfigNode& node, frontend::TrackerOptions* o) {
+  node.GetEnum("mode", &o->mode, &frontend::SensorModeFromString);
+  node.Get("features", &o->features);
+  BindPluginOptions(node, "extractor", &o->extractor_options);
+  BindPluginOptions(node, "matcher", &o->matcher_options);
+  node.Get("pixel_sigma", &o->pixel_sigma);
+  BindFloat(node, "last_frame_radius", &o->last_frame_radius);
+  BindFloat(node, "local_map_radius", &o->local_map_radius);
+  node.Get("min_last_frame_matches", &o->min_last_frame_matches);
+  node.Get("min_inliers", &o->min_inliers);
+  if (auto c = node.Child("pose")) BindPose(*c, &o->pose);
+  node.Get("min_frames_between_keyframes", &o->min_frames_between_keyframes);
+  node.Get("max_frames_between_keyframes", &o->max_frames_between_keyframes);
+  node.Get("max_keyframe_interval", &o->max_keyframe_interval);
+  node.Get("keyframe_tracked_ratio", &o->keyframe_tracked_ratio);
+  node.Get("local_keyframes", &o->local_keyframes);
+  if (auto c = node.Child("stereo")) BindStereo(*c, &o->stereo);
+  node.Get("max_depth_baselines", &o->max_depth_baselines);
+  node.Get("min_depth", &o->min_depth);
+  node.Get("max_depth", &o->max_depth);
+  node.Get("depth_sigma_factor", &o->depth_sigma_factor);
+  node.Get("min_init_points", &o->min_init_points);
+  node.Get("max_new_landmarks", &o->max_new_landmarks);
+  if (auto c = node.Child("initializer")) BindInitializer(*c, &o->initializer);
+  node.Get("min_parallax_degrees", &o->min_parallax_degrees);
+  node.Get("max_init_frames", &o->max_init_frames);
+  node.Get("min_found_ratio", &o->min_found_ratio);
+  node.Get("max_lost_frames", &o->max_lost_frames);
+}
+
+void BindSmoother(const io::ConfigNode& node, backend::SmootherOptions* o) {
+  node.Get("window_size", &o->window_size);
+  node.Get("num_covisible_keyframes", &o->num_covisible_keyframes);
+  node.Get("min_covisibility_weight", &o->min_covisibility_weight);
+  node.GetEnum("leave_policy", &o->leave_policy, &backend::LeavePolicyFromString);
+  node.GetEnum("linear_solver", &o->linear_solver, &LinearSolverFromString);
+  node.GetEnum("loss", &o->loss, &backend::RobustLossFromString);
+  node.Get("loss_scale", &o->loss_scale);
+  node.Get("reject_outliers", &o->reject_outliers);
+  node.Get("chi2_mono", &o->chi2_mono);
+  node.Get("chi2_stereo", &o->chi2_stereo);
+  node.Get("chi2_depth", &o->chi2_depth);
+  node.Get("max_iterations", &o->max_iterations);
+  node.Get("max_resolve_iterations", &o->max_resolve_iterations);
+  node.Get("function_tolerance", &o->function_tolerance);
+  node.Get("num_threads", &o->num_threads);
+}
+
+}  // namespace
+
+void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
+  node.Get("deterministic", &options->deterministic);
+  node.Get("queue_capacity", &options->queue_capacity);
+  if (auto c = node.Child("tracker")) BindTracker(*c, &options->tracker);
+  if (auto c = node.Child("smoother")) BindSmoother(*c, &options->smoother);
+}
+
+SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults) {
+  const io::ConfigNode root = io::ConfigNode::Load(path);
+  return io::LoadOptions<SystemOptions>(root, BindSystemOptions, std::move(defaults));
+}
+
+}  // namespace cairn::system

@@ -1,0 +1,14 @@
+include(CairnPlugins)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
+
+# A test-only plugin registered through the same mechanism as plugins/ (not installed, not in
+# cairn::plugins): its own generated registry defines cairn::test::RegisterTestPlugins.
+cairn_add_plugin(grid_test TEST SOURCES grid_test_plugin.cc)
+cairn_add_plugin_registry(cairn_test_plugin_registry PLUGINS grid_test
+                          FUNCTION cairn::test::RegisterTestPlugins)
+
+cairn_add_test(frontend features SOURCES features_test.cc DEPS cairn::frontend)
+cairn_add_test(frontend registry SOURCES registry_test.cc
+               DEPS cairn_test_plugin_registry cairn::plugins)
+cairn_add_test(frontend orb SOURCES orb_test.cc
+               DEPS cairn::plugin_orb cairn::plugins opencv_imgcodecs opencv_imgproc)

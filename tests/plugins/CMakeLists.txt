@@ -1,0 +1,36 @@
+# Tests of the feature plugins in plugins/ (one block per plugin).
+
+# superpoint_lightglue: its test models (seeded random SuperPoint/LightGlue-shaped ONNX files and
+# golden tensors) are generated into the build tree by scripts/export_test_models.py, which needs
+# Debian's python3-onnx and python3-numpy (/usr/bin/python3: a pyenv `python3` may lack them).
+# Without them the model tests skip with the reason.
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+set(_sl_models "${CMAKE_CURRENT_BINARY_DIR}/superpoint_lightglue_models")
+set(_sl_reason "")
+set(_sl_python /usr/bin/python3)
+if(NOT EXISTS ${_sl_python})
+  set(_sl_reason "/usr/bin/python3 not found")
+else()
+  execute_process(COMMAND ${_sl_python} -c "import onnx, numpy" RESULT_VARIABLE _sl_rc
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(NOT _sl_rc EQUAL 0)
+    set(_sl_reason "/usr/bin/python3 lacks onnx/numpy: apt-get install python3-onnx python3-numpy")
+  endif()
+endif()
+cairn_add_test(plugins superpoint_lightglue SOURCES superpoint_lightglue_test.cc
+               DEPS cairn::plugin_superpoint_lightglue cairn::plugins nlohmann_json::nlohmann_json
+                    opencv_imgproc)
+target_compile_definitions(test_plugins_superpoint_lightglue PRIVATE
+  CAIRN_SL_TEST_MODELS_DIR="${_sl_models}" CAIRN_SL_TEST_MODELS_REASON="${_sl_reason}")
+if(_sl_reason STREQUAL "")
+  add_custom_command(
+    OUTPUT "${_sl_models}/manifest.json"
+    COMMAND ${_sl_python} "${PROJECT_SOURCE_DIR}/scripts/export_test_models.py" --out "${_sl_models}"
+    DEPENDS "${PROJECT_SOURCE_DIR}/scripts/export_test_models.py"
+    COMMENT "Generating the superpoint_lightglue test models"
+    VERBATIM)
+  add_custom_target(cairn_superpoint_lightglue_test_models DEPENDS "${_sl_models}/manifest.json")
+  add_dependencies(test_plugins_superpoint_lightglue cairn_superpoint_lightglue_test_models)
+else()
+  message(STATUS "superpoint_lightglue tests: no test models (${_sl_reason})")
+endif()

@@ -1,0 +1,6 @@
+find_package(OpenCV 4.6 REQUIRED COMPONENTS features2d)
+cairn_add_test(sim world SOURCES world_test.cc DEPS cairn::sim opencv_features2d)
+cairn_add_test(sim renderer SOURCES renderer_test.cc DEPS cairn::sim opencv_features2d)
+cairn_add_test(sim spline SOURCES spline_test.cc DEPS cairn::sim cairn::io)
+cairn_add_test(sim imu_synthesis SOURCES imu_synthesis_test.cc DEPS cairn::sim cairn::io)
+cairn_add_test(sim sequence_writer SOURCES sequence_writer_test.cc DEPS cairn::sim cairn::io)

@@ -1,0 +1,174 @@
+// System on short rendered sequences: stereo and RGB-D track every frame with a small ATE, the
+// deterministic mode is bit-identical run to run, the real-time mode agrees, bad configurations
+// and inputs give clear errors.
+#include "cairn/system/system.h"
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "cairn/eval/metrics.h"
+#include "system/rendered_sequence.h"
+
+namespace cairn::system {
+namespace {
+
+SystemOptions FastOptions(frontend::SensorMode mode, bool deterministic) {
+  SystemOptions o;
+  o.deterministic = deterministic;
+  o.tracker.mode = mode;
+  o.tracker.extractor_options.Set("num_features", 500);
+  o.smoother.window_size = 6;
+  return o;
+}
+
+const test::RenderedSequence& StereoSequence() {
+  static const test::RenderedSequence seq = test::RenderSequence(3.0, 20.0, 0.5, true);
+  return seq;
+}
+
+struct RunResult {
+  io::Trajectory trajectory;
+  int lost = 0;
+  int keyframes = 0;
+};
+
+RunResult Run(const SystemOptions& options, const test::RenderedSequence& seq) {
+  factors::CameraRig rig = seq.rig;
+  if (options.tracker.mode != frontend::SensorMode::kStereo) {
+    factors::CameraRig mono;
+    mono.AddCamera(rig.name(0), rig.camera(0), rig.body_from_cam(0));
+    rig = mono;
+  }
+  System slam(options, rig);
+  RunResult r;
+  for (std::size_t k = 0; k < seq.times.size(); ++k) {
+    frontend::FrameResult f;
+    switch (options.tracker.mode) {
+      case frontend::SensorMode::kStereo:
+        f = slam.TrackStereo(seq.times[k], seq.images[k][0], seq.images[k][1]);
+        break;
+      case frontend::SensorMode::kRgbd:
+        f = slam.TrackRgbd(seq.times[k], seq.images[k][0], seq.depths[k]);
+        break;
+      case frontend::SensorMode::kMono:
+        f = slam.TrackMono(seq.times[k], seq.images[k][0]);
+        break;
+    }
+    if (f.state != frontend::TrackingState::kOk) ++r.lost;
+  }
+  slam.Shutdown();
+  r.trajectory = slam.Trajectory();
+  r.keyframes = static_cast<int>(slam.KeyframeRecords().size());
+  return r;
+}
+
+double Ate(const io::Trajectory& gt, const io::Trajectory& est) {
+  return eval::ComputeApe(gt, est).statistics.rmse;
+}
+
+TEST(SystemTest, StereoTracksEveryFrame) {
+  const test::RenderedSequence& seq = StereoSequence();
+  const RunResult r = Run(FastOptions(frontend::SensorMode::kStereo, true), seq);
+  EXPECT_EQ(r.lost, 0);
+  ASSERT_EQ(r.trajectory.size(), seq.times.size());
+  EXPECT_GE(r.keyframes, 2);
+  const double ate = Ate(seq.ground_truth, r.trajectory);
+  std::printf("stereo: %zu frames, %d keyframes, ATE %.4f m\n", seq.times.size(), r.keyframes,
+              ate);
+  EXPECT_LT(ate, 0.03);
+}
+
+TEST(SystemTest, RgbdTracksEveryFrame) {
+  const test::RenderedSequence& seq = StereoSequence();
+  const RunResult r = Run(FastOptions(frontend::SensorMode::kRgbd, true), seq);
+  EXPECT_EQ(r.lost, 0);
+  ASSERT_EQ(r.trajectory.size(), seq.times.size());
+  const double ate = Ate(seq.ground_truth, r.trajectory);
+  std::printf("rgbd: ATE %.4f m\n", ate);
+  EXPECT_LT(ate, 0.03);
+}
+
+TEST(SystemTest, DeterministicModeIsBitIdentical) {
+  const test::RenderedSequence& seq = StereoSequence();
+  const RunResult a = Run(FastOptions(frontend::SensorMode::kStereo, true), seq);
+  const RunResult b = Run(FastOptions(frontend::SensorMode::kStereo, true), seq);
+  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+  for (std::size_t i = 0; i < a.trajectory.size(); ++i) {
+    double da[7], db[7];
+    a.trajectory[i].world_from_body.ToData(da);
+    b.trajectory[i].world_from_body.ToData(db);
+    for (int j = 0; j < 7; ++j) ASSERT_EQ(da[j], db[j]) << "frame " << i << " element " << j;
+  }
+}
+
+TEST(SystemTest, RealTimeModeTracks) {
+  const test::RenderedSequence& seq = StereoSequence();
+  const RunResult r = Run(FastOptions(frontend::SensorMode::kStereo, false), seq);
+  EXPECT_EQ(r.lost, 0);
+  EXPECT_LT(Ate(seq.ground_truth, r.trajectory), 0.03);
+}
+
+TEST(SystemTest, WrongModeAndBadImagesThrow) {
+  const test::RenderedSequence& seq = StereoSequence();
+  System slam(FastOptions(frontend::SensorMode::kStereo, true), seq.rig);
+  EXPECT_THROW(slam.TrackMono(0.0, seq.images[0][0]), std::invalid_argument);
+  cv::Mat small(10, 10, CV_8UC1, cv::Scalar(0));
+  EXPECT_THROW(slam.TrackStereo(0.0, small, small), std::invalid_argument);
+  // A black frame: tracked as lost, no crash.
+  slam.TrackStereo(seq.times[0], seq.images[0][0], seq.images[0][1]);
+  cv::Mat black = cv::Mat::zeros(seq.images[0][0].size(), CV_8UC1);
+  const frontend::FrameResult f = slam.TrackStereo(seq.times[1], black, black);
+  EXPECT_EQ(f.state, frontend::TrackingState::kLost);
+}
+
+TEST(SystemTest, UnknownPluginListsTheKnownOnes) {
+  SystemOptions o = FastOptions(frontend::SensorMode::kStereo, true);
+  o.tracker.features = "no_such_plugin";
+  try {
+    System slam(o, StereoSequence().rig);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("orb"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SystemTest, ConfigErrorsNameTheKey) {
+  const std::string path = ::testing::TempDir() + "/cairn_system_bad.yaml";
+  {
+    std::ofstream out(path);
+    out << "tracker:\n  mode: stereo\n  min_inliers: 2\n";
+  }
+  try {
+    LoadSystemOptions(path);
+    FAIL() << "expected io::ParseError";
+  } catch (const io::ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("min_inliers"), std::string::npos) << e.what();
+  }
+  {
+    std::ofstream out(path);
+    out << "tracker:\n  mode: stereo\n  min_inlier: 30\n";
+  }
+  try {
+    LoadSystemOptions(path);
+    FAIL() << "expected io::ParseError";
+  } catch (const io::ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("min_inlier"), std::string::npos) << e.what();
+  }
+  {
+    std::ofstream out(path);
+    out << "deterministic: true\ntracker:\n  mode: rgbd\n  extractor: {num_features: 800}\n"
+           "smoother:\n  window_size: 5\n";
+  }
+  const SystemOptions o = LoadSystemOptions(path);
+  EXPECT_TRUE(o.deterministic);
+  EXPECT_EQ(o.tracker.mode, frontend::SensorMode::kRgbd);
+  EXPECT_EQ(o.tracker.extractor_options.GetInt("num_features", 0), 800);
+  EXPECT_EQ(o.smoother.window_size, 5);
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace cairn::system
