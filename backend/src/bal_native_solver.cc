@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <sstream>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -30,6 +32,41 @@ constexpr double kMinDiagonal = 1e-6;
 constexpr double kMaxDiagonal = 1e32;
 constexpr double kMinRelativeDecrease = 1e-3;
 
+// Runs fn(begin, end, thread) over [0, n) split into num_threads contiguous chunks (the calling
+// thread takes the last one). Deterministic: the chunks depend only on n and num_threads.
+template <typename F>
+void ParallelFor(int num_threads, int n, const F& fn, int min_chunk = 256) {
+  const int t = std::max(1, std::min(num_threads, n / min_chunk + 1));
+  if (t == 1) {
+    fn(0, n, 0);
+    return;
+  }
+  std::vector<std::thread> threads;
+  threads.reserve(t - 1);
+  for (int i = 0; i < t - 1; ++i) {
+    threads.emplace_back([&fn, i, n, t] {
+      fn(static_cast<int>(static_cast<long long>(n) * i / t),
+         static_cast<int>(static_cast<long long>(n) * (i + 1) / t), i);
+    });
+  }
+  fn(static_cast<int>(static_cast<long long>(n) * (t - 1) / t), n, t - 1);
+  for (std::thread& th : threads) th.join();
+}
+
+// S_block -= T W^T for 9x3 T, W (column-major), S_block a 9x9 block of a column-major matrix
+// with leading dimension ld. Written as column updates that the compiler vectorises (Eigen's
+// product for these shapes either dispatches to GEMM or does not vectorise).
+inline void SubtractOuterProduct(const Mat93& T, const Mat93& W, double* __restrict S_block,
+                                 int ld) {
+  const double* __restrict t = T.data();
+  const double* __restrict w = W.data();
+  for (int c = 0; c < 9; ++c) {
+    const double w0 = w[c], w1 = w[9 + c], w2 = w[18 + c];
+    double* col = S_block + static_cast<std::ptrdiff_t>(c) * ld;
+    for (int r = 0; r < 9; ++r) col[r] -= t[r] * w0 + t[9 + r] * w1 + t[18 + r] * w2;
+  }
+}
+
 class NativeSolver {
  public:
   NativeSolver(BalProblem* problem, const BundleAdjusterOptions& options)
@@ -44,6 +81,14 @@ class NativeSolver {
     track_obs_.resize(n);
     std::vector<int> fill(track_start_.begin(), track_start_.end() - 1);
     for (int k = 0; k < n; ++k) track_obs_[fill[p_.observations[k].point]++] = k;
+    cam_start_.assign(num_cameras_ + 1, 0);
+    for (const BalObservation& o : p_.observations) ++cam_start_[o.camera + 1];
+    for (int i = 0; i < num_cameras_; ++i) cam_start_[i + 1] += cam_start_[i];
+    cam_obs_.resize(n);
+    std::vector<int> cam_fill(cam_start_.begin(), cam_start_.end() - 1);
+    for (int k = 0; k < n; ++k) cam_obs_[cam_fill[p_.observations[k].camera]++] = k;
+    threads_ = std::max(1, options.num_threads);
+    partial_.resize(threads_);
     r_.resize(2 * n);
     Jc_.resize(n);
     Jp_.resize(n);
@@ -162,32 +207,62 @@ class NativeSolver {
 
   // Residuals and Jacobians at the current parameters; accumulates U, V, W, the gradient.
   bool Linearize(double* cost) {
-    U_.assign(num_cameras_, Mat99::Zero());
-    V_.assign(num_points_, Eigen::Matrix3d::Zero());
-    gc_.assign(num_cameras_, Vec9::Zero());
-    gp_.assign(num_points_, Eigen::Vector3d::Zero());
-    double c = 0.0;
+    U_.resize(num_cameras_);
+    V_.resize(num_points_);
+    gc_.resize(num_cameras_);
+    gp_.resize(num_points_);
     const int n = p_.num_observations();
-    for (int k = 0; k < n; ++k) {
-      const BalObservation& o = p_.observations[k];
-      double* r = &r_[2 * k];
-      if (!Snavely::Compute(p_.camera(o.camera), p_.point(o.point), o.uv, r, Jc_[k].data(),
-                            Jp_[k].data())) {
-        return false;
+    std::fill(partial_.begin(), partial_.end(), 0.0);
+    std::vector<char> ok(threads_, 1);
+    ParallelFor(threads_, n, [&](int begin, int end, int t) {
+      double c = 0.0;
+      for (int k = begin; k < end; ++k) {
+        const BalObservation& o = p_.observations[k];
+        double* r = &r_[2 * k];
+        if (!Snavely::Compute(p_.camera(o.camera), p_.point(o.point), o.uv, r, Jc_[k].data(),
+                              Jp_[k].data())) {
+          ok[t] = 0;
+          return;
+        }
+        c += 0.5 * (r[0] * r[0] + r[1] * r[1]);
+        W_[k].noalias() = Jc_[k].transpose().lazyProduct(Jp_[k]);
       }
-      c += 0.5 * (r[0] * r[0] + r[1] * r[1]);
-      const Eigen::Map<const Eigen::Vector2d> rv(r);
-      U_[o.camera].noalias() += Jc_[k].transpose().lazyProduct(Jc_[k]);
-      V_[o.point].noalias() += Jp_[k].transpose().lazyProduct(Jp_[k]);
-      W_[k].noalias() = Jc_[k].transpose().lazyProduct(Jp_[k]);
-      gc_[o.camera].noalias() += Jc_[k].transpose() * rv;
-      gp_[o.point].noalias() += Jp_[k].transpose() * rv;
+      partial_[t] = c;
+    });
+    for (const char v : ok) {
+      if (!v) return false;
     }
-    for (int i = 0; i < num_cameras_; ++i) {
-      for (int c2 = 0; c2 < kBalCameraSize; ++c2) {
-        if (fixed_[kBalCameraSize * i + c2]) gc_[i][c2] = 0.0;
+    ParallelFor(threads_, num_points_, [&](int begin, int end, int) {
+      for (int j = begin; j < end; ++j) {
+        Eigen::Matrix3d V = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d g = Eigen::Vector3d::Zero();
+        for (int a = track_start_[j]; a < track_start_[j + 1]; ++a) {
+          const int k = track_obs_[a];
+          V.noalias() += Jp_[k].transpose().lazyProduct(Jp_[k]);
+          g.noalias() += Jp_[k].transpose() * Eigen::Map<const Eigen::Vector2d>(&r_[2 * k]);
+        }
+        V_[j] = V;
+        gp_[j] = g;
       }
-    }
+    });
+    ParallelFor(threads_, num_cameras_, [&](int begin, int end, int) {
+      for (int i = begin; i < end; ++i) {
+        Mat99 U = Mat99::Zero();
+        Vec9 g = Vec9::Zero();
+        for (int a = cam_start_[i]; a < cam_start_[i + 1]; ++a) {
+          const int k = cam_obs_[a];
+          U.noalias() += Jc_[k].transpose().lazyProduct(Jc_[k]);
+          g.noalias() += Jc_[k].transpose() * Eigen::Map<const Eigen::Vector2d>(&r_[2 * k]);
+        }
+        for (int c = 0; c < kBalCameraSize; ++c) {
+          if (fixed_[kBalCameraSize * i + c]) g[c] = 0.0;
+        }
+        U_[i] = U;
+        gc_[i] = g;
+      }
+    });
+    double c = 0.0;
+    for (int t = 0; t < threads_; ++t) c += partial_[t];
     *cost = c;
     return std::isfinite(c);
   }
@@ -199,18 +274,28 @@ class NativeSolver {
     return m;
   }
 
-  bool Cost(const std::vector<double>& cameras, const std::vector<double>& points,
-            double* cost) const {
-    double c = 0.0;
+  bool Cost(const std::vector<double>& cameras, const std::vector<double>& points, double* cost) {
     const int n = p_.num_observations();
-    for (int k = 0; k < n; ++k) {
-      const BalObservation& o = p_.observations[k];
-      double r[2];
-      if (!Snavely::Compute(cameras.data() + kBalCameraSize * o.camera,
-                            points.data() + kBalPointSize * o.point, o.uv, r, nullptr, nullptr)) {
-        return false;
+    std::fill(partial_.begin(), partial_.end(), 0.0);
+    std::vector<char> ok(threads_, 1);
+    ParallelFor(threads_, n, [&](int begin, int end, int t) {
+      double c = 0.0;
+      for (int k = begin; k < end; ++k) {
+        const BalObservation& o = p_.observations[k];
+        double r[2];
+        if (!Snavely::Compute(cameras.data() + kBalCameraSize * o.camera,
+                              points.data() + kBalPointSize * o.point, o.uv, r, nullptr, nullptr)) {
+          ok[t] = 0;
+          return;
+        }
+        c += 0.5 * (r[0] * r[0] + r[1] * r[1]);
       }
-      c += 0.5 * (r[0] * r[0] + r[1] * r[1]);
+      partial_[t] = c;
+    });
+    double c = 0.0;
+    for (int t = 0; t < threads_; ++t) {
+      if (!ok[t]) return false;
+      c += partial_[t];
     }
     *cost = c;
     return std::isfinite(c);
@@ -221,38 +306,64 @@ class NativeSolver {
   // Solves (H + lambda D) dx = -g, D = clamped diag(H), by eliminating the points.
   bool ComputeStep(double lambda, Eigen::VectorXd* dc, std::vector<double>* dp) {
     const int nc = kBalCameraSize * num_cameras_;
-    S_.setZero(nc, nc);
+    S_.resize(nc, nc);
     Eigen::VectorXd rhs(nc);
-    for (int i = 0; i < num_cameras_; ++i) {
-      Mat99 u = U_[i];
-      for (int c = 0; c < kBalCameraSize; ++c) u(c, c) += lambda * Clamp(U_[i](c, c));
-      S_.block<9, 9>(9 * i, 9 * i) = u;
-      rhs.segment<9>(9 * i) = -gc_[i];
-    }
     Vinv_.resize(num_points_);
-    for (int j = 0; j < num_points_; ++j) {
-      Eigen::Matrix3d v = V_[j];
-      for (int c = 0; c < 3; ++c) v(c, c) += lambda * Clamp(V_[j](c, c));
-      Vinv_[j] = v.inverse();
-      if (!Vinv_[j].allFinite()) return false;
-      const int begin = track_start_[j], end = track_start_[j + 1];
-      for (int a = begin; a < end; ++a) {
-        const int ka = track_obs_[a];
-        T_[ka].noalias() = W_[ka].lazyProduct(Vinv_[j]);
-        rhs.segment<9>(9 * p_.observations[ka].camera).noalias() += T_[ka] * gp_[j];
-      }
-      // Lower triangle: block (ca, cb) with ca >= cb.
-      for (int a = begin; a < end; ++a) {
-        const int ka = track_obs_[a];
-        const int ca = p_.observations[ka].camera;
-        for (int b = begin; b < end; ++b) {
-          const int kb = track_obs_[b];
-          const int cb = p_.observations[kb].camera;
-          if (ca < cb) continue;
-          S_.block<9, 9>(9 * ca, 9 * cb).noalias() -= T_[ka].lazyProduct(W_[kb].transpose());
+    std::vector<char> ok(threads_, 1);
+    // Damped point blocks, their inverses and T = W V^-1 per observation.
+    ParallelFor(threads_, num_points_, [&](int begin, int end, int t) {
+      for (int j = begin; j < end; ++j) {
+        Eigen::Matrix3d v = V_[j];
+        for (int c = 0; c < 3; ++c) v(c, c) += lambda * Clamp(V_[j](c, c));
+        Vinv_[j] = v.inverse();
+        if (!Vinv_[j].allFinite()) ok[t] = 0;
+        for (int a = track_start_[j]; a < track_start_[j + 1]; ++a) {
+          const int k = track_obs_[a];
+          T_[k].noalias() = W_[k].lazyProduct(Vinv_[j]);
         }
       }
+    });
+    for (const char v : ok) {
+      if (!v) return false;
     }
+    // Block rows of S (lower triangle, block (ca, cb) with ca >= cb) and of the right-hand side;
+    // thread t owns the camera rows ca with ca % threads == t, so no two threads write a block.
+    const int row_threads = std::min(threads_, num_cameras_);
+    ParallelFor(
+        row_threads, row_threads,
+        [&](int t_begin, int t_end, int) {
+          for (int t = t_begin; t < t_end; ++t) {
+            for (int i = t; i < num_cameras_; i += row_threads) {
+              S_.block(9 * i, 0, 9, nc).setZero();
+              Mat99 u = U_[i];
+              for (int c = 0; c < kBalCameraSize; ++c) u(c, c) += lambda * Clamp(U_[i](c, c));
+              S_.block<9, 9>(9 * i, 9 * i) = u;
+              Vec9 b = -gc_[i];
+              for (int a = cam_start_[i]; a < cam_start_[i + 1]; ++a) {
+                const int k = cam_obs_[a];
+                b.noalias() += T_[k] * gp_[p_.observations[k].point];
+              }
+              rhs.segment<9>(9 * i) = b;
+            }
+            for (int j = 0; j < num_points_; ++j) {
+              const int begin = track_start_[j], end = track_start_[j + 1];
+              for (int a = begin; a < end; ++a) {
+                const int ka = track_obs_[a];
+                const int ca = p_.observations[ka].camera;
+                if (ca % row_threads != t) continue;
+                for (int b = begin; b < end; ++b) {
+                  const int kb = track_obs_[b];
+                  const int cb = p_.observations[kb].camera;
+                  if (ca < cb) continue;
+                  SubtractOuterProduct(
+                      T_[ka], W_[kb], S_.data() + static_cast<std::ptrdiff_t>(9 * cb) * nc + 9 * ca,
+                      nc);
+                }
+              }
+            }
+          }
+        },
+        1);
     for (int i = 0; i < nc; ++i) {
       if (!fixed_[i]) continue;
       S_.row(i).setZero();
@@ -264,36 +375,47 @@ class NativeSolver {
     if (llt_.info() != Eigen::Success) return false;
     *dc = llt_.solve(rhs);
     if (!dc->allFinite()) return false;
-    for (int j = 0; j < num_points_; ++j) {
-      Eigen::Vector3d b = -gp_[j];
-      for (int a = track_start_[j]; a < track_start_[j + 1]; ++a) {
-        const int ka = track_obs_[a];
-        b.noalias() -= W_[ka].transpose() * dc->segment<9>(9 * p_.observations[ka].camera);
+    ParallelFor(threads_, num_points_, [&](int begin, int end, int) {
+      for (int j = begin; j < end; ++j) {
+        Eigen::Vector3d b = -gp_[j];
+        for (int a = track_start_[j]; a < track_start_[j + 1]; ++a) {
+          const int ka = track_obs_[a];
+          b.noalias() -= W_[ka].transpose() * dc->segment<9>(9 * p_.observations[ka].camera);
+        }
+        Eigen::Map<Eigen::Vector3d>(dp->data() + 3 * j) = Vinv_[j] * b;
       }
-      Eigen::Map<Eigen::Vector3d>(dp->data() + 3 * j) = Vinv_[j] * b;
-    }
+    });
     return true;
   }
 
   // 1/2 (|r|^2 - |r + J dx|^2), the decrease the linear model predicts.
-  double ModelCostChange(const Eigen::VectorXd& dc, const std::vector<double>& dp) const {
-    double change = 0.0;
+  double ModelCostChange(const Eigen::VectorXd& dc, const std::vector<double>& dp) {
     const int n = p_.num_observations();
-    for (int k = 0; k < n; ++k) {
-      const BalObservation& o = p_.observations[k];
-      const Eigen::Vector2d jd =
-          Jc_[k] * dc.segment<9>(9 * o.camera) +
-          Jp_[k] * Eigen::Map<const Eigen::Vector3d>(dp.data() + 3 * o.point);
-      const Eigen::Map<const Eigen::Vector2d> r(&r_[2 * k]);
-      change -= r.dot(jd) + 0.5 * jd.squaredNorm();
-    }
+    std::fill(partial_.begin(), partial_.end(), 0.0);
+    ParallelFor(threads_, n, [&](int begin, int end, int t) {
+      double change = 0.0;
+      for (int k = begin; k < end; ++k) {
+        const BalObservation& o = p_.observations[k];
+        const Eigen::Vector2d jd =
+            Jc_[k] * dc.segment<9>(9 * o.camera) +
+            Jp_[k] * Eigen::Map<const Eigen::Vector3d>(dp.data() + 3 * o.point);
+        const Eigen::Map<const Eigen::Vector2d> r(&r_[2 * k]);
+        change -= r.dot(jd) + 0.5 * jd.squaredNorm();
+      }
+      partial_[t] = change;
+    });
+    double change = 0.0;
+    for (int t = 0; t < threads_; ++t) change += partial_[t];
     return change;
   }
 
   BalProblem& p_;
   const BundleAdjusterOptions& options_;
   int num_cameras_ = 0, num_points_ = 0;
-  std::vector<int> track_start_, track_obs_;
+  std::vector<int> track_start_, track_obs_;  // observations of each point
+  std::vector<int> cam_start_, cam_obs_;      // observations of each camera
+  int threads_ = 1;
+  std::vector<double> partial_;  // per-thread partial sums
   std::vector<bool> fixed_;
   std::vector<double> r_;
   std::vector<Mat29> Jc_;

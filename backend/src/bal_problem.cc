@@ -71,7 +71,7 @@ class TokenReader {
     }
     if (errno == ERANGE || value < 0 || value >= limit) {
       std::ostringstream msg;
-      msg << field << " " << token_ << " out of range [0, " << limit << ")";
+      msg << field << " is " << token_ << ", out of range [0, " << limit << ")";
       if (!limit_name.empty()) msg << " (" << limit_name << ")";
       FailAt(token_line_, msg.str());
     }

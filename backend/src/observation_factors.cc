@@ -1,12 +1,55 @@
 #include "observation_factors.h"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "cairn/factors/camera.h"
 #include "cairn/factors/reprojection_factors.h"
 
 namespace cairn::backend::internal {
+namespace {
+
+// SqrtInformationWeighted with a DIAGONAL square-root information, fixed sizes and no allocation:
+// r_w = diag(w) r, J_w = diag(w) J (the whitening of sqrt_information.h for independent rows;
+// per-residual hot path of every visual factor).
+template <typename Cost, int kRows>
+class DiagonalWhitened final : public ceres::SizedCostFunction<kRows, 7, 3> {
+ public:
+  // The inner cost function is built in place from `args`.
+  template <typename... Args>
+  explicit DiagonalWhitened(const Eigen::Matrix<double, kRows, 1>& weights, Args&&... args)
+      : cost_(std::forward<Args>(args)...), weights_(weights) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    if (!cost_.Evaluate(parameters, residuals, jacobians)) return false;
+    Eigen::Map<Eigen::Matrix<double, kRows, 1>>(residuals).array() *= weights_.array();
+    if (jacobians != nullptr) {
+      if (jacobians[0] != nullptr) {
+        Eigen::Map<Eigen::Matrix<double, kRows, 7, Eigen::RowMajor>> J(jacobians[0]);
+        J = weights_.asDiagonal() * J;
+      }
+      if (jacobians[1] != nullptr) {
+        Eigen::Map<Eigen::Matrix<double, kRows, 3, Eigen::RowMajor>> J(jacobians[1]);
+        J = weights_.asDiagonal() * J;
+      }
+    }
+    return true;
+  }
+
+ private:
+  const Cost cost_;
+  const Eigen::Matrix<double, kRows, 1> weights_;
+};
+
+void CheckSigma(double sigma, const char* field) {
+  if (!(sigma > 0.0) || !std::isfinite(sigma)) {
+    throw std::invalid_argument(std::string("Observation.") + field + " must be finite and > 0");
+  }
+}
+
+}  // namespace
 
 void CheckObservationCameras(const factors::CameraRig& rig, const Observation& o) {
   const std::string name = "observation (keyframe " + std::to_string(o.keyframe_id) + ", camera " +
@@ -30,6 +73,7 @@ void CheckObservationCameras(const factors::CameraRig& rig, const Observation& o
 std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRig& rig,
                                                          const Observation& o, int* dof) {
   CheckObservationCameras(rig, o);
+  CheckSigma(o.sigma, "sigma");
   const factors::Camera& camera = rig.camera(o.camera_index);
   return factors::VisitCameraModel(
       camera.model_type(), [&](auto model) -> std::unique_ptr<ceres::CostFunction> {
@@ -41,9 +85,11 @@ std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRi
           const factors::ModelIntrinsics<Model> kr =
               Eigen::Map<const factors::ModelIntrinsics<Model>>(right.params().data());
           *dof = 4;
-          return factors::MakeStereoReprojectionFactor<Model>(
-              k, rig.body_from_cam(o.camera_index), kr, rig.body_from_cam(o.right_camera_index),
-              o.uv, *o.uv_right, o.sigma);
+          using Cost = factors::StereoReprojectionCostFunction<Model>;
+          return std::make_unique<DiagonalWhitened<Cost, 4>>(
+              Cost(k, rig.body_from_cam(o.camera_index), kr,
+                   rig.body_from_cam(o.right_camera_index), o.uv, *o.uv_right),
+              Eigen::Vector4d::Constant(1.0 / o.sigma));
         }
         if (o.depth.has_value()) {
           *dof = 3;
@@ -51,8 +97,10 @@ std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRi
               k, rig.body_from_cam(o.camera_index), o.uv, *o.depth, o.sigma, o.depth_sigma);
         }
         *dof = 2;
-        return factors::MakeMonoReprojectionFactor<Model>(k, rig.body_from_cam(o.camera_index),
-                                                          o.uv, o.sigma);
+        using Cost = factors::MonoReprojectionCostFunction<Model>;
+        return std::make_unique<DiagonalWhitened<Cost, 2>>(
+            Cost(k, rig.body_from_cam(o.camera_index), o.uv),
+            Eigen::Vector2d::Constant(1.0 / o.sigma));
       });
 }
 

@@ -2,23 +2,28 @@
 // same BAL problem, side by side in one run.
 //
 //   cairn_bench_ba --problem problem-49-7776-pre.txt [--json] [--threads N] [--iterations N]
-//                  [--solver dense_schur|sparse_schur|iterative_schur] [--repeats N]
+//                  [--engine auto|ceres|native] [--solver dense_schur|sparse_schur|iterative_schur]
+//                  [--repeats N] [--report]
 //
 // The "plain" solve is what a user writing a first Ceres bundle adjuster would do, following
 // Ceres' examples/simple_bundle_adjuster.cc: one ceres::AutoDiffCostFunction<Functor, 2, 9, 3>
-// per observation with the Snavely functor (factors::SnavelyReprojectionError, the same
-// residual as Ceres' examples/snavely_reprojection_error.h), no loss, linear solver DENSE_SCHUR
-// as in that example (Ceres then finds the point/camera elimination order itself), every other
-// ceres::Solver::Options field at its default (Levenberg-Marquardt, Jacobi scaling, Eigen dense
-// Cholesky).
-// Both solves start from the same parameters and share the SAME stopping criteria: max
+// per observation with the Snavely functor (factors::SnavelyReprojectionError: the residual of
+// Ceres' examples/snavely_reprojection_error.h, with a Taylor branch for small rotations), no
+// loss, linear solver DENSE_SCHUR as in that example (right for 49 cameras: the 441 x 441
+// reduced camera system is small and dense enough that SuiteSparse is not faster; Ceres finds
+// the point/camera elimination order itself), every other ceres::Solver::Options field at its
+// default (Levenberg-Marquardt, initial trust region 1e4, Jacobi scaling, Eigen dense Cholesky).
+//
+// Both solves start from the file's parameters and share the SAME stopping criteria: max
 // iterations (default 50, Ceres' default), function_tolerance 1e-6, gradient_tolerance 1e-10,
-// parameter_tolerance 1e-8 (Ceres' defaults), and the same num_threads. Cairn's solve differs
-// only in how it computes the same thing: analytic Jacobians
-// (factors::SnavelyReprojectionCostFunction), an explicit points-first elimination ordering and
-// the linear solver of --solver (default DENSE_SCHUR, i.e. the same linear solver as the plain
-// solve). Times are wall-clock seconds including building the ceres::Problem, the best of
-// --repeats runs (each from the file's parameters).
+// parameter_tolerance 1e-8 (Ceres' defaults), and the same num_threads. The Cairn solve is
+// SolveBal with default options (engine auto -> native for DENSE_SCHUR + trivial loss): the same
+// objective and the same Levenberg-Marquardt rules as Ceres (see bundle_adjuster.h), analytic
+// Jacobians, points eliminated into a dense camera Schur complement, without Ceres' generic
+// per-block machinery. `--engine ceres` runs SolveBal through ceres::Solve instead (analytic
+// Jacobians + explicit ordering only) to show how much of the gain that alone gives.
+// Times are wall-clock seconds including building the problem, the best of --repeats runs (each
+// from the file's parameters); "linsol s" and "eval s" are the solvers' own stage timings.
 #include <algorithm>
 #include <chrono>
 #include <cmath>

@@ -35,6 +35,7 @@ struct Row {
   double median_ms = 0, p95_ms = 0, max_ms = 0, mean_iterations = 0, mean_observations = 0;
   double ate = 0, batch_ate = 0, ratio = 0, batch_seconds = 0;
   int outliers = 0;
+  double mean_residuals = 0, mean_landmarks = 0, mean_fixed = 0;
   double cpu_median_ms = 0, cpu_p95_ms = 0, build_ms = 0, solve_ms = 0, outlier_ms = 0,
          resolve_ms = 0, marg_ms = 0, cpu_ms = 0;
 };
@@ -137,6 +138,9 @@ int main(int argc, char** argv) {
       sum_iterations += s.iterations;
       sum_obs += static_cast<double>(kf.observations.size());
       row.outliers += s.outliers_removed;
+      row.mean_residuals += s.num_residuals;
+      row.mean_landmarks += s.num_landmarks;
+      row.mean_fixed += s.num_fixed_keyframes;
       row.build_ms += 1e3 * s.build_seconds;
       row.solve_ms += 1e3 * s.solve_seconds;
       row.outlier_ms += 1e3 * s.outlier_seconds;
@@ -150,8 +154,8 @@ int main(int argc, char** argv) {
       }
     }
     row.keyframes = static_cast<int>(latency_ms.size());
-    for (double* x :
-         {&row.build_ms, &row.solve_ms, &row.outlier_ms, &row.resolve_ms, &row.marg_ms}) {
+    for (double* x : {&row.mean_residuals, &row.mean_landmarks, &row.mean_fixed, &row.build_ms,
+                      &row.solve_ms, &row.outlier_ms, &row.resolve_ms, &row.marg_ms}) {
       *x /= row.keyframes;
     }
     row.median_ms = Percentile(latency_ms, 0.5);
@@ -216,6 +220,9 @@ int main(int argc, char** argv) {
       out.back()["mean_stage_ms"] = stages;
       out.back()["cpu_latency_median_ms"] = r.cpu_median_ms;
       out.back()["cpu_latency_p95_ms"] = r.cpu_p95_ms;
+      out.back()["mean_residual_blocks"] = r.mean_residuals;
+      out.back()["mean_landmarks"] = r.mean_landmarks;
+      out.back()["mean_fixed_keyframes"] = r.mean_fixed;
     }
     std::printf("%s\n", out.dump(2).c_str());
     return 0;
@@ -227,6 +234,23 @@ int main(int argc, char** argv) {
     std::printf("%-12s %5d %6.0f %9.2f %9.2f %9.2f %6.1f %8d %11.4f %11.4f %7.3f %8.2f\n",
                 r.policy.c_str(), r.keyframes, r.mean_observations, r.median_ms, r.p95_ms, r.max_ms,
                 r.mean_iterations, r.outliers, r.ate, r.batch_ate, r.ratio, r.batch_seconds);
+  }
+  std::printf(
+      "\nlatency in thread CPU time (ms; the wall times above include waiting for the CPU)\n");
+  for (const Row& r : rows) {
+    std::printf("%-12s median %7.2f  p95 %7.2f\n", r.policy.c_str(), r.cpu_median_ms, r.cpu_p95_ms);
+  }
+  std::printf("\nmean problem size: residual blocks, landmarks, fixed keyframes\n");
+  for (const Row& r : rows) {
+    std::printf("%-12s %8.0f %8.0f %6.1f\n", r.policy.c_str(), r.mean_residuals, r.mean_landmarks,
+                r.mean_fixed);
+  }
+  std::printf(
+      "\nmean wall time per stage (ms): build, solve, outlier rejection, re-solve, "
+      "marginalisation\n");
+  for (const Row& r : rows) {
+    std::printf("%-12s %7.2f %7.2f %7.2f %7.2f %7.2f\n", r.policy.c_str(), r.build_ms, r.solve_ms,
+                r.outlier_ms, r.resolve_ms, r.marg_ms);
   }
   return 0;
 }

@@ -15,6 +15,11 @@ if(CAIRN_BUILD_TESTS)
            COMMAND cairn eval ate --gt does_not_exist.txt --est does_not_exist.txt)
   set_tests_properties(examples/cairn_missing_file PROPERTIES
     PASS_REGULAR_EXPRESSION "cairn: does_not_exist.txt: cannot open")
+  add_test(NAME examples/cairn_sim_small
+           COMMAND cairn sim --out ${CMAKE_CURRENT_BINARY_DIR}/sim_small --duration 0.5
+                   --image-scale 0.125 --moving-objects 1 --depth --force)
+  set_tests_properties(examples/cairn_sim_small PROPERTIES
+    PASS_REGULAR_EXPRESSION "wrote .*sim_small: 11 frames x 2 cameras, 101 IMU samples")
   if(EXISTS "${_cairn_pose_graphs}/tinyGrid3D.g2o")
     add_test(NAME examples/cairn_posegraph_tiny
              COMMAND cairn posegraph --input ${_cairn_pose_graphs}/tinyGrid3D.g2o
@@ -33,6 +38,10 @@ if(CAIRN_BUILD_TESTS)
                      --est ${_cairn_evo_data}/KITTI_00_ORB.txt --format kitti --align se3 --json)
     set_tests_properties(examples/cairn_eval_ate_kitti PROPERTIES
       PASS_REGULAR_EXPRESSION "\"rmse\": 1\\.30344[0-9]*.*\"matched_poses\": 4541")
+    add_test(NAME examples/cairn_eval_ate_plot
+             COMMAND cairn eval ate --gt ${_cairn_evo_data}/KITTI_00_gt.txt
+                     --est ${_cairn_evo_data}/KITTI_00_ORB.txt --format kitti --align se3
+                     --plot ${CMAKE_CURRENT_BINARY_DIR}/KITTI_00_ORB_ape.png)
     add_test(NAME examples/cairn_eval_rpe_kitti
              COMMAND cairn eval rpe --gt ${_cairn_evo_data}/KITTI_00_gt.txt
                      --est ${_cairn_evo_data}/KITTI_00_SPTAM.txt --format kitti

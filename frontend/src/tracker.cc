@@ -225,11 +225,17 @@ void Tracker::BuildFrame(double timestamp, const std::vector<cv::Mat>& images,
     cv::Mat left_rect, right_rect;
     rectifier_->Rectify(left, right, &left_rect, &right_rect);
     frame->images = {left_rect, right_rect};
-    auto right_future = std::async(std::launch::async, [&] {
-      return right_extractor_->Extract(right_rect);
-    });
-    FeatureSet left_features = extractor_->Extract(left_rect);
-    FeatureSet right_features = right_future.get();
+    FeatureSet left_features, right_features;
+    if (options_.parallel_extraction) {
+      auto right_future = std::async(std::launch::async, [&] {
+        return right_extractor_->Extract(right_rect);
+      });
+      left_features = extractor_->Extract(left_rect);
+      right_features = right_future.get();
+    } else {
+      left_features = extractor_->Extract(left_rect);
+      right_features = right_extractor_->Extract(right_rect);
+    }
     frame->features = {std::move(left_features), std::move(right_features)};
     frame->ResetAssociations();
     frame->right_u = ComputeStereoMatches(frame->features[0], frame->features[1], left_rect,

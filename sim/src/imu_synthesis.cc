@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace cairn::sim {
 namespace {
@@ -135,6 +137,53 @@ ImuLogAlignmentResult AlignImuLog(const std::vector<ImuSample>& log, const SE3Sp
                                 std::to_string(log.back().timestamp_ns) + " ns)");
   }
   return result;
+}
+
+std::vector<ImuSample> ReadAslImuCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open for reading");
+  std::vector<ImuSample> samples;
+  std::string line;
+  std::size_t line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::size_t first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line[first] == '#') continue;
+    const std::string where = path + ":" + std::to_string(line_number) + ": ";
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    std::string field;
+    while (std::getline(ss, field, ',')) fields.push_back(field);
+    if (fields.size() != 7) {
+      throw std::runtime_error(where + "expected 7 columns, found " +
+                               std::to_string(fields.size()));
+    }
+    ImuSample sample;
+    try {
+      std::size_t used = 0;
+      sample.timestamp_ns = std::stoll(fields[0], &used);
+      if (fields[0].find_first_not_of(" \t", used) != std::string::npos) throw std::exception();
+      double values[6];
+      for (int k = 0; k < 6; ++k) {
+        values[k] = std::stod(fields[k + 1], &used);
+        if (fields[k + 1].find_first_not_of(" \t", used) != std::string::npos ||
+            !std::isfinite(values[k])) {
+          throw std::exception();
+        }
+      }
+      sample.gyro = Eigen::Vector3d(values[0], values[1], values[2]);
+      sample.accel = Eigen::Vector3d(values[3], values[4], values[5]);
+    } catch (const std::exception&) {
+      throw std::runtime_error(where + "malformed number in '" + line + "'");
+    }
+    if (!samples.empty() && sample.timestamp_ns <= samples.back().timestamp_ns) {
+      throw std::runtime_error(where + "timestamp " + std::to_string(sample.timestamp_ns) +
+                               " does not increase");
+    }
+    samples.push_back(sample);
+  }
+  return samples;
 }
 
 }  // namespace cairn::sim

@@ -21,8 +21,6 @@ namespace cairn::sim {
 namespace {
 
 constexpr int kTile = 16;
-static const bool kNoTex = getenv("NOTEX");
-static const bool kNoLight = getenv("NOLIGHT");
 constexpr float kMinT = 1e-4f;  // metres: hits closer than this to the camera centre are ignored
 
 // Runs f(i) for i in [0, n) on `threads` threads (the caller's included), dynamically scheduled.
@@ -367,10 +365,10 @@ struct Scene {
     const FaceTexture* tex = p.faces[hit.face];
     const float footprint =
         hit.t * footprint_scale * tex->texels_per_metre / std::sqrt(std::max(cos_inc, 0.02f));
-    const float albedo = kNoTex ? 0.5f : tex->mip.Sample(s, t, footprint);
+    const float albedo = tex->mip.Sample(s, t, footprint);
     float shade = ambient;
     const V3 point{hit.t * d.x, hit.t * d.y, hit.t * d.z};
-    for (std::size_t k = 0; k < (kNoLight ? 0 : light_pos.size()); ++k) {
+    for (std::size_t k = 0; k < light_pos.size(); ++k) {
       const V3 l{light_pos[k].x - point.x, light_pos[k].y - point.y, light_pos[k].z - point.z};
       const float ndl = Dot(n, l);
       if (ndl > 0.0f) shade += light_intensity[k] * ndl / std::sqrt(Dot(l, l));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -196,7 +197,10 @@ double SE3Spline::TimeFromNs(std::int64_t ns) const {
 
 void SE3Spline::Locate(double t, int* segment, double* u) const {
   const double s = (t - start_time_) / knot_spacing_;
-  const double tolerance = 1e-9 / knot_spacing_;
+  // 1 ns, plus the rounding of epoch-sized times (~0.24 us at 1.4e9 s), in segments.
+  const double tolerance = (1e-9 + 8.0 * std::numeric_limits<double>::epsilon() *
+                                       std::max(std::abs(start_time_), std::abs(end_time()))) /
+                           knot_spacing_;
   const int n = num_segments();
   if (!(s >= -tolerance && s <= n + tolerance)) {
     throw std::out_of_range("SE3Spline: time " + Num(t) + " is outside [" + Num(start_time()) +

@@ -168,6 +168,10 @@ cv::Mat GenerateTexture(const Texture& texture, double width_m, double height_m)
     return image;
   }
   texture.Check();
+  if (texture.pattern == TexturePattern::kUniform) {  // one texel is enough
+    const double v = 0.5 + texture.contrast * (texture.value - 0.5);
+    return cv::Mat(1, 1, CV_8UC1, cv::Scalar(std::clamp(std::round(255.0 * v), 0.0, 255.0)));
+  }
   const int w =
       std::clamp(static_cast<int>(std::lround(width_m * texture.resolution)), 1, kMaxTextureSide);
   const int h =
@@ -231,9 +235,13 @@ MipMap::MipMap(const cv::Mat& level0) {
                cv::INTER_AREA);
     levels_.push_back(next);
   }
-  for (const cv::Mat& m : levels_) {
-    views_.push_back(Level{m.ptr<std::uint8_t>(0), m.cols, m.rows, static_cast<int>(m.step[0])});
+  for (cv::Mat& m : levels_) {
+    cv::Mat padded;
+    cv::copyMakeBorder(m, padded, 1, 1, 1, 1, cv::BORDER_REPLICATE);
+    m = padded(cv::Rect(1, 1, m.cols, m.rows));
+    padded_.push_back(padded);
+    views_.push_back(Level{padded.ptr<std::uint8_t>(1) + 1, static_cast<float>(m.cols),
+                           static_cast<float>(m.rows), static_cast<int>(padded.step[0])});
   }
 }
-
 }  // namespace cairn::sim

@@ -319,16 +319,13 @@ void EmitPose(YAML::Emitter& out, const factors::SE3d& pose) {
 
 void EmitTexture(YAML::Emitter& out, const Texture& t) {
   out << YAML::Flow << YAML::BeginMap;
-  if (!t.image.empty()) {
-    out << YAML::Key << "image" << YAML::Value << t.image;
-  } else {
-    out << YAML::Key << "pattern" << YAML::Value << TexturePatternToString(t.pattern);
-    out << YAML::Key << "seed" << YAML::Value << t.seed;
-    out << YAML::Key << "scale" << YAML::Value << t.scale;
-    out << YAML::Key << "resolution" << YAML::Value << t.resolution;
-    out << YAML::Key << "value" << YAML::Value << t.value;
-    out << YAML::Key << "contrast" << YAML::Value << t.contrast;
-  }
+  out << YAML::Key << "pattern" << YAML::Value << TexturePatternToString(t.pattern);
+  out << YAML::Key << "seed" << YAML::Value << t.seed;
+  out << YAML::Key << "scale" << YAML::Value << t.scale;
+  out << YAML::Key << "resolution" << YAML::Value << t.resolution;
+  out << YAML::Key << "value" << YAML::Value << t.value;
+  out << YAML::Key << "contrast" << YAML::Value << t.contrast;
+  if (!t.image.empty()) out << YAML::Key << "image" << YAML::Value << t.image;
   out << YAML::EndMap;
 }
 

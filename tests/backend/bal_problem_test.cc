@@ -118,9 +118,9 @@ TEST(BalProblem, MalformedFilesNameFileAndLine) {
   ExpectError("no_cameras", WithLine(1, "0 2 3"), 1, "no cameras");
   ExpectError("bad_number", WithLine(3, "1 0 3.25e1x -4"), 3, "'3.25e1x' is not a number");
   ExpectError("camera_out_of_range", WithLine(2, "2 0 -1.5 2.5"), 2,
-              "camera index of observation 0 2 out of range [0, 2)");
+              "camera index of observation 0 is 2, out of range [0, 2)");
   ExpectError("point_out_of_range", WithLine(4, "1 5 0.5 0.25"), 4,
-              "point index of observation 2 5 out of range [0, 2)");
+              "point index of observation 2 is 5, out of range [0, 2)");
   ExpectError("fractional_index", WithLine(4, "1.5 1 0.5 0.25"), 4, "is not an integer");
   ExpectError("nan_camera", WithLine(6, "nan"), 6, "non-finite value 'nan' for w1 of camera 0");
   ExpectError("inf_point", WithLine(28, "-inf"), 28, "non-finite value '-inf' for z of point 1");

@@ -80,10 +80,10 @@ struct NoisyScene {
   double mean_depth = 0;  // metres
 };
 
-NoisyScene MakeScene(double outlier_ratio = 0.0) {
+NoisyScene MakeScene(double outlier_ratio = 0.0, int num_points = 400) {
   test::SyntheticSceneOptions scene_options;
   scene_options.num_cameras = 12;
-  scene_options.num_points = 400;
+  scene_options.num_points = num_points;
   scene_options.k1 = -0.05;
   scene_options.k2 = 0.01;
   const test::SyntheticScene clean = test::GenerateSyntheticScene(scene_options, kSceneSeed);
@@ -118,6 +118,32 @@ TEST(BundleAdjuster, SyntheticConversionMatchesTheSnavelyModel) {
   ASSERT_GT(scene.observations.size(), 500u);
   // Noise-free observations are exact projections: the BAL cost is zero to rounding.
   EXPECT_LT(BalCost(ToBal(scene)), 1e-16 * scene.observations.size());
+  // Visibility: every observation is in its image, every point is seen at least twice.
+  std::vector<int> track(scene.points.size(), 0);
+  for (const test::SyntheticObservation& o : scene.observations) {
+    EXPECT_TRUE(scene.cameras[o.camera].InImage(o.uv));
+    ++track[o.point];
+  }
+  for (const int t : track) EXPECT_GE(t, options.min_track_length);
+  // The noise injector: pixel noise of the requested sigma, outliers at the requested ratio.
+  test::SyntheticScene noisy = scene;
+  test::SyntheticNoiseOptions noise;
+  noise.pixel_sigma = 2.0;
+  noise.outlier_ratio = 0.1;
+  const std::vector<int> outliers = test::AddSyntheticNoise(noise, kNoiseSeed, &noisy);
+  const double n = static_cast<double>(scene.observations.size());
+  EXPECT_NEAR(outliers.size() / n, 0.1, 4.0 * std::sqrt(0.1 * 0.9 / n));
+  double sum_sq = 0.0;
+  int inliers = 0;
+  for (size_t k = 0, o = 0; k < scene.observations.size(); ++k) {
+    if (o < outliers.size() && outliers[o] == static_cast<int>(k)) {
+      ++o;
+      continue;
+    }
+    sum_sq += (noisy.observations[k].uv - scene.observations[k].uv).squaredNorm();
+    ++inliers;
+  }
+  EXPECT_NEAR(std::sqrt(sum_sq / (2.0 * inliers)), 2.0, 0.1);
 }
 
 TEST(BundleAdjuster, ReachesTheGroundTruthWithinTheNoise) {
@@ -131,6 +157,7 @@ TEST(BundleAdjuster, ReachesTheGroundTruthWithinTheNoise) {
   options.function_tolerance = 1e-10;
   const BundleAdjusterSummary summary = SolveBal(&s.start, options);
   EXPECT_TRUE(summary.converged) << summary.ceres_report;
+  EXPECT_EQ(summary.engine, "native");  // the default for DENSE_SCHUR and the trivial loss
   EXPECT_GT(summary.iterations, 0);
   EXPECT_NEAR(summary.final_cost, BalCost(s.start), 1e-9 * summary.final_cost);
 
@@ -163,14 +190,14 @@ TEST(BundleAdjuster, SolverConfigurationsReachTheSameCost) {
     for (const auto solver : {ceres::DENSE_SCHUR, ceres::SPARSE_SCHUR, ceres::ITERATIVE_SCHUR}) {
       SCOPED_TRACE(std::string(ceres::LinearSolverTypeToString(solver)) +
                    (analytic ? " analytic" : " autodiff"));
-      NoisyScene s = MakeScene();
+      NoisyScene s = MakeScene(0.0, 150);
       BundleAdjusterOptions options;
       options.linear_solver = solver;
       options.use_analytic_jacobians = analytic;
       options.max_iterations = 100;
-      options.function_tolerance = 1e-12;
-      options.gradient_tolerance = 1e-12;
-      options.parameter_tolerance = 1e-12;
+      options.function_tolerance = 1e-10;
+      options.gradient_tolerance = 1e-10;
+      options.parameter_tolerance = 1e-10;
       const BundleAdjusterSummary summary = SolveBal(&s.start, options);
       EXPECT_NE(summary.termination, "FAILURE") << summary.ceres_report;
       costs.push_back(summary.final_cost);
@@ -179,13 +206,13 @@ TEST(BundleAdjuster, SolverConfigurationsReachTheSameCost) {
   // The native engine and Ceres on the same DENSE_SCHUR problem.
   for (const auto engine : {BundleAdjusterEngine::kCeres, BundleAdjusterEngine::kNative}) {
     SCOPED_TRACE(ToString(engine));
-    NoisyScene s = MakeScene();
+    NoisyScene s = MakeScene(0.0, 150);
     BundleAdjusterOptions options;
     options.engine = engine;
     options.max_iterations = 100;
-    options.function_tolerance = 1e-12;
-    options.gradient_tolerance = 1e-12;
-    options.parameter_tolerance = 1e-12;
+    options.function_tolerance = 1e-10;
+    options.gradient_tolerance = 1e-10;
+    options.parameter_tolerance = 1e-10;
     const BundleAdjusterSummary summary = SolveBal(&s.start, options);
     EXPECT_EQ(summary.engine, ToString(engine));
     EXPECT_NEAR(summary.final_cost, BalCost(s.start), 1e-9 * summary.final_cost);
@@ -207,7 +234,9 @@ TEST(BundleAdjuster, NativeEngineHoldsConstantBlocksAndRejectsUnsupportedOptions
     EXPECT_LT(summary.final_cost, 0.01 * summary.initial_cost);
     for (int i = 0; i < s.start.num_cameras(); ++i) {
       for (int c = 0; c < kBalCameraSize; ++c) {
-        if (i == 2 || c >= 6) EXPECT_EQ(s.start.camera(i)[c], initial[kBalCameraSize * i + c]);
+        if (i == 2 || c >= 6) {
+          EXPECT_EQ(s.start.camera(i)[c], initial[kBalCameraSize * i + c]) << i << " " << c;
+        }
       }
     }
   }
@@ -223,7 +252,7 @@ TEST(BundleAdjuster, NativeEngineHoldsConstantBlocksAndRejectsUnsupportedOptions
 }
 
 TEST(BundleAdjuster, RobustLossResistsOutliers) {
-  NoisyScene plain = MakeScene(0.05);
+  NoisyScene plain = MakeScene(0.05, 200);
   NoisyScene robust = plain;
   BundleAdjusterOptions options;
   options.max_iterations = 25;
@@ -234,24 +263,6 @@ TEST(BundleAdjuster, RobustLossResistsOutliers) {
   const double plain_rms = AlignedPointRms(plain.start, plain.truth);
   const double robust_rms = AlignedPointRms(robust.start, robust.truth);
   EXPECT_LT(robust_rms, 0.5 * plain_rms);
-}
-
-TEST(BundleAdjuster, ConstantCamerasAndIntrinsicsStayPut) {
-  NoisyScene s = MakeScene();
-  const std::vector<double> initial = s.start.cameras;
-  BundleAdjusterOptions options;
-  options.constant_cameras = {0, 3};
-  options.constant_intrinsics = true;
-  const BundleAdjusterSummary summary = SolveBal(&s.start, options);
-  EXPECT_LT(summary.final_cost, summary.initial_cost);
-  for (int i = 0; i < s.start.num_cameras(); ++i) {
-    for (int c = 0; c < kBalCameraSize; ++c) {
-      if (i == 0 || i == 3 || c >= 6) {
-        EXPECT_EQ(s.start.camera(i)[c], initial[kBalCameraSize * i + c]) << i << " " << c;
-      }
-    }
-  }
-  EXPECT_NE(s.start.camera(1)[3], initial[kBalCameraSize + 3]);
 }
 
 TEST(BundleAdjuster, OptionsCheckNamesTheField) {

@@ -117,10 +117,15 @@ struct LinearTerm {
 ceres::Solver::Options ExactSolverOptions() {
   ceres::Solver::Options o;
   o.linear_solver_type = ceres::DENSE_QR;
-  o.max_num_iterations = 20;
+  o.max_num_iterations = 50;
   o.function_tolerance = 1e-16;
   o.gradient_tolerance = 1e-16;
   o.parameter_tolerance = 1e-16;
+  // Nearly undamped: Gauss-Newton steps solve a linear problem exactly.
+  o.initial_trust_region_radius = 1e8;
+  o.max_trust_region_radius = 1e12;
+  // At the optimum round-off makes the model decrease <= 0 ("invalid" steps): not a failure.
+  o.max_num_consecutive_invalid_steps = 100;
   o.logging_type = ceres::SILENT;
   return o;
 }
@@ -266,8 +271,14 @@ TEST(MarginalizationTest, RejectsMalformedInput) {
                std::invalid_argument);
   // Nothing kept.
   EXPECT_FALSE(LinearizeAndMarginalize(&problem, {id}, {a.data()}, {b.data(), c.data()}, &result));
-  EXPECT_TRUE(LinearizeAndMarginalize(&problem, {id}, {a.data()}, {b.data()}, &result));
+  // One residual over a, b, c: after eliminating a it carries no information on c.
+  EXPECT_FALSE(LinearizeAndMarginalize(&problem, {id}, {a.data()}, {b.data()}, &result));
+  // A second residual on c alone: the prior on c is its information, H* = I (J^T J = I).
+  const auto id2 = problem.AddResidualBlock(new LinearFactor({I}, Eigen::Vector3d::Ones(), 1.0),
+                                            nullptr, c.data());
+  ASSERT_TRUE(LinearizeAndMarginalize(&problem, {id, id2}, {a.data()}, {b.data()}, &result));
   EXPECT_EQ(result.kept_blocks, std::vector<double*>{c.data()});
+  EXPECT_TRUE((result.prior.J.transpose() * result.prior.J).isApprox(I, 1e-12));
 }
 
 // ---- The smoother on a synthetic stereo stream ---------------------------------------------

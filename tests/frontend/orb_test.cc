@@ -177,6 +177,16 @@ TEST_F(OrbRealImageTest, RejectsBadInput) {
   EXPECT_TRUE(flat.empty());
   OrbMatcher matcher;
   EXPECT_TRUE(matcher.Match(flat, flat).empty());
+  // A mask that excludes everything gives no keypoints; odd sizes and ROI views work.
+  EXPECT_TRUE(extractor.Extract(image0_, cv::Mat::zeros(image0_.size(), CV_8UC1)).empty());
+  for (const cv::Size size : {cv::Size(1, 1), cv::Size(41, 39), cv::Size(97, 61)}) {
+    const FeatureSet small = extractor.Extract(image0_(cv::Rect(cv::Point(100, 50), size)));
+    small.Check();
+  }
+  const cv::Mat view = image0_(cv::Rect(13, 7, 600, 400));
+  const FeatureSet cropped = extractor.Extract(view);
+  cropped.Check();
+  EXPECT_GT(cropped.size(), 900);
 }
 
 // Matching an image against a copy warped by a known homography (rotation, scale, perspective).

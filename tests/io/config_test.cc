@@ -109,6 +109,7 @@ TEST(ConfigTest, LoadsValuesAndKeepsDefaults) {
   EXPECT_EQ(o.solver.tolerance, 1e-6);  // Default kept.
   EXPECT_FALSE(o.solver.verbose);
   EXPECT_EQ(o.solver.mode, Mode::kAccurate);
+  EXPECT_EQ(ToString(o.solver.mode), "accurate");
   EXPECT_EQ(o.solver.weights, (std::vector<double>{0.5, 2.0, 1e-3}));
   EXPECT_EQ(o.dataset, "/data/V1_01_easy");
   EXPECT_EQ(o.seed, 7);

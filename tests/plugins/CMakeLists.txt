@@ -34,3 +34,7 @@ if(_sl_reason STREQUAL "")
 else()
   message(STATUS "superpoint_lightglue tests: no test models (${_sl_reason})")
 endif()
+if(CAIRN_ENABLE_ASAN)
+  set_property(TEST plugins/superpoint_lightglue APPEND PROPERTY ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
+endif()

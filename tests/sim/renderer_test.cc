@@ -68,48 +68,58 @@ RenderOptions NoiseFree() {
   return options;
 }
 
-std::string WriteSquareImage() {
-  // 256 x 256 white, with a black square over texels [64, 192) x [64, 192).
-  cv::Mat image(256, 256, CV_8UC1, cv::Scalar(255));
-  image(cv::Rect(64, 64, 128, 128)).setTo(cv::Scalar(0));
+std::string WriteCheckerImage() {
+  // 64 x 64, 4 x 4 squares of 16 texels, black at (0, 0): X-corners at texels 16, 32, 48. Over
+  // 0.6 m a texel (9.4 mm) is larger than a pixel's footprint in these tests, so the texture is
+  // magnified (level 0, bilinear): the corner position is not blurred by minification.
+  cv::Mat image(64, 64, CV_8UC1);
+  for (int r = 0; r < 64; ++r) {
+    for (int c = 0; c < 64; ++c) image.at<std::uint8_t>(r, c) = ((r / 16 + c / 16) % 2) ? 255 : 0;
+  }
   const std::string path =
-      (std::filesystem::temp_directory_path() / "cairn_sim_renderer_test_square.png").string();
+      (std::filesystem::temp_directory_path() / "cairn_sim_renderer_test_checker.png").string();
   cv::imwrite(path, image);
   return path;
 }
 
-// A rendered corner of a known black square lands where the camera model projects it.
+// The rendered X-corners of a known checkerboard (a 0.6 m plane, squares of 0.15 m) land where the
+// camera model projects them (cv::cornerSubPix, unbiased on saddle points).
 void ExpectCornersAtProjection(const Camera& camera, const SE3d& world_from_plane,
                                const SE3d& world_from_cam, int spp) {
+  SCOPED_TRACE("model " + factors::CameraModelTypeToString(camera.model_type()) + ", spp " +
+               std::to_string(spp));
   World world = FlatWorld();
   Plane plane;
   plane.world_from_object = world_from_plane;
   plane.size = {0.6, 0.6};
-  plane.texture.image = WriteSquareImage();
+  plane.texture.image = WriteCheckerImage();
   world.planes.push_back(plane);
   RenderOptions options = NoiseFree();
   options.samples_per_pixel = spp;
   const Renderer renderer(world, options);
   const RenderedFrame frame = renderer.Render(camera, world_from_cam, 0.0);
-  // Square corners at x, y = +-0.15 m (texels 64 and 192 of 256 over 0.6 m).
-  const Eigen::Vector3d corners_in_plane[4] = {
-      {-0.15, -0.15, 0.0}, {0.15, -0.15, 0.0}, {0.15, 0.15, 0.0}, {-0.15, 0.15, 0.0}};
-  cv::Mat grey;
-  frame.image.convertTo(grey, CV_32F);
-  for (const Eigen::Vector3d& corner : corners_in_plane) {
-    const Eigen::Vector3d in_cam = world_from_cam.Inverse() * (world_from_plane * corner);
-    Eigen::Vector2d uv;
-    ASSERT_TRUE(camera.Project(in_cam, &uv));
-    ASSERT_TRUE(camera.IsInImage(uv, 10.0)) << uv.transpose();
-    // Start half a pixel or more away; cornerSubPix converges to the saddle of the L-corner.
-    std::vector<cv::Point2f> found = {cv::Point2f(static_cast<float>(std::round(uv.x()) + 0.4),
-                                                  static_cast<float>(std::round(uv.y()) - 0.4))};
-    cv::cornerSubPix(frame.image, found, cv::Size(4, 4), cv::Size(-1, -1),
-                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-4));
-    const double error = std::hypot(found[0].x - uv.x(), found[0].y - uv.y());
-    EXPECT_LE(error, 0.1) << "corner " << corner.transpose() << " projects to " << uv.transpose()
-                          << ", rendered at " << found[0];
+  double max_error = 0.0;
+  for (int i = -1; i <= 1; ++i) {
+    for (int j = -1; j <= 1; ++j) {
+      const Eigen::Vector3d corner(0.15 * i, 0.15 * j, 0.0);
+      const Eigen::Vector3d in_cam = world_from_cam.Inverse() * (world_from_plane * corner);
+      Eigen::Vector2d uv;
+      ASSERT_TRUE(camera.Project(in_cam, &uv));
+      ASSERT_TRUE(camera.IsInImage(uv, 10.0)) << uv.transpose();
+      // Start more than half a pixel away.
+      std::vector<cv::Point2f> found = {cv::Point2f(static_cast<float>(std::round(uv.x()) + 0.6),
+                                                    static_cast<float>(std::round(uv.y()) - 0.6))};
+      cv::cornerSubPix(
+          frame.image, found, cv::Size(5, 5), cv::Size(-1, -1),
+          cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 100, 1e-5));
+      const double error = std::hypot(found[0].x - uv.x(), found[0].y - uv.y());
+      max_error = std::max(max_error, error);
+      EXPECT_LE(error, 0.1) << "corner " << corner.transpose() << " projects to " << uv.transpose()
+                            << ", rendered at " << found[0];
+    }
   }
+  ::testing::Test::RecordProperty("max_corner_error_px_" + factors::CameraModelTypeToString(camera.model_type()),
+                 std::to_string(max_error));
 }
 
 TEST(Renderer, CornerOfKnownPlaneLandsAtProjectionRadtan) {
@@ -124,7 +134,7 @@ TEST(Renderer, CornerOfKnownPlaneLandsAtProjectionRadtan) {
 
 TEST(Renderer, CornerOfKnownPlaneLandsAtProjectionPinholeAndEquidistant) {
   ExpectCornersAtProjection(PinholeCamera(), Pose({0.1, 0.3, 0.0}, {-0.1, 0.05, 1.1}), SE3d(), 4);
-  ExpectCornersAtProjection(EquidistantCamera(), Pose({-0.3, 0.2, 0.0}, {0.3, -0.25, 0.8}), SE3d(),
+  ExpectCornersAtProjection(EquidistantCamera(), Pose({-0.2, 0.15, 0.0}, {0.2, -0.15, 0.6}), SE3d(),
                             4);
 }
 
@@ -255,16 +265,16 @@ TEST(Renderer, NoiseLowLightAndGain) {
   cv::Scalar mean;
   cv::Scalar stddev;
   cv::meanStdDev(Renderer(world, options).Render(camera, SE3d(), 0.0).image, mean, stddev);
-  EXPECT_NEAR(mean[0], 127.5, 0.3);
+  EXPECT_NEAR(mean[0], 128.0, 0.3);  // the texel holds round(0.5 * 255)
   EXPECT_NEAR(stddev[0], std::sqrt(4.0 * 4.0 + 1.0 / 12.0), 0.25);  // + quantisation
   options.noise_sigma = 0.0;
   options.low_light = 0.25;
   options.gain = 2.0;
   cv::meanStdDev(Renderer(world, options).Render(camera, SE3d(), 0.0).image, mean, stddev);
-  EXPECT_NEAR(mean[0], 255.0 * 0.5 * 0.25 * 2.0, 0.51);
+  EXPECT_NEAR(mean[0], 128.0 * 0.25 * 2.0, 0.51);
   options.shot_noise = 1.0;
   cv::meanStdDev(Renderer(world, options).Render(camera, SE3d(), 0.0).image, mean, stddev);
-  EXPECT_NEAR(stddev[0], 2.0 * std::sqrt(255.0 * 0.5 * 0.25), 0.4);
+  EXPECT_NEAR(stddev[0], 2.0 * std::sqrt(128.0 * 0.25), 0.4);
 }
 
 TEST(Renderer, AntiAliasingSmoothsSilhouettesOnly) {

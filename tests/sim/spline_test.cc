@@ -1,6 +1,7 @@
 #include "cairn/sim/se3_spline.h"
 
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -261,6 +262,14 @@ TEST(SE3Spline, RejectsBadInput) {
   EXPECT_NO_THROW(spline.Evaluate(0.1));
   EXPECT_THROW(spline.Evaluate(0.1 + 1e-6), std::out_of_range);
   EXPECT_THROW(spline.Evaluate(-1e-6), std::out_of_range);
+  // The nanosecond clock's end is inside, also at epoch-sized times.
+  const SE3Spline epoch(1403715273.26214, 0.05, std::vector<SO3d>(203),
+                        std::vector<Eigen::Vector3d>(203, {0, 0, 0}));
+  for (std::int64_t ns = epoch.end_ns() - 5; ns <= epoch.end_ns(); ++ns) {
+    EXPECT_NO_THROW(epoch.Evaluate(epoch.TimeFromNs(ns)));
+  }
+  EXPECT_NO_THROW(epoch.Evaluate(epoch.TimeFromNs(epoch.start_ns())));
+  EXPECT_THROW(epoch.Evaluate(epoch.end_time() + 1e-5), std::out_of_range);
 }
 
 TEST(ProceduralTrajectory, IsEurocLikeAndStaysInTheFreeSpace) {

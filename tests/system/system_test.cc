@@ -3,7 +3,13 @@
 // and inputs give clear errors.
 #include "cairn/system/system.h"
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <sstream>
 #include <fstream>
 #include <string>
 
@@ -35,7 +41,7 @@ struct RunResult {
   int keyframes = 0;
 };
 
-RunResult Run(const SystemOptions& options, const test::RenderedSequence& seq) {
+RunResult RunSlam(const SystemOptions& options, const test::RenderedSequence& seq) {
   factors::CameraRig rig = seq.rig;
   if (options.tracker.mode != frontend::SensorMode::kStereo) {
     factors::CameraRig mono;
@@ -71,7 +77,7 @@ double Ate(const io::Trajectory& gt, const io::Trajectory& est) {
 
 TEST(SystemTest, StereoTracksEveryFrame) {
   const test::RenderedSequence& seq = StereoSequence();
-  const RunResult r = Run(FastOptions(frontend::SensorMode::kStereo, true), seq);
+  const RunResult r = RunSlam(FastOptions(frontend::SensorMode::kStereo, true), seq);
   EXPECT_EQ(r.lost, 0);
   ASSERT_EQ(r.trajectory.size(), seq.times.size());
   EXPECT_GE(r.keyframes, 2);
@@ -83,7 +89,7 @@ TEST(SystemTest, StereoTracksEveryFrame) {
 
 TEST(SystemTest, RgbdTracksEveryFrame) {
   const test::RenderedSequence& seq = StereoSequence();
-  const RunResult r = Run(FastOptions(frontend::SensorMode::kRgbd, true), seq);
+  const RunResult r = RunSlam(FastOptions(frontend::SensorMode::kRgbd, true), seq);
   EXPECT_EQ(r.lost, 0);
   ASSERT_EQ(r.trajectory.size(), seq.times.size());
   const double ate = Ate(seq.ground_truth, r.trajectory);
@@ -91,22 +97,55 @@ TEST(SystemTest, RgbdTracksEveryFrame) {
   EXPECT_LT(ate, 0.03);
 }
 
+// Runs the deterministic system in a forked child writing the trajectory as exact hex floats to
+// `path`; returns the child's pid.
+pid_t DeterministicRunInChild(const test::RenderedSequence& seq, const char* path) {
+  const pid_t pid = fork();
+  if (pid != 0) return pid;
+  const RunResult r = RunSlam(FastOptions(frontend::SensorMode::kStereo, true), seq);
+  FILE* f = std::fopen(path, "w");
+  for (const io::StampedPose& p : r.trajectory) {
+    double d[7];
+    p.world_from_body.ToData(d);
+    std::fprintf(f, "%a", p.timestamp);
+    for (double x : d) std::fprintf(f, " %a", x);
+    std::fprintf(f, "\n");
+  }
+  std::fclose(f);
+  _exit(0);
+}
+
+std::string ReadAndRemove(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::remove(path.c_str());
+  return text.str();
+}
+
+// Two runs of the deterministic mode as two invocations of `cairn run --deterministic` would
+// make them: two processes started from the same state (forked children of this one, both forked
+// before either runs, so their memory layouts are the same).
 TEST(SystemTest, DeterministicModeIsBitIdentical) {
   const test::RenderedSequence& seq = StereoSequence();
-  const RunResult a = Run(FastOptions(frontend::SensorMode::kStereo, true), seq);
-  const RunResult b = Run(FastOptions(frontend::SensorMode::kStereo, true), seq);
-  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
-  for (std::size_t i = 0; i < a.trajectory.size(); ++i) {
-    double da[7], db[7];
-    a.trajectory[i].world_from_body.ToData(da);
-    b.trajectory[i].world_from_body.ToData(db);
-    for (int j = 0; j < 7; ++j) ASSERT_EQ(da[j], db[j]) << "frame " << i << " element " << j;
-  }
+  const std::string base = ::testing::TempDir() + "/cairn_det_" + std::to_string(getpid());
+  const std::string path_a = base + "_a.txt", path_b = base + "_b.txt";
+  const pid_t a = DeterministicRunInChild(seq, path_a.c_str());
+  const pid_t b = DeterministicRunInChild(seq, path_b.c_str());
+  int status_a = 0, status_b = 0;
+  waitpid(a, &status_a, 0);
+  waitpid(b, &status_b, 0);
+  ASSERT_TRUE(WIFEXITED(status_a) && WEXITSTATUS(status_a) == 0);
+  ASSERT_TRUE(WIFEXITED(status_b) && WEXITSTATUS(status_b) == 0);
+  const std::string text_a = ReadAndRemove(path_a);
+  const std::string text_b = ReadAndRemove(path_b);
+  EXPECT_EQ(std::count(text_a.begin(), text_a.end(), '\n'), static_cast<long>(seq.times.size()));
+  EXPECT_TRUE(text_a == text_b) << "the two deterministic runs differ";
 }
 
 TEST(SystemTest, RealTimeModeTracks) {
   const test::RenderedSequence& seq = StereoSequence();
-  const RunResult r = Run(FastOptions(frontend::SensorMode::kStereo, false), seq);
+  const RunResult r = RunSlam(FastOptions(frontend::SensorMode::kStereo, false), seq);
   EXPECT_EQ(r.lost, 0);
   EXPECT_LT(Ate(seq.ground_truth, r.trajectory), 0.03);
 }

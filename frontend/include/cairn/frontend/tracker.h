@@ -104,6 +104,8 @@ struct TrackerOptions {
   // Frames of LOST tracking after which stereo/RGB-D re-initialises at the predicted pose
   // (>= 1); mono resets its initialisation.
   int max_lost_frames = 5;
+  // Stereo: extract the right image in a second thread (its own extractor instance).
+  bool parallel_extraction = true;
   // Pose of the first keyframe (world_from_body).
   factors::SE3d initial_world_from_body;
   // Throws std::invalid_argument naming the bad field.

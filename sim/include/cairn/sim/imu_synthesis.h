@@ -24,6 +24,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -88,6 +89,12 @@ struct ImuLogAlignmentResult {
 // not increase strictly (naming the sample index), or no sample falls inside the interval.
 ImuLogAlignmentResult AlignImuLog(const std::vector<ImuSample>& log, const SE3Spline& spline,
                                   ImuLogAlignment alignment = ImuLogAlignment::kAuto);
+
+// Reads an ASL/EuRoC imu0/data.csv ("timestamp [ns], w_x, w_y, w_z, a_x, a_y, a_z"; '#' lines are
+// comments, blank lines ignored). Throws std::runtime_error "<file>:<line>: <what>" for a
+// malformed line, a non-finite value or a timestamp that does not increase, and
+// "<file>: cannot open" when it cannot be read.
+std::vector<ImuSample> ReadAslImuCsv(const std::string& path);
 
 // Deterministic Gaussian generator (SplitMix64 + Box-Muller), the same on every platform.
 class GaussianGenerator {

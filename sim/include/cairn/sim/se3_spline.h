@@ -144,8 +144,8 @@ class SE3Spline {
   std::int64_t end_ns() const;
   double TimeFromNs(std::int64_t ns) const;
 
-  // The state at t in [start_time(), end_time()] (1 ns tolerance at the ends, clamped); throws
-  // std::out_of_range outside.
+  // The state at t in [start_time(), end_time()] (clamped within a tolerance of 1 ns plus the
+  // rounding of |t|, ~0.3 us at epoch-sized times); throws std::out_of_range outside.
   SplineState Evaluate(double t) const;
   // Only the pose (cheaper).
   factors::SE3d Pose(double t) const;

@@ -108,12 +108,6 @@ SequenceSummary WriteSequence(const std::string& output_dir, const World& world,
                               ImuLogAlignment imu_log_alignment = ImuLogAlignment::kAuto,
                               const SequenceProgressCallback& progress = nullptr);
 
-// Reads an ASL/EuRoC imu0/data.csv ("timestamp [ns], w_x, w_y, w_z, a_x, a_y, a_z"; '#' lines are
-// comments, blank lines ignored). Throws std::runtime_error "<file>:<line>: <what>" for a
-// malformed line, a non-finite value or a timestamp that does not increase, and
-// "<file>: cannot open" when it cannot be read.
-std::vector<ImuSample> ReadAslImuCsv(const std::string& path);
-
 // Seconds with 9 decimals from integer nanoseconds, exactly ("1403715273.262142976").
 std::string NanosecondsToSecondsString(std::int64_t ns);
 

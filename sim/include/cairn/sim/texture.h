@@ -82,12 +82,13 @@ class MipMap {
 
  private:
   struct Level {
-    const std::uint8_t* data;
-    int width;
-    int height;
+    const std::uint8_t* data;  // texel (0, 0); one replicated texel of border all around
+    float width;
+    float height;
     int stride;
   };
-  std::vector<cv::Mat> levels_;
+  std::vector<cv::Mat> levels_;  // views into padded_
+  std::vector<cv::Mat> padded_;
   std::vector<Level> views_;
 };
 
@@ -107,31 +108,34 @@ inline float FastLog2(float x) {
 
 inline float MipMap::SampleLevel(int l, float s, float t) const {
   const Level& lv = views_[l];
-  const float x = s * static_cast<float>(lv.width) - 0.5f;
-  const float y = t * static_cast<float>(lv.height) - 0.5f;
-  const float xf = std::floor(x);
-  const float yf = std::floor(y);
-  const float fx = x - xf;
-  const float fy = y - yf;
-  int x0 = static_cast<int>(xf);
-  int y0 = static_cast<int>(yf);
-  int x1 = x0 + 1;
-  int y1 = y0 + 1;
-  x0 = std::clamp(x0, 0, lv.width - 1);
-  x1 = std::clamp(x1, 0, lv.width - 1);
-  y0 = std::clamp(y0, 0, lv.height - 1);
-  y1 = std::clamp(y1, 0, lv.height - 1);
-  const std::uint8_t* r0 = lv.data + static_cast<std::ptrdiff_t>(y0) * lv.stride;
-  const std::uint8_t* r1 = lv.data + static_cast<std::ptrdiff_t>(y1) * lv.stride;
-  const float a = static_cast<float>(r0[x0]) + fx * static_cast<float>(r0[x1] - r0[x0]);
-  const float b = static_cast<float>(r1[x0]) + fx * static_cast<float>(r1[x1] - r1[x0]);
+  // Clamp to the face (NaN -> 0); the border texels make the clamp of the indices unnecessary.
+  s = s > 0.0f ? std::min(s, 1.0f) : 0.0f;
+  t = t > 0.0f ? std::min(t, 1.0f) : 0.0f;
+  const float x = s * lv.width - 0.5f;  // in [-0.5, width - 0.5]
+  const float y = t * lv.height - 0.5f;
+  const int x0 = static_cast<int>(x + 1.0f) - 1;  // floor, in [-1, width - 1]
+  const int y0 = static_cast<int>(y + 1.0f) - 1;
+  const float fx = x - static_cast<float>(x0);
+  const float fy = y - static_cast<float>(y0);
+  const std::uint8_t* r0 = lv.data + static_cast<std::ptrdiff_t>(y0) * lv.stride + x0;
+  const std::uint8_t* r1 = r0 + lv.stride;
+  const float a = static_cast<float>(r0[0]) + fx * static_cast<float>(r0[1] - r0[0]);
+  const float b = static_cast<float>(r1[0]) + fx * static_cast<float>(r1[1] - r1[0]);
   return (a + fy * (b - a)) * (1.0f / 255.0f);
 }
 
 inline float MipMap::Sample(float s, float t, float footprint) const {
-  if (!(footprint > 1.41421356f)) return SampleLevel(0, s, t);
-  const int l = static_cast<int>(internal::FastLog2(footprint) + 0.5f);
-  return SampleLevel(std::min(l, static_cast<int>(views_.size()) - 1), s, t);
+  if (!(footprint > 1.0f)) return SampleLevel(0, s, t);
+  const float lambda = internal::FastLog2(footprint);
+  const int last = static_cast<int>(views_.size()) - 1;
+  const int l0 = static_cast<int>(lambda);
+  if (l0 >= last) return SampleLevel(last, s, t);
+  const float f = lambda - static_cast<float>(l0);
+  if (f < 1.0f / 32.0f) return SampleLevel(l0, s, t);
+  if (f > 31.0f / 32.0f) return SampleLevel(l0 + 1, s, t);
+  const float a = SampleLevel(l0, s, t);
+  const float b = SampleLevel(l0 + 1, s, t);
+  return a + f * (b - a);
 }
 
 }  // namespace cairn::sim

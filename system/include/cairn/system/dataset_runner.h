@@ -1,0 +1,74 @@
+// Running a whole dataset through the System and writing the outputs of `cairn run`.
+//
+// Frames are read one at a time with Dataset::LoadFrame (so that one unreadable image costs one
+// frame: it is recorded as lost, its message kept in RunSummary::warnings, and the run goes on).
+// Outputs written into `output_dir` (created; a non-empty folder is refused unless force):
+//   trajectory.txt  TUM "t tx ty tz qx qy qz qw", world_from_body of every frame with a pose
+//   keyframes.txt   TUM, the keyframes' final poses
+//   timing.csv      kind,index,timestamp,extraction_ms,matching_ms,pose_optimization_ms,
+//                   mapping_ms,total_ms,smoother_ms   (kind = frame | keyframe; the columns that do
+//                   not apply are empty)
+//   summary.json    frames, tracked_frames, tracked_ratio, lost_frames, unreadable_frames,
+//                   keyframes, landmarks, median/p95 tracking ms, median/p95 smoother ms,
+//                   wall_seconds, and "ate" {rmse, mean, median, max, matched_poses, alignment}
+//                   when the dataset has ground truth (SE(3) alignment; Sim(3) for mono)
+// The outputs are written even when the run stops on an error (then rethrown), so what was
+// tracked stays readable.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cairn/eval/metrics.h"
+#include "cairn/io/dataset.h"
+#include "cairn/system/system.h"
+
+namespace cairn::system {
+
+struct RunSummary {
+  std::string dataset;  // the sequence name
+  std::string mode;
+  int frames = 0;
+  int tracked_frames = 0;  // state OK
+  int lost_frames = 0;     // lost or unreadable
+  int unreadable_frames = 0;
+  int not_initialized_frames = 0;
+  int keyframes = 0;
+  int landmarks = 0;
+  double tracked_ratio = 0.0;
+  double median_tracking_ms = 0.0;
+  double p95_tracking_ms = 0.0;
+  double median_extraction_ms = 0.0;
+  double median_smoother_ms = 0.0;
+  double p95_smoother_ms = 0.0;
+  double wall_seconds = 0.0;
+  std::optional<eval::MetricResult> ate;  // against the dataset's ground truth
+  std::string ate_alignment;              // "se3" or "sim3"
+  std::vector<std::string> warnings;      // unreadable frames
+  io::Trajectory trajectory;
+  // The summary.json text.
+  std::string ToJson() const;
+};
+
+struct RunOptions {
+  std::string output_dir;  // empty: nothing written
+  bool force = false;
+  // Frames [first_frame, first_frame + max_frames) (max_frames < 0: to the end).
+  std::size_t first_frame = 0;
+  long max_frames = -1;
+  // Called after every frame (done, total) and with the frame's result.
+  std::function<void(std::size_t done, std::size_t total)> progress;
+};
+
+// Throws std::invalid_argument for a non-empty output folder without force, a mode the dataset
+// cannot feed (stereo with one camera, RGB-D without depth), or bad options.
+RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
+                      const RunOptions& run_options);
+
+// p-quantile (0..1) of values by nearest rank (0 for none).
+double Quantile(std::vector<double> values, double p);
+
+}  // namespace cairn::system
