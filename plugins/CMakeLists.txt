@@ -3,8 +3,11 @@
 # one of them; see docs/plugins.md.
 include(CairnPlugins)
 
+# Not a plugin: the ONNX Runtime session wrapper (cairn::onnx_runtime) the ONNX plugins share.
+add_subdirectory(onnx_runtime)
 add_subdirectory(orb)
 add_subdirectory(superpoint_lightglue)
+add_subdirectory(alike)
 
 # Keep last: the registry of every plugin added above.
 cairn_add_plugin_registry(cairn_plugins BUILTIN)

@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   python3-onnx python3-numpy
+  python3-torch python3-pil  # scripts/export_alike.py (ALIKE real weights, benchmark models)
 )
 # scripts/install_onnxruntime.sh fetches ONNX Runtime with `npm pack`; Debian's nodejs lacks npm
 # (a NodeSource nodejs bundles it, and conflicts with Debian's npm package).

@@ -4,6 +4,7 @@ find_package(Threads REQUIRED)
 cairn_add_library(system
   SOURCES
     src/config.cc
+    src/dataset_runner.cc
     src/system.cc
   PUBLIC_DEPS cairn::frontend cairn::backend cairn::io cairn::eval cairn::sim cairn::plugins
               Threads::Threads)

@@ -326,15 +326,16 @@ class NativeSolver {
     for (const char v : ok) {
       if (!v) return false;
     }
-    // Block rows of S (lower triangle, block (ca, cb) with ca >= cb) and of the right-hand side;
-    // thread t owns the camera rows ca with ca % threads == t, so no two threads write a block.
-    const int row_threads = std::min(threads_, num_cameras_);
+    // The lower triangle of S, block (ca, cb) with ca >= cb. Thread t owns the block COLUMNS cb
+    // with cb % threads == t (and the right-hand side of those cameras): S is column-major, so
+    // no two threads write the same block or share more than a cache line at a column edge.
+    S_.setZero();
+    const int col_threads = std::min(threads_, num_cameras_);
     ParallelFor(
-        row_threads, row_threads,
+        col_threads, col_threads,
         [&](int t_begin, int t_end, int) {
           for (int t = t_begin; t < t_end; ++t) {
-            for (int i = t; i < num_cameras_; i += row_threads) {
-              S_.block(9 * i, 0, 9, nc).setZero();
+            for (int i = t; i < num_cameras_; i += col_threads) {
               Mat99 u = U_[i];
               for (int c = 0; c < kBalCameraSize; ++c) u(c, c) += lambda * Clamp(U_[i](c, c));
               S_.block<9, 9>(9 * i, 9 * i) = u;
@@ -347,17 +348,16 @@ class NativeSolver {
             }
             for (int j = 0; j < num_points_; ++j) {
               const int begin = track_start_[j], end = track_start_[j + 1];
-              for (int a = begin; a < end; ++a) {
-                const int ka = track_obs_[a];
-                const int ca = p_.observations[ka].camera;
-                if (ca % row_threads != t) continue;
-                for (int b = begin; b < end; ++b) {
-                  const int kb = track_obs_[b];
-                  const int cb = p_.observations[kb].camera;
+              for (int b = begin; b < end; ++b) {
+                const int kb = track_obs_[b];
+                const int cb = p_.observations[kb].camera;
+                if (cb % col_threads != t) continue;
+                double* column = S_.data() + static_cast<std::ptrdiff_t>(9 * cb) * nc;
+                for (int a = begin; a < end; ++a) {
+                  const int ka = track_obs_[a];
+                  const int ca = p_.observations[ka].camera;
                   if (ca < cb) continue;
-                  SubtractOuterProduct(
-                      T_[ka], W_[kb], S_.data() + static_cast<std::ptrdiff_t>(9 * cb) * nc + 9 * ca,
-                      nc);
+                  SubtractOuterProduct(T_[ka], W_[kb], column + 9 * ca, nc);
                 }
               }
             }

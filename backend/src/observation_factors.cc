@@ -87,20 +87,21 @@ std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRi
           *dof = 4;
           using Cost = factors::StereoReprojectionCostFunction<Model>;
           return std::make_unique<DiagonalWhitened<Cost, 4>>(
-              Cost(k, rig.body_from_cam(o.camera_index), kr,
-                   rig.body_from_cam(o.right_camera_index), o.uv, *o.uv_right),
-              Eigen::Vector4d::Constant(1.0 / o.sigma));
+              Eigen::Vector4d::Constant(1.0 / o.sigma), k, rig.body_from_cam(o.camera_index), kr,
+              rig.body_from_cam(o.right_camera_index), o.uv, *o.uv_right);
         }
         if (o.depth.has_value()) {
           *dof = 3;
-          return factors::MakeDepthReprojectionFactor<Model>(
-              k, rig.body_from_cam(o.camera_index), o.uv, *o.depth, o.sigma, o.depth_sigma);
+          CheckSigma(o.depth_sigma, "depth_sigma");
+          using Cost = factors::DepthReprojectionCostFunction<Model>;
+          return std::make_unique<DiagonalWhitened<Cost, 3>>(
+              Eigen::Vector3d(1.0 / o.sigma, 1.0 / o.sigma, 1.0 / o.depth_sigma), k,
+              rig.body_from_cam(o.camera_index), o.uv, *o.depth);
         }
         *dof = 2;
         using Cost = factors::MonoReprojectionCostFunction<Model>;
         return std::make_unique<DiagonalWhitened<Cost, 2>>(
-            Cost(k, rig.body_from_cam(o.camera_index), o.uv),
-            Eigen::Vector2d::Constant(1.0 / o.sigma));
+            Eigen::Vector2d::Constant(1.0 / o.sigma), k, rig.body_from_cam(o.camera_index), o.uv);
       });
 }
 

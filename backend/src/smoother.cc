@@ -401,9 +401,17 @@ SmootherSummary Smoother::InsertKeyframe(Keyframe keyframe, std::vector<Landmark
     window_.pop_front();
     summary.left_window.push_back(leaving);
     if (marginalize && p.keyframes.count(leaving) > 0) {
+      // Landmarks still tracked (observed by the newest keyframe) stay in the window unless
+      // marginalize_tracked_landmarks; the leaving keyframe's observations of them are dropped.
+      std::set<LandmarkId> tracked;
+      if (!options_.marginalize_tracked_landmarks) {
+        for (const auto& r : p.visual) {
+          if (!r.removed && r.keyframe == new_id) tracked.insert(r.landmark);
+        }
+      }
       std::set<LandmarkId> landmarks;
       for (const auto& r : p.visual) {
-        if (!r.removed && r.keyframe == leaving &&
+        if (!r.removed && r.keyframe == leaving && tracked.count(r.landmark) == 0 &&
             p.problem.HasParameterBlock(p.landmarks.at(r.landmark).data())) {
           landmarks.insert(r.landmark);
         }

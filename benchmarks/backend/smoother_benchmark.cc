@@ -5,7 +5,9 @@
 // full batch bundle adjustment (GlobalBundleAdjustment) over the same data.
 //
 //   cairn_bench_smoother [--keyframes 300] [--window 10] [--observations 150] [--sigma 0.7]
-//                        [--solver dense|sparse] [--iterations 10] [--threads 1] [--seed 1]
+//                        [--solver dense|sparse] [--iterations 10] [--resolve-iterations 5]
+//                        [--threads 1] [--seed 1]
+//                        [--okvis]
 //                        [--json]
 #include <algorithm>
 #include <chrono>
@@ -34,7 +36,8 @@ struct Row {
   int keyframes = 0;
   double median_ms = 0, p95_ms = 0, max_ms = 0, mean_iterations = 0, mean_observations = 0;
   double ate = 0, batch_ate = 0, ratio = 0, batch_seconds = 0;
-  int outliers = 0;
+  int outliers = 0, batch_iterations = 0;
+  std::string batch_report;
   double mean_residuals = 0, mean_landmarks = 0, mean_fixed = 0;
   double cpu_median_ms = 0, cpu_p95_ms = 0, build_ms = 0, solve_ms = 0, outlier_ms = 0,
          resolve_ms = 0, marg_ms = 0, cpu_ms = 0;
@@ -75,10 +78,11 @@ double Ate(const std::vector<SE3d>& truth, const std::vector<SE3d>& estimate) {
 int main(int argc, char** argv) {
   CLI::App app{"Incremental smoother on a synthetic stereo stream"};
   int num_keyframes = 300, window = 10, observations = 150, iterations = 10, threads = 1;
+  int resolve_iterations = 5;
   unsigned seed = 1;
   double sigma = 0.7;
   std::string solver = "dense";
-  bool json = false;
+  bool json = false, okvis = false;
   app.add_option("--keyframes", num_keyframes, "keyframes in the stream")
       ->check(CLI::Range(3, 100000));
   app.add_option("--window", window, "window size")->check(CLI::Range(2, 1000));
@@ -89,8 +93,14 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"dense", "sparse"}));
   app.add_option("--iterations", iterations, "max iterations of the first solve")
       ->check(CLI::Range(1, 1000));
+  app.add_option("--resolve-iterations", resolve_iterations,
+                 "max iterations of the solve after outlier rejection")
+      ->check(CLI::Range(1, 1000));
   app.add_option("--threads", threads, "Ceres threads")->check(CLI::Range(1, 64));
   app.add_option("--seed", seed, "stream seed");
+  app.add_flag("--okvis", okvis,
+               "kMarginalize: drop the leaving keyframe's observations of still-tracked landmarks "
+               "instead of marginalising them (marginalize_tracked_landmarks = false)");
   app.add_flag("--json", json, "print JSON instead of a table");
   CLI11_PARSE(app, argc, argv);
 
@@ -112,6 +122,8 @@ int main(int argc, char** argv) {
     options.leave_policy = policy;
     options.linear_solver = solver == "dense" ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
     options.max_iterations = iterations;
+    options.max_resolve_iterations = resolve_iterations;
+    options.marginalize_tracked_landmarks = !okvis;
     options.num_threads = threads;
     backend::Smoother smoother(options, stream.rig);
     std::vector<double> latency_ms, cpu_ms;
@@ -183,7 +195,10 @@ int main(int argc, char** argv) {
     ba_options.reject_outliers = true;
     ba_options.num_threads = threads;
     const auto t0 = std::chrono::steady_clock::now();
-    backend::GlobalBundleAdjustment(stream.rig, &batch, ba_options);
+    const backend::GlobalBundleAdjustmentSummary batch_summary =
+        backend::GlobalBundleAdjustment(stream.rig, &batch, ba_options);
+    row.batch_iterations = batch_summary.iterations;
+    row.batch_report = batch_summary.ceres_report;
     row.batch_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::vector<SE3d> batch_estimate;
@@ -223,6 +238,7 @@ int main(int argc, char** argv) {
       out.back()["mean_residual_blocks"] = r.mean_residuals;
       out.back()["mean_landmarks"] = r.mean_landmarks;
       out.back()["mean_fixed_keyframes"] = r.mean_fixed;
+      out.back()["batch_iterations"] = r.batch_iterations;
     }
     std::printf("%s\n", out.dump(2).c_str());
     return 0;
@@ -239,6 +255,10 @@ int main(int argc, char** argv) {
       "\nlatency in thread CPU time (ms; the wall times above include waiting for the CPU)\n");
   for (const Row& r : rows) {
     std::printf("%-12s median %7.2f  p95 %7.2f\n", r.policy.c_str(), r.cpu_median_ms, r.cpu_p95_ms);
+  }
+  std::printf("\nbatch: iterations and Ceres report\n");
+  for (const Row& r : rows) {
+    std::printf("%-12s %4d %s\n", r.policy.c_str(), r.batch_iterations, r.batch_report.c_str());
   }
   std::printf("\nmean problem size: residual blocks, landmarks, fixed keyframes\n");
   for (const Row& r : rows) {

@@ -1,6 +1,8 @@
 // Rendering throughput of the sim/ renderer: EuRoC-like 752 x 480 radial-tangential stereo pairs of
 // the default world along a loop through the room (items_per_second = stereo pairs per second).
 // Arguments: samples per pixel (1, 4), adaptive (1) or full (0) supersampling.
+#include <sys/resource.h>
+
 #include <cmath>
 #include <vector>
 
@@ -14,6 +16,22 @@
 
 namespace cairn::sim {
 namespace {
+
+// CPU seconds of the whole process (every thread).
+double ProcessCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_utime.tv_sec + usage.ru_stime.tv_sec +
+         1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
+
+// Besides items_per_second (wall clock, which counts other processes' load), reports the CPU time
+// of all threads per pair and the throughput it implies on two otherwise idle cores.
+void ReportCpu(benchmark::State& state, double cpu_seconds) {
+  const double per_pair = cpu_seconds / static_cast<double>(state.iterations());
+  state.counters["cpu_ms_per_pair"] = 1e3 * per_pair;
+  state.counters["pairs_per_s_on_2_idle_cores"] = 2.0 / per_pair;
+}
 
 factors::SE3d FromRowMajor(const double (&m)[12]) {
   Eigen::Matrix3d R;
@@ -74,6 +92,7 @@ void BM_RenderStereoPair(benchmark::State& state) {
   // Builds the per-camera ray tables outside the timed loop.
   for (int c = 0; c < 2; ++c) renderer.Render(rig.camera(c), poses[0] * rig.body_from_cam(c), 0.0);
   std::size_t k = 0;
+  const double cpu_start = ProcessCpuSeconds();
   for (auto _ : state) {
     const factors::SE3d& world_from_body = poses[k % poses.size()];
     for (int c = 0; c < 2; ++c) {
@@ -83,6 +102,7 @@ void BM_RenderStereoPair(benchmark::State& state) {
     }
     ++k;
   }
+  ReportCpu(state, ProcessCpuSeconds() - cpu_start);
   state.SetItemsProcessed(state.iterations());
   state.SetLabel("pairs/s = items_per_second");
 }
@@ -106,6 +126,7 @@ void BM_RenderStereoPairDepthMotionBlur(benchmark::State& state) {
   const std::vector<factors::SE3d> poses = LoopPoses(64);
   for (int c = 0; c < 2; ++c) renderer.Render(rig.camera(c), poses[0] * rig.body_from_cam(c), 0.0);
   std::size_t k = 0;
+  const double cpu_start = ProcessCpuSeconds();
   for (auto _ : state) {
     const factors::SE3d& world_from_body = poses[k % poses.size()];
     for (int c = 0; c < 2; ++c) {
@@ -115,6 +136,7 @@ void BM_RenderStereoPairDepthMotionBlur(benchmark::State& state) {
     }
     ++k;
   }
+  ReportCpu(state, ProcessCpuSeconds() - cpu_start);
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_RenderStereoPairDepthMotionBlur)

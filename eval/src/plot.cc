@@ -276,7 +276,7 @@ TrajectoryPlot RenderTrajectoryPlot(const MetricResult& result, const PlotOption
   plot.top_view.y_min = cy - metres_per_px * plot.top_view.area.height / 2;
   plot.top_view.y_max = cy + metres_per_px * plot.top_view.area.height / 2;
   DrawAxes(image, plot.top_view, names[ax] + " [m]", names[ay] + " [m]",
-           "top view (" + names[ax] + "-" + names[ay] + "), estimate aligned");
+           "top view (" + names[ax] + "-" + names[ay] + ")");
   std::vector<cv::Point2d> ref_xy, est_xy;
   for (std::size_t k = 0; k < n; ++k) {
     ref_xy.emplace_back(result.ref_positions[k][ax], result.ref_positions[k][ay]);

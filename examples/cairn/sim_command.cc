@@ -142,6 +142,17 @@ void RunSim(const SimArgs& a) {
       cairn::sim::ProceduralTrajectoryOptions procedural;
       procedural.duration = a.duration > 0.0 ? a.duration : 40.0;
       procedural.phase = 0.37 * static_cast<double>(a.seed % 17);
+      // The room: the world's largest axis-aligned box (DefaultWorld's room by default).
+      double largest = 0.0;
+      for (const cairn::sim::Box& box : world.boxes) {
+        const double volume = box.size.prod();
+        const bool axis_aligned = box.world_from_object.rotation().Log().norm() < 1e-9;
+        if (axis_aligned && volume > largest) {
+          largest = volume;
+          procedural.room_min = box.world_from_object.translation() - 0.5 * box.size;
+          procedural.room_max = box.world_from_object.translation() + 0.5 * box.size;
+        }
+      }
       return cairn::sim::MakeProceduralTrajectory(procedural);
     }
     const cairn::io::TrajectoryFormat format =

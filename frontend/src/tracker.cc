@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <future>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -151,6 +153,73 @@ void TrackerOptions::Check() const {
   if (max_lost_frames < 1) fail("max_lost_frames", "must be >= 1");
 }
 
+// ---- extraction worker ----------------------------------------------------------------------
+
+class Tracker::ExtractionWorker {
+ public:
+  ExtractionWorker() : thread_([this] { Loop(); }) {}
+  ~ExtractionWorker() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  // Runs extractor->Extract(image) in the worker; Wait() returns the result.
+  void Submit(FeatureExtractor* extractor, const cv::Mat& image) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    extractor_ = extractor;
+    image_ = image;
+    error_ = nullptr;
+    pending_ = true;
+    done_ = false;
+    cv_.notify_all();
+  }
+  FeatureSet Wait() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_.wait(lock, [&] { return done_; });
+    if (error_) std::rethrow_exception(error_);
+    return std::move(result_);
+  }
+
+ private:
+  void Loop() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      cv_.wait(lock, [&] { return stop_ || pending_; });
+      if (stop_) return;
+      pending_ = false;
+      FeatureExtractor* extractor = extractor_;
+      const cv::Mat image = image_;
+      lock.unlock();
+      FeatureSet result;
+      std::exception_ptr error;
+      try {
+        result = extractor->Extract(image);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      lock.lock();
+      result_ = std::move(result);
+      error_ = error;
+      done_ = true;
+      cv_.notify_all();
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  FeatureExtractor* extractor_ = nullptr;
+  cv::Mat image_;
+  FeatureSet result_;
+  std::exception_ptr error_;
+  bool pending_ = false;
+  bool done_ = false;
+  bool stop_ = false;
+  std::thread thread_;
+};
+
 // ---- local map ------------------------------------------------------------------------------
 
 struct Tracker::LocalLandmark {
@@ -196,6 +265,7 @@ Tracker::Tracker(TrackerOptions options, const factors::CameraRig& rig,
   extractor_ = plugins.CreateFeatureExtractor(options_.features, options_.extractor_options);
   if (options_.mode == SensorMode::kStereo) {
     right_extractor_ = plugins.CreateFeatureExtractor(options_.features, options_.extractor_options);
+    if (options_.parallel_extraction) right_worker_ = std::make_unique<ExtractionWorker>();
   }
   matcher_ = plugins.CreateMatcher(options_.features, options_.matcher_options);
 }
@@ -227,11 +297,9 @@ void Tracker::BuildFrame(double timestamp, const std::vector<cv::Mat>& images,
     frame->images = {left_rect, right_rect};
     FeatureSet left_features, right_features;
     if (options_.parallel_extraction) {
-      auto right_future = std::async(std::launch::async, [&] {
-        return right_extractor_->Extract(right_rect);
-      });
+      right_worker_->Submit(right_extractor_.get(), right_rect);
       left_features = extractor_->Extract(left_rect);
-      right_features = right_future.get();
+      right_features = right_worker_->Wait();
     } else {
       left_features = extractor_->Extract(left_rect);
       right_features = right_extractor_->Extract(right_rect);

@@ -73,7 +73,7 @@ factors::SE3d ReadTransform(const ConfigNode& node) {
 }
 
 // camera_model + distortion_model -> CameraModelType (EuRoC and Kalibr names).
-CameraModelType ModelType(const ConfigNode& map, const std::string& coefficients_key) {
+CameraModelType ModelType(const ConfigNode& map) {
   std::string camera_model = "pinhole";
   map.Get("camera_model", &camera_model);
   if (camera_model != "pinhole") {
@@ -106,7 +106,7 @@ factors::Camera MakeCamera(const ConfigNode& node, CameraModelType type, int wid
 
 // The camera of a EuRoC sensor.yaml or a Kalibr camchain entry.
 factors::Camera ReadCamera(const ConfigNode& map, const std::string& coefficients_key) {
-  const CameraModelType type = ModelType(map, coefficients_key);
+  const CameraModelType type = ModelType(map);
   std::vector<int> resolution;
   map.GetRequired("resolution", &resolution);
   if (resolution.size() != 2) {

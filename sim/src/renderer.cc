@@ -632,7 +632,7 @@ RenderedFrame Renderer::Render(const factors::Camera& camera,
           const Primitive& p = scene.prims[hit.prim];
           ids[i] = p.face_id_base + static_cast<std::uint32_t>(hit.face);
           if (mask_row != nullptr && p.dynamic) mask_row[c] = 255;
-          if (depth_row != nullptr) depth_row[c] = hit.t * d.z;
+          if (depth_row != nullptr && d.z > 0.0f) depth_row[c] = hit.t * d.z;
         }
       }
     });

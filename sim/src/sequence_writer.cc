@@ -213,7 +213,8 @@ std::string NanosecondsToSecondsString(std::int64_t ns) {
       negative ? ~static_cast<std::uint64_t>(ns) + 1 : static_cast<std::uint64_t>(ns);
   char buffer[40];
   std::snprintf(buffer, sizeof(buffer), "%s%" PRIu64 ".%09" PRIu64, negative ? "-" : "",
-                magnitude / 1000000000ull, magnitude % 1000000000ull);
+                static_cast<std::uint64_t>(magnitude / 1000000000u),
+                static_cast<std::uint64_t>(magnitude % 1000000000u));
   return buffer;
 }
 

@@ -244,4 +244,5 @@ MipMap::MipMap(const cv::Mat& level0) {
                            static_cast<float>(m.rows), static_cast<int>(padded.step[0])});
   }
 }
+
 }  // namespace cairn::sim

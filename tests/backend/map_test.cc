@@ -294,7 +294,9 @@ TEST(MapTest, ConcurrentReadersSeeConsistentMap) {
   std::thread r1(reader), r2(reader);
   KeyframeId next = 5;
   LandmarkId next_landmark = 10;
-  for (int step = 0; step < 300; ++step) {
+  // At least 300 writes, and on until the readers have checked the map 50 times.
+  for (int step = 0; step < 300 || (reads.load() < 50 && step < 1000000); ++step) {
+    std::this_thread::yield();
     const auto lock = map.WriteLock();
     const double v = static_cast<double>(step);
     for (LandmarkId l : map.LandmarkIds()) map.SetLandmarkPoint(l, Eigen::Vector3d(v, v, -1.0));
@@ -311,7 +313,7 @@ TEST(MapTest, ConcurrentReadersSeeConsistentMap) {
   r1.join();
   r2.join();
   EXPECT_EQ(failures.load(), 0);
-  EXPECT_GT(reads.load(), 0);
+  EXPECT_GE(reads.load(), 50);
   EXPECT_NO_THROW(map.Check());
 }
 

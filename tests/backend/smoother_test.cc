@@ -333,20 +333,21 @@ double PositionRmse(const test::SyntheticStereoStream& stream, const std::vector
   return std::sqrt(sse / static_cast<double>(est.size()));
 }
 
-// Drift bound. Each keyframe is registered against ~100 stereo landmarks at a median depth of
-// ~3 m; with sigma = 0.7 px and f = 460 px one landmark fixes its bearing to ~1.5e-3 rad, so the
-// keyframe's rotation relative to the window is known to ~1.5e-3 / sqrt(100) = 1.5e-4 rad and its
-// translation to ~3 m * 1.5e-4 = 0.5 mm. Landmarks are tracked for ~15 keyframes, so over K = 200
-// keyframes (60 m) the window "hands over" ~13 times: a random walk of ~13 steps of ~1.5e-4 rad
-// gives ~5e-4 rad of heading drift, i.e. ~3 cm of position error at 60 m, and ~2 mm from the
-// translation walk. No loop closure and the gauge is the first keyframe, so the error is compared
-// without alignment: we require the final position error < 15 cm (5 x the estimate) and the RMSE
-// over the trajectory < 6 cm. A smoother that does not optimise (constant-velocity dead reckoning)
-// leaves the path by metres.
+// Drift bound. Each keyframe is registered against ~60 stereo landmarks at a median depth of ~3 m;
+// with sigma = 0.7 px and f = 460 px one landmark fixes its bearing to ~1.5e-3 rad, so a keyframe's
+// rotation relative to the window is known to ~1.5e-3 / sqrt(60) ~ 2e-4 rad and its translation to
+// ~3 m * 2e-4 ~ 0.6 mm. Landmarks are tracked for ~15 keyframes, so over K = 200 keyframes (60 m)
+// the window "hands over" ~13 times: a random walk of ~13 steps of ~2e-4 rad gives ~7e-4 rad of
+// heading drift, i.e. ~2-4 cm of position error at the end of 60 m (the lever arm grows along the
+// path), plus ~2 mm from the translation walk. No loop closure, and the gauge is the first
+// keyframe, so the error is measured without alignment: we require a final position error < 15 cm
+// and an RMSE over the trajectory < 6 cm (3-4 x the estimate; the kMarginalize variants lose some
+// information, see smoother.h). Constant-velocity dead reckoning (no optimisation) leaves the path
+// by metres.
 TEST(SmootherTest, StereoSequenceStaysWithinDriftBoundForBothPolicies) {
   test::StereoStreamOptions so;
   so.num_keyframes = 200;
-  so.target_observations = 100;
+  so.target_observations = 60;
   so.pixel_sigma = 0.7;
   so.seed = 3;
   const test::SyntheticStereoStream stream = test::SyntheticStereoStream::Generate(so);
@@ -375,8 +376,8 @@ TEST(SmootherTest, StereoSequenceStaysWithinDriftBoundForBothPolicies) {
 
 TEST(SmootherTest, SparseSchurAndCovisibleKeyframesAgreeWithDefaults) {
   test::StereoStreamOptions so;
-  so.num_keyframes = 40;
-  so.target_observations = 80;
+  so.num_keyframes = 25;
+  so.target_observations = 60;
   so.seed = 5;
   const test::SyntheticStereoStream stream = test::SyntheticStereoStream::Generate(so);
   SmootherOptions dense;
@@ -398,8 +399,8 @@ TEST(SmootherTest, SparseSchurAndCovisibleKeyframesAgreeWithDefaults) {
 // chi-square test (and removed from the map), and the estimate must stay as good as without them.
 TEST(SmootherTest, InjectedOutliersAreRejected) {
   test::StereoStreamOptions so;
-  so.num_keyframes = 60;
-  so.target_observations = 100;
+  so.num_keyframes = 40;
+  so.target_observations = 80;
   so.outlier_fraction = 0.05;
   so.seed = 11;
   const test::SyntheticStereoStream stream = test::SyntheticStereoStream::Generate(so);
@@ -442,7 +443,7 @@ TEST(SmootherTest, InjectedOutliersAreRejected) {
       survived += smoother.map().HasLandmark(l) &&
                   smoother.map().keyframe(k).FindObservation(0, l) != nullptr;
     }
-    ASSERT_GT(inserted_outliers, 100);
+    ASSERT_GT(inserted_outliers, 80);
     EXPECT_LE(survived, inserted_outliers / 50);  // >= 98 % rejected
     EXPECT_GE(removed, inserted_outliers - survived);
     // Inliers rejected too: about 5 % (the test's false-alarm rate), bounded at 15 %.

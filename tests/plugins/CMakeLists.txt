@@ -38,3 +38,36 @@ if(CAIRN_ENABLE_ASAN)
   set_property(TEST plugins/superpoint_lightglue APPEND PROPERTY ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
 endif()
+
+# alike: the ONNX export of the published ALIKE weights and its golden output, written into the
+# build tree by scripts/export_alike.py (Debian python3-torch, python3-pil). Without them the
+# ALIKE tests skip with the reason.
+set(_alike_models "${CMAKE_CURRENT_BINARY_DIR}/alike_models")
+set(_alike_reason "")
+if(NOT EXISTS /usr/bin/python3)
+  set(_alike_reason "/usr/bin/python3 not found")
+else()
+  execute_process(COMMAND /usr/bin/python3 -c "import torch, PIL" RESULT_VARIABLE _alike_rc
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(NOT _alike_rc EQUAL 0)
+    set(_alike_reason "/usr/bin/python3 lacks torch/PIL: apt-get install python3-torch python3-pil")
+  endif()
+endif()
+cairn_add_test(plugins alike SOURCES alike_test.cc
+               DEPS cairn::plugin_alike cairn::plugins nlohmann_json::nlohmann_json
+                    opencv_imgproc opencv_imgcodecs opencv_calib3d)
+target_compile_definitions(test_plugins_alike PRIVATE
+  CAIRN_ALIKE_MODELS_DIR="${_alike_models}" CAIRN_ALIKE_MODELS_REASON="${_alike_reason}")
+if(_alike_reason STREQUAL "")
+  add_custom_command(
+    OUTPUT "${_alike_models}/manifest.json"
+    COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/scripts/export_alike.py" --out "${_alike_models}"
+            --data "${PROJECT_SOURCE_DIR}/../shared/data" --models t
+    DEPENDS "${PROJECT_SOURCE_DIR}/scripts/export_alike.py"
+    COMMENT "Exporting ALIKE-t (published weights) to ONNX"
+    VERBATIM)
+  add_custom_target(cairn_alike_models DEPENDS "${_alike_models}/manifest.json")
+  add_dependencies(test_plugins_alike cairn_alike_models)
+else()
+  message(STATUS "alike tests: no ALIKE model (${_alike_reason})")
+endif()

@@ -60,6 +60,16 @@ World FlatWorld() {
   return world;
 }
 
+// The default world with coarse textures (fast to build).
+World CoarseDefaultWorld(std::uint64_t seed = 0) {
+  World world = DefaultWorld(seed);
+  for (Plane& plane : world.planes) plane.texture.resolution = 40.0;
+  for (Box& box : world.boxes) {
+    for (Texture& t : box.face_textures) t.resolution = 40.0;
+  }
+  return world;
+}
+
 RenderOptions NoiseFree() {
   RenderOptions options;
   options.noise_sigma = 0.0;
@@ -118,8 +128,9 @@ void ExpectCornersAtProjection(const Camera& camera, const SE3d& world_from_plan
                             << ", rendered at " << found[0];
     }
   }
-  ::testing::Test::RecordProperty("max_corner_error_px_" + factors::CameraModelTypeToString(camera.model_type()),
-                 std::to_string(max_error));
+  ::testing::Test::RecordProperty(
+      "max_corner_error_px_" + factors::CameraModelTypeToString(camera.model_type()),
+      std::to_string(max_error));
 }
 
 TEST(Renderer, CornerOfKnownPlaneLandsAtProjectionRadtan) {
@@ -224,7 +235,7 @@ TEST(Renderer, DynamicMaskCoversExactlyTheProjectedBox) {
 }
 
 TEST(Renderer, SameSeedGivesIdenticalBytes) {
-  World world = DefaultWorld(3);
+  World world = CoarseDefaultWorld(3);
   AddRandomMovingObjects(3, 7, &world);
   RenderOptions options;
   options.motion_blur = true;
@@ -311,7 +322,7 @@ TEST(Renderer, AntiAliasingSmoothsSilhouettesOnly) {
 }
 
 TEST(Renderer, MotionBlurAveragesSubframes) {
-  World world = DefaultWorld();
+  World world = CoarseDefaultWorld();
   const Camera camera = PinholeCamera();
   RenderOptions options = NoiseFree();
   const SE3d pose = Pose({0.0, 1.2, 0.0}, {0.0, 0.5, 1.5});

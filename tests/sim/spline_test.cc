@@ -272,7 +272,7 @@ TEST(SE3Spline, RejectsBadInput) {
   EXPECT_THROW(epoch.Evaluate(epoch.end_time() + 1e-5), std::out_of_range);
 }
 
-TEST(ProceduralTrajectory, IsEurocLikeAndStaysInTheFreeSpace) {
+TEST(ProceduralTrajectory, IsEurocLikeAndStaysInTheFlightVolume) {
   ProceduralTrajectoryOptions options;
   options.duration = 60.0;
   const SE3Spline spline = MakeProceduralTrajectory(options);
@@ -286,9 +286,10 @@ TEST(ProceduralTrajectory, IsEurocLikeAndStaysInTheFreeSpace) {
   for (double t = 0.0; t <= 60.0; t += 0.02, ++n) {
     const SplineState s = spline.Evaluate(t);
     const Eigen::Vector3d p = s.world_from_body.translation();
-    // Inside the free central 3 x 3 m of DefaultWorld, at 0.8 - 2.2 m.
-    EXPECT_LT(std::abs(p.x()), 1.4) << "t = " << t;
-    EXPECT_LT(std::abs(p.y()), 1.4) << "t = " << t;
+    // Within 1.5 m of the room's centre (-0.5, 0.5), inside DefaultWorld's flight volume
+    // (x in [-3.8, 2.3], y in [-2.5, 3.5], z in [0.6, 2.9]), at 0.8 - 2.2 m.
+    EXPECT_LT(std::abs(p.x() + 0.5), 1.5) << "t = " << t;
+    EXPECT_LT(std::abs(p.y() - 0.5), 1.5) << "t = " << t;
     EXPECT_GT(p.z(), 0.8) << "t = " << t;
     EXPECT_LT(p.z(), 2.2) << "t = " << t;
     const Eigen::Matrix3d R = s.world_from_body.rotation().Matrix();

@@ -102,7 +102,12 @@ TEST(SystemTest, RgbdTracksEveryFrame) {
 pid_t DeterministicRunInChild(const test::RenderedSequence& seq, const char* path) {
   const pid_t pid = fork();
   if (pid != 0) return pid;
-  const RunResult r = RunSlam(FastOptions(frontend::SensorMode::kStereo, true), seq);
+  SystemOptions options = FastOptions(frontend::SensorMode::kStereo, true);
+  if (getenv("CAIRN_DEBUG_SEQ")) {
+    options.tracker.parallel_extraction = false;
+    if (getenv("CAIRN_DEBUG_CV")) cv::setNumThreads(0);
+  }
+  const RunResult r = RunSlam(options, seq);
   FILE* f = std::fopen(path, "w");
   for (const io::StampedPose& p : r.trajectory) {
     double d[7];

@@ -226,10 +226,10 @@ frontend::FeatureSet OrbExtractor::Extract(const cv::Mat& gray, const cv::Mat& m
     const float sy = static_cast<float>(gray.rows) / image.rows;
     const auto masked_out = [&](const cv::KeyPoint& kp) {
       if (mask.empty()) return false;
-      const int x = std::clamp(static_cast<int>(std::lround((kp.pt.x + 0.5f) * sx - 0.5f)), 0,
-                               gray.cols - 1);
-      const int y = std::clamp(static_cast<int>(std::lround((kp.pt.y + 0.5f) * sy - 0.5f)), 0,
-                               gray.rows - 1);
+      const int x =
+          std::clamp(static_cast<int>(std::lround((kp.pt.x + 0.5f) * sx - 0.5f)), 0, gray.cols - 1);
+      const int y =
+          std::clamp(static_cast<int>(std::lround((kp.pt.y + 0.5f) * sy - 0.5f)), 0, gray.rows - 1);
       return mask.at<uint8_t>(y, x) == 0;
     };
     const float min_x = kEdgeThreshold;

@@ -38,9 +38,12 @@
 // window keyframe is held constant.
 //
 // MARGINALISATION (kMarginalize) and CONSISTENCY. When keyframe K leaves, the variables removed are
-// K's pose, velocity and bias and every landmark K observes in the window (VINS-style: the oldest
-// keyframe is every such landmark's oldest active observer); the factors removed with them are all
-// the window observations of those landmarks, K's IMU factor and every prior touching K. They are
+// K's pose, velocity and bias and every landmark K observes in the window (VINS-Mono: K is the
+// oldest active observer of each); with marginalize_tracked_landmarks = false only the landmarks
+// whose track has ended (not observed by the newest keyframe) are, and K's observations of the
+// still-tracked ones are dropped, which keeps their variables alive (OKVIS, Leutenegger et al. IJRR
+// 2015). The factors removed with them are all the window
+// observations of those landmarks, K's IMU factor and every prior touching K. They are
 // linearised at the just-optimised estimate x0 and reduced by the Schur complement
 // (LinearizeAndMarginalize, marginalization.h) to a linear prior r = J delta(x) + r0 on the other
 // window keyframes (factors::MarginalizationPriorCostFunction). Consistency is kept by
@@ -105,7 +108,12 @@ struct SmootherOptions {
   double parameter_tolerance = 1e-8;
   int num_threads = 1;                                     // Ceres threads (>= 1)
   Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);  // world frame, IMU factors
-  factors::MarginalizationOptions marginalization;         // kMarginalize
+  // kMarginalize: when a keyframe leaves, also marginalise the landmarks it sees that are still
+  // tracked by the newest keyframe (VINS-Mono, the default; they re-enter as new variables when
+  // observed again) instead of dropping its observations of them (OKVIS; loses more information
+  // when tracks are long, see docs/backend.md).
+  bool marginalize_tracked_landmarks = true;
+  factors::MarginalizationOptions marginalization;  // kMarginalize
   // Throws std::invalid_argument naming the bad field.
   void Check() const;
 };

@@ -1,11 +1,11 @@
 // Trajectory evaluation plots (`cairn eval ate|rpe ... --plot out.png`), drawn with OpenCV: one
 // image with two panels side by side.
 //
-//  Left, "top view": the positions of the reference (dark grey, dashed) and of the ALIGNED
-//  estimate (blue) projected on a coordinate plane (PlotOptions::plane; "auto" takes the two
-//  axes along which the reference extends most: x-y for EuRoC/TUM, x-z for KITTI's camera
-//  frames), metres, equal scale on both axes (the data range, padded by 5 %, is widened along
-//  one axis to the panel's aspect ratio).
+//  Left, "top view": the positions of the reference (dark grey, dashed) and of the estimate
+//  (blue; as MetricResult holds it, i.e. after the metric's alignment) projected on a coordinate
+//  plane (PlotOptions::plane; "auto" takes the two axes along which the reference extends most:
+//  x-y for EuRoC/TUM, x-z for KITTI's camera frames), metres, equal scale on both axes (the data
+//  range, padded by 5 %, is widened along one axis to the panel's aspect ratio).
 //  Right, "error over time": the per-pose APE (or per-pair RPE, plotted at the time of the
 //  pair's first pose) in red against t - t_0 (seconds since the first matched reference
 //  timestamp), with the RMSE (orange) and mean (green, dashed) as horizontal lines.

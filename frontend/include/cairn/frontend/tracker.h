@@ -45,8 +45,8 @@
 // (relocalisation).
 //
 // Determinism: with the same inputs, the tracker's results depend only on the order of calls
-// (single-threaded extraction order is fixed; the right extractor runs in its own thread with its
-// own extractor instance; RANSAC seeds are fixed).
+// (the right extractor runs in one persistent thread with its own extractor instance, created
+// with the tracker, so memory layouts repeat; RANSAC seeds are fixed).
 #pragma once
 
 #include <cstdint>
@@ -104,7 +104,8 @@ struct TrackerOptions {
   // Frames of LOST tracking after which stereo/RGB-D re-initialises at the predicted pose
   // (>= 1); mono resets its initialisation.
   int max_lost_frames = 5;
-  // Stereo: extract the right image in a second thread (its own extractor instance).
+  // Stereo: extract the right image in a second, persistent thread (its own extractor instance;
+  // results stay bit-identical run to run).
   bool parallel_extraction = true;
   // Pose of the first keyframe (world_from_body).
   factors::SE3d initial_world_from_body;
@@ -197,7 +198,7 @@ class Tracker {
  private:
   struct LocalLandmark;
   struct LocalKeyframe;
-  struct Impl;
+  class ExtractionWorker;  // one persistent thread (deterministic memory layout)
 
   FrameResult TrackInternal(double timestamp, const std::vector<cv::Mat>& images,
                             const cv::Mat& depth);
@@ -222,6 +223,7 @@ class Tracker {
   std::unique_ptr<StereoRectifier> rectifier_;
   std::unique_ptr<FeatureExtractor> extractor_;
   std::unique_ptr<FeatureExtractor> right_extractor_;
+  std::unique_ptr<ExtractionWorker> right_worker_;
   std::unique_ptr<Matcher> matcher_;
   const backend::Map* map_ = nullptr;
   KeyframeSink sink_;

@@ -6,28 +6,34 @@
 // model's domain) get the background. Pixel convention of camera.h: the centre of pixel (c, r) is
 // uv = (c, r).
 //
-// Per sample: the nearest hit over the planes and boxes (ray/plane, ray/box slab tests; per 16x16
-// tile of the image only the primitives whose bounding spheres meet the tile's cone of rays are
-// tested, nearest first with an early-out), the texture value by trilinear mip-mapping (the level
-// from the sample's footprint on the face: distance * ray spacing / sqrt(|cos incidence|), in
-// texels) and the shading of world.h. The image is
+// Per sample: the nearest hit over the planes and boxes (ray/plane and ray/box slab tests in float,
+// in camera-centred coordinates; per 16 x 16 tile of the image only the primitives whose bounding
+// spheres (each box cut into near-cubes) meet the tile's cone of rays are tested, nearest first,
+// with an early-out once a hit is closer than the next primitive can be), the texture value by
+// trilinear mip-mapping (texture.h; the footprint in texels is distance * ray spacing /
+// sqrt(spp) / sqrt(|cos incidence|) * texels per metre, the ray spacing being the angle between
+// neighbouring pixel rays) and the shading of world.h. The image is
 //   I = clamp(round(255 * gain * (exposure * low_light * L + noise)), 0, 255)
 // with L the shaded radiance (averaged over the anti-aliasing samples and motion-blur sub-frames)
-// and noise zero-mean, standard deviation sqrt(noise_sigma^2 + shot_noise^2 * exposure * low_light
-// * L) / 255 (grey levels), an Irwin-Hall sum of four uniforms (nearly Gaussian, bounded at 3.5
-// sigma), drawn from a hash of (seed, time, camera pose, pixel): the same seed gives identical
-// bytes, whatever the number of threads.
+// and noise zero-mean, standard deviation sqrt(noise_sigma^2 + shot_noise^2 * 255 * exposure *
+// low_light * L) / 255 (grey levels), an Irwin-Hall sum of four uniforms (nearly Gaussian, bounded
+// at 3.5 sigma), drawn from a hash of (seed, time, camera pose at `time`, pixel): the same seed
+// gives identical bytes whatever the number of threads, and the two cameras of a rig get
+// independent noise.
 //
-// Anti-aliasing: samples_per_pixel 1 (the pixel centre), 4 (rotated grid, offsets (+-1/8, +-3/8)
-// and (+-3/8, -+1/8) px) or 16 (a 4 x 4 grid rotated by atan(1/2)). Textures are already filtered
-// by the mip-map, so with `adaptive` only the pixels whose centre sample sees a different face than
-// one of its 4 neighbours (silhouettes and box edges) are supersampled; the others keep the centre.
+// Anti-aliasing: samples_per_pixel 1 (the pixel centre), 4 or 16, on a k x k sheared grid (k = 2,
+// 4): offsets x = (i + (j + 0.5) / k) / k - 0.5, y = (j + 0.5) / k - 0.5 px (stratified, all x and
+// y distinct; k = 2 is the rotated grid (+-1/8, +-3/8)), averaged with equal weights. Textures are
+// already filtered by the mip-map, so with `adaptive` only the pixels whose centre sample sees
+// another face than one of its 4 neighbours (silhouettes, box edges) are supersampled; the others
+// keep the centre sample.
 //
 // Motion blur: the radiance is averaged over `motion_blur_subframes` sub-frames at times
-// time + exposure_time * ((k + 0.5) / n - 0.5), k = 0..n-1 (camera and moving objects move).
+// time + exposure_time * ((k + 0.5) / n - 0.5), k = 0..n-1 (the camera and the moving objects
+// move; each sub-frame is anti-aliased as above, so the cost is n frames).
 //
-// Depth (CV_32FC1, metres along the camera z axis, 0 where nothing is hit or the pixel does not
-// unproject) and the dynamic mask (255 where the pixel centre sees a moving object) are the pixel
+// Depth (CV_32FC1, metres along the camera z axis, 0 where nothing is hit, the pixel does not
+// unproject, or the point is not in front of the camera: fisheye rays beyond 90 degrees) and the dynamic mask (255 where the pixel centre sees a moving object) are the pixel
 // centre's values at `time` (mid-exposure).
 #pragma once
 
@@ -91,7 +97,8 @@ class Renderer {
   Renderer& operator=(const Renderer&) = delete;
 
   // Renders `camera` with pose world_from_cam_at(t) at mid-exposure `time` (the function is called
-  // at the sub-frame times when motion blur is on, otherwise at `time` only). Thread-safe.
+  // at `time` and, with motion blur, at the sub-frame times). Thread-safe (the per-camera ray
+  // tables are built on the first call for a camera and cached; later calls only read them).
   RenderedFrame Render(const factors::Camera& camera,
                        const std::function<factors::SE3d(double)>& world_from_cam_at,
                        double time) const;

@@ -170,13 +170,15 @@ struct ProceduralTrajectoryOptions {
   double duration = 40.0;     // [s], > 0.
   double start_time = 0.0;    // [s].
   double knot_spacing = 0.1;  // Control-point spacing [s], > 0.
-  // Axis-aligned room the path stays inside (world frame, z up) [m].
-  Eigen::Vector3d room_min = Eigen::Vector3d(-4.0, -4.0, 0.0);
-  Eigen::Vector3d room_max = Eigen::Vector3d(4.0, 4.0, 4.0);
+  // Axis-aligned room the path stays inside (world frame, z up) [m]; the default is the room of
+  // DefaultWorld (world.h).
+  Eigen::Vector3d room_min = Eigen::Vector3d(-4.5, -3.5, 0.0);
+  Eigen::Vector3d room_max = Eigen::Vector3d(3.5, 4.5, 4.0);
   // Horizontal path amplitude as a fraction of the room size (the path stays within
-  // centre +- amplitude_fraction * size), in (0, 0.5). The default keeps an 8 x 8 m room's path
-  // inside +-1.28 m, in the free central 3 x 3 m of DefaultWorld (world.h).
-  double amplitude_fraction = 0.16;
+  // centre +- amplitude_fraction * size), in (0, 0.5). The default keeps the path within
+  // +-1.44 m of the centre of an 8 x 8 m room, inside DefaultWorld's flight volume (clear of the
+  // furniture, above its low crates).
+  double amplitude_fraction = 0.18;
   // Mean height of the body above room_min.z [m] (clamped into the room).
   double height = 1.4;
   // Phase offset of the path and the heading [rad] (different values give different paths).

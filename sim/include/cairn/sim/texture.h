@@ -6,15 +6,17 @@
 // t * height_L) of level L, texel (i, j) covering [i, i + 1) x [j, j + 1) with its centre at
 // (i + 0.5, j + 0.5). Row 0 is at t = 0. Addressing clamps at the face border.
 //
-// Procedural patterns (all seeded, so a seed gives the same texels on every machine):
-//   rectangles  axis-aligned and rotated rectangles with random grey levels at several scales, from
-//               `scale` metres down to scale / 16: corners, L- and T-junctions everywhere;
-//   blobs       filled ellipses at several scales (few corners, non-repetitive);
+// Procedural patterns (seeded: the same seed gives the same texels run to run), over a value-noise
+// background:
+//   rectangles  rectangles with random grey levels in 4 octaves from `scale` metres down to
+//               scale / 8 (a quarter of the two largest octaves rotated): corners, L- and
+//               T-junctions everywhere;
+//   blobs       filled ellipses in 3 octaves (few corners, non-repetitive);
 //   noise       value noise (bilinear lattice noise, octaves from `scale` down to 4 texels);
 //   mixed       rectangles + a few blobs + fine value noise (the default: corner-rich and
 //               non-repetitive, so FAST/ORB find many corners at every distance);
 //   checker     a checkerboard of squares of side `scale` metres, starting black at (s, t) = 0;
-//   uniform     a constant grey level `value`.
+//   uniform     a constant grey level `value` (a single texel).
 // Image textures (`image` non-empty) are read with OpenCV as grey levels and stretched over the
 // face (`scale`, `resolution` and `seed` are unused).
 #pragma once
@@ -65,7 +67,9 @@ cv::Mat GenerateTexture(const Texture& texture, double width_m, double height_m)
 
 // A grey-level mip-map pyramid (CV_8UC1 levels, each about half the previous one per side, down to
 // 1 x 1; level L+1 is the area average of level L over the same face, cv::INTER_AREA), sampled
-// trilinearly: bilinear in the two levels around the requested one, blended linearly.
+// trilinearly: level lambda = log2(footprint) (0 below a footprint of one texel), bilinear in
+// levels floor(lambda) and floor(lambda) + 1, blended linearly (snapped to one level within 1/32 of
+// it).
 class MipMap {
  public:
   MipMap() = default;

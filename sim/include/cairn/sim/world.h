@@ -116,10 +116,12 @@ struct World {
   void Check() const;
 };
 
-// About the EuRoC Vicon room: an 8 x 8 x 4 m room (floor z = 0, the box centred at (0, 0, 2)),
-// walls, floor and ceiling with corner-rich procedural textures, about ten furniture-like boxes
-// (tables, cabinets, shelves, crates) along the walls and around the room's middle that leave the
-// central 3 x 3 m free up to 2.5 m, and three ceiling lights. Deterministic for a seed.
+// About the EuRoC Vicon room: boxes[0] is an 8 x 8 x 4 m room covering x in [-4.5, 3.5],
+// y in [-3.5, 4.5], z in [0, 4] (floor at z = 0), which contains the EuRoC V1/V2 ground-truth
+// trajectories (x [-3.8, 2.3], y [-2.5, 3.5], z [0.6, 2.9]) with >= 0.5 m to spare; eleven
+// furniture-like boxes (cabinets, shelves, a table, a pillar along the walls, outside that flight
+// volume; low crates below 0.5 m inside it), three posters and three ceiling lights, all with
+// corner-rich procedural textures. Deterministic for a seed.
 World DefaultWorld(std::uint64_t seed = 0);
 
 // Adds `count` moving boxes (0.3 - 0.8 m) on circles and ping-pong waypoint paths inside the room

@@ -1,4 +1,4 @@
-#include "cairn/plugins/superpoint_lightglue/onnx_model.h"
+#include "cairn/plugins/onnx_runtime/onnx_model.h"
 
 #include <fstream>
 #include <sstream>
@@ -9,7 +9,7 @@
 #include <onnxruntime_cxx_api.h>
 #endif
 
-namespace cairn::plugins::superpoint_lightglue {
+namespace cairn::plugins::onnx_runtime {
 
 const char* ToString(ElementType type) {
   switch (type) {
@@ -287,7 +287,7 @@ bool OnnxRuntimeAvailable() { return false; }
 std::string OnnxRuntimeUnavailableMessage() {
   return "ONNX Runtime is not available: Cairn was built without it. Run "
          "scripts/install_onnxruntime.sh (or configure with -DONNXRUNTIME_ROOT=DIR) and "
-         "reconfigure/rebuild to use the superpoint_lightglue plugin";
+         "reconfigure/rebuild to use the ONNX plugins (superpoint_lightglue, alike)";
 }
 std::string OnnxRuntimeVersion() { return ""; }
 
@@ -307,4 +307,4 @@ std::vector<Tensor> OnnxModel::Run(const std::vector<std::string>&,
 
 #endif  // CAIRN_HAVE_ONNXRUNTIME
 
-}  // namespace cairn::plugins::superpoint_lightglue
+}  // namespace cairn::plugins::onnx_runtime

@@ -1,0 +1,104 @@
+// `cairn run`: visual SLAM on a dataset (system::RunDataset), writing trajectory.txt,
+// keyframes.txt, timing.csv and summary.json into --out.
+//
+//   cairn run --dataset euroc|tum|tumvi|kitti --path P --mode mono|stereo|rgbd [--config C]
+//             [--features orb] [--out DIR] [--force] [--deterministic] [--first N] [--frames N]
+#include <unistd.h>
+
+#include <cstdio>
+#include <string>
+
+#include "cairn/frontend/frame.h"
+#include "cairn/io/dataset.h"
+#include "cairn/system/dataset_runner.h"
+#include "cairn/system/system.h"
+#include "commands.h"
+#include "slam_output.h"
+
+namespace {
+
+struct RunArgs {
+  std::string dataset;
+  std::string path;
+  std::string mode;
+  std::string config;
+  std::string features;
+  std::string out = "cairn_run";
+  bool force = false;
+  bool deterministic = false;
+  std::size_t first = 0;
+  long frames = -1;
+  bool quiet = false;
+};
+
+cairn::io::DatasetKind KindFromArgument(const std::string& name) {
+  if (name == "euroc") return cairn::io::DatasetKind::kEuroc;
+  if (name == "tum") return cairn::io::DatasetKind::kTumRgbd;
+  if (name == "tumvi") return cairn::io::DatasetKind::kTumVi;
+  if (name == "kitti") return cairn::io::DatasetKind::kKitti;
+  throw std::invalid_argument("unknown --dataset '" + name + "' (known: euroc, tum, tumvi, kitti)");
+}
+
+void Run(const RunArgs& args) {
+  const cairn::io::DatasetKind kind = KindFromArgument(args.dataset);
+  cairn::system::SystemOptions options;
+  // Per-dataset defaults before the config file.
+  if (kind == cairn::io::DatasetKind::kTumRgbd) options.tracker.mode = cairn::frontend::SensorMode::kRgbd;
+  if (!args.config.empty()) options = cairn::system::LoadSystemOptions(args.config, options);
+  if (!args.mode.empty()) options.tracker.mode = cairn::frontend::SensorModeFromString(args.mode);
+  if (!args.features.empty()) options.tracker.features = args.features;
+  if (args.deterministic) options.deterministic = true;
+  options.Check();
+
+  cairn::io::DatasetOptions dataset_options;
+  dataset_options.use_imu = false;
+  if (options.tracker.mode != cairn::frontend::SensorMode::kStereo &&
+      kind != cairn::io::DatasetKind::kTumRgbd) {
+    // Only the first camera is needed.
+    dataset_options.cameras = {kind == cairn::io::DatasetKind::kKitti ? "image_0" : "cam0"};
+  }
+  std::unique_ptr<cairn::io::Dataset> dataset =
+      cairn::io::OpenDataset(kind, args.path, dataset_options);
+  std::printf("cairn run: %s (%s), %zu frames, mode %s, features %s%s\n", dataset->name().c_str(),
+              cairn::io::ToString(kind).c_str(), dataset->num_frames(),
+              cairn::frontend::ToString(options.tracker.mode), options.tracker.features.c_str(),
+              options.deterministic ? ", deterministic" : "");
+  std::fflush(stdout);
+
+  cairn::system::RunOptions run;
+  run.output_dir = args.out;
+  run.force = args.force;
+  run.first_frame = args.first;
+  run.max_frames = args.frames;
+  ProgressBar bar(!args.quiet && isatty(STDERR_FILENO));
+  run.progress = [&](std::size_t done, std::size_t total) { bar.Update(done, total); };
+  const cairn::system::RunSummary summary = cairn::system::RunDataset(dataset.get(), options, run);
+  bar.Finish();
+  PrintRunSummary(summary);
+  std::printf("outputs in %s\n", args.out.c_str());
+}
+
+}  // namespace
+
+void RegisterRunCommand(CLI::App* app) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* run = app->add_subcommand("run", "run visual SLAM on a dataset");
+  run->add_option("--dataset", args->dataset, "euroc, tum (RGB-D), tumvi or kitti")
+      ->required()
+      ->check(CLI::IsMember({"euroc", "tum", "tumvi", "kitti"}));
+  run->add_option("--path", args->path, "the sequence folder")->required();
+  run->add_option("--mode", args->mode, "mono, stereo or rgbd (default: the config's, stereo; "
+                                        "rgbd for tum)")
+      ->check(CLI::IsMember({"mono", "stereo", "rgbd"}));
+  run->add_option("--config", args->config, "YAML configuration (examples/config/*.yaml)");
+  run->add_option("--features", args->features, "feature plugin (default orb)");
+  run->add_option("--out", args->out, "output folder (must be empty unless --force)")
+      ->capture_default_str();
+  run->add_flag("--force", args->force, "write into a non-empty output folder");
+  run->add_flag("--deterministic", args->deterministic,
+                "all stages inline: bit-identical results run to run");
+  run->add_option("--first", args->first, "first frame index")->capture_default_str();
+  run->add_option("--frames", args->frames, "number of frames (default: all)");
+  run->add_flag("--quiet", args->quiet, "no progress bar");
+  run->callback([args] { Run(*args); });
+}

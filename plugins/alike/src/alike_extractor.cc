@@ -1,0 +1,353 @@
+#include "cairn/plugins/alike/alike_extractor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <stdexcept>
+#include <utility>
+
+#include <opencv2/imgproc.hpp>
+
+namespace cairn::plugins::alike {
+
+using onnx_runtime::ElementType;
+using onnx_runtime::OnnxModel;
+using onnx_runtime::OnnxModelOptions;
+using onnx_runtime::ShapeToString;
+using onnx_runtime::Tensor;
+using onnx_runtime::TensorInfo;
+
+const std::vector<std::string> kPluginOptionKeys = {
+    "model",     "model_kind",    "input_width", "input_height",   "radius",
+    "top_k",     "score_threshold", "n_limit",   "sub_pixel",      "max_keypoints",
+    "cell_size", "threads",       "min_similarity", "ratio",       "mutual"};
+
+int AlikeDescriptorDim(const std::string& model_kind) {
+  if (model_kind == "auto") return 0;
+  if (model_kind == "alike-t") return 64;
+  if (model_kind == "alike-s") return 96;
+  if (model_kind == "alike-n" || model_kind == "alike-l") return 128;
+  throw std::invalid_argument("alike: unknown model_kind '" + model_kind +
+                              "' (known: auto, alike-t, alike-s, alike-n, alike-l)");
+}
+
+void AlikeOptions::Check() const {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("AlikeOptions::" + what); };
+  if (model.empty()) {
+    fail(
+        "model (plugin option model) is required: the path of an ALIKE ONNX file written by "
+        "scripts/export_alike.py (docs/alike.md)");
+  }
+  AlikeDescriptorDim(model_kind);
+  const bool native = input_width == 0 && input_height == 0;
+  if (!native && (input_width < 32 || input_height < 32)) {
+    fail("input_width/input_height must both be 0 (native size) or both >= 32, got " +
+         std::to_string(input_width) + " x " + std::to_string(input_height));
+  }
+  if (radius < 1 || radius > 8) fail("radius must be in [1, 8], got " + std::to_string(radius));
+  if (top_k < 0) fail("top_k must be >= 0, got " + std::to_string(top_k));
+  if (!(score_threshold >= 0.0f && score_threshold < 1.0f)) {
+    fail("score_threshold must be in [0, 1), got " + std::to_string(score_threshold));
+  }
+  if (n_limit < 1) fail("n_limit must be >= 1, got " + std::to_string(n_limit));
+  if (max_keypoints < 1) fail("max_keypoints must be >= 1, got " + std::to_string(max_keypoints));
+  if (!(cell_size >= 0.0f)) fail("cell_size must be >= 0, got " + std::to_string(cell_size));
+  if (threads < 1) fail("threads must be >= 1, got " + std::to_string(threads));
+}
+
+AlikeOptions AlikeOptions::FromPluginOptions(const frontend::PluginOptions& options) {
+  options.CheckKnownKeys(kPluginOptionKeys, "alike");
+  AlikeOptions o;
+  o.model = options.GetString("model", o.model);
+  o.model_kind = options.GetString("model_kind", o.model_kind);
+  o.input_width = options.GetInt("input_width", o.input_width);
+  o.input_height = options.GetInt("input_height", o.input_height);
+  o.radius = options.GetInt("radius", o.radius);
+  o.top_k = options.GetInt("top_k", o.top_k);
+  o.score_threshold = static_cast<float>(options.GetDouble("score_threshold", o.score_threshold));
+  o.n_limit = options.GetInt("n_limit", o.n_limit);
+  o.sub_pixel = options.GetBool("sub_pixel", o.sub_pixel);
+  o.max_keypoints = options.GetInt("max_keypoints", o.max_keypoints);
+  o.cell_size = static_cast<float>(options.GetDouble("cell_size", o.cell_size));
+  o.threads = options.GetInt("threads", o.threads);
+  o.Check();
+  return o;
+}
+
+namespace {
+
+// Max over the (2r+1)^2 window (out-of-image pixels ignored, like max_pool2d's -inf padding).
+cv::Mat MaxPool(const cv::Mat& s, int r) {
+  cv::Mat out;
+  cv::dilate(s, out, cv::getStructuringElement(cv::MORPH_RECT, {2 * r + 1, 2 * r + 1}), {-1, -1},
+             1, cv::BORDER_CONSTANT, cv::Scalar(-std::numeric_limits<float>::infinity()));
+  return out;
+}
+
+// Bilinear sample of a plane (h x w floats, row-major) at (x, y) in pixel coordinates; the
+// coordinates are inside [0, w-1] x [0, h-1] here.
+float Bilinear(const float* plane, int w, int h, float x, float y) {
+  const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, w - 1);
+  const int y0 = std::clamp(static_cast<int>(std::floor(y)), 0, h - 1);
+  const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
+  const float fx = x - static_cast<float>(x0), fy = y - static_cast<float>(y0);
+  const float* r0 = plane + std::size_t(y0) * w;
+  const float* r1 = plane + std::size_t(y1) * w;
+  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x1]);
+}
+
+// Uniform spatial selection: cells of `cell` px; the best of every cell first (by score), then
+// the second best of every cell, ... Returns at most `budget` indices.
+std::vector<int> SelectUniform(const std::vector<cv::Point2f>& points,
+                               const std::vector<float>& scores, float cell, int budget) {
+  std::vector<int> order(points.size());
+  std::iota(order.begin(), order.end(), 0);
+  if (static_cast<int>(points.size()) <= budget) return order;
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return scores[a] > scores[b]; });
+  std::map<std::pair<int, int>, int> rank_in_cell;
+  std::vector<std::pair<int, int>> ranked;  // (rank in its cell, position in score order)
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const cv::Point2f& p = points[order[k]];
+    const std::pair<int, int> key(static_cast<int>(std::floor(p.x / cell)),
+                                  static_cast<int>(std::floor(p.y / cell)));
+    ranked.emplace_back(rank_in_cell[key]++, static_cast<int>(k));
+  }
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<int> chosen;
+  for (int k = 0; k < budget; ++k) chosen.push_back(order[ranked[k].second]);
+  return chosen;
+}
+
+}  // namespace
+
+cv::Mat SimpleNms(const cv::Mat& scores, int radius) {
+  CV_Assert(scores.type() == CV_32FC1);
+  const cv::Mat zeros = cv::Mat::zeros(scores.size(), CV_32F);
+  cv::Mat max_mask = scores == MaxPool(scores, radius);  // CV_8U 0/255
+  for (int round = 0; round < 2; ++round) {
+    cv::Mat mask_f;
+    max_mask.convertTo(mask_f, CV_32F, 1.0 / 255.0);
+    const cv::Mat supp_mask = MaxPool(mask_f, radius) > 0;
+    cv::Mat supp_scores = scores.clone();
+    supp_scores.setTo(0, supp_mask);
+    const cv::Mat new_max = supp_scores == MaxPool(supp_scores, radius);
+    max_mask |= new_max & ~supp_mask;
+  }
+  cv::Mat out = zeros;
+  scores.copyTo(out, max_mask);
+  return out;
+}
+
+AlikeDetections DetectAndDescribe(const cv::Mat& score_map, const float* descriptor_map, int dim,
+                                  const AlikeOptions& options) {
+  CV_Assert(score_map.type() == CV_32FC1 && score_map.isContinuous());
+  const int h = score_map.rows, w = score_map.cols, r = options.radius;
+  cv::Mat nms = SimpleNms(score_map, r);
+  // Border removal (DKD).
+  for (int y = 0; y < h; ++y) {
+    float* row = nms.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      if (y < r + 1 || x < r + 1 || y >= h - r || x >= w - r) row[x] = 0.0f;
+    }
+  }
+  std::vector<int> candidates;
+  const float* n = nms.ptr<float>(0);
+  const float* s = score_map.ptr<float>(0);
+  const int total = h * w;
+  if (options.top_k > 0) {
+    std::vector<int> all(total);
+    std::iota(all.begin(), all.end(), 0);
+    const int k = std::min(options.top_k, total);
+    std::partial_sort(all.begin(), all.begin() + k, all.end(), [&](int a, int b) {
+      return n[a] > n[b] || (n[a] == n[b] && a < b);
+    });
+    all.resize(k);
+    // Zero NMS entries are no maxima (only reached when the image has fewer than top_k).
+    for (int i : all) {
+      if (n[i] > 0.0f) candidates.push_back(i);
+    }
+  } else {
+    double th = options.score_threshold;
+    auto collect = [&](double t) {
+      candidates.clear();
+      for (int i = 0; i < total; ++i) {
+        if (n[i] > t) candidates.push_back(i);
+      }
+    };
+    collect(th);
+    if (candidates.empty()) collect(cv::mean(score_map)[0]);
+    if (static_cast<int>(candidates.size()) > options.n_limit) {
+      std::stable_sort(candidates.begin(), candidates.end(),
+                       [&](int a, int b) { return s[a] > s[b]; });
+      candidates.resize(options.n_limit);
+    }
+  }
+
+  AlikeDetections out;
+  out.descriptors.create(static_cast<int>(candidates.size()), dim, CV_32F);
+  const int k = 2 * r + 1;
+  std::vector<float> e(static_cast<std::size_t>(k * k));
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    const int idx = candidates[c];
+    const int cx = idx % w, cy = idx / w;
+    float x = static_cast<float>(cx), y = static_cast<float>(cy), score = s[idx];
+    if (options.sub_pixel) {
+      // Soft-argmax over the patch (zero padding outside the map, as nn.Unfold).
+      float vmax = -std::numeric_limits<float>::infinity();
+      for (int dy = -r; dy <= r; ++dy) {
+        for (int dx = -r; dx <= r; ++dx) {
+          const int px = cx + dx, py = cy + dy;
+          const float v = (px < 0 || py < 0 || px >= w || py >= h) ? 0.0f : s[py * w + px];
+          e[(dy + r) * k + dx + r] = v;
+          vmax = std::max(vmax, v);
+        }
+      }
+      double sum = 0.0, sx = 0.0, sy = 0.0;
+      for (int dy = -r; dy <= r; ++dy) {
+        for (int dx = -r; dx <= r; ++dx) {
+          const double ex = std::exp((e[(dy + r) * k + dx + r] - vmax) / 0.1);
+          sum += ex;
+          sx += ex * dx;
+          sy += ex * dy;
+        }
+      }
+      x += static_cast<float>(sx / sum);
+      y += static_cast<float>(sy / sum);
+      score = Bilinear(s, w, h, x, y);
+    }
+    out.keypoints.emplace_back(x, y);
+    out.scores.push_back(score);
+    float* row = out.descriptors.ptr<float>(static_cast<int>(c));
+    double norm2 = 0.0;
+    for (int d = 0; d < dim; ++d) {
+      const float* plane = descriptor_map + std::size_t(d) * total;
+      row[d] = options.sub_pixel ? Bilinear(plane, w, h, x, y) : plane[idx];
+      norm2 += double(row[d]) * row[d];
+    }
+    const float inv = norm2 > 1e-24 ? static_cast<float>(1.0 / std::sqrt(norm2)) : 0.0f;
+    for (int d = 0; d < dim; ++d) row[d] *= inv;
+  }
+  return out;
+}
+
+AlikeExtractor::AlikeExtractor(const AlikeOptions& options) : options_(options) {
+  options_.Check();
+  OnnxModelOptions model_options;
+  model_options.intra_op_threads = options_.threads;
+  model_ = std::make_unique<OnnxModel>(options_.model, model_options);
+  const OnnxModel& m = *model_;
+  m.ExpectInputCount(1);
+  m.ExpectInput("image", ElementType::kFloat32, {1, 1, -1, -1});
+  m.ExpectOutput("score_map", ElementType::kFloat32, {1, 1, -1, -1});
+  const int want = AlikeDescriptorDim(options_.model_kind);
+  const TensorInfo& desc =
+      m.ExpectOutput("descriptor_map", ElementType::kFloat32, {1, want > 0 ? want : -1, -1, -1});
+  dim_ = static_cast<int>(desc.shape[1]);
+  if (want > 0 && dim_ < 0) dim_ = want;
+}
+
+cv::Size AlikeExtractor::NetworkSize(cv::Size image_size) const {
+  if (options_.input_width > 0) return {options_.input_width, options_.input_height};
+  return image_size;
+}
+
+cv::Mat AlikeExtractor::RunNetwork(const cv::Mat& image01, std::vector<float>* descriptor_map) {
+  const std::string& path = model_->path();
+  if (image01.type() != CV_32FC1 || image01.cols < 8 || image01.rows < 8) {
+    throw std::invalid_argument(path + ": input 'image' must be a CV_32FC1 image of >= 8 x 8");
+  }
+  const int h = image01.rows, w = image01.cols;
+  const int hp = (h + 31) / 32 * 32, wp = (w + 31) / 32 * 32;
+  Tensor input;
+  input.type = ElementType::kFloat32;
+  input.shape = {1, 1, hp, wp};
+  input.floats.assign(std::size_t(hp) * wp, 0.0f);
+  for (int y = 0; y < h; ++y) {
+    const float* row = image01.ptr<float>(y);
+    std::copy(row, row + w, input.floats.begin() + std::size_t(y) * wp);
+  }
+  std::vector<Tensor> r = model_->Run({"image"}, {&input}, {"score_map", "descriptor_map"});
+  const Tensor &sc = r[0], &ds = r[1];
+  if (sc.shape != std::vector<int64_t>{1, 1, hp, wp}) {
+    throw std::runtime_error(path + ": output 'score_map' has shape " + ShapeToString(sc.shape) +
+                             ", expected [1,1," + std::to_string(hp) + "," + std::to_string(wp) +
+                             "]");
+  }
+  if (ds.shape.size() != 4 || ds.dim(0) != 1 || ds.dim(2) != hp || ds.dim(3) != wp ||
+      (dim_ > 0 && ds.dim(1) != dim_)) {
+    throw std::runtime_error(path + ": output 'descriptor_map' has shape " +
+                             ShapeToString(ds.shape) + ", expected [1," +
+                             (dim_ > 0 ? std::to_string(dim_) : std::string("D")) + "," +
+                             std::to_string(hp) + "," + std::to_string(wp) + "]");
+  }
+  dim_ = static_cast<int>(ds.dim(1));
+  cv::Mat scores(h, w, CV_32F);
+  for (int y = 0; y < h; ++y) {
+    std::copy(sc.floats.begin() + std::size_t(y) * wp, sc.floats.begin() + std::size_t(y) * wp + w,
+              scores.ptr<float>(y));
+  }
+  descriptor_map->resize(std::size_t(dim_) * h * w);
+  for (int d = 0; d < dim_; ++d) {
+    for (int y = 0; y < h; ++y) {
+      const auto src = ds.floats.begin() + (std::size_t(d) * hp + y) * wp;
+      std::copy(src, src + w, descriptor_map->begin() + (std::size_t(d) * h + y) * w);
+    }
+  }
+  return scores;
+}
+
+frontend::FeatureSet AlikeExtractor::Extract(const cv::Mat& gray, const cv::Mat& mask) {
+  frontend::CheckExtractorInput(gray, mask, "alike extractor");
+  const cv::Size net = NetworkSize(gray.size());
+  cv::Mat resized = gray;
+  if (net != gray.size()) {
+    const bool shrink = net.width <= gray.cols && net.height <= gray.rows;
+    cv::resize(gray, resized, net, 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+  }
+  cv::Mat image01;
+  resized.convertTo(image01, CV_32F, 1.0 / 255.0);
+  std::vector<float> descriptor_map;
+  const cv::Mat scores = RunNetwork(image01, &descriptor_map);
+  last_ = DetectAndDescribe(scores, descriptor_map.data(), dim_, options_);
+
+  const float sx = static_cast<float>(gray.cols) / static_cast<float>(net.width);
+  const float sy = static_cast<float>(gray.rows) / static_cast<float>(net.height);
+  std::vector<cv::Point2f> points;
+  std::vector<float> kept_scores;
+  std::vector<int> source;
+  for (std::size_t i = 0; i < last_.keypoints.size(); ++i) {
+    const cv::Point2f p((last_.keypoints[i].x + 0.5f) * sx - 0.5f,
+                        (last_.keypoints[i].y + 0.5f) * sy - 0.5f);
+    const int px = std::clamp(static_cast<int>(std::lround(p.x)), 0, gray.cols - 1);
+    const int py = std::clamp(static_cast<int>(std::lround(p.y)), 0, gray.rows - 1);
+    if (!mask.empty() && mask.at<uint8_t>(py, px) == 0) continue;
+    points.push_back(p);
+    kept_scores.push_back(last_.scores[i]);
+    source.push_back(static_cast<int>(i));
+  }
+  float cell = options_.cell_size;
+  if (cell <= 0.0f) {
+    cell = 2.0f * std::sqrt(static_cast<float>(gray.cols) * gray.rows / options_.max_keypoints);
+  }
+  const std::vector<int> chosen = SelectUniform(points, kept_scores, cell, options_.max_keypoints);
+
+  frontend::FeatureSet set;
+  set.image_size = gray.size();
+  set.metric = frontend::DescriptorMetric::kL2;
+  set.descriptor_type = "alike";
+  set.descriptors.create(static_cast<int>(chosen.size()), dim_, CV_32F);
+  for (std::size_t k = 0; k < chosen.size(); ++k) {
+    const int i = chosen[k];
+    frontend::Keypoint kp;
+    kp.x = std::clamp(points[i].x, 0.0f, static_cast<float>(gray.cols - 1));
+    kp.y = std::clamp(points[i].y, 0.0f, static_cast<float>(gray.rows - 1));
+    kp.response = kept_scores[i];
+    kp.size = static_cast<float>(2 * options_.radius + 1) * std::max(sx, sy);
+    set.keypoints.push_back(kp);
+    last_.descriptors.row(source[i]).copyTo(set.descriptors.row(static_cast<int>(k)));
+  }
+  return set;
+}
+
+}  // namespace cairn::plugins::alike
