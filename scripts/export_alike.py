@@ -359,8 +359,10 @@ class LightGlueNet(nn.Module):
     def encode(self, kpts):
         p = self.posenc(kpts)  # B x N x d/2
         cos, sin = torch.cos(p), torch.sin(p)
-        cos = torch.repeat_interleave(cos, 2, dim=-1)[:, None]
-        sin = torch.repeat_interleave(sin, 2, dim=-1)[:, None]
+        # Each frequency for both members of a rotated pair (repeat_interleave, written with a
+        # stack so that the ONNX export keeps N dynamic).
+        cos = torch.stack([cos, cos], dim=-1).flatten(start_dim=-2)[:, None]
+        sin = torch.stack([sin, sin], dim=-1).flatten(start_dim=-2)[:, None]
         return cos, sin
 
     def forward(self, kpts0, kpts1, desc0, desc1):

@@ -2,8 +2,8 @@
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 
-add_executable(cairn main.cc commands.cc sim_command.cc)
-target_link_libraries(cairn PRIVATE cairn::backend cairn::eval cairn::io cairn::sim CLI11::CLI11 nlohmann_json::nlohmann_json)
+add_executable(cairn main.cc commands.cc sim_command.cc run_command.cc demo_command.cc)
+target_link_libraries(cairn PRIVATE cairn::backend cairn::eval cairn::io cairn::sim cairn::system CLI11::CLI11 nlohmann_json::nlohmann_json)
 cairn_set_compile_options(cairn)
 install(TARGETS cairn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
@@ -31,6 +31,26 @@ if(CAIRN_BUILD_TESTS)
                      --output ${_cairn_pose_graphs}/tinyGrid3D.g2o)
     set_tests_properties(examples/cairn_posegraph_keeps_existing_output PROPERTIES
       PASS_REGULAR_EXPRESSION "the output is the input file")
+  endif()
+  # `cairn run`: clear errors, and stereo SLAM on the real EuRoC micro sequence (when present).
+  add_test(NAME examples/cairn_run_missing_path
+           COMMAND cairn run --dataset euroc --path does_not_exist --quiet
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/run_missing_path)
+  set_tests_properties(examples/cairn_run_missing_path PROPERTIES
+    PASS_REGULAR_EXPRESSION "cairn: .*does_not_exist")
+  set(_cairn_micro "${PROJECT_SOURCE_DIR}/../shared/data/euroc_v1_01_easy_micro")
+  if(EXISTS "${_cairn_micro}/mav0")
+    add_test(NAME examples/cairn_run_euroc_micro_stereo
+             COMMAND cairn run --dataset euroc --path ${_cairn_micro} --mode stereo --deterministic
+                     --quiet --frames 40 --force --out ${CMAKE_CURRENT_BINARY_DIR}/run_micro
+                     --ground-truth ${_cairn_micro}/groundtruth/V1_01_easy_vicon2gt.csv)
+    set_tests_properties(examples/cairn_run_euroc_micro_stereo PROPERTIES
+      PASS_REGULAR_EXPRESSION "frames 40, tracked 40 .*ATE \\(se3 aligned\\): rmse 0\\.00")
+    add_test(NAME examples/cairn_run_keeps_nonempty_output
+             COMMAND cairn run --dataset euroc --path ${_cairn_micro} --quiet
+                     --out ${PROJECT_SOURCE_DIR}/examples)
+    set_tests_properties(examples/cairn_run_keeps_nonempty_output PROPERTIES
+      PASS_REGULAR_EXPRESSION "output folder is not empty")
   endif()
   if(EXISTS "${_cairn_evo_data}/KITTI_00_gt.txt")
     add_test(NAME examples/cairn_eval_ate_kitti

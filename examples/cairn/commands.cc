@@ -3,4 +3,6 @@
 void RegisterExtraCommands(CLI::App* app) {
   (void)app;  // Commands register here, one line each (e.g. RegisterSimCommand(app)).
   RegisterSimCommand(app);
+  RegisterRunCommand(app);
+  RegisterDemoCommand(app);
 }

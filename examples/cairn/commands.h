@@ -10,3 +10,9 @@ void RegisterExtraCommands(CLI::App* app);
 
 // `cairn sim`: render a simulated sequence (sim_command.cc).
 void RegisterSimCommand(CLI::App* app);
+
+// `cairn run`: visual SLAM on a dataset (run_command.cc).
+void RegisterRunCommand(CLI::App* app);
+
+// `cairn demo`: render a built-in stereo sequence and run stereo SLAM on it (demo_command.cc).
+void RegisterDemoCommand(CLI::App* app);

@@ -29,6 +29,9 @@ struct RunArgs {
   std::size_t first = 0;
   long frames = -1;
   bool quiet = false;
+  std::string ground_truth;
+  std::string calibration;
+  std::string times;
 };
 
 cairn::io::DatasetKind KindFromArgument(const std::string& name) {
@@ -43,7 +46,8 @@ void Run(const RunArgs& args) {
   const cairn::io::DatasetKind kind = KindFromArgument(args.dataset);
   cairn::system::SystemOptions options;
   // Per-dataset defaults before the config file.
-  if (kind == cairn::io::DatasetKind::kTumRgbd) options.tracker.mode = cairn::frontend::SensorMode::kRgbd;
+  if (kind == cairn::io::DatasetKind::kTumRgbd)
+    options.tracker.mode = cairn::frontend::SensorMode::kRgbd;
   if (!args.config.empty()) options = cairn::system::LoadSystemOptions(args.config, options);
   if (!args.mode.empty()) options.tracker.mode = cairn::frontend::SensorModeFromString(args.mode);
   if (!args.features.empty()) options.tracker.features = args.features;
@@ -52,6 +56,9 @@ void Run(const RunArgs& args) {
 
   cairn::io::DatasetOptions dataset_options;
   dataset_options.use_imu = false;
+  dataset_options.ground_truth_path = args.ground_truth;
+  dataset_options.calibration_path = args.calibration;
+  dataset_options.times_path = args.times;
   if (options.tracker.mode != cairn::frontend::SensorMode::kStereo &&
       kind != cairn::io::DatasetKind::kTumRgbd) {
     // Only the first camera is needed.
@@ -87,8 +94,9 @@ void RegisterRunCommand(CLI::App* app) {
       ->required()
       ->check(CLI::IsMember({"euroc", "tum", "tumvi", "kitti"}));
   run->add_option("--path", args->path, "the sequence folder")->required();
-  run->add_option("--mode", args->mode, "mono, stereo or rgbd (default: the config's, stereo; "
-                                        "rgbd for tum)")
+  run->add_option("--mode", args->mode,
+                  "mono, stereo or rgbd (default: the config's, stereo; "
+                  "rgbd for tum)")
       ->check(CLI::IsMember({"mono", "stereo", "rgbd"}));
   run->add_option("--config", args->config, "YAML configuration (examples/config/*.yaml)");
   run->add_option("--features", args->features, "feature plugin (default orb)");
@@ -100,5 +108,9 @@ void RegisterRunCommand(CLI::App* app) {
   run->add_option("--first", args->first, "first frame index")->capture_default_str();
   run->add_option("--frames", args->frames, "number of frames (default: all)");
   run->add_flag("--quiet", args->quiet, "no progress bar");
+  run->add_option("--ground-truth", args->ground_truth,
+                  "ground-truth file overriding the dataset's (.csv: EuRoC, else TUM)");
+  run->add_option("--calibration", args->calibration, "calibration file overriding the dataset's");
+  run->add_option("--times", args->times, "KITTI times file (default <path>/times.txt)");
   run->callback([args] { Run(*args); });
 }

@@ -32,10 +32,11 @@ inline void PrintRunSummary(const cairn::system::RunSummary& s) {
               s.frames, s.tracked_frames, 100.0 * s.tracked_ratio, s.lost_frames,
               s.unreadable_frames, s.not_initialized_frames);
   std::printf("keyframes %d, landmarks %d\n", s.keyframes, s.landmarks);
-  std::printf("tracking per frame: median %.2f ms, p95 %.2f ms (extraction median %.2f ms); "
-              "smoother per keyframe: median %.2f ms, p95 %.2f ms; wall %.1f s\n",
-              s.median_tracking_ms, s.p95_tracking_ms, s.median_extraction_ms,
-              s.median_smoother_ms, s.p95_smoother_ms, s.wall_seconds);
+  std::printf(
+      "tracking per frame: median %.2f ms, p95 %.2f ms (extraction median %.2f ms); "
+      "smoother per keyframe: median %.2f ms, p95 %.2f ms; wall %.1f s\n",
+      s.median_tracking_ms, s.p95_tracking_ms, s.median_extraction_ms, s.median_smoother_ms,
+      s.p95_smoother_ms, s.wall_seconds);
   if (s.ate) {
     std::printf("ATE (%s aligned): rmse %.4f m, median %.4f m, max %.4f m over %zu poses\n",
                 s.ate_alignment.c_str(), s.ate->statistics.rmse, s.ate->statistics.median,

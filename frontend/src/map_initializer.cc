@@ -16,11 +16,13 @@ namespace cairn::frontend {
 
 void MapInitializerOptions::Check() const {
   if (!(sigma > 0)) throw std::invalid_argument("initializer.sigma must be > 0");
-  if (ransac_iterations < 1) throw std::invalid_argument("initializer.ransac_iterations must be >= 1");
+  if (ransac_iterations < 1)
+    throw std::invalid_argument("initializer.ransac_iterations must be >= 1");
   if (!(homography_ratio > 0 && homography_ratio < 1)) {
     throw std::invalid_argument("initializer.homography_ratio must be in (0, 1)");
   }
-  if (min_triangulated < 5) throw std::invalid_argument("initializer.min_triangulated must be >= 5");
+  if (min_triangulated < 5)
+    throw std::invalid_argument("initializer.min_triangulated must be >= 5");
   if (!(min_parallax_degrees > 0)) {
     throw std::invalid_argument("initializer.min_parallax_degrees must be > 0");
   }
@@ -149,8 +151,14 @@ TwoViewResult InitializeTwoView(const factors::Camera& camera,
       const double e2 = (h21.hnormalized() - x2.head<2>()).squaredNorm() / sigma2;
       const double e1 = (h12.hnormalized() - x1.head<2>()).squaredNorm() / sigma2;
       bool in = true;
-      if (e2 < kChi2Two) score_h += kChi2Two - e2; else in = false;
-      if (e1 < kChi2Two) score_h += kChi2Two - e1; else in = false;
+      if (e2 < kChi2Two)
+        score_h += kChi2Two - e2;
+      else
+        in = false;
+      if (e1 < kChi2Two)
+        score_h += kChi2Two - e1;
+      else
+        in = false;
       inlier_h[i] = in;
     }
   }
@@ -158,19 +166,24 @@ TwoViewResult InitializeTwoView(const factors::Camera& camera,
     // F = K^-T E K^-1 with E = [t]x R for x1 = R x2 + t  (x1^T E x2 = 0).
     Eigen::Matrix3d K;
     K << fx, 0, cx, 0, fy, cy, 0, 0, 1;
-    const Eigen::Matrix3d E =
-        factors::SO3d::Hat(e_pose.translation()) * e_pose.rotation().Matrix();
+    const Eigen::Matrix3d E = factors::SO3d::Hat(e_pose.translation()) * e_pose.rotation().Matrix();
     const Eigen::Matrix3d F = K.inverse().transpose() * E * K.inverse();
     for (int i = 0; i < m; ++i) {
       const Eigen::Vector3d x1(p1[i].x, p1[i].y, 1), x2(p2[i].x, p2[i].y, 1);
-      const Eigen::Vector3d l1 = F * x2;             // line in image 1
+      const Eigen::Vector3d l1 = F * x2;              // line in image 1
       const Eigen::Vector3d l2 = F.transpose() * x1;  // line in image 2
       const double d1 = x1.dot(l1), d2 = x2.dot(l2);
       const double e1 = d1 * d1 / (l1.head<2>().squaredNorm() * sigma2);
       const double e2 = d2 * d2 / (l2.head<2>().squaredNorm() * sigma2);
       bool in = true;
-      if (e1 < kChi2One) score_f += kChi2Two - e1; else in = false;
-      if (e2 < kChi2One) score_f += kChi2Two - e2; else in = false;
+      if (e1 < kChi2One)
+        score_f += kChi2Two - e1;
+      else
+        in = false;
+      if (e2 < kChi2One)
+        score_f += kChi2Two - e2;
+      else
+        in = false;
       inlier_f[i] = in;
     }
   }
@@ -227,8 +240,8 @@ TwoViewResult InitializeTwoView(const factors::Camera& camera,
   const double median = depths[depths.size() / 2];
   if (!(median > 0)) return result;
   const double scale = 1.0 / median;
-  result.cam1_from_cam2 = factors::SE3d(best.cam1_from_cam2.rotation(),
-                                        best.cam1_from_cam2.translation() * scale);
+  result.cam1_from_cam2 =
+      factors::SE3d(best.cam1_from_cam2.rotation(), best.cam1_from_cam2.translation() * scale);
   for (int i = 0; i < m; ++i) {
     if (best.points[i]) result.points_in_cam1[index[i]] = *best.points[i] * scale;
   }

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <condition_variable>
 #include <mutex>
-#include <thread>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <utility>
 
 #include <opencv2/imgproc.hpp>
@@ -264,7 +264,8 @@ Tracker::Tracker(TrackerOptions options, const factors::CameraRig& rig,
   }
   extractor_ = plugins.CreateFeatureExtractor(options_.features, options_.extractor_options);
   if (options_.mode == SensorMode::kStereo) {
-    right_extractor_ = plugins.CreateFeatureExtractor(options_.features, options_.extractor_options);
+    right_extractor_ =
+        plugins.CreateFeatureExtractor(options_.features, options_.extractor_options);
     if (options_.parallel_extraction) right_worker_ = std::make_unique<ExtractionWorker>();
   }
   matcher_ = plugins.CreateMatcher(options_.features, options_.matcher_options);
@@ -274,8 +275,8 @@ Tracker::~Tracker() = default;
 
 // ---- frame construction -----------------------------------------------------------------------
 
-void Tracker::BuildFrame(double timestamp, const std::vector<cv::Mat>& images,
-                         const cv::Mat& depth, Frame* frame) {
+void Tracker::BuildFrame(double timestamp, const std::vector<cv::Mat>& images, const cv::Mat& depth,
+                         Frame* frame) {
   frame->id = next_frame_id_++;
   frame->timestamp = timestamp;
   const factors::Camera& cam0 = input_rig_.camera(0);
@@ -370,8 +371,8 @@ FrameResult Tracker::TrackInternal(double timestamp, const std::vector<cv::Mat>&
   bool keyframe_made = false;
   if (state_ == TrackingState::kNotInitialized) {
     const Clock::time_point tm = Clock::now();
-    const bool ok = options_.mode == SensorMode::kMono ? InitializeMono(&frame)
-                                                       : InitializeStereoRgbd(&frame);
+    const bool ok =
+        options_.mode == SensorMode::kMono ? InitializeMono(&frame) : InitializeStereoRgbd(&frame);
     result.timing.mapping = Ms(tm, Clock::now());
     if (ok) {
       state_ = TrackingState::kOk;
@@ -608,9 +609,8 @@ int Tracker::MatchByProjection(const std::vector<backend::LandmarkId>& ids,
   if (ids.empty() || features.empty()) return 0;
   const factors::Camera& camera = tracking_rig_.camera(0);
   const factors::SE3d cam_from_world = (pose * tracking_rig_.body_from_cam(0)).Inverse();
-  const float log_scale = features.level_scales.size() > 1
-                              ? std::log(features.level_scales[1])
-                              : std::log(1.2f);
+  const float log_scale =
+      features.level_scales.size() > 1 ? std::log(features.level_scales[1]) : std::log(1.2f);
   const int num_levels = static_cast<int>(features.level_scales.size());
   std::set<backend::LandmarkId> present;
   for (backend::LandmarkId id : frame->landmarks) {
@@ -636,8 +636,8 @@ int Tracker::MatchByProjection(const std::vector<backend::LandmarkId>& ids,
     Eigen::Vector2d uv;
     if (!camera.Project(p, &uv) || !camera.IsInImage(uv, 1.0)) continue;
     const double distance = p.norm();
-    int octave = l.octave + static_cast<int>(std::lround(std::log(l.creation_distance / distance) /
-                                                         log_scale));
+    int octave = l.octave + static_cast<int>(
+                                std::lround(std::log(l.creation_distance / distance) / log_scale));
     octave = std::clamp(octave, 0, std::max(0, num_levels - 1));
     ++it->second->visible;
     Keypoint kp;
@@ -750,8 +750,8 @@ bool Tracker::TrackFrame(Frame* frame, FrameTiming* timing, int* num_matches) {
   factors::SE3d prior = last_frame_.world_from_body;
   std::optional<factors::SE3d> hooked;
   if (motion_prior_hook_) {
-    hooked = motion_prior_hook_(last_frame_.timestamp, last_frame_.world_from_body,
-                                frame->timestamp);
+    hooked =
+        motion_prior_hook_(last_frame_.timestamp, last_frame_.world_from_body, frame->timestamp);
   }
   if (hooked) {
     prior = *hooked;

@@ -147,7 +147,8 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
   }
   std::size_t end = total;
   if (run_options.max_frames >= 0) {
-    end = std::min(total, run_options.first_frame + static_cast<std::size_t>(run_options.max_frames));
+    end =
+        std::min(total, run_options.first_frame + static_cast<std::size_t>(run_options.max_frames));
   }
   PrepareOutput(run_options);
 
@@ -196,8 +197,8 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
     }
     if (!dataset->ground_truth().empty() && summary.trajectory.size() >= 3) {
       eval::ApeOptions ape;
-      ape.alignment.type =
-          mode == frontend::SensorMode::kMono ? eval::AlignmentType::kSim3 : eval::AlignmentType::kSE3;
+      ape.alignment.type = mode == frontend::SensorMode::kMono ? eval::AlignmentType::kSim3
+                                                               : eval::AlignmentType::kSE3;
       summary.ate_alignment = mode == frontend::SensorMode::kMono ? "sim3" : "se3";
       try {
         summary.ate = eval::ComputeApe(dataset->ground_truth(), summary.trajectory, ape);
@@ -220,8 +221,8 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
         slam.RecordUnreadableFrame(t);
         ++summary.unreadable_frames;
         summary.warnings.push_back(e.what());
-        if (run_options.progress) run_options.progress(i + 1 - run_options.first_frame,
-                                                       end - run_options.first_frame);
+        if (run_options.progress)
+          run_options.progress(i + 1 - run_options.first_frame, end - run_options.first_frame);
         continue;
       }
       switch (mode) {

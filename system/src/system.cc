@@ -16,6 +16,9 @@ System::System(SystemOptions options, const factors::CameraRig& rig,
                const frontend::PluginRegistry& plugins)
     : options_(std::move(options)) {
   options_.Check();
+  // Deterministic: no thread but the caller's (a second extraction thread changes the memory
+  // layout from run to run, and with it the back-end's Ceres block order).
+  if (options_.deterministic) options_.tracker.parallel_extraction = false;
   tracker_ = std::make_unique<frontend::Tracker>(options_.tracker, rig, plugins);
   smoother_ = std::make_unique<backend::Smoother>(options_.smoother, tracker_->tracking_rig());
   tracker_->SetMap(&smoother_->map());
@@ -159,8 +162,8 @@ void System::WorkerLoop() {
       Apply(std::move(message));
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(queue_mutex_);
-      worker_error_ = std::make_exception_ptr(
-          std::runtime_error(std::string("smoother worker: ") + e.what()));
+      worker_error_ =
+          std::make_exception_ptr(std::runtime_error(std::string("smoother worker: ") + e.what()));
       busy_ = false;
       queue_cv_.notify_all();
       return;

@@ -12,3 +12,4 @@ cairn_add_test(frontend registry SOURCES registry_test.cc
                DEPS cairn_test_plugin_registry cairn::plugins)
 cairn_add_test(frontend orb SOURCES orb_test.cc
                DEPS cairn::plugin_orb cairn::plugins opencv_imgcodecs opencv_imgproc)
+cairn_add_test(frontend map_initializer SOURCES map_initializer_test.cc DEPS cairn::frontend)

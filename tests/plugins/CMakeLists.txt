@@ -53,6 +53,12 @@ else()
     set(_alike_reason "/usr/bin/python3 lacks torch/PIL: apt-get install python3-torch python3-pil")
   endif()
 endif()
+set(_alike_data "${PROJECT_SOURCE_DIR}/../shared/data")
+foreach(_f feature_weights_aliked_alike/alike/alike-t.pth kitti_odometry_00_first_frames/image_0/000000.png)
+  if(_alike_reason STREQUAL "" AND NOT EXISTS "${_alike_data}/${_f}")
+    set(_alike_reason "${_alike_data}/${_f} not found")
+  endif()
+endforeach()
 cairn_add_test(plugins alike SOURCES alike_test.cc
                DEPS cairn::plugin_alike cairn::plugins nlohmann_json::nlohmann_json
                     opencv_imgproc opencv_imgcodecs opencv_calib3d)
@@ -62,7 +68,7 @@ if(_alike_reason STREQUAL "")
   add_custom_command(
     OUTPUT "${_alike_models}/manifest.json"
     COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/scripts/export_alike.py" --out "${_alike_models}"
-            --data "${PROJECT_SOURCE_DIR}/../shared/data" --models t
+            --data "${_alike_data}" --models t
     DEPENDS "${PROJECT_SOURCE_DIR}/scripts/export_alike.py"
     COMMENT "Exporting ALIKE-t (published weights) to ONNX"
     VERBATIM)
@@ -70,4 +76,8 @@ if(_alike_reason STREQUAL "")
   add_dependencies(test_plugins_alike cairn_alike_models)
 else()
   message(STATUS "alike tests: no ALIKE model (${_alike_reason})")
+endif()
+if(CAIRN_ENABLE_ASAN)
+  set_property(TEST plugins/alike APPEND PROPERTY ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
 endif()

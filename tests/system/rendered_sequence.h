@@ -23,8 +23,8 @@ struct RenderedSequence {
   io::Trajectory ground_truth;               // world_from_body at the frame times
 };
 
-inline RenderedSequence RenderSequence(double duration, double rate_hz, double scale,
-                                       bool depth, double phase = 0.0) {
+inline RenderedSequence RenderSequence(double duration, double rate_hz, double scale, bool depth,
+                                       double phase = 0.0) {
   RenderedSequence seq;
   seq.rig = sim::ScaleRigImages(sim::EurocStereoRig(), scale);
   const sim::World world = sim::DefaultWorld(0);

@@ -9,8 +9,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <sstream>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -82,8 +82,7 @@ TEST(SystemTest, StereoTracksEveryFrame) {
   ASSERT_EQ(r.trajectory.size(), seq.times.size());
   EXPECT_GE(r.keyframes, 2);
   const double ate = Ate(seq.ground_truth, r.trajectory);
-  std::printf("stereo: %zu frames, %d keyframes, ATE %.4f m\n", seq.times.size(), r.keyframes,
-              ate);
+  std::printf("stereo: %zu frames, %d keyframes, ATE %.4f m\n", seq.times.size(), r.keyframes, ate);
   EXPECT_LT(ate, 0.03);
 }
 
@@ -102,12 +101,13 @@ TEST(SystemTest, RgbdTracksEveryFrame) {
 pid_t DeterministicRunInChild(const test::RenderedSequence& seq, const char* path) {
   const pid_t pid = fork();
   if (pid != 0) return pid;
-  SystemOptions options = FastOptions(frontend::SensorMode::kStereo, true);
-  if (getenv("CAIRN_DEBUG_SEQ")) {
-    options.tracker.parallel_extraction = false;
-    if (getenv("CAIRN_DEBUG_CV")) cv::setNumThreads(0);
+  RunResult r;
+  try {
+    r = RunSlam(FastOptions(frontend::SensorMode::kStereo, true), seq);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "child run failed: %s\n", e.what());
+    _exit(1);
   }
-  const RunResult r = RunSlam(options, seq);
   FILE* f = std::fopen(path, "w");
   for (const io::StampedPose& p : r.trajectory) {
     double d[7];
@@ -140,7 +140,7 @@ TEST(SystemTest, DeterministicModeIsBitIdentical) {
   int status_a = 0, status_b = 0;
   waitpid(a, &status_a, 0);
   waitpid(b, &status_b, 0);
-  ASSERT_TRUE(WIFEXITED(status_a) && WEXITSTATUS(status_a) == 0);
+  ASSERT_TRUE(WIFEXITED(status_a) && WEXITSTATUS(status_a) == 0) << "status " << status_a;
   ASSERT_TRUE(WIFEXITED(status_b) && WEXITSTATUS(status_b) == 0);
   const std::string text_a = ReadAndRemove(path_a);
   const std::string text_b = ReadAndRemove(path_b);
@@ -212,6 +212,22 @@ TEST(SystemTest, ConfigErrorsNameTheKey) {
   EXPECT_EQ(o.tracker.extractor_options.GetInt("num_features", 0), 800);
   EXPECT_EQ(o.smoother.window_size, 5);
   std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace cairn::system
+
+namespace cairn::system {
+namespace {
+
+TEST(SystemConfigTest, ExampleConfigsLoad) {
+  const char* source = std::getenv("CAIRN_SOURCE_DIR");
+  const std::string dir =
+      std::string(source ? source : CAIRN_TEST_SOURCE_DIR) + "/examples/config/";
+  for (const char* name : {"euroc", "tum_rgbd", "tumvi", "kitti", "sim"}) {
+    SCOPED_TRACE(name);
+    EXPECT_NO_THROW(LoadSystemOptions(dir + name + ".yaml"));
+  }
 }
 
 }  // namespace

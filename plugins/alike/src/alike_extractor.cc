@@ -19,9 +19,9 @@ using onnx_runtime::Tensor;
 using onnx_runtime::TensorInfo;
 
 const std::vector<std::string> kPluginOptionKeys = {
-    "model",     "model_kind",    "input_width", "input_height",   "radius",
-    "top_k",     "score_threshold", "n_limit",   "sub_pixel",      "max_keypoints",
-    "cell_size", "threads",       "min_similarity", "ratio",       "mutual"};
+    "model",     "model_kind",      "input_width",    "input_height", "radius",
+    "top_k",     "score_threshold", "n_limit",        "sub_pixel",    "max_keypoints",
+    "cell_size", "threads",         "min_similarity", "ratio",        "mutual"};
 
 int AlikeDescriptorDim(const std::string& model_kind) {
   if (model_kind == "auto") return 0;
@@ -80,8 +80,8 @@ namespace {
 // Max over the (2r+1)^2 window (out-of-image pixels ignored, like max_pool2d's -inf padding).
 cv::Mat MaxPool(const cv::Mat& s, int r) {
   cv::Mat out;
-  cv::dilate(s, out, cv::getStructuringElement(cv::MORPH_RECT, {2 * r + 1, 2 * r + 1}), {-1, -1},
-             1, cv::BORDER_CONSTANT, cv::Scalar(-std::numeric_limits<float>::infinity()));
+  cv::dilate(s, out, cv::getStructuringElement(cv::MORPH_RECT, {2 * r + 1, 2 * r + 1}), {-1, -1}, 1,
+             cv::BORDER_CONSTANT, cv::Scalar(-std::numeric_limits<float>::infinity()));
   return out;
 }
 
@@ -159,9 +159,8 @@ AlikeDetections DetectAndDescribe(const cv::Mat& score_map, const float* descrip
     std::vector<int> all(total);
     std::iota(all.begin(), all.end(), 0);
     const int k = std::min(options.top_k, total);
-    std::partial_sort(all.begin(), all.begin() + k, all.end(), [&](int a, int b) {
-      return n[a] > n[b] || (n[a] == n[b] && a < b);
-    });
+    std::partial_sort(all.begin(), all.begin() + k, all.end(),
+                      [&](int a, int b) { return n[a] > n[b] || (n[a] == n[b] && a < b); });
     all.resize(k);
     // Zero NMS entries are no maxima (only reached when the image has fewer than top_k).
     for (int i : all) {

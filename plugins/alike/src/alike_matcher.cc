@@ -21,8 +21,7 @@ void AlikeMatcherOptions::Check() const {
   }
 }
 
-AlikeMatcherOptions AlikeMatcherOptions::FromPluginOptions(
-    const frontend::PluginOptions& options) {
+AlikeMatcherOptions AlikeMatcherOptions::FromPluginOptions(const frontend::PluginOptions& options) {
   options.CheckKnownKeys(kPluginOptionKeys, "alike");
   AlikeMatcherOptions o;
   o.min_similarity = static_cast<float>(options.GetDouble("min_similarity", o.min_similarity));
@@ -128,8 +127,8 @@ std::vector<frontend::FeatureMatch> AlikeMatcher::Match(const frontend::FeatureS
       }
       bool better_exists = false;
       for (const frontend::FeatureMatch& o : matches) {
-        if (o.index_b == m.index_b && (o.score > m.score || (o.score == m.score && o.index_a <
-                                                                                       m.index_a))) {
+        if (o.index_b == m.index_b &&
+            (o.score > m.score || (o.score == m.score && o.index_a < m.index_a))) {
           better_exists = true;
           break;
         }

@@ -165,8 +165,7 @@ class Tracker {
   // `rig`: the dataset's cameras (mono/RGB-D: camera 0; stereo: cameras 0 and 1). Calls
   // options.Check(); creates the plugins (unknown names throw std::invalid_argument listing the
   // known ones).
-  Tracker(TrackerOptions options, const factors::CameraRig& rig,
-          const PluginRegistry& plugins);
+  Tracker(TrackerOptions options, const factors::CameraRig& rig, const PluginRegistry& plugins);
   ~Tracker();
 
   // The rig the back-end must use: stereo: the rectified pair; otherwise camera 0 of the input.

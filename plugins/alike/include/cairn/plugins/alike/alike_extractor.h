@@ -55,14 +55,14 @@ struct AlikeOptions {
   std::string model_kind = "auto";  // auto, alike-t, alike-s, alike-n, alike-l (checks D)
   int input_width = 0;              // network input size; both 0 (native) or both >= 32
   int input_height = 0;
-  int radius = 2;                 // NMS / soft-argmax radius, in [1, 8]
-  int top_k = 1000;               // > 0: top-k maxima; 0: threshold mode
-  float score_threshold = 0.2f;   // threshold mode, in [0, 1)
-  int n_limit = 5000;             // threshold mode: at most this many, >= 1
-  bool sub_pixel = true;          // soft-argmax refinement
-  int max_keypoints = 1000;       // budget after the uniform selection, >= 1
-  float cell_size = 0.0f;         // selection cells (full-res px), >= 0; 0 = automatic
-  int threads = 2;                // ONNX Runtime intra-op threads, >= 1
+  int radius = 2;                // NMS / soft-argmax radius, in [1, 8]
+  int top_k = 1000;              // > 0: top-k maxima; 0: threshold mode
+  float score_threshold = 0.2f;  // threshold mode, in [0, 1)
+  int n_limit = 5000;            // threshold mode: at most this many, >= 1
+  bool sub_pixel = true;         // soft-argmax refinement
+  int max_keypoints = 1000;      // budget after the uniform selection, >= 1
+  float cell_size = 0.0f;        // selection cells (full-res px), >= 0; 0 = automatic
+  int threads = 2;               // ONNX Runtime intra-op threads, >= 1
 
   void Check() const;  // throws std::invalid_argument naming the field
   // Keys: model, model_kind, input_width, input_height, radius, top_k, score_threshold, n_limit,

@@ -20,9 +20,9 @@
 namespace cairn::plugins::alike {
 
 struct AlikeMatcherOptions {
-  float min_similarity = 0.75f;  // cosine, in [-1, 1] (plugin option min_similarity)
-  float ratio = 1.0f;            // Lowe ratio on L2 distances, in (0, 1]; 1 disables it
-  bool mutual = true;            // mutual check
+  float min_similarity = 0.8f;  // cosine, in [-1, 1] (plugin option min_similarity)
+  float ratio = 1.0f;           // Lowe ratio on L2 distances, in (0, 1]; 1 disables it
+  bool mutual = true;           // mutual check
 
   void Check() const;  // throws std::invalid_argument naming the field
   static AlikeMatcherOptions FromPluginOptions(const frontend::PluginOptions& options);

@@ -1,6 +1,6 @@
 // OnnxModel: a small ONNX Runtime session wrapper shared by the ONNX plugins (superpoint_lightglue,
-// alike; library cairn::onnx_runtime, plugins/onnx_runtime/) (the only file that includes ORT's headers is
-// its source, so this header builds without ONNX Runtime).
+// alike; library cairn::onnx_runtime, plugins/onnx_runtime/) (the only file that includes ORT's
+// headers is its source, so this header builds without ONNX Runtime).
 //
 // - One process-wide Ort::Env (created on first use, logging at WARNING).
 // - Session options: intra-op / inter-op thread counts, full graph optimisation, sequential

@@ -1,0 +1,29 @@
+# cairn_plugins_benchmark: learned front-end timings (SuperPoint, LightGlue, ALIKE, ORB) and the
+# low-light threshold comparison (issue 6; docs/alike.md). Its models (ALIKE-t with the published
+# weights; full-size RANDOM-weight SuperPoint and LightGlue, for timing only) are written into the
+# build tree by scripts/export_alike.py when /usr/bin/python3 has torch; otherwise those cases
+# report the missing model.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
+cairn_add_benchmark(cairn_plugins_benchmark
+  SOURCES learned_features_benchmark.cc
+  DEPS cairn::plugins cairn::plugin_alike cairn::plugin_superpoint_lightglue cairn::sim
+       opencv_imgcodecs opencv_imgproc benchmark::benchmark)
+set(_bench_models "${CMAKE_CURRENT_BINARY_DIR}/models")
+target_compile_definitions(cairn_plugins_benchmark PRIVATE
+  CAIRN_CONFIGURED_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CAIRN_BENCH_MODELS_DIR="${_bench_models}")
+set(_bench_weights "${PROJECT_SOURCE_DIR}/../shared/data/feature_weights_aliked_alike/alike/alike-t.pth")
+execute_process(COMMAND /usr/bin/python3 -c "import torch" RESULT_VARIABLE _bench_torch_rc
+                OUTPUT_QUIET ERROR_QUIET)
+if(_bench_torch_rc EQUAL 0 AND EXISTS "${_bench_weights}")
+  add_custom_command(
+    OUTPUT "${_bench_models}/manifest.json"
+    COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/scripts/export_alike.py" --out "${_bench_models}"
+            --data "${PROJECT_SOURCE_DIR}/../shared/data" --models t --no-golden --benchmark-models
+    DEPENDS "${PROJECT_SOURCE_DIR}/scripts/export_alike.py"
+    COMMENT "Exporting the benchmark models (ALIKE-t; random full-size SuperPoint, LightGlue)"
+    VERBATIM)
+  add_custom_target(cairn_plugins_benchmark_models DEPENDS "${_bench_models}/manifest.json")
+  add_dependencies(cairn_plugins_benchmark cairn_plugins_benchmark_models)
+else()
+  message(STATUS "cairn_plugins_benchmark: no models (needs /usr/bin/python3 with torch and ${_bench_weights})")
+endif()

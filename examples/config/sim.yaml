@@ -1,0 +1,9 @@
+# Rendered sequences (`cairn sim`, `cairn demo`): EuRoC rig, default world.
+deterministic: true
+tracker:
+  mode: stereo
+  features: orb
+  extractor: {num_features: 800}
+  max_depth_baselines: 60
+smoother:
+  window_size: 8

@@ -1,0 +1,11 @@
+# cairn run --dataset tum --path .../rgbd_dataset_freiburg3_long_office_household --config ...
+# TUM RGB-D (640x480, depth in metres, body = colour camera).
+tracker:
+  mode: rgbd
+  features: orb
+  extractor: {num_features: 1000}
+  min_depth: 0.1
+  max_depth: 5.0
+  depth_sigma_factor: 0.01
+smoother:
+  window_size: 10
