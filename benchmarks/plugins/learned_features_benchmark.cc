@@ -187,6 +187,54 @@ BENCHMARK(BM_Alike)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 
+// The ALIKE network alone (padding, inference, output copies), without DKD and sampling.
+void BM_AlikeNetworkOnly(benchmark::State& state) {
+  if (!ModelsPresent(state, "alike-t.onnx")) return;
+  alike::AlikeOptions o;
+  o.model = kModels + "/alike-t.onnx";
+  o.threads = 2;
+  alike::AlikeExtractor extractor(o);
+  cv::Mat image01;
+  EurocFrame().convertTo(image01, CV_32F, 1.0 / 255.0);
+  std::vector<float> descriptor_map;
+  extractor.RunNetwork(image01, &descriptor_map);  // warm-up
+  {
+    CpuCounter cpu(&state);
+    for (auto _ : state) benchmark::DoNotOptimize(extractor.RunNetwork(image01, &descriptor_map));
+  }
+}
+BENCHMARK(BM_AlikeNetworkOnly)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
+// ALIKE's C++ post-processing alone (DKD: NMS, top-k, soft-argmax; descriptor sampling).
+void BM_AlikeDkdOnly(benchmark::State& state) {
+  if (!ModelsPresent(state, "alike-t.onnx")) return;
+  alike::AlikeOptions o;
+  o.model = kModels + "/alike-t.onnx";
+  alike::AlikeExtractor extractor(o);
+  cv::Mat image01;
+  EurocFrame().convertTo(image01, CV_32F, 1.0 / 255.0);
+  std::vector<float> descriptor_map;
+  const cv::Mat scores = extractor.RunNetwork(image01, &descriptor_map);
+  {
+    CpuCounter cpu(&state);
+    for (auto _ : state) {
+      benchmark::DoNotOptimize(
+          alike::DetectAndDescribe(scores, descriptor_map.data(), extractor.descriptor_dim(), o));
+    }
+  }
+}
+BENCHMARK(BM_AlikeDkdOnly)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(5)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
 void BM_Orb(benchmark::State& state) {
   const std::unique_ptr<frontend::FeatureExtractor> orb = frontend::CreateFeatureExtractor("orb");
   const cv::Mat image = EurocFrame();

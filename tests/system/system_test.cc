@@ -31,7 +31,7 @@ SystemOptions FastOptions(frontend::SensorMode mode, bool deterministic) {
 }
 
 const test::RenderedSequence& StereoSequence() {
-  static const test::RenderedSequence seq = test::RenderSequence(3.0, 20.0, 0.5, true);
+  static const test::RenderedSequence seq = test::RenderSequence(2.0, 20.0, 0.5, true);
   return seq;
 }
 

@@ -306,9 +306,9 @@ frontend::FeatureSet AlikeExtractor::Extract(const cv::Mat& gray, const cv::Mat&
   }
   cv::Mat image01;
   resized.convertTo(image01, CV_32F, 1.0 / 255.0);
-  std::vector<float> descriptor_map;
-  const cv::Mat scores = RunNetwork(image01, &descriptor_map);
-  last_ = DetectAndDescribe(scores, descriptor_map.data(), dim_, options_);
+  // descriptor_map_ is reused across calls (D x H x W floats: tens of MB at VGA size).
+  const cv::Mat scores = RunNetwork(image01, &descriptor_map_);
+  last_ = DetectAndDescribe(scores, descriptor_map_.data(), dim_, options_);
 
   const float sx = static_cast<float>(gray.cols) / static_cast<float>(net.width);
   const float sy = static_cast<float>(gray.rows) / static_cast<float>(net.height);

@@ -110,6 +110,7 @@ class AlikeExtractor final : public frontend::FeatureExtractor {
   std::unique_ptr<onnx_runtime::OnnxModel> model_;
   int dim_ = -1;
   AlikeDetections last_;
+  std::vector<float> descriptor_map_;
 };
 
 }  // namespace cairn::plugins::alike
