@@ -229,6 +229,11 @@ SmootherSummary Smoother::InsertKeyframe(Keyframe keyframe, std::vector<Landmark
         observations.push_back(o);
       }
     }
+    // Landmarks enter the problem first, in id order: Ceres' stable Schur ordering (no explicit
+    // linear_solver_ordering below) then eliminates all of them and keeps every block in
+    // insertion order, so the elimination order never depends on memory addresses and two runs
+    // in one process give bit-identical results.
+    for (auto& [l, x] : p.landmarks) p.problem.AddParameterBlock(x.data(), 3);
     for (const Observation* o : observations) {
       int dof = 0;
       std::unique_ptr<ceres::CostFunction> cost = internal::MakeObservationCost(rig_, *o, &dof);
@@ -264,7 +269,7 @@ SmootherSummary Smoother::InsertKeyframe(Keyframe keyframe, std::vector<Landmark
         new factors::MarginalizationPriorCostFunction(priors_[i].prior), nullptr, blocks);
     p.priors.push_back({id, i});
   }
-  // Manifolds, constants, gauge, ordering.
+  // Manifolds, constants, gauge.
   bool any_fixed = false;
   for (auto& [k, b] : p.keyframes) {
     if (!p.problem.HasParameterBlock(b.pose.data())) continue;
@@ -297,14 +302,6 @@ SmootherSummary Smoother::InsertKeyframe(Keyframe keyframe, std::vector<Landmark
   solver_options.parameter_tolerance = options_.parameter_tolerance;
   solver_options.num_threads = options_.num_threads;
   solver_options.logging_type = ceres::SILENT;
-  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (auto& [l, x] : p.landmarks) ordering->AddElementToGroup(x.data(), 0);
-  for (auto& [k, b] : p.keyframes) {
-    for (double* x : {b.pose.data(), b.velocity.data(), b.bias.data()}) {
-      if (p.problem.HasParameterBlock(x)) ordering->AddElementToGroup(x, 1);
-    }
-  }
-  solver_options.linear_solver_ordering = ordering;
   summary.build_seconds = Seconds(start);
 
   // ---- 2. Solve ----
@@ -348,17 +345,6 @@ SmootherSummary Smoother::InsertKeyframe(Keyframe keyframe, std::vector<Landmark
   summary.outlier_seconds = Seconds(t);
   t = Clock::now();
   if (!outliers.empty() && p.problem.NumResidualBlocks() > 0) {
-    // The ordering must only name blocks still in the problem.
-    auto resolve_ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    for (auto& [l, x] : p.landmarks) {
-      if (p.problem.HasParameterBlock(x.data())) resolve_ordering->AddElementToGroup(x.data(), 0);
-    }
-    for (auto& [k, b] : p.keyframes) {
-      for (double* x : {b.pose.data(), b.velocity.data(), b.bias.data()}) {
-        if (p.problem.HasParameterBlock(x)) resolve_ordering->AddElementToGroup(x, 1);
-      }
-    }
-    solver_options.linear_solver_ordering = resolve_ordering;
     solver_options.max_num_iterations = options_.max_resolve_iterations;
     ceres::Solver::Summary s;
     ceres::Solve(solver_options, &p.problem, &s);

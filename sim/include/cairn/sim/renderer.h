@@ -33,8 +33,9 @@
 // move; each sub-frame is anti-aliased as above, so the cost is n frames).
 //
 // Depth (CV_32FC1, metres along the camera z axis, 0 where nothing is hit, the pixel does not
-// unproject, or the point is not in front of the camera: fisheye rays beyond 90 degrees) and the dynamic mask (255 where the pixel centre sees a moving object) are the pixel
-// centre's values at `time` (mid-exposure).
+// unproject, or the point is not in front of the camera: fisheye rays beyond 90 degrees) and the
+// dynamic mask (255 where the pixel centre sees a moving object) are the pixel centre's values at
+// `time` (mid-exposure).
 #pragma once
 
 #include <cstdint>
