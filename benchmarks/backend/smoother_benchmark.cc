@@ -77,8 +77,10 @@ double Ate(const std::vector<SE3d>& truth, const std::vector<SE3d>& estimate) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Incremental smoother on a synthetic stereo stream"};
-  int num_keyframes = 300, window = 10, observations = 150, iterations = 10, threads = 1;
-  int resolve_iterations = 5;
+  const cairn::backend::SmootherOptions defaults;
+  int num_keyframes = 300, window = 10, observations = 150, threads = 1;
+  int iterations = defaults.max_iterations;
+  int resolve_iterations = defaults.max_resolve_iterations;
   unsigned seed = 1;
   double sigma = 0.7;
   std::string solver = "dense";
