@@ -1,4 +1,4 @@
-# cairn::onnx_runtime: the ONNX Runtime session wrapper shared by the ONNX plugins
+# cairn::onnx_runtime: the ONNX Runtime session wrapper and the post-processing shared by the ONNX plugins
 # (superpoint_lightglue, alike). Not a plugin itself; the plugins link it, not each other.
 # Without ONNX Runtime it still builds and OnnxRuntimeAvailable() is false (the plugins then report
 # themselves unavailable, naming scripts/install_onnxruntime.sh).
@@ -9,7 +9,13 @@ else()
   set(ONNXRuntime_FOUND FALSE)
 endif()
 
-cairn_add_library(onnx_runtime SOURCES src/onnx_model.cc)
+# dense_features.{h,cc}: the post-processing the dense-map extractors share (simple_nms, resizing to
+# the network size, mapping keypoints back to full resolution).
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc)
+cairn_add_library(onnx_runtime
+  SOURCES src/onnx_model.cc src/dense_features.cc
+  PUBLIC_DEPS opencv_core
+  PRIVATE_DEPS opencv_imgproc)
 
 if(ONNXRuntime_FOUND)
   message(STATUS "onnx_runtime: ONNX Runtime ${ONNXRuntime_VERSION} (${ONNXRuntime_LIBRARY})")

@@ -2,12 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <stdexcept>
 #include <utility>
 
-#include <opencv2/imgproc.hpp>
+#include "cairn/plugins/onnx_runtime/dense_features.h"
 
 namespace cairn::plugins::alike {
 
@@ -77,14 +78,6 @@ AlikeOptions AlikeOptions::FromPluginOptions(const frontend::PluginOptions& opti
 
 namespace {
 
-// Max over the (2r+1)^2 window (out-of-image pixels ignored, like max_pool2d's -inf padding).
-cv::Mat MaxPool(const cv::Mat& s, int r) {
-  cv::Mat out;
-  cv::dilate(s, out, cv::getStructuringElement(cv::MORPH_RECT, {2 * r + 1, 2 * r + 1}), {-1, -1}, 1,
-             cv::BORDER_CONSTANT, cv::Scalar(-std::numeric_limits<float>::infinity()));
-  return out;
-}
-
 // Bilinear sample of a plane (h x w floats, row-major) at (x, y) in pixel coordinates; the
 // coordinates are inside [0, w-1] x [0, h-1] here.
 float Bilinear(const float* plane, int w, int h, float x, float y) {
@@ -120,24 +113,6 @@ std::vector<int> SelectUniform(const std::vector<cv::Point2f>& points,
 }
 
 }  // namespace
-
-cv::Mat SimpleNms(const cv::Mat& scores, int radius) {
-  CV_Assert(scores.type() == CV_32FC1);
-  const cv::Mat zeros = cv::Mat::zeros(scores.size(), CV_32F);
-  cv::Mat max_mask = scores == MaxPool(scores, radius);  // CV_8U 0/255
-  for (int round = 0; round < 2; ++round) {
-    cv::Mat mask_f;
-    max_mask.convertTo(mask_f, CV_32F, 1.0 / 255.0);
-    const cv::Mat supp_mask = MaxPool(mask_f, radius) > 0;
-    cv::Mat supp_scores = scores.clone();
-    supp_scores.setTo(0, supp_mask);
-    const cv::Mat new_max = supp_scores == MaxPool(supp_scores, radius);
-    max_mask |= new_max & ~supp_mask;
-  }
-  cv::Mat out = zeros;
-  scores.copyTo(out, max_mask);
-  return out;
-}
 
 AlikeDetections DetectAndDescribe(const cv::Mat& score_map, const float* descriptor_map, int dim,
                                   const AlikeOptions& options) {
@@ -299,36 +274,21 @@ cv::Mat AlikeExtractor::RunNetwork(const cv::Mat& image01, std::vector<float>* d
 frontend::FeatureSet AlikeExtractor::Extract(const cv::Mat& gray, const cv::Mat& mask) {
   frontend::CheckExtractorInput(gray, mask, "alike extractor");
   const cv::Size net = NetworkSize(gray.size());
-  cv::Mat resized = gray;
-  if (net != gray.size()) {
-    const bool shrink = net.width <= gray.cols && net.height <= gray.rows;
-    cv::resize(gray, resized, net, 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
-  }
   cv::Mat image01;
-  resized.convertTo(image01, CV_32F, 1.0 / 255.0);
+  onnx_runtime::ResizeToNetwork(gray, net).convertTo(image01, CV_32F, 1.0 / 255.0);
   // descriptor_map_ is reused across calls (D x H x W floats: tens of MB at VGA size).
   const cv::Mat scores = RunNetwork(image01, &descriptor_map_);
   last_ = DetectAndDescribe(scores, descriptor_map_.data(), dim_, options_);
 
-  const float sx = static_cast<float>(gray.cols) / static_cast<float>(net.width);
-  const float sy = static_cast<float>(gray.rows) / static_cast<float>(net.height);
-  std::vector<cv::Point2f> points;
-  std::vector<float> kept_scores;
-  std::vector<int> source;
-  for (std::size_t i = 0; i < last_.keypoints.size(); ++i) {
-    const cv::Point2f p((last_.keypoints[i].x + 0.5f) * sx - 0.5f,
-                        (last_.keypoints[i].y + 0.5f) * sy - 0.5f);
-    const int px = std::clamp(static_cast<int>(std::lround(p.x)), 0, gray.cols - 1);
-    const int py = std::clamp(static_cast<int>(std::lround(p.y)), 0, gray.rows - 1);
-    if (!mask.empty() && mask.at<uint8_t>(py, px) == 0) continue;
-    points.push_back(p);
-    kept_scores.push_back(last_.scores[i]);
-    source.push_back(static_cast<int>(i));
-  }
+  const onnx_runtime::NetworkToImage to_image(net, gray.size());
+  const onnx_runtime::ImageCandidates candidates =
+      onnx_runtime::MapToImage(last_.keypoints, last_.scores, net, gray.size(), mask,
+                               -std::numeric_limits<double>::infinity());
+  const std::vector<cv::Point2f>& points = candidates.points;
+  const std::vector<float>& kept_scores = candidates.scores;
+  const std::vector<int>& source = candidates.source;
   float cell = options_.cell_size;
-  if (cell <= 0.0f) {
-    cell = 2.0f * std::sqrt(static_cast<float>(gray.cols) * gray.rows / options_.max_keypoints);
-  }
+  if (cell <= 0.0f) cell = onnx_runtime::AutomaticCellSize(gray.size(), options_.max_keypoints);
   const std::vector<int> chosen = SelectUniform(points, kept_scores, cell, options_.max_keypoints);
 
   frontend::FeatureSet set;
@@ -342,7 +302,7 @@ frontend::FeatureSet AlikeExtractor::Extract(const cv::Mat& gray, const cv::Mat&
     kp.x = std::clamp(points[i].x, 0.0f, static_cast<float>(gray.cols - 1));
     kp.y = std::clamp(points[i].y, 0.0f, static_cast<float>(gray.rows - 1));
     kp.response = kept_scores[i];
-    kp.size = static_cast<float>(2 * options_.radius + 1) * std::max(sx, sy);
+    kp.size = static_cast<float>(2 * options_.radius + 1) * std::max(to_image.sx, to_image.sy);
     set.keypoints.push_back(kp);
     last_.descriptors.row(source[i]).copyTo(set.descriptors.row(static_cast<int>(k)));
   }

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include <opencv2/imgproc.hpp>
+#include "cairn/plugins/onnx_runtime/dense_features.h"
 
 namespace cairn::plugins::superpoint_lightglue {
 
@@ -225,11 +225,7 @@ SuperPointDetections SuperPointExtractor::RunNetwork(const cv::Mat& image01) {
 frontend::FeatureSet SuperPointExtractor::Extract(const cv::Mat& gray, const cv::Mat& mask) {
   frontend::CheckExtractorInput(gray, mask, "superpoint_lightglue extractor");
   const cv::Size net = NetworkSize(gray.size());
-  cv::Mat resized = gray;
-  if (net != gray.size()) {
-    const bool shrink = net.width <= gray.cols && net.height <= gray.rows;
-    cv::resize(gray, resized, net, 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
-  }
+  const cv::Mat resized = onnx_runtime::ResizeToNetwork(gray, net);
   cv::Mat image01(resized.size(), CV_32F);
   for (int y = 0; y < resized.rows; ++y) {
     const uint8_t* src = resized.ptr<uint8_t>(y);
@@ -245,26 +241,14 @@ frontend::FeatureSet SuperPointExtractor::Extract(const cv::Mat& gray, const cv:
                         ? AdaptiveThreshold(det.scores, last_matches_, adaptive)
                         : options_.detection_threshold;
 
-  const float sx = static_cast<float>(gray.cols) / static_cast<float>(net.width);
-  const float sy = static_cast<float>(gray.rows) / static_cast<float>(net.height);
-  std::vector<cv::Point2f> points;
-  std::vector<float> scores;
-  std::vector<int> source;
-  for (int i = 0; i < det.size(); ++i) {
-    if (det.scores[i] < last_threshold_) continue;
-    const cv::Point2f p((det.keypoints[i].x + 0.5f) * sx - 0.5f,
-                        (det.keypoints[i].y + 0.5f) * sy - 0.5f);
-    const int px = std::clamp(static_cast<int>(std::lround(p.x)), 0, gray.cols - 1);
-    const int py = std::clamp(static_cast<int>(std::lround(p.y)), 0, gray.rows - 1);
-    if (!mask.empty() && mask.at<uint8_t>(py, px) == 0) continue;
-    points.push_back(p);
-    scores.push_back(det.scores[i]);
-    source.push_back(i);
-  }
+  const onnx_runtime::NetworkToImage to_image(net, gray.size());
+  const onnx_runtime::ImageCandidates candidates =
+      onnx_runtime::MapToImage(det.keypoints, det.scores, net, gray.size(), mask, last_threshold_);
+  const std::vector<cv::Point2f>& points = candidates.points;
+  const std::vector<float>& scores = candidates.scores;
+  const std::vector<int>& source = candidates.source;
   float cell = options_.cell_size;
-  if (cell <= 0.0f) {
-    cell = 2.0f * std::sqrt(static_cast<float>(gray.cols) * gray.rows / options_.max_keypoints);
-  }
+  if (cell <= 0.0f) cell = onnx_runtime::AutomaticCellSize(gray.size(), options_.max_keypoints);
   const std::vector<int> chosen =
       SelectUniform(points, scores, gray.size(), cell, options_.max_keypoints);
 
@@ -279,7 +263,7 @@ frontend::FeatureSet SuperPointExtractor::Extract(const cv::Mat& gray, const cv:
     kp.x = std::clamp(points[i].x, 0.0f, static_cast<float>(gray.cols - 1));
     kp.y = std::clamp(points[i].y, 0.0f, static_cast<float>(gray.rows - 1));
     kp.response = scores[i];
-    kp.size = kSuperPointCell * std::max(sx, sy);
+    kp.size = kSuperPointCell * std::max(to_image.sx, to_image.sy);
     set.keypoints.push_back(kp);
     det.descriptors.row(source[i]).copyTo(floats.row(static_cast<int>(k)));
   }

@@ -53,55 +53,6 @@ cv::Mat SuperPointScoreMap(const float* semi, int hc, int wc) {
   return map;
 }
 
-namespace {
-
-// Max over the (2r+1)^2 window, outside pixels ignored (MaxPool with padding).
-cv::Mat MaxPool(const cv::Mat& in, int r) {
-  const int h = in.rows, w = in.cols;
-  cv::Mat rows(h, w, CV_32F), out(h, w, CV_32F);
-  for (int y = 0; y < h; ++y) {
-    const float* src = in.ptr<float>(y);
-    float* dst = rows.ptr<float>(y);
-    for (int x = 0; x < w; ++x) {
-      float m = src[x];
-      for (int k = std::max(0, x - r); k <= std::min(w - 1, x + r); ++k) m = std::max(m, src[k]);
-      dst[x] = m;
-    }
-  }
-  for (int y = 0; y < h; ++y) {
-    float* dst = out.ptr<float>(y);
-    for (int x = 0; x < w; ++x) {
-      float m = rows.at<float>(y, x);
-      for (int k = std::max(0, y - r); k <= std::min(h - 1, y + r); ++k) {
-        m = std::max(m, rows.at<float>(k, x));
-      }
-      dst[x] = m;
-    }
-  }
-  return out;
-}
-
-}  // namespace
-
-cv::Mat SimpleNms(const cv::Mat& scores, int radius) {
-  if (scores.type() != CV_32F) throw std::invalid_argument("SimpleNms: scores must be CV_32F");
-  if (radius < 0) throw std::invalid_argument("SimpleNms: radius must be >= 0");
-  const cv::Mat zeros = cv::Mat::zeros(scores.size(), CV_32F);
-  cv::Mat max_mask = scores == MaxPool(scores, radius);  // CV_8U 0/255
-  for (int iteration = 0; iteration < 2; ++iteration) {
-    cv::Mat mask_f;
-    max_mask.convertTo(mask_f, CV_32F, 1.0 / 255.0);
-    const cv::Mat supp_mask = MaxPool(mask_f, radius) > 0.0f;
-    cv::Mat supp_scores = scores.clone();
-    supp_scores.setTo(0.0f, supp_mask);
-    const cv::Mat new_max = supp_scores == MaxPool(supp_scores, radius);
-    max_mask = max_mask | (new_max & ~supp_mask);
-  }
-  cv::Mat out = zeros.clone();
-  scores.copyTo(out, max_mask);
-  return out;
-}
-
 SuperPointDetections SelectKeypoints(const cv::Mat& nms_scores, const RawHeadOptions& options) {
   options.Check();
   const int h = nms_scores.rows, w = nms_scores.cols, b = options.remove_borders;

@@ -39,6 +39,7 @@
 
 #include "cairn/frontend/feature_extractor.h"
 #include "cairn/frontend/registry.h"
+#include "cairn/plugins/onnx_runtime/dense_features.h"
 #include "cairn/plugins/onnx_runtime/onnx_model.h"
 
 namespace cairn::plugins::alike {
@@ -77,9 +78,8 @@ struct AlikeDetections {
   cv::Mat descriptors;  // CV_32F, one unit row per keypoint
 };
 
-// ALIKE's simple_nms: S where S is a maximum of its (2 radius + 1)^2 window after two rounds of
-// suppression, 0 elsewhere. `scores` CV_32FC1.
-cv::Mat SimpleNms(const cv::Mat& scores, int radius);
+// ALIKE's simple_nms (the same as SuperPoint's): onnx_runtime::SimpleNms (dense_features.h).
+using onnx_runtime::SimpleNms;
 
 // DKD + descriptor sampling (steps 2-3 above) on a score map (CV_32FC1, h x w) and a descriptor
 // map (D planes of h x w floats, channel-major, as the model outputs them).

@@ -25,6 +25,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "cairn/plugins/onnx_runtime/dense_features.h"
+
 namespace cairn::plugins::superpoint_lightglue {
 
 inline constexpr int kSuperPointCell = 8;
@@ -50,8 +52,9 @@ struct RawHeadOptions {
 // The [8 hc, 8 wc] CV_32F score map of the logits semi (65 * hc * wc floats, channel-major).
 cv::Mat SuperPointScoreMap(const float* semi, int hc, int wc);
 
-// simple_nms (see above) of a CV_32F map; radius >= 0.
-cv::Mat SimpleNms(const cv::Mat& scores, int radius);
+// simple_nms (see above) of a CV_32F map; radius >= 0: onnx_runtime::SimpleNms
+// (dense_features.h, shared with the alike plugin).
+using onnx_runtime::SimpleNms;
 
 // Border removal, threshold, sort, top-k of an NMS'd score map (no descriptors).
 SuperPointDetections SelectKeypoints(const cv::Mat& nms_scores, const RawHeadOptions& options);
