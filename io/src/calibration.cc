@@ -18,6 +18,10 @@
 namespace cairn::io {
 namespace {
 
+using internal::File;
+using internal::FinishWriting;
+using internal::OpenForWriting;
+
 using factors::CameraModelType;
 
 constexpr double kRotationTolerance = 1e-6;
@@ -148,27 +152,6 @@ void ReadNoise(const ConfigNode& map, factors::ImuNoise* noise) {
   } catch (const std::invalid_argument& e) {
     map.Fail(e.what());
   }
-}
-
-struct FileCloser {
-  void operator()(std::FILE* f) const {
-    if (f != nullptr) std::fclose(f);
-  }
-};
-using File = std::unique_ptr<std::FILE, FileCloser>;
-
-File OpenForWriting(const std::string& path) {
-  File f(std::fopen(path.c_str(), "w"));
-  if (!f) {
-    throw std::runtime_error(path + ": cannot open for writing (" + std::strerror(errno) + ")");
-  }
-  return f;
-}
-
-void FinishWriting(File f, const std::string& path) {
-  const bool write_failed = std::ferror(f.get()) != 0;
-  const bool close_failed = std::fclose(f.release()) != 0;
-  if (write_failed || close_failed) throw std::runtime_error(path + ": write error");
 }
 
 std::string List(const double* v, std::size_t n) {

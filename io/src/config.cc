@@ -32,7 +32,8 @@ std::size_t LineOf(const YAML::Node& node, std::size_t fallback) {
   return mark.line >= 0 ? static_cast<std::size_t>(mark.line) + 1 : fallback;
 }
 
-// Map keys are scalars in every file this reads; a complex key ("? [a, b]") gets a placeholder.
+// Map keys are scalars in every file this reads; a complex key ("? [a, b]") is shown as
+// "<non-scalar key>", which matches no known key and so is reported as unknown.
 std::string KeyText(const YAML::Node& key) {
   return key.IsScalar() ? key.Scalar() : std::string("<non-scalar key>");
 }

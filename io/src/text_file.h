@@ -5,7 +5,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -13,6 +15,19 @@
 #include "cairn/io/trajectory_io.h"
 
 namespace cairn::io::internal {
+
+// RAII FILE* for the writers.
+struct FileCloser {
+  void operator()(std::FILE* f) const {
+    if (f != nullptr) std::fclose(f);
+  }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
+
+// Opens `path` for writing; throws std::runtime_error naming the file and the reason.
+File OpenForWriting(const std::string& path);
+// Closes `f`; throws std::runtime_error naming the file when a write or the close failed.
+void FinishWriting(File f, const std::string& path);
 
 // Reads `path` line by line, calling visit(line_number, line) for every line that is neither
 // blank nor a '#' comment (after stripping a trailing '\r' and leading blanks). Line numbers start

@@ -18,8 +18,11 @@
 namespace cairn::io {
 namespace {
 
+using internal::File;
+using internal::FinishWriting;
 using internal::ForEachDataLine;
 using internal::Location;
+using internal::OpenForWriting;
 using internal::ParseLine;
 
 Eigen::Quaterniond CheckedQuaternion(double w, double x, double y, double z,
@@ -51,28 +54,6 @@ void CheckTimeOrder(double previous, double current, bool has_previous, const Re
     msg << "non-monotonic timestamp " << current << " after " << previous;
     throw ParseError(path, line_number, msg.str());
   }
-}
-
-// RAII FILE* for the writers.
-struct FileCloser {
-  void operator()(std::FILE* f) const {
-    if (f != nullptr) std::fclose(f);
-  }
-};
-using File = std::unique_ptr<std::FILE, FileCloser>;
-
-File OpenForWriting(const std::string& path) {
-  File f(std::fopen(path.c_str(), "w"));
-  if (!f) {
-    throw std::runtime_error(path + ": cannot open for writing (" + std::strerror(errno) + ")");
-  }
-  return f;
-}
-
-void FinishWriting(File f, const std::string& path) {
-  const bool write_failed = std::ferror(f.get()) != 0;
-  const bool close_failed = std::fclose(f.release()) != 0;
-  if (write_failed || close_failed) throw std::runtime_error(path + ": write error");
 }
 
 }  // namespace
