@@ -81,3 +81,18 @@ if(CAIRN_ENABLE_ASAN)
   set_property(TEST plugins/alike APPEND PROPERTY ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
 endif()
+
+# The whole pipeline with each plugin, chosen only by configuration (needs both models above).
+cairn_add_test(plugins feature_switch SOURCES feature_switch_test.cc DEPS cairn::system)
+target_compile_definitions(test_plugins_feature_switch PRIVATE
+  CAIRN_SL_TEST_MODELS_DIR="${_sl_models}" CAIRN_SL_TEST_MODELS_REASON="${_sl_reason}"
+  CAIRN_ALIKE_MODELS_DIR="${_alike_models}" CAIRN_ALIKE_MODELS_REASON="${_alike_reason}")
+foreach(_models cairn_superpoint_lightglue_test_models cairn_alike_models)
+  if(TARGET ${_models})
+    add_dependencies(test_plugins_feature_switch ${_models})
+  endif()
+endforeach()
+if(CAIRN_ENABLE_ASAN)
+  set_property(TEST plugins/feature_switch APPEND PROPERTY ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
+endif()
