@@ -9,9 +9,12 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -146,6 +149,23 @@ TEST(SystemTest, DeterministicModeIsBitIdentical) {
   const std::string text_b = ReadAndRemove(path_b);
   EXPECT_EQ(std::count(text_a.begin(), text_a.end(), '\n'), static_cast<long>(seq.times.size()));
   EXPECT_TRUE(text_a == text_b) << "the two deterministic runs differ";
+}
+
+// Two deterministic runs inside one process (different heap layouts): the back-end's elimination
+// order follows insertion order, not addresses, so the trajectories are bit-identical too.
+TEST(SystemTest, DeterministicModeIsBitIdenticalWithinOneProcess) {
+  const test::RenderedSequence& seq = StereoSequence();
+  const RunResult a = RunSlam(FastOptions(frontend::SensorMode::kStereo, true), seq);
+  std::vector<std::unique_ptr<double[]>> heap_noise;  // shift the allocator's state
+  for (int i = 0; i < 1000; ++i) heap_noise.emplace_back(new double[1 + (i * 37) % 101]);
+  const RunResult b = RunSlam(FastOptions(frontend::SensorMode::kStereo, true), seq);
+  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+  for (std::size_t i = 0; i < a.trajectory.size(); ++i) {
+    double da[7], db[7];
+    a.trajectory[i].world_from_body.ToData(da);
+    b.trajectory[i].world_from_body.ToData(db);
+    ASSERT_EQ(0, std::memcmp(da, db, sizeof(da))) << "pose " << i << " differs";
+  }
 }
 
 TEST(SystemTest, RealTimeModeTracks) {

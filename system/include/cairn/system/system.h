@@ -16,8 +16,8 @@
 //  - deterministic (deterministic = true): every keyframe is inserted inline, right after the
 //    frame that made it, and the tracker syncs immediately; no thread but the caller's runs (the
 //    right image is extracted after the left one), so two runs on the same input give
-//    bit-identical trajectories. (Two runs inside ONE process may differ in the last bits: the
-//    back-end orders its Ceres parameter blocks by address.)
+//    bit-identical trajectories, in two processes or in one (the smoother's elimination order
+//    follows insertion order, never memory addresses).
 //
 // Trajectory(): one pose per frame that has one (tracked, or predicted while lost), in frame
 // order, expressed relative to its reference keyframe and refreshed from the Map's latest
