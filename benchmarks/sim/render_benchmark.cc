@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 
 #include "cairn/factors/camera_rig.h"
+#include "cairn/sim/default_rig.h"
 #include "cairn/sim/renderer.h"
 #include "cairn/sim/world.h"
 
@@ -31,34 +32,6 @@ void ReportCpu(benchmark::State& state, double cpu_seconds) {
   const double per_pair = cpu_seconds / static_cast<double>(state.iterations());
   state.counters["cpu_ms_per_pair"] = 1e3 * per_pair;
   state.counters["pairs_per_s_on_2_idle_cores"] = 2.0 / per_pair;
-}
-
-factors::SE3d FromRowMajor(const double (&m)[12]) {
-  Eigen::Matrix3d R;
-  R << m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10];
-  return factors::SE3d(Eigen::Quaterniond(R).normalized(), Eigen::Vector3d(m[3], m[7], m[11]));
-}
-
-// The EuRoC MAV rig (cam0 / cam1 of sensor.yaml).
-factors::CameraRig EurocRig() {
-  factors::CameraRig rig;
-  const double t0[12] = {0.0148655429818,  -0.999880929698,  0.00414029679422, -0.0216401454975,
-                         0.999557249008,   0.0149672133247,  0.025715529948,   -0.064676986768,
-                         -0.0257744366974, 0.00375618835797, 0.999660727178,   0.00981073058949};
-  const double t1[12] = {0.0125552670891,  -0.999755099723, 0.0182237714554, -0.0198435579556,
-                         0.999598781151,   0.0130119051815, 0.0251588363115, 0.0453689425024,
-                         -0.0253898008918, 0.0179005838253, 0.999517347078,  0.00786212447038};
-  rig.AddCamera("cam0",
-                factors::Camera::Create(factors::CameraModelType::kRadialTangential, 752, 480,
-                                        {458.654, 457.296, 367.215, 248.375, -0.28340811,
-                                         0.07395907, 0.00019359, 1.76187114e-05}),
-                FromRowMajor(t0));
-  rig.AddCamera("cam1",
-                factors::Camera::Create(factors::CameraModelType::kRadialTangential, 752, 480,
-                                        {457.587, 456.134, 379.999, 255.238, -0.28368365,
-                                         0.07451284, -0.00010473, -3.55590700e-05}),
-                FromRowMajor(t1));
-  return rig;
 }
 
 // Body poses on a loop through the room; body x up, body z (the cameras' optical axes) horizontal.
@@ -87,7 +60,7 @@ void BM_RenderStereoPair(benchmark::State& state) {
   options.samples_per_pixel = static_cast<int>(state.range(0));
   options.adaptive = state.range(1) != 0;
   const Renderer renderer(DefaultWorld(), options);
-  const factors::CameraRig rig = EurocRig();
+  const factors::CameraRig rig = EurocStereoRig();
   const std::vector<factors::SE3d> poses = LoopPoses(64);
   // Builds the per-camera ray tables outside the timed loop.
   for (int c = 0; c < 2; ++c) renderer.Render(rig.camera(c), poses[0] * rig.body_from_cam(c), 0.0);
@@ -122,7 +95,7 @@ void BM_RenderStereoPairDepthMotionBlur(benchmark::State& state) {
   World world = DefaultWorld();
   AddRandomMovingObjects(4, 1, &world);
   const Renderer renderer(world, options);
-  const factors::CameraRig rig = EurocRig();
+  const factors::CameraRig rig = EurocStereoRig();
   const std::vector<factors::SE3d> poses = LoopPoses(64);
   for (int c = 0; c < 2; ++c) renderer.Render(rig.camera(c), poses[0] * rig.body_from_cam(c), 0.0);
   std::size_t k = 0;
@@ -155,7 +128,7 @@ void BM_BuildDefaultWorldTextures(benchmark::State& state) {
 BENCHMARK(BM_BuildDefaultWorldTextures)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_BuildCameraTables(benchmark::State& state) {
-  const factors::CameraRig rig = EurocRig();
+  const factors::CameraRig rig = EurocStereoRig();
   const std::vector<factors::SE3d> poses = LoopPoses(4);
   for (auto _ : state) {
     // A fresh renderer of an empty world per iteration: the first render builds the tables.
