@@ -14,21 +14,12 @@ namespace cairn::io {
 namespace {
 
 using factors::CameraModelType;
+using test::ExpectError;
 using test::LineOf;
 using test::ReadText;
 using test::TempDir;
 using test::WriteText;
 using ::testing::HasSubstr;
-
-template <typename F>
-void ExpectError(F&& f, const std::string& message) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception, expected: " << message;
-  } catch (const ParseError& e) {
-    EXPECT_EQ(std::string(e.what()), message);
-  }
-}
 
 std::string Replace(std::string text, const std::string& from, const std::string& to) {
   const std::size_t pos = text.find(from);

@@ -13,6 +13,7 @@
 namespace cairn::io {
 namespace {
 
+using test::ExpectError;
 using test::TempDir;
 using test::WriteText;
 using ::testing::HasSubstr;
@@ -80,16 +81,6 @@ AppOptions LoadApp(const std::string& path) {
 }
 
 // Runs `f`, expecting a ParseError whose message is exactly `message`.
-template <typename F>
-void ExpectError(F&& f, const std::string& message) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception, expected: " << message;
-  } catch (const ParseError& e) {
-    EXPECT_EQ(std::string(e.what()), message);
-  }
-}
-
 TEST(ConfigTest, LoadsValuesAndKeepsDefaults) {
   TempDir dir;
   const std::string path = dir / "app.yaml";

@@ -19,6 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using factors::CameraModelType;
+using test::ExpectError;
 using test::JoinLines;
 using test::LineOf;
 using test::MakeEurocCopy;
@@ -29,16 +30,6 @@ using test::WriteText;
 using ::testing::HasSubstr;
 
 constexpr const char* kEuroc = "euroc_v1_01_easy_micro";
-
-template <typename F>
-void ExpectError(F&& f, const std::string& message) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception, expected: " << message;
-  } catch (const ParseError& e) {
-    EXPECT_EQ(std::string(e.what()), message);
-  }
-}
 
 // Reads the whole stream; checks the time order and that IMU samples come before a frame with the
 // same timestamp.

@@ -11,9 +11,22 @@
 
 #include <gtest/gtest.h>
 
+#include "cairn/io/trajectory_io.h"
+
 namespace cairn::io::test {
 
 namespace fs = std::filesystem;
+
+// Runs f() and expects an io::ParseError whose message is exactly `message`.
+template <typename F>
+void ExpectError(F&& f, const std::string& message) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception, expected: " << message;
+  } catch (const ParseError& e) {
+    EXPECT_EQ(std::string(e.what()), message);
+  }
+}
 
 // A fresh folder under the system temp directory, removed with everything in it on destruction.
 class TempDir {

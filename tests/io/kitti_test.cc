@@ -19,6 +19,7 @@ namespace cairn::io {
 namespace {
 
 namespace fs = std::filesystem;
+using test::ExpectError;
 using test::ReadLines;
 using test::ReadText;
 using test::TempDir;
@@ -26,16 +27,6 @@ using test::WriteText;
 using ::testing::HasSubstr;
 
 constexpr const char* kKitti = "kitti_odometry_00_first_frames";
-
-template <typename F>
-void ExpectError(F&& f, const std::string& message) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception, expected: " << message;
-  } catch (const ParseError& e) {
-    EXPECT_EQ(std::string(e.what()), message);
-  }
-}
 
 DatasetOptions FragmentOptions(const std::string& root) {
   DatasetOptions options;

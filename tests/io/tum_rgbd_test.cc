@@ -19,22 +19,13 @@ namespace {
 
 namespace fs = std::filesystem;
 using factors::CameraModelType;
+using test::ExpectError;
 using test::JoinLines;
 using test::ReadLines;
 using test::ReadText;
 using test::TempDir;
 using test::WriteText;
 using ::testing::HasSubstr;
-
-template <typename F>
-void ExpectError(F&& f, const std::string& message) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception, expected: " << message;
-  } catch (const ParseError& e) {
-    EXPECT_EQ(std::string(e.what()), message);
-  }
-}
 
 TEST(TumRgbdTest, ReadsTheRgbOnlyFragment) {
   CAIRN_REQUIRE_DATA(root, "tum_rgbd_fr3_long_office_household_superglue");
