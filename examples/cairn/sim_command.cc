@@ -118,9 +118,36 @@ class ProgressBar {
 
 void RunSim(const SimArgs& a) {
   using cairn::sim::SE3Spline;
-  // World.
-  cairn::sim::World world =
-      a.world.empty() ? cairn::sim::DefaultWorld(a.seed) : cairn::sim::LoadWorldYaml(a.world);
+  // The poses of --trajectory (empty for the procedural trajectory).
+  std::vector<cairn::sim::TimedPose> timed;
+  if (!a.trajectory.empty()) {
+    const cairn::io::TrajectoryFormat format =
+        !a.trajectory_format.empty()
+            ? cairn::io::TrajectoryFormatFromString(a.trajectory_format)
+            : (fs::path(a.trajectory).extension() == ".csv" ? cairn::io::TrajectoryFormat::kEuroc
+                                                            : cairn::io::TrajectoryFormat::kTum);
+    cairn::io::ReadOptions read_options;
+    const cairn::io::Trajectory poses =
+        cairn::io::ReadTrajectory(a.trajectory, format, "", read_options);
+    for (const cairn::io::StampedPose& p : poses) {
+      if (a.duration > 0.0 && !timed.empty() && p.timestamp > timed.front().time + a.duration)
+        break;
+      timed.push_back({p.timestamp, p.world_from_body});
+    }
+    if (timed.size() < 2) {
+      throw std::invalid_argument(a.trajectory + ": fewer than 2 poses (--trajectory)");
+    }
+  }
+
+  // World: the default room grows to hold a given trajectory.
+  cairn::sim::World world = [&] {
+    if (!a.world.empty()) return cairn::sim::LoadWorldYaml(a.world);
+    if (timed.empty()) return cairn::sim::DefaultWorld(a.seed);
+    Eigen::AlignedBox3d flight_volume;
+    for (const cairn::sim::TimedPose& p : timed)
+      flight_volume.extend(p.world_from_body.translation());
+    return cairn::sim::DefaultWorldAround(flight_volume, a.seed);
+  }();
   if (a.moving_objects > 0) cairn::sim::AddRandomMovingObjects(a.moving_objects, a.seed, &world);
 
   // Rig and IMU noise.
@@ -138,7 +165,7 @@ void RunSim(const SimArgs& a) {
 
   // Trajectory: a fitted spline or the procedural one.
   SE3Spline trajectory = [&] {
-    if (a.trajectory.empty()) {
+    if (timed.empty()) {
       cairn::sim::ProceduralTrajectoryOptions procedural;
       procedural.duration = a.duration > 0.0 ? a.duration : 40.0;
       procedural.phase = 0.37 * static_cast<double>(a.seed % 17);
@@ -154,23 +181,6 @@ void RunSim(const SimArgs& a) {
         }
       }
       return cairn::sim::MakeProceduralTrajectory(procedural);
-    }
-    const cairn::io::TrajectoryFormat format =
-        !a.trajectory_format.empty()
-            ? cairn::io::TrajectoryFormatFromString(a.trajectory_format)
-            : (fs::path(a.trajectory).extension() == ".csv" ? cairn::io::TrajectoryFormat::kEuroc
-                                                            : cairn::io::TrajectoryFormat::kTum);
-    cairn::io::ReadOptions read_options;
-    const cairn::io::Trajectory poses =
-        cairn::io::ReadTrajectory(a.trajectory, format, "", read_options);
-    std::vector<cairn::sim::TimedPose> timed;
-    for (const cairn::io::StampedPose& p : poses) {
-      if (a.duration > 0.0 && !timed.empty() && p.timestamp > timed.front().time + a.duration)
-        break;
-      timed.push_back({p.timestamp, p.world_from_body});
-    }
-    if (timed.size() < 2) {
-      throw std::invalid_argument(a.trajectory + ": fewer than 2 poses (--trajectory)");
     }
     cairn::sim::SplineFitOptions fit;
     fit.knot_spacing = a.knot_spacing;

@@ -1,16 +1,16 @@
 #include "cairn/frontend/pose_optimizer.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
-#include <memory>
 #include <stdexcept>
 #include <string>
 
-#include <ceres/ceres.h>
+#include <Eigen/Cholesky>
 
 #include "cairn/factors/camera.h"
 #include "cairn/factors/pose_manifold.h"
-#include "cairn/factors/reprojection_factors.h"
+#include "cairn/factors/so3.h"
 
 namespace cairn::frontend {
 
@@ -27,38 +27,73 @@ void PoseOptimizerOptions::Check() const {
   }
 }
 
+namespace internal {
+
+PoseResidualEvaluator::PoseResidualEvaluator(const factors::CameraRig& rig) : rig_(rig) {
+  for (int c = 0; c < rig.num_cameras(); ++c) {
+    const factors::SE3d cam_from_body = rig.body_from_cam(c).Inverse();
+    cam_from_body_rotation_.push_back(cam_from_body.rotation().Matrix());
+    cam_from_body_translation_.push_back(cam_from_body.translation());
+  }
+}
+
+bool PoseResidualEvaluator::Evaluate(const PoseObservation& o,
+                                     const Eigen::Matrix3d& body_from_world_rotation,
+                                     const Eigen::Vector3d& world_from_body_translation,
+                                     PoseResidual* out, bool want_jacobian) const {
+  const Eigen::Vector3d p_b =
+      body_from_world_rotation * (o.point_in_world - world_from_body_translation);
+  // d p_b / d [rho; phi] = [-I, [p_b]x] for world_from_body * Exp([rho; phi]).
+  Eigen::Matrix<double, 3, 6> d_pb;
+  if (want_jacobian) {
+    d_pb.leftCols<3>() = -Eigen::Matrix3d::Identity();
+    d_pb.rightCols<3>() = factors::SO3d::Hat(p_b);
+  }
+  const double inv_sigma = 1.0 / o.sigma;
+  auto project = [&](int camera, int row) {
+    const Eigen::Matrix3d& R_cb = cam_from_body_rotation_[camera];
+    const Eigen::Vector3d p_c = R_cb * p_b + cam_from_body_translation_[camera];
+    Eigen::Vector2d uv;
+    Eigen::Matrix<double, 2, 3> d_uv;
+    if (!rig_.camera(camera).Project(p_c, &uv, want_jacobian ? &d_uv : nullptr)) return false;
+    const Eigen::Vector2d& observed = row == 0 ? o.uv : *o.uv_right;
+    out->residual.segment<2>(row) = inv_sigma * (uv - observed);
+    if (want_jacobian) out->jacobian.middleRows<2>(row) = inv_sigma * d_uv * R_cb * d_pb;
+    if (row == 0 && o.depth) {
+      out->residual(2) = (p_c.z() - *o.depth) / o.depth_sigma;
+      if (want_jacobian) out->jacobian.row(2) = (R_cb.row(2) * d_pb) / o.depth_sigma;
+    }
+    return true;
+  };
+  out->rows = o.uv_right ? 4 : (o.depth ? 3 : 2);
+  if (!project(o.camera_index, 0)) return false;
+  if (o.uv_right && !project(o.right_camera_index, 2)) return false;
+  return out->residual.head(out->rows).allFinite();
+}
+
+}  // namespace internal
+
 namespace {
 
-std::unique_ptr<ceres::CostFunction> MakeCost(const factors::CameraRig& rig,
-                                              const PoseObservation& o) {
-  const factors::Camera& camera = rig.camera(o.camera_index);
-  return factors::VisitCameraModel(
-      camera.model_type(), [&](auto model) -> std::unique_ptr<ceres::CostFunction> {
-        using Model = decltype(model);
-        const factors::ModelIntrinsics<Model> k =
-            Eigen::Map<const factors::ModelIntrinsics<Model>>(camera.params().data());
-        const factors::SE3d& body_from_cam = rig.body_from_cam(o.camera_index);
-        if (o.uv_right) {
-          const factors::Camera& right = rig.camera(o.right_camera_index);
-          if (right.model_type() != camera.model_type()) {
-            throw std::invalid_argument("OptimizePose: stereo cameras of different models");
-          }
-          const factors::ModelIntrinsics<Model> kr =
-              Eigen::Map<const factors::ModelIntrinsics<Model>>(right.params().data());
-          return factors::MakeStereoReprojectionFactor<Model>(
-              k, body_from_cam, kr, rig.body_from_cam(o.right_camera_index), o.uv, *o.uv_right,
-              o.sigma);
-        }
-        if (o.depth) {
-          return factors::MakeDepthReprojectionFactor<Model>(k, body_from_cam, o.uv, *o.depth,
-                                                             o.sigma, o.depth_sigma);
-        }
-        return factors::MakeMonoReprojectionFactor<Model>(k, body_from_cam, o.uv, o.sigma);
-      });
+// Huber's rho(s) of a squared residual s with threshold b^2, and its IRLS weight rho'(s)
+// (Ceres' HuberLoss convention: rho(s) = s for s <= b^2, 2 b sqrt(s) - b^2 beyond).
+struct Robust {
+  double rho;
+  double weight;
+};
+Robust Huber(double s, double b2, bool robust) {
+  if (!robust || s <= b2) return {s, 1.0};
+  const double root = std::sqrt(s);
+  const double b = std::sqrt(b2);
+  return {2.0 * b * root - b2, b / root};
 }
 
 }  // namespace
 
+// Levenberg-Marquardt over the 6 tangent coordinates of SE3Manifold, one dense 6x6 system per
+// iteration with hand-written residuals: with the points constant the problem is this small,
+// and a ceres::Problem per round cost more than the solve (12 ms per stereo frame at ~800
+// observations, against well under 1 ms here).
 PoseOptimizerSummary OptimizePose(const factors::CameraRig& rig,
                                   const std::vector<PoseObservation>& observations,
                                   const PoseOptimizerOptions& options,
@@ -70,11 +105,7 @@ PoseOptimizerSummary OptimizePose(const factors::CameraRig& rig,
   inliers->assign(n, true);
   if (n == 0) return summary;
 
-  std::vector<std::unique_ptr<ceres::CostFunction>> costs;
-  std::vector<std::unique_ptr<ceres::LossFunction>> losses;
-  std::vector<std::array<double, 3>> points(n);
   std::vector<double> chi2(n);
-  costs.reserve(n);
   for (int i = 0; i < n; ++i) {
     const PoseObservation& o = observations[i];
     if (o.camera_index < 0 || o.camera_index >= rig.num_cameras() ||
@@ -82,54 +113,88 @@ PoseOptimizerSummary OptimizePose(const factors::CameraRig& rig,
       throw std::invalid_argument("OptimizePose: observation " + std::to_string(i) +
                                   " has a camera index outside the rig");
     }
-    costs.push_back(MakeCost(rig, o));
     chi2[i] = o.uv_right ? options.chi2_stereo : (o.depth ? options.chi2_depth : options.chi2_mono);
-    losses.push_back(std::make_unique<ceres::HuberLoss>(std::sqrt(chi2[i])));
-    points[i] = {o.point_in_world.x(), o.point_in_world.y(), o.point_in_world.z()};
   }
 
+  using Vector6 = Eigen::Matrix<double, 6, 1>;
+  using Matrix6 = Eigen::Matrix<double, 6, 6>;
+  const factors::SE3Manifold manifold;
   std::array<double, 7> pose;
   world_from_body->ToData(pose.data());
-  factors::SE3Manifold manifold;
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = options.iterations_per_round;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.minimizer_progress_to_stdout = false;
 
-  double residuals[4];
-  for (int round = 0; round < options.rounds; ++round) {
-    const bool robust = round < options.rounds - options.rounds_without_loss;
-    ceres::Problem::Options problem_options;
-    problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(problem_options);
-    problem.AddParameterBlock(pose.data(), 7, &manifold);
-    int active = 0;
+  const internal::PoseResidualEvaluator evaluator(rig);
+  internal::PoseResidual residual;
+  // Robust cost of the active set at pose `x` and the Gauss-Newton system (IRLS weights) in the
+  // tangent space at x. Returns false when a residual cannot be evaluated.
+  auto evaluate = [&](const double* x, bool robust, double* cost, Matrix6* H, Vector6* g) {
+    const factors::SE3d T = factors::SE3d::FromData(x);
+    const Eigen::Matrix3d R_bw = T.rotation().Matrix().transpose();
+    *cost = 0.0;
+    H->setZero();
+    g->setZero();
     for (int i = 0; i < n; ++i) {
       if (!(*inliers)[i]) continue;
-      problem.AddResidualBlock(costs[i].get(), robust ? losses[i].get() : nullptr, pose.data(),
-                               points[i].data());
-      problem.SetParameterBlockConstant(points[i].data());
-      ++active;
+      if (!evaluator.Evaluate(observations[i], R_bw, T.translation(), &residual, true)) {
+        return false;
+      }
+      const int m = residual.rows;
+      const double s = residual.residual.head(m).squaredNorm();
+      const Robust huber = Huber(s, chi2[i], robust);
+      *cost += 0.5 * huber.rho;
+      const auto J = residual.jacobian.topRows(m);
+      H->noalias() += huber.weight * J.transpose() * J;
+      g->noalias() += huber.weight * J.transpose() * residual.residual.head(m);
     }
+    return true;
+  };
+
+  // Ceres' default function tolerance; the step tolerance is in radians and metres.
+  constexpr double kFunctionTolerance = 1e-6;
+  constexpr double kStepTolerance = 1e-9;
+  std::array<double, 7> candidate;
+  Matrix6 new_H;
+  Vector6 new_g;
+  for (int round = 0; round < options.rounds; ++round) {
+    const bool robust = round < options.rounds - options.rounds_without_loss;
+    int active = 0;
+    for (int i = 0; i < n; ++i) active += (*inliers)[i] ? 1 : 0;
     if (active < 3) break;
-    ceres::Solver::Summary solver_summary;
-    ceres::Solve(solver_options, &problem, &solver_summary);
-    summary.iterations += static_cast<int>(solver_summary.iterations.size());
-    summary.final_cost = solver_summary.final_cost;
+    double cost = 0.0;
+    Matrix6 H;
+    Vector6 g;
+    if (!evaluate(pose.data(), robust, &cost, &H, &g)) break;
+    double lambda = 1e-4;
+    for (int iteration = 0; iteration < options.iterations_per_round; ++iteration) {
+      ++summary.iterations;
+      Matrix6 damped = H;
+      damped.diagonal() += lambda * H.diagonal().cwiseMax(1e-9);
+      const Vector6 delta = damped.ldlt().solve(-g);
+      if (!delta.allFinite()) break;
+      manifold.Plus(pose.data(), delta.data(), candidate.data());
+      // The system at the candidate comes with its cost: one evaluation per iteration.
+      double new_cost = 0.0;
+      if (evaluate(candidate.data(), robust, &new_cost, &new_H, &new_g) && new_cost <= cost) {
+        pose = candidate;
+        const bool converged =
+            cost - new_cost <= kFunctionTolerance * cost || delta.norm() < kStepTolerance;
+        cost = new_cost;
+        H = new_H;
+        g = new_g;
+        lambda = std::max(lambda / 10.0, 1e-10);
+        if (converged) break;
+      } else {
+        lambda *= 10.0;
+        if (lambda > 1e8) break;
+      }
+    }
+    summary.final_cost = cost;
     summary.success = true;
     // Re-classify every observation at the new pose.
-    const double* blocks[2] = {pose.data(), nullptr};
+    const factors::SE3d T = factors::SE3d::FromData(pose.data());
+    const Eigen::Matrix3d R_bw = T.rotation().Matrix().transpose();
     for (int i = 0; i < n; ++i) {
-      blocks[1] = points[i].data();
-      bool ok = costs[i]->Evaluate(blocks, residuals, nullptr);
-      double e2 = 0.0;
-      for (int r = 0; ok && r < costs[i]->num_residuals(); ++r) e2 += residuals[r] * residuals[r];
-      ok = ok && std::isfinite(e2) && e2 <= chi2[i];
-      (*inliers)[i] = ok;
+      const bool ok = evaluator.Evaluate(observations[i], R_bw, T.translation(), &residual, false);
+      (*inliers)[i] = ok && residual.residual.head(residual.rows).squaredNorm() <= chi2[i];
     }
   }
   for (int i = 0; i < 7; ++i) {

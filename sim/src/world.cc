@@ -178,18 +178,33 @@ void World::Check() const {
   }
 }
 
-World DefaultWorld(std::uint64_t seed) {
+namespace {
+
+// The default room, x in [-4.5, 3.5], y in [-3.5, 4.5], z in [0, 4]; the EuRoC Vicon-room
+// trajectories stay in x [-3.8, 2.3], y [-2.5, 3.5], z [0.6, 2.9].
+const Eigen::Vector3d kDefaultRoomMin(-4.5, -3.5, 0.0);
+const Eigen::Vector3d kDefaultRoomMax(3.5, 4.5, 4.0);
+
+// The default world laid out in the room [room_min, room_max] (floor at room_min.z() = 0): every
+// position of the default layout is mapped affinely from the default room into this one, sizes
+// stay. Low crates inside the flight volume are at most `max_crate_height` tall (none if < 0.1 m).
+World MakeDefaultWorld(std::uint64_t seed, const Eigen::Vector3d& room_min,
+                       const Eigen::Vector3d& room_max, double max_crate_height) {
   World world;
   std::uint64_t next_seed = Mix64(seed);
   auto seed_for = [&next_seed]() {
     next_seed = Mix64(next_seed);
     return next_seed;
   };
-  // The room: x in [-4.5, 3.5], y in [-3.5, 4.5], z in [0, 4] (the EuRoC Vicon-room trajectories
-  // stay in x [-3.8, 2.3], y [-2.5, 3.5], z [0.6, 2.9]).
+  const Eigen::Vector3d stretch =
+      (room_max - room_min).cwiseQuotient(kDefaultRoomMax - kDefaultRoomMin);
+  auto place = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d {
+    return room_min + (p - kDefaultRoomMin).cwiseProduct(stretch);
+  };
   Box room;
-  room.world_from_object = factors::SE3d(Eigen::Quaterniond::Identity(), {-0.5, 0.5, 2.0});
-  room.size = {8.0, 8.0, 4.0};
+  room.world_from_object =
+      factors::SE3d(Eigen::Quaterniond::Identity(), 0.5 * (room_min + room_max));
+  room.size = room_max - room_min;
   for (int f = 0; f < 4; ++f) {
     room.face_textures[f] = MakeTexture(TexturePattern::kMixed, seed_for(), 0.6);
   }
@@ -204,27 +219,31 @@ World DefaultWorld(std::uint64_t seed) {
     Eigen::Vector3d centre_xy_yaw;  // x, y, yaw (degrees); the box stands on the floor
     TexturePattern pattern;
     double scale;
+    bool low;  // a low crate inside the flight volume
   };
   const Piece pieces[] = {
-      {{0.5, 1.2, 2.0}, {3.2, -1.5, 0.0}, TexturePattern::kRectangles, 0.3},    // cabinet
-      {{0.4, 1.8, 1.6}, {3.25, 1.5, 0.0}, TexturePattern::kMixed, 0.25},        // shelf
-      {{1.5, 0.5, 1.8}, {-1.0, -3.2, 0.0}, TexturePattern::kRectangles, 0.35},  // cabinet
-      {{1.2, 0.8, 0.75}, {1.5, -3.0, 0.0}, TexturePattern::kMixed, 0.3},        // table
-      {{2.0, 0.5, 1.4}, {-2.0, 4.2, 0.0}, TexturePattern::kMixed, 0.4},         // sideboard
-      {{0.8, 0.6, 1.0}, {1.5, 4.1, 0.0}, TexturePattern::kBlobs, 0.3},          // crate
-      {{0.35, 1.5, 2.2}, {-4.3, 1.0, 0.0}, TexturePattern::kRectangles, 0.3},   // bookshelf
-      {{0.6, 0.6, 4.0}, {3.1, 4.1, 0.0}, TexturePattern::kMixed, 0.3},          // pillar
-      {{0.6, 0.6, 0.4}, {-1.0, 0.5, 20.0}, TexturePattern::kRectangles, 0.2},   // low crates
-      {{0.9, 0.5, 0.45}, {0.8, 1.8, -35.0}, TexturePattern::kMixed, 0.25},
-      {{0.5, 0.5, 0.3}, {-2.5, -1.5, 10.0}, TexturePattern::kRectangles, 0.2},
+      {{0.5, 1.2, 2.0}, {3.2, -1.5, 0.0}, TexturePattern::kRectangles, 0.3, false},    // cabinet
+      {{0.4, 1.8, 1.6}, {3.25, 1.5, 0.0}, TexturePattern::kMixed, 0.25, false},        // shelf
+      {{1.5, 0.5, 1.8}, {-1.0, -3.2, 0.0}, TexturePattern::kRectangles, 0.35, false},  // cabinet
+      {{1.2, 0.8, 0.75}, {1.5, -3.0, 0.0}, TexturePattern::kMixed, 0.3, false},        // table
+      {{2.0, 0.5, 1.4}, {-2.0, 4.2, 0.0}, TexturePattern::kMixed, 0.4, false},         // sideboard
+      {{0.8, 0.6, 1.0}, {1.5, 4.1, 0.0}, TexturePattern::kBlobs, 0.3, false},          // crate
+      {{0.35, 1.5, 2.2}, {-4.3, 1.0, 0.0}, TexturePattern::kRectangles, 0.3, false},   // bookshelf
+      {{0.6, 0.6, 4.0}, {3.1, 4.1, 0.0}, TexturePattern::kMixed, 0.3, false},          // pillar
+      {{0.6, 0.6, 0.4}, {-1.0, 0.5, 20.0}, TexturePattern::kRectangles, 0.2, true},    // low crates
+      {{0.9, 0.5, 0.45}, {0.8, 1.8, -35.0}, TexturePattern::kMixed, 0.25, true},
+      {{0.5, 0.5, 0.3}, {-2.5, -1.5, 10.0}, TexturePattern::kRectangles, 0.2, true},
   };
   for (const Piece& piece : pieces) {
     Box box;
     box.size = piece.size;
-    box.world_from_object =
-        Yawed(piece.centre_xy_yaw.z() * M_PI / 180.0,
-              {piece.centre_xy_yaw.x(), piece.centre_xy_yaw.y(), piece.size.z() / 2});
-    box.SetAllFaces(MakeTexture(piece.pattern, seed_for(), piece.scale));
+    if (piece.low) box.size.z() = std::min(box.size.z(), max_crate_height);
+    const Texture texture = MakeTexture(piece.pattern, seed_for(), piece.scale);
+    if (box.size.z() < 0.1) continue;
+    const Eigen::Vector3d centre = place({piece.centre_xy_yaw.x(), piece.centre_xy_yaw.y(), 0.0});
+    box.world_from_object = Yawed(piece.centre_xy_yaw.z() * M_PI / 180.0,
+                                  {centre.x(), centre.y(), room_min.z() + box.size.z() / 2});
+    box.SetAllFaces(texture);
     world.boxes.push_back(box);
   }
 
@@ -240,26 +259,54 @@ World DefaultWorld(std::uint64_t seed) {
   const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   Plane poster;
   poster.size = {1.2, 0.9};
-  poster.world_from_object =
-      wall_frame(up.cross(Eigen::Vector3d(-1, 0, 0)), {-1, 0, 0}, {3.49, 0.0, 2.0});
+  Eigen::Vector3d centre = place({3.5, 0.0, 2.0}) - Eigen::Vector3d(0.01, 0, 0);
+  poster.world_from_object = wall_frame(up.cross(Eigen::Vector3d(-1, 0, 0)), {-1, 0, 0}, centre);
   poster.texture = MakeTexture(TexturePattern::kRectangles, seed_for(), 0.3);
   world.planes.push_back(poster);
   poster.size = {1.5, 1.0};
-  poster.world_from_object =
-      wall_frame(up.cross(Eigen::Vector3d(1, 0, 0)), {1, 0, 0}, {-4.49, -1.5, 1.8});
+  centre = place({-4.5, -1.5, 1.8}) + Eigen::Vector3d(0.01, 0, 0);
+  poster.world_from_object = wall_frame(up.cross(Eigen::Vector3d(1, 0, 0)), {1, 0, 0}, centre);
   poster.texture = MakeTexture(TexturePattern::kBlobs, seed_for(), 0.3);
   world.planes.push_back(poster);
   poster.size = {2.0, 1.2};
-  poster.world_from_object =
-      wall_frame(up.cross(Eigen::Vector3d(0, -1, 0)), {0, -1, 0}, {0.5, 4.49, 2.3});
+  centre = place({0.5, 4.5, 2.3}) - Eigen::Vector3d(0, 0.01, 0);
+  poster.world_from_object = wall_frame(up.cross(Eigen::Vector3d(0, -1, 0)), {0, -1, 0}, centre);
   poster.texture = MakeTexture(TexturePattern::kMixed, seed_for(), 0.25);
   world.planes.push_back(poster);
 
-  world.lights = {Light{{-2.5, -1.5, 3.8}, 0.25}, Light{{1.5, 2.5, 3.8}, 0.25},
-                  Light{{-0.5, 0.5, 3.0}, 0.2}};
+  world.lights = {Light{place({-2.5, -1.5, 3.8}), 0.25}, Light{place({1.5, 2.5, 3.8}), 0.25},
+                  Light{place({-0.5, 0.5, 3.0}), 0.2}};
   world.ambient = 0.45;
   world.background = 0.0;
   return world;
+}
+
+}  // namespace
+
+World DefaultWorld(std::uint64_t seed) {
+  return MakeDefaultWorld(seed, kDefaultRoomMin, kDefaultRoomMax, 1.0);
+}
+
+World DefaultWorldAround(const Eigen::AlignedBox3d& flight_volume, std::uint64_t seed,
+                         double margin) {
+  if (flight_volume.isEmpty() || !flight_volume.min().allFinite() ||
+      !flight_volume.max().allFinite()) {
+    throw std::invalid_argument("DefaultWorldAround: the flight volume must be a finite box");
+  }
+  if (!(margin > 0.0) || !std::isfinite(margin)) {
+    throw std::invalid_argument("DefaultWorldAround: margin must be > 0 and finite");
+  }
+  if (!(flight_volume.min().z() > 0.0)) {
+    throw std::invalid_argument(
+        "DefaultWorldAround: the flight volume must be above the floor "
+        "(z > 0)");
+  }
+  const Eigen::Vector3d padding = Eigen::Vector3d::Constant(margin);
+  Eigen::Vector3d room_min = kDefaultRoomMin.cwiseMin(flight_volume.min() - padding);
+  Eigen::Vector3d room_max = kDefaultRoomMax.cwiseMax(flight_volume.max() + padding);
+  room_min.z() = 0.0;
+  // Low crates keep 0.35 m below the lowest point of the flight volume.
+  return MakeDefaultWorld(seed, room_min, room_max, flight_volume.min().z() - 0.35);
 }
 
 void AddRandomMovingObjects(int count, std::uint64_t seed, World* world) {

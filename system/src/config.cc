@@ -88,6 +88,7 @@ void BindTracker(const io::ConfigNode& node, frontend::TrackerOptions* o) {
   node.Get("max_init_frames", &o->max_init_frames);
   node.Get("min_found_ratio", &o->min_found_ratio);
   node.Get("max_lost_frames", &o->max_lost_frames);
+  node.Get("parallel_extraction", &o->parallel_extraction);
 }
 
 void BindSmoother(const io::ConfigNode& node, backend::SmootherOptions* o) {

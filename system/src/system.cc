@@ -16,9 +16,6 @@ System::System(SystemOptions options, const factors::CameraRig& rig,
                const frontend::PluginRegistry& plugins)
     : options_(std::move(options)) {
   options_.Check();
-  // Deterministic: no thread but the caller's (a second extraction thread changes the memory
-  // layout from run to run, and with it the back-end's Ceres block order).
-  if (options_.deterministic) options_.tracker.parallel_extraction = false;
   tracker_ = std::make_unique<frontend::Tracker>(options_.tracker, rig, plugins);
   smoother_ = std::make_unique<backend::Smoother>(options_.smoother, tracker_->tracking_rig());
   tracker_->SetMap(&smoother_->map());

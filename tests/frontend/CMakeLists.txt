@@ -13,3 +13,4 @@ cairn_add_test(frontend registry SOURCES registry_test.cc
 cairn_add_test(frontend orb SOURCES orb_test.cc
                DEPS cairn::plugin_orb cairn::plugins opencv_imgcodecs opencv_imgproc)
 cairn_add_test(frontend map_initializer SOURCES map_initializer_test.cc DEPS cairn::frontend)
+cairn_add_test(frontend pose_optimizer SOURCES pose_optimizer_test.cc DEPS cairn::frontend)

@@ -300,6 +300,42 @@ TEST(World, DefaultWorldLeavesTheEurocFlightVolumeFree) {
   EXPECT_NE(WorldToYaml(DefaultWorld(4)), WorldToYaml(DefaultWorld(5)));
 }
 
+TEST(World, DefaultWorldAroundHoldsAMachineHallTrajectory) {
+  // The first 60 s of EuRoC MH_01_easy stay in this box, which leaves the default room (x > 3.5).
+  const Eigen::AlignedBox3d volume(Eigen::Vector3d(-0.36, -2.05, 0.57),
+                                   Eigen::Vector3d(5.0, 3.52, 1.17));
+  const World world = DefaultWorldAround(volume, 3);
+  world.Check();
+  const Box& room = world.boxes[0];
+  const Eigen::Vector3d lo = room.world_from_object.translation() - room.size / 2;
+  const Eigen::Vector3d hi = room.world_from_object.translation() + room.size / 2;
+  EXPECT_NEAR(lo.z(), 0.0, 1e-12);
+  EXPECT_TRUE((lo.array() <= Eigen::Array3d(-4.5, -3.5, 0.0)).all());
+  EXPECT_TRUE((hi.array() >= volume.max().array() + 1.0).all());
+  EXPECT_TRUE((lo.head<2>().array() <= volume.min().head<2>().array() - 1.0).all());
+  // Every furniture corner keeps 0.25 m from the volume.
+  const Eigen::AlignedBox3d padded(volume.min() - Eigen::Vector3d::Constant(0.25),
+                                   volume.max() + Eigen::Vector3d::Constant(0.25));
+  ASSERT_GE(world.boxes.size(), 9u);
+  for (std::size_t i = 1; i < world.boxes.size(); ++i) {
+    const Box& box = world.boxes[i];
+    Eigen::AlignedBox3d bounds;
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3d c(k & 1 ? 0.5 : -0.5, k & 2 ? 0.5 : -0.5, k & 4 ? 0.5 : -0.5);
+      bounds.extend(box.world_from_object * Eigen::Vector3d(c.cwiseProduct(box.size)));
+    }
+    EXPECT_FALSE(bounds.intersects(padded)) << "boxes[" << i << "]";
+  }
+  // A volume the default room already holds gives the default layout in that room.
+  const World inside = DefaultWorldAround(
+      Eigen::AlignedBox3d(Eigen::Vector3d(-3.0, -2.0, 1.5), Eigen::Vector3d(2.0, 3.0, 2.5)), 3);
+  EXPECT_EQ(WorldToYaml(inside), WorldToYaml(DefaultWorld(3)));
+  EXPECT_THROW(DefaultWorldAround(Eigen::AlignedBox3d(), 3), std::invalid_argument);
+  EXPECT_THROW(
+      DefaultWorldAround(Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(1, 1, 1))),
+      std::invalid_argument);
+}
+
 TEST(Texture, ProceduralTexturesAreSeededAndCornerRich) {
   Texture texture;
   texture.scale = 0.5;

@@ -1,15 +1,17 @@
 // Pose-only optimisation: the body pose of one frame from 2D-3D correspondences with fixed
 // landmarks, robustified, with chi-square inlier classification (ORB-SLAM's PoseOptimization).
 //
-// Residuals (factors/reprojection_factors.h, whitened by the observation's pixel sigma):
+// Residuals (the definitions of factors/reprojection_factors.h, whitened by the observation's
+// pixel sigma; evaluated by hand-written code here, checked against those factors in tests):
 //  - mono:   MonoReprojectionFactor, 2 rows, outlier when r^T r > chi2_mono (5.991 = chi2(2, .95));
 //  - stereo: StereoReprojectionFactor (uv_right in camera right_camera_index), 4 rows,
 //            chi2_stereo (9.488 = chi2(4, .95));
 //  - depth:  DepthReprojectionFactor (pixels / pixel sigma, metres / depth sigma), 3 rows,
 //            chi2_depth (7.815 = chi2(3, .95)).
 // The pose block is world_from_body [qx qy qz qw tx ty tz] on SE3Manifold; the points are constant
-// blocks. Algorithm: `rounds` rounds of Levenberg-Marquardt (Ceres, DENSE_QR, at most
-// iterations_per_round iterations) over the current inliers with a Huber loss of scale
+// blocks. Algorithm: `rounds` rounds of Levenberg-Marquardt (a dense 6x6 system in the tangent
+// space of SE3Manifold, at most iterations_per_round iterations, stopping when the cost drops by
+// less than 1e-6 relative) over the current inliers with a Huber loss of scale
 // sqrt(chi2) of the residual's dimension (none in the last `rounds_without_loss` rounds); after
 // every round ALL observations are re-classified by their chi-square value at the new pose (an
 // outlier may come back). Observations whose point is behind the camera are outliers.
@@ -64,4 +66,30 @@ PoseOptimizerSummary OptimizePose(const factors::CameraRig& rig,
                                   const PoseOptimizerOptions& options,
                                   factors::SE3d* world_from_body, std::vector<bool>* inliers);
 
+namespace internal {
+
+// One observation's whitened residual (rows 2, 3 or 4, as above) and its Jacobian w.r.t. the
+// right perturbation [rho; phi] of world_from_body (SE3Manifold's tangent).
+struct PoseResidual {
+  int rows = 0;
+  Eigen::Matrix<double, 4, 1> residual;
+  Eigen::Matrix<double, 4, 6> jacobian;
+};
+
+class PoseResidualEvaluator {
+ public:
+  explicit PoseResidualEvaluator(const factors::CameraRig& rig);
+  // False when a camera cannot project the point (behind it, outside its domain) or the result
+  // is not finite. Camera indices must be valid.
+  bool Evaluate(const PoseObservation& observation, const Eigen::Matrix3d& body_from_world_rotation,
+                const Eigen::Vector3d& world_from_body_translation, PoseResidual* out,
+                bool want_jacobian) const;
+
+ private:
+  const factors::CameraRig& rig_;
+  std::vector<Eigen::Matrix3d> cam_from_body_rotation_;
+  std::vector<Eigen::Vector3d> cam_from_body_translation_;
+};
+
+}  // namespace internal
 }  // namespace cairn::frontend

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "cairn/factors/se3.h"
 #include "cairn/sim/texture.h"
@@ -123,6 +124,15 @@ struct World {
 // volume; low crates below 0.5 m inside it), three posters and three ceiling lights, all with
 // corner-rich procedural textures. Deterministic for a seed.
 World DefaultWorld(std::uint64_t seed = 0);
+
+// DefaultWorld laid out in a room that holds `flight_volume` (world frame, metres) with `margin`
+// metres to spare on every side but the floor (z = 0, which must be below the volume): the room
+// is the union of the default room and the padded volume, every position of the default layout
+// is stretched affinely with it (sizes stay), and the low crates are cut to 0.35 m below the
+// volume (left out when under 0.1 m). `cairn sim --trajectory` uses it, so that trajectories
+// outside the Vicon room (EuRoC Machine Hall) never fly through a wall.
+World DefaultWorldAround(const Eigen::AlignedBox3d& flight_volume, std::uint64_t seed = 0,
+                         double margin = 1.0);
 
 // Adds `count` moving boxes (0.3 - 0.8 m) on circles and ping-pong waypoint paths inside the room
 // of DefaultWorld (z between 0.2 and 2.5 m), deterministic for `seed`.

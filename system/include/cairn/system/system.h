@@ -14,10 +14,10 @@
 //    under its read lock (map.h) at the start of the next frame after an update. Shutdown()
 //    drains the queue and joins the worker.
 //  - deterministic (deterministic = true): every keyframe is inserted inline, right after the
-//    frame that made it, and the tracker syncs immediately; no thread but the caller's runs (the
-//    right image is extracted after the left one), so two runs on the same input give
-//    bit-identical trajectories, in two processes or in one (the smoother's elimination order
-//    follows insertion order, never memory addresses).
+//    frame that made it, and the tracker syncs immediately; only the tracker's stereo extraction
+//    thread (tracker.parallel_extraction, a pure function of the image) runs beside the caller,
+//    so two runs on the same input give bit-identical trajectories, in two processes or in one
+//    (the smoother's elimination order follows insertion order, never memory addresses).
 //
 // Trajectory(): one pose per frame that has one (tracked, or predicted while lost), in frame
 // order, expressed relative to its reference keyframe and refreshed from the Map's latest
