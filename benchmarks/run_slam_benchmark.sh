@@ -5,6 +5,7 @@
 #
 #   benchmarks/run_slam_benchmark.sh [BUILD_DIR] [WORK_DIR]
 #   env: DURATION (s, default 60), SCALE (image scale, default 1 = 752x480), SEQUENCES,
+#        REUSE=1 (keep sequences already rendered in WORK_DIR),
 #        MODES (default "stereo rgbd mono"), DATA (default ../shared/data next to the source)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -36,9 +37,13 @@ PY
 for seq in $sequences; do
   gt="$data/euroc_tumvi_groundtruth_openvins/euroc_mav/$seq.txt"
   out="$work/$seq"
-  echo "rendering $seq (${duration} s, scale $scale) ..." >&2
-  "$cairn" sim --out "$out" --trajectory "$gt" --duration "$duration" --depth --force \
-    --image-scale "$scale" > "$work/$seq.sim.log"
+  if [ "${REUSE:-0}" = 1 ] && [ -f "$out/groundtruth.txt" ]; then
+    echo "reusing $out" >&2
+  else
+    echo "rendering $seq (${duration} s, scale $scale) ..." >&2
+    "$cairn" sim --out "$out" --trajectory "$gt" --duration "$duration" --depth --force \
+      --image-scale "$scale" > "$work/$seq.sim.log"
+  fi
   for mode in $modes; do
     echo "  $seq $mode ..." >&2
     if [ "$mode" = rgbd ]; then

@@ -90,6 +90,16 @@ SensorMode SensorModeFromString(const std::string& name) {
   throw std::invalid_argument("unknown sensor mode '" + name + "' (known: mono, stereo, rgbd)");
 }
 
+const char* ToString(FrameMatching matching) {
+  return matching == FrameMatching::kMatcher ? "matcher" : "projection";
+}
+
+FrameMatching FrameMatchingFromString(const std::string& name) {
+  if (name == "projection") return FrameMatching::kProjection;
+  if (name == "matcher") return FrameMatching::kMatcher;
+  throw std::invalid_argument("unknown frame_matching '" + name + "' (known: projection, matcher)");
+}
+
 const char* ToString(TrackingState state) {
   switch (state) {
     case TrackingState::kNotInitialized:
@@ -139,6 +149,8 @@ void TrackerOptions::Check() const {
     fail("keyframe_tracked_ratio", "must be in (0, 1]");
   }
   if (local_keyframes < 1) fail("local_keyframes", "must be >= 1");
+  if (triangulation_keyframes < 1) fail("triangulation_keyframes", "must be >= 1");
+  if (map_reuse_keyframes < 0) fail("map_reuse_keyframes", "must be >= 0");
   stereo.Check();
   if (!(max_depth_baselines > 0)) fail("max_depth_baselines", "must be > 0");
   if (!(min_depth >= 0)) fail("min_depth", "must be >= 0");
@@ -234,6 +246,7 @@ struct Tracker::LocalLandmark {
   int found = 1;
   int keyframe_observations = 1;
   backend::KeyframeId last_keyframe = -1;
+  bool revived = false;  // brought back from the archive: forgotten again, never culled
 };
 
 struct Tracker::LocalKeyframe {
@@ -266,7 +279,12 @@ Tracker::Tracker(TrackerOptions options, const factors::CameraRig& rig,
   if (options_.mode == SensorMode::kStereo) {
     right_extractor_ =
         plugins.CreateFeatureExtractor(options_.features, options_.extractor_options);
-    if (options_.parallel_extraction) right_worker_ = std::make_unique<ExtractionWorker>();
+    if (options_.parallel_extraction) {
+      // Two extractions at once: one thread each.
+      right_worker_ = std::make_unique<ExtractionWorker>();
+      extractor_->SetMaxThreads(1);
+      right_extractor_->SetMaxThreads(1);
+    }
   }
   matcher_ = plugins.CreateMatcher(options_.features, options_.matcher_options);
 }
@@ -590,6 +608,7 @@ bool Tracker::InitializeMono(Frame* frame) {
 
 void Tracker::ResetMap() {
   landmarks_.clear();
+  archived_landmarks_.clear();
   keyframes_.clear();
   keyframe_order_.clear();
   pending_culled_.clear();
@@ -670,19 +689,22 @@ int Tracker::MatchByProjection(const std::vector<backend::LandmarkId>& ids,
 
 int Tracker::MatchLastKeyframe(Frame* frame) {
   if (keyframe_order_.empty()) return 0;
-  const LocalKeyframe& kf = *keyframes_.at(keyframe_order_.back());
+  return MatchTrackedLandmarks(keyframes_.at(keyframe_order_.back())->frame, frame);
+}
+
+int Tracker::MatchTrackedLandmarks(const Frame& reference, Frame* frame) {
   std::vector<int> with_landmark;
-  for (int i = 0; i < kf.frame.num_features(); ++i) {
-    const backend::LandmarkId id = kf.frame.landmarks[i];
-    if (id >= 0 && landmarks_.count(id)) with_landmark.push_back(i);
+  for (int i = 0; i < reference.num_features(); ++i) {
+    const backend::LandmarkId id = reference.landmarks[i];
+    if (id >= 0 && !reference.outliers[i] && landmarks_.count(id)) with_landmark.push_back(i);
   }
   if (with_landmark.empty() || frame->features[0].empty()) return 0;
-  const FeatureSet a = Subset(kf.frame.features[0], with_landmark);
+  const FeatureSet a = Subset(reference.features[0], with_landmark);
   const std::vector<FeatureMatch> matches = matcher_->Match(a, frame->features[0]);
   int added = 0;
   for (const FeatureMatch& m : matches) {
     if (frame->landmarks[m.index_b] >= 0) continue;
-    frame->landmarks[m.index_b] = kf.frame.landmarks[with_landmark[m.index_a]];
+    frame->landmarks[m.index_b] = reference.landmarks[with_landmark[m.index_a]];
     frame->outliers[m.index_b] = false;
     ++added;
   }
@@ -737,11 +759,38 @@ int Tracker::OptimizeFramePose(Frame* frame) {
   return n;
 }
 
-std::vector<backend::LandmarkId> Tracker::LocalLandmarkIds(const Frame& frame) const {
+std::vector<backend::LandmarkId> Tracker::LocalLandmarkIds(const Frame& frame) {
+  ReviveCovisibleLandmarks(frame);
   std::vector<backend::LandmarkId> ids;
   ids.reserve(landmarks_.size());
   for (const auto& [id, l] : landmarks_) ids.push_back(id);
   return ids;
+}
+
+void Tracker::ReviveCovisibleLandmarks(const Frame& frame) {
+  if (map_ == nullptr || options_.map_reuse_keyframes <= 0 || archived_landmarks_.empty() ||
+      frame.reference_keyframe < 0) {
+    return;
+  }
+  auto lock = map_->ReadLock();
+  if (!map_->HasKeyframe(frame.reference_keyframe)) return;
+  // ORB-SLAM's local map reaches the keyframes covisible with the reference one; those that left
+  // the tracker's window bring their landmarks back, at the back-end's latest positions.
+  for (backend::KeyframeId k :
+       map_->BestCovisible(frame.reference_keyframe, options_.map_reuse_keyframes)) {
+    if (keyframes_.count(k) > 0) continue;
+    for (const backend::Observation& o : map_->keyframe(k).observations) {
+      auto it = archived_landmarks_.find(o.landmark_id);
+      if (it == archived_landmarks_.end()) continue;
+      if (map_->HasLandmark(o.landmark_id)) {
+        it->second->point = map_->landmark(o.landmark_id).point_in_world;
+        it->second->revived = true;
+        it->second->last_keyframe = keyframe_order_.empty() ? -1 : keyframe_order_.back();
+        landmarks_[o.landmark_id] = std::move(it->second);
+      }
+      archived_landmarks_.erase(it);
+    }
+  }
 }
 
 bool Tracker::TrackFrame(Frame* frame, FrameTiming* timing, int* num_matches) {
@@ -771,10 +820,15 @@ bool Tracker::TrackFrame(Frame* frame, FrameTiming* timing, int* num_matches) {
       last_ids.push_back(last_frame_.landmarks[i]);
     }
   }
-  int matched = MatchByProjection(last_ids, prior, options_.last_frame_radius, true, frame);
-  if (matched < options_.min_last_frame_matches) {
-    frame->landmarks.assign(frame->num_features(), -1);
-    matched = MatchByProjection(last_ids, prior, 2.0f * options_.last_frame_radius, true, frame);
+  int matched = 0;
+  if (options_.frame_matching == FrameMatching::kMatcher) {
+    matched = MatchTrackedLandmarks(last_frame_, frame);
+  } else {
+    matched = MatchByProjection(last_ids, prior, options_.last_frame_radius, true, frame);
+    if (matched < options_.min_last_frame_matches) {
+      frame->landmarks.assign(frame->num_features(), -1);
+      matched = MatchByProjection(last_ids, prior, 2.0f * options_.last_frame_radius, true, frame);
+    }
   }
   timing->matching += Ms(t, Clock::now());
   int inliers = 0;
@@ -846,15 +900,18 @@ std::vector<backend::LandmarkId> Tracker::CullLandmarks() {
     const int age = count - l.created_at_keyframe_count;
     bool cull = false;
     bool forget = false;
-    if (age >= 2 && l.visible > 0 &&
+    if (!l.revived && age >= 2 && l.visible > 0 &&
         static_cast<double>(l.found) / l.visible < options_.min_found_ratio) {
       cull = true;
-    } else if (age >= 2 && l.keyframe_observations < 2) {
+    } else if (!l.revived && age >= 2 && l.keyframe_observations < 2) {
       cull = true;
     } else if (l.last_keyframe < oldest) {
-      forget = true;  // out of the local window: stays in the Map
+      forget = true;  // out of the local window: stays in the Map (and the archive)
     }
     if (cull) culled.push_back(it->first);
+    if (forget && options_.map_reuse_keyframes > 0) {
+      archived_landmarks_[it->first] = std::move(it->second);
+    }
     if (cull || forget) {
       it = landmarks_.erase(it);
     } else {
@@ -959,64 +1016,70 @@ void Tracker::CreateKeyframe(Frame* frame) {
       add_landmark(i, world_from_cam * p_cam);
       ++created;
     }
-  } else if (!keyframe_order_.empty()) {
-    const LocalKeyframe& prev = *keyframes_.at(keyframe_order_.back());
-    const factors::SE3d prev_world_from_cam = prev.world_from_body * body_from_cam;
-    std::vector<int> free_prev, free_cur;
-    for (int i = 0; i < prev.frame.num_features(); ++i) {
-      if (prev.frame.landmarks[i] < 0) free_prev.push_back(i);
-    }
-    for (int i = 0; i < frame->num_features(); ++i) {
-      if (frame->landmarks[i] < 0) free_cur.push_back(i);
-    }
-    const double baseline =
-        (prev_world_from_cam.translation() - world_from_cam.translation()).norm();
-    if (!free_prev.empty() && !free_cur.empty() && baseline > 0) {
-      const FeatureSet a = Subset(prev.frame.features[0], free_prev);
-      const FeatureSet b = Subset(features, free_cur);
-      const std::vector<FeatureMatch> matches = matcher_->Match(a, b);
-      const double cos_min = std::cos(options_.min_parallax_degrees * M_PI / 180.0);
-      int created = 0;
-      for (const FeatureMatch& m : matches) {
-        if (created >= options_.max_new_landmarks) break;
-        const int ip = free_prev[m.index_a];
-        const int ic = free_cur[m.index_b];
-        const Keypoint& kp1 = prev.frame.features[0].keypoints[ip];
-        const Keypoint& kp2 = features.keypoints[ic];
-        Eigen::Vector3d f1, f2;
-        if (!camera.Unproject(Eigen::Vector2d(kp1.x, kp1.y), &f1) ||
-            !camera.Unproject(Eigen::Vector2d(kp2.x, kp2.y), &f2)) {
-          continue;
+  } else {
+    // Mono: triangulate the free features against the last keyframes, newest first (ORB-SLAM
+    // searches its covisible keyframes; older ones add baseline).
+    int created = 0;
+    const int num_partners =
+        std::min<int>(options_.triangulation_keyframes, keyframe_order_.size());
+    for (int k = 0; k < num_partners; ++k) {
+      const LocalKeyframe& prev = *keyframes_.at(keyframe_order_[keyframe_order_.size() - 1 - k]);
+      const factors::SE3d prev_world_from_cam = prev.world_from_body * body_from_cam;
+      std::vector<int> free_prev, free_cur;
+      for (int i = 0; i < prev.frame.num_features(); ++i) {
+        if (prev.frame.landmarks[i] < 0) free_prev.push_back(i);
+      }
+      for (int i = 0; i < frame->num_features(); ++i) {
+        if (frame->landmarks[i] < 0) free_cur.push_back(i);
+      }
+      const double baseline =
+          (prev_world_from_cam.translation() - world_from_cam.translation()).norm();
+      if (!free_prev.empty() && !free_cur.empty() && baseline > 0) {
+        const FeatureSet a = Subset(prev.frame.features[0], free_prev);
+        const FeatureSet b = Subset(features, free_cur);
+        const std::vector<FeatureMatch> matches = matcher_->Match(a, b);
+        const double cos_min = std::cos(options_.min_parallax_degrees * M_PI / 180.0);
+        for (const FeatureMatch& m : matches) {
+          if (created >= options_.max_new_landmarks) break;
+          const int ip = free_prev[m.index_a];
+          const int ic = free_cur[m.index_b];
+          const Keypoint& kp1 = prev.frame.features[0].keypoints[ip];
+          const Keypoint& kp2 = features.keypoints[ic];
+          Eigen::Vector3d f1, f2;
+          if (!camera.Unproject(Eigen::Vector2d(kp1.x, kp1.y), &f1) ||
+              !camera.Unproject(Eigen::Vector2d(kp2.x, kp2.y), &f2)) {
+            continue;
+          }
+          const Eigen::Vector3d r1 = prev_world_from_cam.rotation() * f1;
+          const Eigen::Vector3d r2 = world_from_cam.rotation() * f2;
+          if (r1.normalized().dot(r2.normalized()) > cos_min) continue;
+          const std::optional<Eigen::Vector3d> p =
+              TriangulateDlt(prev_world_from_cam, f1, world_from_cam, f2);
+          if (!p) continue;
+          if (ParallaxCosine(*p, prev_world_from_cam.translation(), world_from_cam.translation()) >
+              cos_min) {
+            continue;
+          }
+          const Eigen::Vector3d p1 = prev_world_from_cam.Inverse() * *p;
+          const Eigen::Vector3d p2 = world_from_cam.Inverse() * *p;
+          if (p1.z() <= 0 || p2.z() <= 0) continue;
+          Eigen::Vector2d uv1, uv2;
+          if (!camera.Project(p1, &uv1) || !camera.Project(p2, &uv2)) continue;
+          const double s1 = options_.pixel_sigma * kp1.scale, s2 = options_.pixel_sigma * kp2.scale;
+          if ((uv1 - Eigen::Vector2d(kp1.x, kp1.y)).squaredNorm() > kChi2Mono * s1 * s1) continue;
+          if ((uv2 - Eigen::Vector2d(kp2.x, kp2.y)).squaredNorm() > kChi2Mono * s2 * s2) continue;
+          const backend::LandmarkId lid = add_landmark(ic, *p);
+          landmarks_[lid]->keyframe_observations = 2;
+          backend::Observation o;
+          o.keyframe_id = prev.id;
+          o.camera_index = 0;
+          o.landmark_id = lid;
+          o.uv = Eigen::Vector2d(kp1.x, kp1.y);
+          o.sigma = s1;
+          message.earlier_observations.push_back(o);
+          keyframes_.at(prev.id)->frame.landmarks[ip] = lid;
+          ++created;
         }
-        const Eigen::Vector3d r1 = prev_world_from_cam.rotation() * f1;
-        const Eigen::Vector3d r2 = world_from_cam.rotation() * f2;
-        if (r1.normalized().dot(r2.normalized()) > cos_min) continue;
-        const std::optional<Eigen::Vector3d> p =
-            TriangulateDlt(prev_world_from_cam, f1, world_from_cam, f2);
-        if (!p) continue;
-        if (ParallaxCosine(*p, prev_world_from_cam.translation(), world_from_cam.translation()) >
-            cos_min) {
-          continue;
-        }
-        const Eigen::Vector3d p1 = prev_world_from_cam.Inverse() * *p;
-        const Eigen::Vector3d p2 = world_from_cam.Inverse() * *p;
-        if (p1.z() <= 0 || p2.z() <= 0) continue;
-        Eigen::Vector2d uv1, uv2;
-        if (!camera.Project(p1, &uv1) || !camera.Project(p2, &uv2)) continue;
-        const double s1 = options_.pixel_sigma * kp1.scale, s2 = options_.pixel_sigma * kp2.scale;
-        if ((uv1 - Eigen::Vector2d(kp1.x, kp1.y)).squaredNorm() > kChi2Mono * s1 * s1) continue;
-        if ((uv2 - Eigen::Vector2d(kp2.x, kp2.y)).squaredNorm() > kChi2Mono * s2 * s2) continue;
-        const backend::LandmarkId lid = add_landmark(ic, *p);
-        landmarks_[lid]->keyframe_observations = 2;
-        backend::Observation o;
-        o.keyframe_id = prev.id;
-        o.camera_index = 0;
-        o.landmark_id = lid;
-        o.uv = Eigen::Vector2d(kp1.x, kp1.y);
-        o.sigma = s1;
-        message.earlier_observations.push_back(o);
-        keyframes_.at(prev.id)->frame.landmarks[ip] = lid;
-        ++created;
       }
     }
   }

@@ -65,6 +65,7 @@ void BindTracker(const io::ConfigNode& node, frontend::TrackerOptions* o) {
   node.Get("features", &o->features);
   BindPluginOptions(node, "extractor", &o->extractor_options);
   BindPluginOptions(node, "matcher", &o->matcher_options);
+  node.GetEnum("frame_matching", &o->frame_matching, &frontend::FrameMatchingFromString);
   node.Get("pixel_sigma", &o->pixel_sigma);
   BindFloat(node, "last_frame_radius", &o->last_frame_radius);
   BindFloat(node, "local_map_radius", &o->local_map_radius);
@@ -76,6 +77,7 @@ void BindTracker(const io::ConfigNode& node, frontend::TrackerOptions* o) {
   node.Get("max_keyframe_interval", &o->max_keyframe_interval);
   node.Get("keyframe_tracked_ratio", &o->keyframe_tracked_ratio);
   node.Get("local_keyframes", &o->local_keyframes);
+  node.Get("map_reuse_keyframes", &o->map_reuse_keyframes);
   if (auto c = node.Child("stereo")) BindStereo(*c, &o->stereo);
   node.Get("max_depth_baselines", &o->max_depth_baselines);
   node.Get("min_depth", &o->min_depth);
@@ -85,6 +87,7 @@ void BindTracker(const io::ConfigNode& node, frontend::TrackerOptions* o) {
   node.Get("max_new_landmarks", &o->max_new_landmarks);
   if (auto c = node.Child("initializer")) BindInitializer(*c, &o->initializer);
   node.Get("min_parallax_degrees", &o->min_parallax_degrees);
+  node.Get("triangulation_keyframes", &o->triangulation_keyframes);
   node.Get("max_init_frames", &o->max_init_frames);
   node.Get("min_found_ratio", &o->min_found_ratio);
   node.Get("max_lost_frames", &o->max_lost_frames);

@@ -139,8 +139,12 @@ TEST_F(OrbRealImageTest, ExtractsAboutTheTargetCountSpreadOverTheImage) {
 
 TEST_F(OrbRealImageTest, ExtractionIsDeterministicAndHonoursTheMask) {
   OrbExtractor extractor;
+  OrbExtractorOptions one_thread;
+  one_thread.num_threads = 1;
+  OrbExtractor serial(one_thread);
   const FeatureSet first = extractor.Extract(image0_);
-  const FeatureSet second = extractor.Extract(image0_);
+  // The same keypoints, in the same order, with one thread as with two.
+  const FeatureSet second = serial.Extract(image0_);
   ASSERT_EQ(first.size(), second.size());
   for (int i = 0; i < first.size(); ++i) {
     EXPECT_EQ(first.keypoints[i].x, second.keypoints[i].x);
@@ -386,6 +390,7 @@ TEST(OrbOptionsTest, CheckNamesTheField) {
   EXPECT_THAT(extractor_error([](auto& o) { o.min_fast_threshold = 30; }),
               HasSubstr("min_fast_threshold"));
   EXPECT_THAT(extractor_error([](auto& o) { o.cell_size = 4; }), HasSubstr("cell_size"));
+  EXPECT_THAT(extractor_error([](auto& o) { o.num_threads = 3; }), HasSubstr("num_threads"));
   EXPECT_THROW(OrbExtractor(OrbExtractorOptions{0}), std::invalid_argument);
 
   const auto matcher_error = [](auto modify) {

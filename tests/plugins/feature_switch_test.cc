@@ -86,5 +86,19 @@ TEST(FeatureSwitch, AlikeTracksEveryFrame) {
   EXPECT_GT(features, 200);
 }
 
+// SL-SLAM's frame-to-frame tracking through the plugin Matcher (ALIKE's mutual nearest
+// neighbours) instead of the projection search, also chosen only by configuration.
+TEST(FeatureSwitch, AlikeFrameToFrameMatcherTracksEveryFrame) {
+  const std::string model = std::string(CAIRN_ALIKE_MODELS_DIR) + "/alike-t.onnx";
+  if (!std::ifstream(model)) GTEST_SKIP() << "no ALIKE model: " << CAIRN_ALIKE_MODELS_REASON;
+  std::string yaml = Config("alike", "model: " + model + ", max_keypoints: 500", "");
+  yaml.insert(yaml.find("smoother:"), "  frame_matching: matcher\n");
+  const SystemOptions options = LoadConfig("alike_matcher", yaml);
+  ASSERT_EQ(options.tracker.frame_matching, frontend::FrameMatching::kMatcher);
+  int features = 0;
+  EXPECT_EQ(TrackedFrames(options, &features), static_cast<int>(Sequence().times.size()));
+  EXPECT_GT(features, 200);
+}
+
 }  // namespace
 }  // namespace cairn::system

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -44,14 +45,15 @@ struct RunResult {
   int keyframes = 0;
 };
 
-RunResult RunSlam(const SystemOptions& options, const test::RenderedSequence& seq) {
+RunResult RunSlam(const SystemOptions& options, const test::RenderedSequence& seq,
+                  const frontend::PluginRegistry& plugins = frontend::BuiltinPlugins()) {
   factors::CameraRig rig = seq.rig;
   if (options.tracker.mode != frontend::SensorMode::kStereo) {
     factors::CameraRig mono;
     mono.AddCamera(rig.name(0), rig.camera(0), rig.body_from_cam(0));
     rig = mono;
   }
-  System slam(options, rig);
+  System slam(options, rig, plugins);
   RunResult r;
   for (std::size_t k = 0; k < seq.times.size(); ++k) {
     frontend::FrameResult f;
@@ -97,6 +99,83 @@ TEST(SystemTest, RgbdTracksEveryFrame) {
   const double ate = Ate(seq.ground_truth, r.trajectory);
   std::printf("rgbd: ATE %.4f m\n", ate);
   EXPECT_LT(ate, 0.03);
+}
+
+// The built-in ORB plugin under the name "counting_orb", whose matcher counts its unguided calls
+// (the tracker's projection search is guided; frame-to-frame matching with frame_matching =
+// kMatcher and the last-keyframe fallback are not).
+struct CountingOrb {
+  std::shared_ptr<std::atomic<int>> unguided = std::make_shared<std::atomic<int>>(0);
+  frontend::PluginRegistry registry;
+
+  class Matcher : public frontend::Matcher {
+   public:
+    Matcher(std::unique_ptr<frontend::Matcher> inner, std::shared_ptr<std::atomic<int>> unguided)
+        : inner_(std::move(inner)), unguided_(std::move(unguided)) {}
+    std::vector<frontend::FeatureMatch> Match(
+        const frontend::FeatureSet& a, const frontend::FeatureSet& b,
+        const frontend::MatchOptions& options = frontend::MatchOptions()) override {
+      if (!options.guided()) ++*unguided_;
+      return inner_->Match(a, b, options);
+    }
+    std::string name() const override { return "counting_orb"; }
+
+   private:
+    std::unique_ptr<frontend::Matcher> inner_;
+    std::shared_ptr<std::atomic<int>> unguided_;
+  };
+
+  CountingOrb() {
+    registry.RegisterFeatureExtractor("counting_orb", [](const frontend::PluginOptions& o) {
+      return frontend::BuiltinPlugins().CreateFeatureExtractor("orb", o);
+    });
+    auto counter = unguided;
+    registry.RegisterMatcher("counting_orb", [counter](const frontend::PluginOptions& o) {
+      return std::unique_ptr<frontend::Matcher>(
+          new Matcher(frontend::BuiltinPlugins().CreateMatcher("orb", o), counter));
+    });
+  }
+};
+
+// frame_matching: matcher (SL-SLAM's frame-to-frame matching through the plugin Matcher instead
+// of the constant-velocity projection search): every frame tracked, the same ATE bound, and the
+// unguided matcher really runs on every tracked frame (projection mode: only on fallbacks).
+TEST(SystemTest, StereoFrameToFrameMatcherTracksEveryFrame) {
+  const test::RenderedSequence& seq = StereoSequence();
+  const int n = static_cast<int>(seq.times.size());
+  SystemOptions o = FastOptions(frontend::SensorMode::kStereo, true);
+  o.tracker.features = "counting_orb";
+  CountingOrb projection_plugins;
+  const RunResult projection = RunSlam(o, seq, projection_plugins.registry);
+  o.tracker.frame_matching = frontend::FrameMatching::kMatcher;
+  CountingOrb matcher_plugins;
+  const RunResult r = RunSlam(o, seq, matcher_plugins.registry);
+  EXPECT_EQ(r.lost, 0);
+  ASSERT_EQ(r.trajectory.size(), seq.times.size());
+  const double ate = Ate(seq.ground_truth, r.trajectory);
+  std::printf(
+      "stereo, frame matching by the matcher: ATE %.4f m, unguided matches %d (projection "
+      "mode: %d) over %d frames\n",
+      ate, matcher_plugins.unguided->load(), projection_plugins.unguided->load(), n);
+  EXPECT_LT(ate, 0.03);
+  EXPECT_GE(matcher_plugins.unguided->load(), n - 1);
+  EXPECT_LT(projection_plugins.unguided->load(), n / 2);
+}
+
+TEST(SystemTest, FrameMatchingConfig) {
+  const std::string path = ::testing::TempDir() + "/cairn_system_frame_matching.yaml";
+  std::ofstream(path) << "tracker:\n  frame_matching: matcher\n";
+  EXPECT_EQ(LoadSystemOptions(path).tracker.frame_matching, frontend::FrameMatching::kMatcher);
+  std::ofstream(path) << "tracker:\n  frame_matching: lightglue\n";
+  try {
+    LoadSystemOptions(path);
+    FAIL() << "expected io::ParseError";
+  } catch (const io::ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("frame_matching"), std::string::npos) << e.what();
+  }
+  std::remove(path.c_str());
+  EXPECT_EQ(SystemOptions().tracker.frame_matching, frontend::FrameMatching::kProjection);
+  EXPECT_STREQ(frontend::ToString(frontend::FrameMatching::kMatcher), "matcher");
 }
 
 // Runs the deterministic system in a forked child writing the trajectory as exact hex floats to
@@ -244,7 +323,8 @@ TEST(SystemConfigTest, ExampleConfigsLoad) {
   const char* source = std::getenv("CAIRN_SOURCE_DIR");
   const std::string dir =
       std::string(source ? source : CAIRN_TEST_SOURCE_DIR) + "/examples/config/";
-  for (const char* name : {"euroc", "tum_rgbd", "tumvi", "kitti", "sim"}) {
+  for (const char* name : {"euroc", "tum_rgbd", "tumvi", "kitti", "sim", "euroc_alike",
+                           "euroc_superpoint_lightglue"}) {
     SCOPED_TRACE(name);
     EXPECT_NO_THROW(LoadSystemOptions(dir + name + ".yaml"));
   }

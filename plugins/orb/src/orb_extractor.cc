@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <future>
 #include <queue>
 #include <stdexcept>
 #include <string>
@@ -54,11 +56,12 @@ void OrbExtractorOptions::Check() const {
   Require(min_fast_threshold >= 1 && min_fast_threshold <= initial_fast_threshold,
           "min_fast_threshold must be in [1, initial_fast_threshold]");
   Require(cell_size >= 8, "cell_size must be >= 8");
+  Require(num_threads == 1 || num_threads == 2, "num_threads must be 1 or 2");
 }
 
 OrbExtractorOptions OrbExtractorOptions::FromPluginOptions(const frontend::PluginOptions& options) {
   options.CheckKnownKeys({"num_features", "scale_factor", "num_levels", "initial_fast_threshold",
-                          "min_fast_threshold", "cell_size"},
+                          "min_fast_threshold", "cell_size", "num_threads"},
                          "orb extractor");
   OrbExtractorOptions o;
   o.num_features = options.GetInt("num_features", o.num_features);
@@ -67,6 +70,7 @@ OrbExtractorOptions OrbExtractorOptions::FromPluginOptions(const frontend::Plugi
   o.initial_fast_threshold = options.GetInt("initial_fast_threshold", o.initial_fast_threshold);
   o.min_fast_threshold = options.GetInt("min_fast_threshold", o.min_fast_threshold);
   o.cell_size = options.GetInt("cell_size", o.cell_size);
+  o.num_threads = options.GetInt("num_threads", o.num_threads);
   o.Check();
   return o;
 }
@@ -156,7 +160,8 @@ std::vector<cv::KeyPoint> DistributeQuadTree(const std::vector<cv::KeyPoint>& ke
   return kept;
 }
 
-OrbExtractor::OrbExtractor(const OrbExtractorOptions& options) : options_(options) {
+OrbExtractor::OrbExtractor(const OrbExtractorOptions& options)
+    : options_(options), threads_(options.num_threads) {
   options_.Check();
   const int levels = options_.num_levels;
   level_scales_.resize(levels);
@@ -182,8 +187,139 @@ OrbExtractor::OrbExtractor(const OrbExtractorOptions& options) : options_(option
   for (int v = 0; v <= kOrientationRadius; ++v) {
     umax_[v] = static_cast<int>(std::floor(std::sqrt(r2 - v * v)));
   }
-  orb_ = cv::ORB::create(options_.num_features, 1.2f, 1, kEdgeThreshold, 0, 2,
-                         cv::ORB::HARRIS_SCORE, kPatchSize, options_.initial_fast_threshold);
+}
+
+void OrbExtractor::SetMaxThreads(int threads) {
+  if (threads < 1) throw std::invalid_argument("OrbExtractor::SetMaxThreads: threads must be >= 1");
+  threads_ = std::min(options_.num_threads, threads);
+}
+
+void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask,
+                                LevelScratch* scratch, LevelResult* result) const {
+  result->keypoints.clear();
+  result->descriptors.release();
+  std::vector<cv::KeyPoint>& corners = scratch->corners;
+  std::vector<cv::KeyPoint>& cell_corners = scratch->cell_corners;
+  std::vector<cv::KeyPoint> selected;
+  const cv::Mat& image = pyramid_[l];
+  if (image.empty()) return;
+  // FAST-9 inside [kEdgeThreshold, size - kEdgeThreshold): the ROIs are 3 pixels larger on
+  // each side because FAST never reports its outermost 3 pixels.
+  const int b = kEdgeThreshold - 3;
+  if (image.cols - 2 * b < 7 || image.rows - 2 * b < 7) return;
+  // Full-resolution mapping with pixel centres aligned (cv::resize's convention; exact for
+  // the composition of resizes since the ratios multiply).
+  const float sx = static_cast<float>(gray.cols) / image.cols;
+  const float sy = static_cast<float>(gray.rows) / image.rows;
+  const auto masked_out = [&](const cv::KeyPoint& kp) {
+    if (mask.empty()) return false;
+    const int x =
+        std::clamp(static_cast<int>(std::lround((kp.pt.x + 0.5f) * sx - 0.5f)), 0, gray.cols - 1);
+    const int y =
+        std::clamp(static_cast<int>(std::lround((kp.pt.y + 0.5f) * sy - 0.5f)), 0, gray.rows - 1);
+    return mask.at<uint8_t>(y, x) == 0;
+  };
+  const float min_x = kEdgeThreshold;
+  const float min_y = kEdgeThreshold;
+  const float max_x = image.cols - kEdgeThreshold;
+  const float max_y = image.rows - kEdgeThreshold;
+  const int cells_x =
+      std::max(1, static_cast<int>(std::lround((max_x - min_x) / options_.cell_size)));
+  const int cells_y =
+      std::max(1, static_cast<int>(std::lround((max_y - min_y) / options_.cell_size)));
+  const float cell_w = (max_x - min_x) / cells_x;
+  const float cell_h = (max_y - min_y) / cells_y;
+  const auto cell_of = [&](const cv::KeyPoint& kp) {
+    const int cx = std::clamp(static_cast<int>((kp.pt.x - min_x) / cell_w), 0, cells_x - 1);
+    const int cy = std::clamp(static_cast<int>((kp.pt.y - min_y) / cell_h), 0, cells_y - 1);
+    return cy * cells_x + cx;
+  };
+
+  // Per-cell adaptive threshold: the whole level at initial_fast_threshold, then the cells
+  // that got no corner again at min_fast_threshold (ORB-SLAM runs both per cell; one pass
+  // over the level finds the same strong corners faster).
+  corners.clear();
+  cv::FAST(image(cv::Rect(b, b, image.cols - 2 * b, image.rows - 2 * b)), corners,
+           options_.initial_fast_threshold, true, cv::FastFeatureDetector::TYPE_9_16);
+  for (cv::KeyPoint& kp : corners) kp.pt += cv::Point2f(b, b);
+  corners.erase(std::remove_if(corners.begin(), corners.end(), masked_out), corners.end());
+  std::vector<char> has_corner(cells_x * cells_y, 0);
+  for (const cv::KeyPoint& kp : corners) has_corner[cell_of(kp)] = 1;
+  for (int cy = 0; cy < cells_y; ++cy) {
+    for (int cx = 0; cx < cells_x; ++cx) {
+      if (has_corner[cy * cells_x + cx]) continue;
+      // The cell [x0, x1) x [y0, y1) and 3 pixels around it.
+      const int x0 = static_cast<int>(std::floor(min_x + cx * cell_w));
+      const int y0 = static_cast<int>(std::floor(min_y + cy * cell_h));
+      const int x1 = cx + 1 == cells_x ? static_cast<int>(max_x)
+                                       : static_cast<int>(std::floor(min_x + (cx + 1) * cell_w));
+      const int y1 = cy + 1 == cells_y ? static_cast<int>(max_y)
+                                       : static_cast<int>(std::floor(min_y + (cy + 1) * cell_h));
+      if (x1 <= x0 || y1 <= y0) continue;
+      cell_corners.clear();
+      cv::FAST(image(cv::Rect(x0 - 3, y0 - 3, x1 - x0 + 6, y1 - y0 + 6)), cell_corners,
+               options_.min_fast_threshold, true, cv::FastFeatureDetector::TYPE_9_16);
+      for (cv::KeyPoint& kp : cell_corners) {
+        kp.pt += cv::Point2f(x0 - 3, y0 - 3);
+        if (kp.pt.x < x0 || kp.pt.x >= x1 || kp.pt.y < y0 || kp.pt.y >= y1) continue;
+        if (masked_out(kp)) continue;
+        corners.push_back(kp);
+      }
+    }
+  }
+
+  selected = DistributeQuadTree(corners, min_x, max_x, min_y, max_y, features_per_level_[l]);
+  if (selected.empty()) return;
+
+  // Orientation by intensity centroid.
+  const int step = static_cast<int>(image.step1());
+  for (cv::KeyPoint& kp : selected) {
+    const uint8_t* center =
+        image.ptr<uint8_t>(static_cast<int>(kp.pt.y)) + static_cast<int>(kp.pt.x);
+    int m10 = 0;
+    int m01 = 0;
+    for (int u = -kOrientationRadius; u <= kOrientationRadius; ++u) m10 += u * center[u];
+    for (int v = 1; v <= kOrientationRadius; ++v) {
+      int v_sum = 0;
+      const int d = umax_[v];
+      for (int u = -d; u <= d; ++u) {
+        const int below = center[u + v * step];
+        const int above = center[u - v * step];
+        v_sum += below - above;
+        m10 += u * (below + above);
+      }
+      m01 += v * v_sum;
+    }
+    double angle = std::atan2(static_cast<double>(m01), static_cast<double>(m10));
+    if (angle < 0.0) angle += kTwoPi;
+    if (angle >= kTwoPi) angle = 0.0;
+    kp.angle = static_cast<float>(angle * 180.0 / CV_PI);  // OpenCV: degrees
+    kp.octave = 0;                                         // the single level given to orb_
+    kp.size = static_cast<float>(kPatchSize);
+  }
+
+  // Rotated BRIEF on this level (OpenCV smooths it and keeps the provided angles).
+  std::vector<cv::KeyPoint> described = selected;
+  cv::Mat descriptors;
+  scratch->orb->compute(image, described, descriptors);
+  if (described.size() != selected.size()) {
+    throw std::logic_error("orb extractor: OpenCV ORB dropped keypoints at level " +
+                           std::to_string(l));
+  }
+  result->descriptors = descriptors;
+  for (const cv::KeyPoint& kp : described) {
+    frontend::Keypoint out;
+    out.x = (kp.pt.x + 0.5f) * sx - 0.5f;
+    out.y = (kp.pt.y + 0.5f) * sy - 0.5f;
+    out.octave = l;
+    out.scale = level_scales_[l];
+    double angle = kp.angle * CV_PI / 180.0;
+    if (angle >= kTwoPi || angle < 0.0) angle = std::fmod(angle + kTwoPi, kTwoPi);
+    out.angle = static_cast<float>(angle);
+    out.response = kp.response;
+    out.size = kPatchSize * level_scales_[l];
+    result->keypoints.push_back(out);
+  }
 }
 
 frontend::FeatureSet OrbExtractor::Extract(const cv::Mat& gray, const cv::Mat& mask) {
@@ -208,131 +344,51 @@ frontend::FeatureSet OrbExtractor::Extract(const cv::Mat& gray, const cv::Mat& m
   set.has_orientation = true;
   set.image_size = gray.size();
   set.level_scales = level_scales_;
+
+  // Levels in two groups of about equal pixel count, the second in a worker thread; the result
+  // does not depend on the split.
+  std::vector<LevelResult> results(levels);
+  if (scratch_.size() < 2) scratch_.resize(2);
+  for (LevelScratch& scratch : scratch_) {
+    if (scratch.orb.empty()) {
+      scratch.orb =
+          cv::ORB::create(options_.num_features, 1.2f, 1, kEdgeThreshold, 0, 2,
+                          cv::ORB::HARRIS_SCORE, kPatchSize, options_.initial_fast_threshold);
+    }
+  }
+  std::vector<int> group_of(levels, 0);
+  if (threads_ > 1) {
+    double load[2] = {0.0, 0.0};
+    for (int l = 0; l < levels; ++l) {
+      const int g = load[1] < load[0] ? 1 : 0;
+      group_of[l] = g;
+      load[g] += pyramid_[l].total();
+    }
+  }
+  auto run_group = [&](int g) {
+    for (int l = 0; l < levels; ++l) {
+      if (group_of[l] == g) ExtractLevel(l, gray, mask, &scratch_[g], &results[l]);
+    }
+  };
+  if (threads_ > 1) {
+    std::future<void> second = std::async(std::launch::async, run_group, 1);
+    std::exception_ptr error;
+    try {
+      run_group(0);
+    } catch (...) {
+      error = std::current_exception();
+    }
+    second.get();  // rethrows the worker's exception
+    if (error) std::rethrow_exception(error);
+  } else {
+    run_group(0);
+  }
+
   std::vector<cv::Mat> level_descriptors;
-  level_descriptors.reserve(levels);
-
-  std::vector<cv::KeyPoint> corners;
-  std::vector<cv::KeyPoint> selected;
-  for (int l = 0; l < levels; ++l) {
-    const cv::Mat& image = pyramid_[l];
-    if (image.empty()) continue;
-    // FAST-9 inside [kEdgeThreshold, size - kEdgeThreshold): the ROIs are 3 pixels larger on
-    // each side because FAST never reports its outermost 3 pixels.
-    const int b = kEdgeThreshold - 3;
-    if (image.cols - 2 * b < 7 || image.rows - 2 * b < 7) continue;
-    // Full-resolution mapping with pixel centres aligned (cv::resize's convention; exact for
-    // the composition of resizes since the ratios multiply).
-    const float sx = static_cast<float>(gray.cols) / image.cols;
-    const float sy = static_cast<float>(gray.rows) / image.rows;
-    const auto masked_out = [&](const cv::KeyPoint& kp) {
-      if (mask.empty()) return false;
-      const int x =
-          std::clamp(static_cast<int>(std::lround((kp.pt.x + 0.5f) * sx - 0.5f)), 0, gray.cols - 1);
-      const int y =
-          std::clamp(static_cast<int>(std::lround((kp.pt.y + 0.5f) * sy - 0.5f)), 0, gray.rows - 1);
-      return mask.at<uint8_t>(y, x) == 0;
-    };
-    const float min_x = kEdgeThreshold;
-    const float min_y = kEdgeThreshold;
-    const float max_x = image.cols - kEdgeThreshold;
-    const float max_y = image.rows - kEdgeThreshold;
-    const int cells_x =
-        std::max(1, static_cast<int>(std::lround((max_x - min_x) / options_.cell_size)));
-    const int cells_y =
-        std::max(1, static_cast<int>(std::lround((max_y - min_y) / options_.cell_size)));
-    const float cell_w = (max_x - min_x) / cells_x;
-    const float cell_h = (max_y - min_y) / cells_y;
-    const auto cell_of = [&](const cv::KeyPoint& kp) {
-      const int cx = std::clamp(static_cast<int>((kp.pt.x - min_x) / cell_w), 0, cells_x - 1);
-      const int cy = std::clamp(static_cast<int>((kp.pt.y - min_y) / cell_h), 0, cells_y - 1);
-      return cy * cells_x + cx;
-    };
-
-    // Per-cell adaptive threshold: the whole level at initial_fast_threshold, then the cells
-    // that got no corner again at min_fast_threshold (ORB-SLAM runs both per cell; one pass
-    // over the level finds the same strong corners faster).
-    corners.clear();
-    cv::FAST(image(cv::Rect(b, b, image.cols - 2 * b, image.rows - 2 * b)), corners,
-             options_.initial_fast_threshold, true, cv::FastFeatureDetector::TYPE_9_16);
-    for (cv::KeyPoint& kp : corners) kp.pt += cv::Point2f(b, b);
-    corners.erase(std::remove_if(corners.begin(), corners.end(), masked_out), corners.end());
-    std::vector<char> has_corner(cells_x * cells_y, 0);
-    for (const cv::KeyPoint& kp : corners) has_corner[cell_of(kp)] = 1;
-    for (int cy = 0; cy < cells_y; ++cy) {
-      for (int cx = 0; cx < cells_x; ++cx) {
-        if (has_corner[cy * cells_x + cx]) continue;
-        // The cell [x0, x1) x [y0, y1) and 3 pixels around it.
-        const int x0 = static_cast<int>(std::floor(min_x + cx * cell_w));
-        const int y0 = static_cast<int>(std::floor(min_y + cy * cell_h));
-        const int x1 = cx + 1 == cells_x ? static_cast<int>(max_x)
-                                         : static_cast<int>(std::floor(min_x + (cx + 1) * cell_w));
-        const int y1 = cy + 1 == cells_y ? static_cast<int>(max_y)
-                                         : static_cast<int>(std::floor(min_y + (cy + 1) * cell_h));
-        if (x1 <= x0 || y1 <= y0) continue;
-        cell_corners_.clear();
-        cv::FAST(image(cv::Rect(x0 - 3, y0 - 3, x1 - x0 + 6, y1 - y0 + 6)), cell_corners_,
-                 options_.min_fast_threshold, true, cv::FastFeatureDetector::TYPE_9_16);
-        for (cv::KeyPoint& kp : cell_corners_) {
-          kp.pt += cv::Point2f(x0 - 3, y0 - 3);
-          if (kp.pt.x < x0 || kp.pt.x >= x1 || kp.pt.y < y0 || kp.pt.y >= y1) continue;
-          if (masked_out(kp)) continue;
-          corners.push_back(kp);
-        }
-      }
-    }
-
-    selected = DistributeQuadTree(corners, min_x, max_x, min_y, max_y, features_per_level_[l]);
-    if (selected.empty()) continue;
-
-    // Orientation by intensity centroid.
-    const int step = static_cast<int>(image.step1());
-    for (cv::KeyPoint& kp : selected) {
-      const uint8_t* center =
-          image.ptr<uint8_t>(static_cast<int>(kp.pt.y)) + static_cast<int>(kp.pt.x);
-      int m10 = 0;
-      int m01 = 0;
-      for (int u = -kOrientationRadius; u <= kOrientationRadius; ++u) m10 += u * center[u];
-      for (int v = 1; v <= kOrientationRadius; ++v) {
-        int v_sum = 0;
-        const int d = umax_[v];
-        for (int u = -d; u <= d; ++u) {
-          const int below = center[u + v * step];
-          const int above = center[u - v * step];
-          v_sum += below - above;
-          m10 += u * (below + above);
-        }
-        m01 += v * v_sum;
-      }
-      double angle = std::atan2(static_cast<double>(m01), static_cast<double>(m10));
-      if (angle < 0.0) angle += kTwoPi;
-      if (angle >= kTwoPi) angle = 0.0;
-      kp.angle = static_cast<float>(angle * 180.0 / CV_PI);  // OpenCV: degrees
-      kp.octave = 0;                                         // the single level given to orb_
-      kp.size = static_cast<float>(kPatchSize);
-    }
-
-    // Rotated BRIEF on this level (OpenCV smooths it and keeps the provided angles).
-    std::vector<cv::KeyPoint> described = selected;
-    cv::Mat descriptors;
-    orb_->compute(image, described, descriptors);
-    if (described.size() != selected.size()) {
-      throw std::logic_error("orb extractor: OpenCV ORB dropped keypoints at level " +
-                             std::to_string(l));
-    }
-    level_descriptors.push_back(descriptors);
-    for (const cv::KeyPoint& kp : described) {
-      frontend::Keypoint out;
-      out.x = (kp.pt.x + 0.5f) * sx - 0.5f;
-      out.y = (kp.pt.y + 0.5f) * sy - 0.5f;
-      out.octave = l;
-      out.scale = level_scales_[l];
-      double angle = kp.angle * CV_PI / 180.0;
-      if (angle >= kTwoPi || angle < 0.0) angle = std::fmod(angle + kTwoPi, kTwoPi);
-      out.angle = static_cast<float>(angle);
-      out.response = kp.response;
-      out.size = kPatchSize * level_scales_[l];
-      set.keypoints.push_back(out);
-    }
+  for (LevelResult& result : results) {
+    if (result.keypoints.empty()) continue;
+    set.keypoints.insert(set.keypoints.end(), result.keypoints.begin(), result.keypoints.end());
+    level_descriptors.push_back(result.descriptors);
   }
   if (!level_descriptors.empty()) {
     cv::vconcat(level_descriptors, set.descriptors);

@@ -25,6 +25,10 @@ class FeatureExtractor {
 
   // The registry name of the plugin ("orb", "superpoint_lightglue", ...).
   virtual std::string name() const = 0;
+
+  // Caps the threads one Extract call may use (>= 1), for a caller that runs several extractors
+  // at once (the tracker's stereo pair gets 1 each). Plugins that do not thread ignore it.
+  virtual void SetMaxThreads(int threads) { (void)threads; }
 };
 
 // Throws std::invalid_argument (naming `who`) unless gray is a non-empty CV_8UC1 image and mask

@@ -13,10 +13,11 @@
 //  3. motion prior: constant velocity, T_pred = T_last * (T_prev^-1 T_last); a MotionPriorHook
 //     (IMU) may replace it.
 //  4. projection matching against the last frame (its tracked landmarks projected with the prior,
-//     search radius last_frame_radius * level scale, rotation-consistency check) -> pose-only
-//     optimisation (pose_optimizer.h). When that leaves < min_last_frame_matches inliers: plain
-//     descriptor matching through the plugin Matcher against the last keyframe, then pose
-//     optimisation from the prior.
+//     search radius last_frame_radius * level scale, rotation-consistency check), or with
+//     frame_matching = kMatcher the plugin Matcher between the last frame and this one (SL-SLAM's
+//     LightGlue tracking) -> pose-only optimisation (pose_optimizer.h). When that leaves <
+//     min_last_frame_matches inliers: plain descriptor matching through the plugin Matcher against
+//     the last keyframe, then pose optimisation from the prior.
 //  5. local map: the landmarks of the tracker's local map (those seen by the last
 //     local_keyframes keyframes) not matched yet are projected (radius local_map_radius * level
 //     scale, predicted octave window +-1) and matched; pose optimisation again. Tracking is OK
@@ -69,12 +70,26 @@
 
 namespace cairn::frontend {
 
+// How a frame is associated with the last frame's tracked landmarks (step 4 of Track).
+//  kProjection: ORB-SLAM's constant-velocity projection search (last_frame_radius, then twice
+//    that when < min_last_frame_matches).
+//  kMatcher: SL-SLAM's frame-to-frame matching: the plugin Matcher (e.g. LightGlue, ALIKE's
+//    mutual nearest neighbours), unguided, between the last frame's features that carry a tracked
+//    landmark and all features of the new frame; the motion prior only seeds the pose
+//    optimisation. The fallback (last keyframe) and the local-map search are the same for both.
+enum class FrameMatching { kProjection, kMatcher };
+const char* ToString(FrameMatching matching);
+// "projection" or "matcher"; anything else throws std::invalid_argument.
+FrameMatching FrameMatchingFromString(const std::string& name);
+
 struct TrackerOptions {
   SensorMode mode = SensorMode::kStereo;
   std::string features = "orb";     // plugin name (extractor and matcher)
   PluginOptions extractor_options;  // the plugin's extractor options
   PluginOptions matcher_options;    // the plugin's matcher options
   double pixel_sigma = 1.0;         // pixels at level 0 (times the level scale), > 0
+  // Last-frame association (config `frame_matching: projection|matcher`).
+  FrameMatching frame_matching = FrameMatching::kProjection;
   // Projection matching.
   float last_frame_radius = 10.0f;  // pixels at level 0, > 0
   float local_map_radius = 4.0f;    // pixels at level 0, > 0
@@ -87,6 +102,10 @@ struct TrackerOptions {
   double max_keyframe_interval = 1.0;    // seconds, > 0
   double keyframe_tracked_ratio = 0.75;  // in (0, 1]
   int local_keyframes = 8;               // keyframes whose landmarks form the local map (>= 1)
+  // Map reuse: the local map also takes the landmarks of up to this many Map keyframes most
+  // covisible with the reference keyframe that left the local window (ORB-SLAM's local map:
+  // revisited places are matched to their old landmarks, which bounds drift); 0 = off.
+  int map_reuse_keyframes = 10;
   // Stereo / RGB-D.
   StereoMatchingOptions stereo;
   double max_depth_baselines = 40.0;  // stereo: close points (landmark creation), > 0
@@ -98,6 +117,7 @@ struct TrackerOptions {
   // Mono.
   MapInitializerOptions initializer;
   double min_parallax_degrees = 1.0;  // triangulation between keyframes, > 0
+  int triangulation_keyframes = 3;    // last keyframes a new mono keyframe triangulates with (>= 1)
   int max_init_frames = 30;           // a mono reference older than this is replaced
   // Culling.
   double min_found_ratio = 0.25;  // in [0, 1]
@@ -208,11 +228,17 @@ class Tracker {
   int MatchByProjection(const std::vector<backend::LandmarkId>& ids, const factors::SE3d& pose,
                         float radius, bool check_orientation, Frame* frame);
   int MatchLastKeyframe(Frame* frame);
+  // Unguided plugin-Matcher association of `frame` with the landmarks tracked in `reference`
+  // (its features with a live, non-outlier landmark); returns the number of features associated.
+  int MatchTrackedLandmarks(const Frame& reference, Frame* frame);
   int OptimizeFramePose(Frame* frame);
   bool TrackFrame(Frame* frame, FrameTiming* timing, int* num_matches);
   bool NeedKeyframe(const Frame& frame) const;
   void CreateKeyframe(Frame* frame);
-  std::vector<backend::LandmarkId> LocalLandmarkIds(const Frame& frame) const;
+  std::vector<backend::LandmarkId> LocalLandmarkIds(const Frame& frame);
+  // Moves archived landmarks observed by Map keyframes covisible with frame's reference keyframe
+  // back into the local map (map_reuse_keyframes).
+  void ReviveCovisibleLandmarks(const Frame& frame);
   std::vector<backend::LandmarkId> CullLandmarks();
   void ResetMap();
 
@@ -241,6 +267,8 @@ class Tracker {
   std::optional<factors::SE3d> velocity_;   // T_prev^-1 T_last
   Frame mono_reference_;                    // mono initialisation reference
   std::map<backend::LandmarkId, std::unique_ptr<LocalLandmark>> landmarks_;
+  // Landmarks that left the local window (still in the Map), for map reuse.
+  std::map<backend::LandmarkId, std::unique_ptr<LocalLandmark>> archived_landmarks_;
   std::map<backend::KeyframeId, std::unique_ptr<LocalKeyframe>> keyframes_;
   std::vector<backend::KeyframeId> keyframe_order_;
   std::int64_t last_keyframe_frame_id_ = -1;

@@ -44,6 +44,9 @@ struct OrbExtractorOptions {
   int initial_fast_threshold = 20;  // FAST threshold tried first in every cell, in [1, 255]
   int min_fast_threshold = 7;       // fallback threshold for cells with no corner, in [1, initial]
   int cell_size = 35;               // side of the adaptive-threshold cells (pixels), >= 8
+  // Threads per Extract call, 1 or 2: the pyramid levels split into two groups of about equal
+  // pixel count (the keypoints and their order do not depend on it).
+  int num_threads = 2;
 
   // Throws std::invalid_argument naming the bad field.
   void Check() const;
@@ -58,19 +61,33 @@ class OrbExtractor final : public frontend::FeatureExtractor {
 
   frontend::FeatureSet Extract(const cv::Mat& gray, const cv::Mat& mask = cv::Mat()) override;
   std::string name() const override { return "orb"; }
+  void SetMaxThreads(int threads) override;
 
   const OrbExtractorOptions& options() const { return options_; }
   // Features assigned to each level (sum num_features).
   const std::vector<int>& features_per_level() const { return features_per_level_; }
 
  private:
+  // Per-thread scratch; orb computes descriptors only (one level at a time).
+  struct LevelScratch {
+    cv::Ptr<cv::ORB> orb;
+    std::vector<cv::KeyPoint> corners, cell_corners;
+  };
+  struct LevelResult {
+    std::vector<frontend::Keypoint> keypoints;
+    cv::Mat descriptors;
+  };
+  // Steps 2-5 on pyramid level l (pyramid_ built).
+  void ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask, LevelScratch* scratch,
+                    LevelResult* result) const;
+
   OrbExtractorOptions options_;
   std::vector<float> level_scales_;
   std::vector<int> features_per_level_;
   std::vector<int> umax_;  // half-widths of the circular orientation patch, per row
-  cv::Ptr<cv::ORB> orb_;   // descriptor computation only (one level at a time)
   std::vector<cv::Mat> pyramid_;
-  std::vector<cv::KeyPoint> cell_corners_;  // scratch
+  std::vector<LevelScratch> scratch_;
+  int threads_ = 1;  // options_.num_threads capped by SetMaxThreads
 };
 
 // Quad-tree distribution (ORB-SLAM's DistributeOctTree): keeps at most `target` keypoints of
