@@ -273,7 +273,14 @@ Tracker::Tracker(TrackerOptions options, const factors::CameraRig& rig,
       throw std::invalid_argument("tracker.stereo.max_disparity must be > min_disparity");
     }
   } else {
-    tracking_rig_.AddCamera(rig.name(0), rig.camera(0), rig.body_from_cam(0));
+    factors::SE3d body_from_cam = rig.body_from_cam(0);
+    if (options_.mode == SensorMode::kMono) {
+      // Mono: the body frame sits at the camera centre (its orientation kept). The lever arm's
+      // metric length has no meaning at the map's unknown scale, and a rotating metric offset in
+      // a map of another unit would bend the trajectory.
+      body_from_cam = factors::SE3d(body_from_cam.rotation(), Eigen::Vector3d::Zero());
+    }
+    tracking_rig_.AddCamera(rig.name(0), rig.camera(0), body_from_cam);
   }
   extractor_ = plugins.CreateFeatureExtractor(options_.features, options_.extractor_options);
   if (options_.mode == SensorMode::kStereo) {
@@ -776,8 +783,42 @@ void Tracker::ReviveCovisibleLandmarks(const Frame& frame) {
   if (!map_->HasKeyframe(frame.reference_keyframe)) return;
   // ORB-SLAM's local map reaches the keyframes covisible with the reference one; those that left
   // the tracker's window bring their landmarks back, at the back-end's latest positions.
-  for (backend::KeyframeId k :
-       map_->BestCovisible(frame.reference_keyframe, options_.map_reuse_keyframes)) {
+  std::vector<backend::KeyframeId> sources =
+      map_->BestCovisible(frame.reference_keyframe, options_.map_reuse_keyframes);
+  // A place seen long ago shares no landmark with the window: also the keyframes that look at it
+  // from nearby (camera centres within half the frame's median scene depth, optical axes within
+  // 30 degrees), nearest first.
+  std::vector<double> depths;
+  const factors::SE3d cam_from_world =
+      (frame.world_from_body * tracking_rig_.body_from_cam(0)).Inverse();
+  for (backend::LandmarkId lid : frame.landmarks) {
+    auto it = lid >= 0 ? landmarks_.find(lid) : landmarks_.end();
+    if (it != landmarks_.end()) depths.push_back((cam_from_world * it->second->point).z());
+  }
+  if (!depths.empty()) {
+    std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+    const double radius = 0.5 * depths[depths.size() / 2];
+    const factors::SE3d world_from_cam = cam_from_world.Inverse();
+    const Eigen::Vector3d axis = world_from_cam.rotation() * Eigen::Vector3d::UnitZ();
+    std::vector<std::pair<double, backend::KeyframeId>> nearby;
+    for (backend::KeyframeId k : map_->KeyframeIds()) {
+      if (keyframes_.count(k) > 0) continue;
+      const factors::SE3d kf_world_from_cam =
+          map_->keyframe(k).WorldFromBody() * tracking_rig_.body_from_cam(0);
+      const double distance =
+          (kf_world_from_cam.translation() - world_from_cam.translation()).norm();
+      const Eigen::Vector3d kf_axis = kf_world_from_cam.rotation() * Eigen::Vector3d::UnitZ();
+      if (distance < radius && kf_axis.dot(axis) > std::cos(M_PI / 6)) {
+        nearby.emplace_back(distance, k);
+      }
+    }
+    std::sort(nearby.begin(), nearby.end());
+    for (std::size_t i = 0; i < nearby.size() && static_cast<int>(i) < options_.map_reuse_keyframes;
+         ++i) {
+      sources.push_back(nearby[i].second);
+    }
+  }
+  for (backend::KeyframeId k : sources) {
     if (keyframes_.count(k) > 0) continue;
     for (const backend::Observation& o : map_->keyframe(k).observations) {
       auto it = archived_landmarks_.find(o.landmark_id);

@@ -200,8 +200,15 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
       ape.alignment.type = mode == frontend::SensorMode::kMono ? eval::AlignmentType::kSim3
                                                                : eval::AlignmentType::kSE3;
       summary.ate_alignment = mode == frontend::SensorMode::kMono ? "sim3" : "se3";
+      io::Trajectory ground_truth = dataset->ground_truth();
+      if (mode == frontend::SensorMode::kMono) {
+        // The tracker's mono body frame sits at the camera centre (tracker.h): move the ground
+        // truth the same way.
+        const factors::SE3d lever(factors::SO3d(), dataset->rig().body_from_cam(0).translation());
+        for (io::StampedPose& p : ground_truth) p.world_from_body = p.world_from_body * lever;
+      }
       try {
-        summary.ate = eval::ComputeApe(dataset->ground_truth(), summary.trajectory, ape);
+        summary.ate = eval::ComputeApe(ground_truth, summary.trajectory, ape);
       } catch (const std::invalid_argument& e) {
         summary.warnings.push_back(std::string("ATE not computed: ") + e.what());
       }

@@ -91,6 +91,27 @@ TEST(SystemTest, StereoTracksEveryFrame) {
   EXPECT_LT(ate, 0.03);
 }
 
+// Mono: initialises from two views, then tracks; its body frame sits at the camera centre
+// (Tracker::tracking_rig()), so the Sim(3)-aligned ATE is taken against the ground truth moved the
+// same way. Half-resolution images and a 2 s sequence: the bound is loose (measured 0.021 m).
+TEST(SystemTest, MonoInitialisesAndTracks) {
+  const test::RenderedSequence& seq = StereoSequence();
+  const RunResult r = RunSlam(FastOptions(frontend::SensorMode::kMono, true), seq);
+  const int n = static_cast<int>(seq.times.size());
+  // Frames before the two-view initialisation have no pose; none is lost after it.
+  ASSERT_GE(static_cast<int>(r.trajectory.size()), n / 2);
+  EXPECT_EQ(r.lost, n - static_cast<int>(r.trajectory.size()));
+  io::Trajectory ground_truth = seq.ground_truth;
+  const factors::SE3d lever(factors::SO3d(), seq.rig.body_from_cam(0).translation());
+  for (io::StampedPose& p : ground_truth) p.world_from_body = p.world_from_body * lever;
+  eval::ApeOptions ape;
+  ape.alignment.type = eval::AlignmentType::kSim3;
+  const double ate = eval::ComputeApe(ground_truth, r.trajectory, ape).statistics.rmse;
+  std::printf("mono: %zu of %d frames with a pose, ATE %.4f m (Sim(3))\n", r.trajectory.size(), n,
+              ate);
+  EXPECT_LT(ate, 0.04);
+}
+
 TEST(SystemTest, RgbdTracksEveryFrame) {
   const test::RenderedSequence& seq = StereoSequence();
   const RunResult r = RunSlam(FastOptions(frontend::SensorMode::kRgbd, true), seq);

@@ -19,8 +19,11 @@
 //     min_last_frame_matches inliers: plain descriptor matching through the plugin Matcher against
 //     the last keyframe, then pose optimisation from the prior.
 //  5. local map: the landmarks of the tracker's local map (those seen by the last
-//     local_keyframes keyframes) not matched yet are projected (radius local_map_radius * level
-//     scale, predicted octave window +-1) and matched; pose optimisation again. Tracking is OK
+//     local_keyframes keyframes, plus map reuse: those of up to map_reuse_keyframes back-end
+//     keyframes most covisible with the reference keyframe and as many that look at the same
+//     place from nearby, which come back from the archive) not matched yet are projected (radius
+//     local_map_radius * level scale, predicted octave window +-1) and matched; pose
+//     optimisation again. Tracking is OK
 //     with >= min_inliers inliers, otherwise LOST (counted; the LostHook may give a pose).
 //  6. keyframe decision (ORB-SLAM's NeedNewKeyFrame, simplified): a keyframe is made when
 //     min_frames_between_keyframes have passed and any of: max_frames_between_keyframes or
@@ -30,9 +33,9 @@
 //  7. new landmarks: stereo / RGB-D: the unassociated features with a depth <= max_depth
 //     (max_depth_baselines * baseline for stereo), closest first, at most max_new_landmarks;
 //     mono: features of the new keyframe matched (plugin Matcher, unguided) with the unassociated
-//     features of the previous keyframe, triangulated (triangulation.h) when the parallax exceeds
-//     min_parallax_degrees, both depths are positive and both reprojection errors pass
-//     chi2(2, 0.95).
+//     features of each of the last triangulation_keyframes keyframes, triangulated
+//     (triangulation.h) when the parallax exceeds min_parallax_degrees, both depths are positive
+//     and both reprojection errors pass chi2(2, 0.95).
 //  8. landmark culling (ORB-SLAM's MapPointCulling): a landmark created >= 2 keyframes ago that
 //     was found in fewer than min_found_ratio of the frames where it was predicted visible, or
 //     (mono) that has fewer than 2 keyframe observations 3 keyframes after its creation, leaves
@@ -189,6 +192,10 @@ class Tracker {
   ~Tracker();
 
   // The rig the back-end must use: stereo: the rectified pair; otherwise camera 0 of the input.
+  // Mono: its body frame sits at the camera centre (body_from_cam keeps its rotation, loses its
+  // translation): the lever arm's metric length has no meaning at the map's unknown scale, and
+  // a metric offset in a map of another unit bends the trajectory (V1_02 mono ATE 0.11 m -> 0.005
+  // m against camera centres). Mono poses are of that frame.
   const factors::CameraRig& tracking_rig() const { return tracking_rig_; }
   // Where SyncFromMap reads (may be set after construction; null: no sync).
   void SetMap(const backend::Map* map) { map_ = map; }

@@ -21,7 +21,9 @@
 //
 // Trajectory(): one pose per frame that has one (tracked, or predicted while lost), in frame
 // order, expressed relative to its reference keyframe and refreshed from the Map's latest
-// keyframe poses (ORB-SLAM's trajectory output), world_from_body.
+// keyframe poses (ORB-SLAM's trajectory output), world_from_body. In mono mode the body frame's
+// origin is the camera centre (Tracker::tracking_rig()); `cairn run` moves the ground truth the
+// same way before the ATE.
 //
 // Errors: bad options and images throw std::invalid_argument; a failure in the smoother worker is
 // rethrown (std::runtime_error) by the next Track* call or by Shutdown().
