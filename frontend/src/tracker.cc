@@ -616,6 +616,7 @@ bool Tracker::InitializeMono(Frame* frame) {
 void Tracker::ResetMap() {
   landmarks_.clear();
   archived_landmarks_.clear();
+  last_revival_keyframe_ = -1;
   keyframes_.clear();
   keyframe_order_.clear();
   pending_culled_.clear();
@@ -779,8 +780,11 @@ void Tracker::ReviveCovisibleLandmarks(const Frame& frame) {
       frame.reference_keyframe < 0) {
     return;
   }
+  // Once per reference keyframe: revived landmarks stay in the local map until it moves on.
+  if (frame.reference_keyframe == last_revival_keyframe_) return;
   auto lock = map_->ReadLock();
   if (!map_->HasKeyframe(frame.reference_keyframe)) return;
+  last_revival_keyframe_ = frame.reference_keyframe;
   // ORB-SLAM's local map reaches the keyframes covisible with the reference one; those that left
   // the tracker's window bring their landmarks back, at the back-end's latest positions.
   std::vector<backend::KeyframeId> sources =

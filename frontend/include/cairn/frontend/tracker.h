@@ -276,6 +276,7 @@ class Tracker {
   std::map<backend::LandmarkId, std::unique_ptr<LocalLandmark>> landmarks_;
   // Landmarks that left the local window (still in the Map), for map reuse.
   std::map<backend::LandmarkId, std::unique_ptr<LocalLandmark>> archived_landmarks_;
+  backend::KeyframeId last_revival_keyframe_ = -1;  // reference keyframe of the last revival
   std::map<backend::KeyframeId, std::unique_ptr<LocalKeyframe>> keyframes_;
   std::vector<backend::KeyframeId> keyframe_order_;
   std::int64_t last_keyframe_frame_id_ = -1;
