@@ -102,7 +102,7 @@ struct SmootherOptions {
   double chi2_stereo = 9.488;                                  // 4 dof, 95 %
   double chi2_depth = 7.815;                                   // 3 dof, 95 %
   int max_iterations = 4;                                      // first solve (>= 1)
-  int max_resolve_iterations = 2;    // solve after outlier rejection (>= 1)
+  int max_resolve_iterations = 1;    // solve after outlier rejection (>= 1)
   double function_tolerance = 1e-6;  // Ceres stopping criteria (>= 0)
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-8;
