@@ -100,6 +100,11 @@ FrameMatching FrameMatchingFromString(const std::string& name) {
   throw std::invalid_argument("unknown frame_matching '" + name + "' (known: projection, matcher)");
 }
 
+factors::SE3d TrackedBodyOffset(SensorMode mode, const factors::CameraRig& rig) {
+  if (mode != SensorMode::kMono) return factors::SE3d();
+  return factors::SE3d(factors::SO3d(), rig.body_from_cam(0).translation());
+}
+
 const char* ToString(TrackingState state) {
   switch (state) {
     case TrackingState::kNotInitialized:
@@ -273,14 +278,11 @@ Tracker::Tracker(TrackerOptions options, const factors::CameraRig& rig,
       throw std::invalid_argument("tracker.stereo.max_disparity must be > min_disparity");
     }
   } else {
-    factors::SE3d body_from_cam = rig.body_from_cam(0);
-    if (options_.mode == SensorMode::kMono) {
-      // Mono: the body frame sits at the camera centre (its orientation kept). The lever arm's
-      // metric length has no meaning at the map's unknown scale, and a rotating metric offset in
-      // a map of another unit would bend the trajectory.
-      body_from_cam = factors::SE3d(body_from_cam.rotation(), Eigen::Vector3d::Zero());
-    }
-    tracking_rig_.AddCamera(rig.name(0), rig.camera(0), body_from_cam);
+    // Mono: the body frame sits at the camera centre (its orientation kept). The lever arm's
+    // metric length has no meaning at the map's unknown scale, and a rotating metric offset in a
+    // map of another unit would bend the trajectory.
+    tracking_rig_.AddCamera(rig.name(0), rig.camera(0),
+                            TrackedBodyOffset(options_.mode, rig).Inverse() * rig.body_from_cam(0));
   }
   extractor_ = plugins.CreateFeatureExtractor(options_.features, options_.extractor_options);
   if (options_.mode == SensorMode::kStereo) {

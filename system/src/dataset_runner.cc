@@ -200,13 +200,10 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
       ape.alignment.type = mode == frontend::SensorMode::kMono ? eval::AlignmentType::kSim3
                                                                : eval::AlignmentType::kSE3;
       summary.ate_alignment = mode == frontend::SensorMode::kMono ? "sim3" : "se3";
+      // The ground truth in the tracker's body frame (mono: at the camera centre).
       io::Trajectory ground_truth = dataset->ground_truth();
-      if (mode == frontend::SensorMode::kMono) {
-        // The tracker's mono body frame sits at the camera centre (tracker.h): move the ground
-        // truth the same way.
-        const factors::SE3d lever(factors::SO3d(), dataset->rig().body_from_cam(0).translation());
-        for (io::StampedPose& p : ground_truth) p.world_from_body = p.world_from_body * lever;
-      }
+      const factors::SE3d offset = frontend::TrackedBodyOffset(mode, dataset->rig());
+      for (io::StampedPose& p : ground_truth) p.world_from_body = p.world_from_body * offset;
       try {
         summary.ate = eval::ComputeApe(ground_truth, summary.trajectory, ape);
       } catch (const std::invalid_argument& e) {

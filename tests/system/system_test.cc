@@ -102,8 +102,8 @@ TEST(SystemTest, MonoInitialisesAndTracks) {
   ASSERT_GE(static_cast<int>(r.trajectory.size()), n / 2);
   EXPECT_EQ(r.lost, n - static_cast<int>(r.trajectory.size()));
   io::Trajectory ground_truth = seq.ground_truth;
-  const factors::SE3d lever(factors::SO3d(), seq.rig.body_from_cam(0).translation());
-  for (io::StampedPose& p : ground_truth) p.world_from_body = p.world_from_body * lever;
+  const factors::SE3d offset = frontend::TrackedBodyOffset(frontend::SensorMode::kMono, seq.rig);
+  for (io::StampedPose& p : ground_truth) p.world_from_body = p.world_from_body * offset;
   eval::ApeOptions ape;
   ape.alignment.type = eval::AlignmentType::kSim3;
   const double ate = eval::ComputeApe(ground_truth, r.trajectory, ape).statistics.rmse;

@@ -85,6 +85,11 @@ const char* ToString(FrameMatching matching);
 // "projection" or "matcher"; anything else throws std::invalid_argument.
 FrameMatching FrameMatchingFromString(const std::string& name);
 
+// The tracker's body frame in the dataset's (camera 0 of `rig`): identity, except mono, whose body
+// frame sits at the camera centre, SE3(I, body_from_cam0.translation()) (see tracking_rig()).
+// Ground truth in the tracker's frame is world_from_body * TrackedBodyOffset(mode, rig).
+factors::SE3d TrackedBodyOffset(SensorMode mode, const factors::CameraRig& rig);
+
 struct TrackerOptions {
   SensorMode mode = SensorMode::kStereo;
   std::string features = "orb";     // plugin name (extractor and matcher)
