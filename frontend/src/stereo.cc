@@ -107,13 +107,21 @@ StereoRectifier::StereoRectifier(const factors::CameraRig& rig, int left, int ri
 
 void StereoRectifier::Rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat* left_rect,
                               cv::Mat* right_rect) const {
+  RectifyOne(0, left, left_rect);
+  RectifyOne(1, right, right_rect);
+}
+
+void StereoRectifier::RectifyOne(int side, const cv::Mat& image, cv::Mat* rectified) const {
+  if (side != 0 && side != 1) throw std::invalid_argument("StereoRectifier: side must be 0 or 1");
   if (!remaps_) {
-    *left_rect = left;
-    *right_rect = right;
+    *rectified = image;
     return;
   }
-  cv::remap(left, *left_rect, map_left_x_, map_left_y_, cv::INTER_LINEAR);
-  cv::remap(right, *right_rect, map_right_x_, map_right_y_, cv::INTER_LINEAR);
+  if (side == 0) {
+    cv::remap(image, *rectified, map_left_x_, map_left_y_, cv::INTER_LINEAR);
+  } else {
+    cv::remap(image, *rectified, map_right_x_, map_right_y_, cv::INTER_LINEAR);
+  }
 }
 
 void StereoMatchingOptions::Check() const {

@@ -288,7 +288,7 @@ Tracker::Tracker(TrackerOptions options, const factors::CameraRig& rig,
   if (options_.mode == SensorMode::kStereo) {
     right_extractor_ =
         plugins.CreateFeatureExtractor(options_.features, options_.extractor_options);
-    if (options_.parallel_extraction) {
+    if (options_.stereo_every_frame && options_.parallel_extraction) {
       // Two extractions at once: one thread each.
       right_worker_ = std::make_unique<ExtractionWorker>();
       extractor_->SetMaxThreads(1);
@@ -320,28 +320,22 @@ void Tracker::BuildFrame(double timestamp, const std::vector<cv::Mat>& images, c
     const cv::Mat right = ToGray(images[1], "the right image");
     check_size(left, 0, "the left image");
     check_size(right, 1, "the right image");
-    cv::Mat left_rect, right_rect;
-    rectifier_->Rectify(left, right, &left_rect, &right_rect);
-    frame->images = {left_rect, right_rect};
-    FeatureSet left_features, right_features;
-    if (options_.parallel_extraction) {
+    cv::Mat left_rect;
+    rectifier_->RectifyOne(0, left, &left_rect);
+    frame->images = {left_rect};
+    frame->pending_right = right;
+    if (options_.stereo_every_frame && options_.parallel_extraction) {
+      cv::Mat right_rect;
+      rectifier_->RectifyOne(1, right, &right_rect);
       right_worker_->Submit(right_extractor_.get(), right_rect);
-      left_features = extractor_->Extract(left_rect);
-      right_features = right_worker_->Wait();
+      frame->features = {extractor_->Extract(left_rect)};
+      FeatureSet right_features = right_worker_->Wait();
+      frame->ResetAssociations();
+      MatchStereo(right_rect, std::move(right_features), frame);
     } else {
-      left_features = extractor_->Extract(left_rect);
-      right_features = right_extractor_->Extract(right_rect);
-    }
-    frame->features = {std::move(left_features), std::move(right_features)};
-    frame->ResetAssociations();
-    frame->right_u = ComputeStereoMatches(frame->features[0], frame->features[1], left_rect,
-                                          right_rect, options_.stereo);
-    const double bf = rectifier_->fx() * rectifier_->baseline();
-    for (int i = 0; i < frame->num_features(); ++i) {
-      if (frame->right_u[i] < 0) continue;
-      const double d = frame->features[0].keypoints[i].x - frame->right_u[i];
-      frame->depth[i] = d > 0 ? static_cast<float>(bf / d) : -1.0f;
-      if (d <= 0) frame->right_u[i] = -1.0f;
+      frame->features = {extractor_->Extract(left_rect)};
+      frame->ResetAssociations();
+      if (options_.stereo_every_frame) CompleteStereo(frame);
     }
   } else {
     const cv::Mat gray = ToGray(images[0], "the image");
@@ -368,6 +362,32 @@ void Tracker::BuildFrame(double timestamp, const std::vector<cv::Mat>& images, c
       }
     }
   }
+}
+
+void Tracker::MatchStereo(const cv::Mat& right_rect, FeatureSet right_features, Frame* frame) {
+  frame->images.resize(1);
+  frame->images.push_back(right_rect);
+  frame->features.resize(1);
+  frame->features.push_back(std::move(right_features));
+  frame->pending_right.release();
+  frame->right_u = ComputeStereoMatches(frame->features[0], frame->features[1], frame->images[0],
+                                        right_rect, options_.stereo);
+  const double bf = rectifier_->fx() * rectifier_->baseline();
+  for (int i = 0; i < frame->num_features(); ++i) {
+    if (frame->right_u[i] < 0) continue;
+    const double d = frame->features[0].keypoints[i].x - frame->right_u[i];
+    frame->depth[i] = d > 0 ? static_cast<float>(bf / d) : -1.0f;
+    if (d <= 0) frame->right_u[i] = -1.0f;
+  }
+}
+
+void Tracker::CompleteStereo(Frame* frame, double* extraction_ms) {
+  if (options_.mode != SensorMode::kStereo || frame->pending_right.empty()) return;
+  const Clock::time_point t = Clock::now();
+  cv::Mat right_rect;
+  rectifier_->RectifyOne(1, frame->pending_right, &right_rect);
+  MatchStereo(right_rect, right_extractor_->Extract(right_rect), frame);
+  if (extraction_ms) *extraction_ms += Ms(t, Clock::now());
 }
 
 // ---- public entry ------------------------------------------------------------------------------
@@ -397,6 +417,7 @@ FrameResult Tracker::TrackInternal(double timestamp, const std::vector<cv::Mat>&
 
   bool keyframe_made = false;
   if (state_ == TrackingState::kNotInitialized) {
+    CompleteStereo(&frame, &result.timing.extraction);
     const Clock::time_point tm = Clock::now();
     const bool ok =
         options_.mode == SensorMode::kMono ? InitializeMono(&frame) : InitializeStereoRgbd(&frame);
@@ -409,11 +430,13 @@ FrameResult Tracker::TrackInternal(double timestamp, const std::vector<cv::Mat>&
     int num_matches = 0;
     bool ok = TrackFrame(&frame, &result.timing, &num_matches);
     result.num_matches = num_matches;
+    if (!ok) CompleteStereo(&frame, &result.timing.extraction);
     if (!ok && lost_hook_) {
       if (std::optional<factors::SE3d> pose = lost_hook_(frame)) {
         frame.world_from_body = *pose;
-        frame.ResetAssociations();
-        // Keep the stereo/depth data: recompute from scratch through BuildFrame is not needed.
+        // Drop the failed attempt's associations; the stereo/depth data stay.
+        frame.landmarks.assign(frame.num_features(), -1);
+        frame.outliers.assign(frame.num_features(), false);
         ok = TrackFrame(&frame, &result.timing, &num_matches);
       }
     }
@@ -425,7 +448,8 @@ FrameResult Tracker::TrackInternal(double timestamp, const std::vector<cv::Mat>&
         auto it = landmarks_.find(frame.landmarks[i]);
         if (it != landmarks_.end()) ++it->second->found;
       }
-      if (NeedKeyframe(frame)) {
+      if (NeedKeyframe(&frame, &result.timing.extraction)) {
+        CompleteStereo(&frame, &result.timing.extraction);
         const Clock::time_point tm = Clock::now();
         CreateKeyframe(&frame);
         keyframe_made = true;
@@ -474,6 +498,7 @@ FrameResult Tracker::TrackInternal(double timestamp, const std::vector<cv::Mat>&
   }
   if (frame.has_pose || state_ == TrackingState::kNotInitialized) {
     frame.images.clear();
+    frame.pending_right.release();
     last_frame_ = std::move(frame);
   }
   result.timing.total = Ms(t0, Clock::now());
@@ -483,6 +508,7 @@ FrameResult Tracker::TrackInternal(double timestamp, const std::vector<cv::Mat>&
 // ---- initialisation ---------------------------------------------------------------------------
 
 bool Tracker::InitializeStereoRgbd(Frame* frame) {
+  CompleteStereo(frame);
   int with_depth = 0;
   for (float d : frame->depth) with_depth += d > 0 ? 1 : 0;
   if (with_depth < options_.min_init_points) return false;
@@ -913,7 +939,8 @@ bool Tracker::TrackFrame(Frame* frame, FrameTiming* timing, int* num_matches) {
 
 // ---- keyframes --------------------------------------------------------------------------------
 
-bool Tracker::NeedKeyframe(const Frame& frame) const {
+bool Tracker::NeedKeyframe(Frame* frame_in, double* extraction_ms) {
+  const Frame& frame = *frame_in;
   const std::int64_t since = frame.id - last_keyframe_frame_id_;
   if (since < options_.min_frames_between_keyframes) return false;
   if (since >= options_.max_frames_between_keyframes) return true;
@@ -924,16 +951,27 @@ bool Tracker::NeedKeyframe(const Frame& frame) const {
     const double max_depth = options_.mode == SensorMode::kStereo
                                  ? options_.max_depth_baselines * rectifier_->baseline()
                                  : options_.max_depth;
-    int close_tracked = 0, close_untracked = 0;
+    const factors::SE3d cam_from_world =
+        (frame.world_from_body * tracking_rig_.body_from_cam(0)).Inverse();
+    int close_tracked = 0;
     for (int i = 0; i < frame.num_features(); ++i) {
-      if (frame.depth[i] <= 0 || frame.depth[i] > max_depth) continue;
-      if (frame.landmarks[i] >= 0 && !frame.outliers[i]) {
-        ++close_tracked;
-      } else {
-        ++close_untracked;
+      if (frame.landmarks[i] < 0 || frame.outliers[i]) continue;
+      double z = frame.depth[i];
+      if (z <= 0) {
+        auto it = landmarks_.find(frame.landmarks[i]);
+        if (it == landmarks_.end()) continue;
+        z = (cam_from_world * it->second->point).z();
       }
+      if (z > 0 && z <= max_depth) ++close_tracked;
     }
-    if (close_tracked < 100 && close_untracked > 70) return true;
+    if (close_tracked >= 100) return false;
+    CompleteStereo(frame_in, extraction_ms);
+    int close_untracked = 0;
+    for (int i = 0; i < frame.num_features(); ++i) {
+      const bool tracked = frame.landmarks[i] >= 0 && !frame.outliers[i];
+      if (!tracked && frame.depth[i] > 0 && frame.depth[i] <= max_depth) ++close_untracked;
+    }
+    if (close_untracked > 70) return true;
   }
   return false;
 }
@@ -969,6 +1007,7 @@ std::vector<backend::LandmarkId> Tracker::CullLandmarks() {
 }
 
 void Tracker::CreateKeyframe(Frame* frame) {
+  CompleteStereo(frame);
   const backend::KeyframeId id = next_keyframe_id_++;
   const FeatureSet& features = frame->features[0];
   const factors::SE3d& body_from_cam = tracking_rig_.body_from_cam(0);

@@ -91,6 +91,7 @@ void BindTracker(const io::ConfigNode& node, frontend::TrackerOptions* o) {
   node.Get("max_init_frames", &o->max_init_frames);
   node.Get("min_found_ratio", &o->min_found_ratio);
   node.Get("max_lost_frames", &o->max_lost_frames);
+  node.Get("stereo_every_frame", &o->stereo_every_frame);
   node.Get("parallel_extraction", &o->parallel_extraction);
 }
 

@@ -163,6 +163,45 @@ TEST_F(OrbRealImageTest, ExtractionIsDeterministicAndHonoursTheMask) {
   }
 }
 
+// The first-pass FAST threshold adapts frame to frame: it stays at initial_fast_threshold on a
+// real EuRoC frame (about 4 corners per feature there), climbs by 2 per call to
+// max_fast_threshold on corner-dense blocky noise, and the keypoint budget is still filled.
+TEST_F(OrbRealImageTest, FastThresholdAdaptsToTheCornerDensity) {
+  OrbExtractor real;
+  for (int k = 0; k < 5; ++k) real.Extract(image0_);
+  for (int t : real.fast_thresholds()) EXPECT_EQ(t, 20);
+
+  cv::Mat blocks(240, 376, CV_8UC1);  // 2-pixel blocks: about 20000 corners at level 0
+  cv::RNG rng(7);
+  rng.fill(blocks, cv::RNG::UNIFORM, 0, 256);
+  cv::Mat dense;
+  cv::resize(blocks, dense, image0_.size(), 0, 0, cv::INTER_NEAREST);
+  OrbExtractor adaptive;
+  std::vector<int> previous = adaptive.fast_thresholds();
+  FeatureSet set;
+  for (int k = 0; k < 15; ++k) {
+    set = adaptive.Extract(dense);
+    for (std::size_t l = 0; l < previous.size(); ++l) {
+      EXPECT_GE(adaptive.fast_thresholds()[l], previous[l]) << "level " << l;
+      EXPECT_LE(adaptive.fast_thresholds()[l], previous[l] + 2) << "level " << l;
+    }
+    previous = adaptive.fast_thresholds();
+  }
+  EXPECT_EQ(adaptive.fast_thresholds()[0], 40);
+  for (int t : adaptive.fast_thresholds()) EXPECT_LE(t, 40);
+  EXPECT_GE(set.size(), 900);
+
+  // max_fast_threshold == initial_fast_threshold: stateless, identical output call to call.
+  OrbExtractorOptions fixed_options;
+  fixed_options.max_fast_threshold = fixed_options.initial_fast_threshold;
+  OrbExtractor fixed(fixed_options);
+  const FeatureSet first = fixed.Extract(dense);
+  const FeatureSet second = fixed.Extract(dense);
+  for (int t : fixed.fast_thresholds()) EXPECT_EQ(t, 20);
+  ASSERT_EQ(first.size(), second.size());
+  EXPECT_EQ(cv::norm(first.descriptors, second.descriptors, cv::NORM_HAMMING), 0.0);
+}
+
 TEST_F(OrbRealImageTest, RejectsBadInput) {
   OrbExtractor extractor;
   EXPECT_THAT([&] { extractor.Extract(cv::Mat()); },
@@ -387,6 +426,10 @@ TEST(OrbOptionsTest, CheckNamesTheField) {
   EXPECT_THAT(extractor_error([](auto& o) { o.num_levels = 0; }), HasSubstr("num_levels"));
   EXPECT_THAT(extractor_error([](auto& o) { o.initial_fast_threshold = 0; }),
               HasSubstr("initial_fast_threshold"));
+  EXPECT_THAT(extractor_error([](auto& o) { o.max_fast_threshold = 19; }),
+              HasSubstr("max_fast_threshold"));
+  EXPECT_THAT(extractor_error([](auto& o) { o.target_corners_per_feature = 0; }),
+              HasSubstr("target_corners_per_feature"));
   EXPECT_THAT(extractor_error([](auto& o) { o.min_fast_threshold = 30; }),
               HasSubstr("min_fast_threshold"));
   EXPECT_THAT(extractor_error([](auto& o) { o.cell_size = 4; }), HasSubstr("cell_size"));

@@ -43,6 +43,8 @@ struct RunResult {
   io::Trajectory trajectory;
   int lost = 0;
   int keyframes = 0;
+  int map_keyframes = 0;
+  int keyframes_with_stereo = 0;  // Map keyframes with at least one stereo observation
 };
 
 RunResult RunSlam(const SystemOptions& options, const test::RenderedSequence& seq,
@@ -73,6 +75,14 @@ RunResult RunSlam(const SystemOptions& options, const test::RenderedSequence& se
   slam.Shutdown();
   r.trajectory = slam.Trajectory();
   r.keyframes = static_cast<int>(slam.KeyframeRecords().size());
+  const auto lock = slam.map().ReadLock();
+  for (backend::KeyframeId id : slam.map().KeyframeIds()) {
+    ++r.map_keyframes;
+    const auto& observations = slam.map().keyframe(id).observations;
+    r.keyframes_with_stereo +=
+        std::any_of(observations.begin(), observations.end(),
+                    [](const backend::Observation& o) { return o.right_camera_index >= 0; });
+  }
   return r;
 }
 
@@ -181,6 +191,75 @@ TEST(SystemTest, StereoFrameToFrameMatcherTracksEveryFrame) {
   EXPECT_LT(ate, 0.03);
   EXPECT_GE(matcher_plugins.unguided->load(), n - 1);
   EXPECT_LT(projection_plugins.unguided->load(), n / 2);
+}
+
+// The built-in ORB plugin under the name "counting_orb", whose extractor counts its calls.
+struct CountingExtractorOrb {
+  std::shared_ptr<std::atomic<int>> extractions = std::make_shared<std::atomic<int>>(0);
+  frontend::PluginRegistry registry;
+
+  class Extractor : public frontend::FeatureExtractor {
+   public:
+    Extractor(std::unique_ptr<frontend::FeatureExtractor> inner,
+              std::shared_ptr<std::atomic<int>> extractions)
+        : inner_(std::move(inner)), extractions_(std::move(extractions)) {}
+    frontend::FeatureSet Extract(const cv::Mat& gray, const cv::Mat& mask) override {
+      ++*extractions_;
+      return inner_->Extract(gray, mask);
+    }
+    std::string name() const override { return "counting_orb"; }
+
+   private:
+    std::unique_ptr<frontend::FeatureExtractor> inner_;
+    std::shared_ptr<std::atomic<int>> extractions_;
+  };
+
+  CountingExtractorOrb() {
+    auto counter = extractions;
+    registry.RegisterFeatureExtractor("counting_orb", [counter](const frontend::PluginOptions& o) {
+      return std::unique_ptr<frontend::FeatureExtractor>(
+          new Extractor(frontend::BuiltinPlugins().CreateFeatureExtractor("orb", o), counter));
+    });
+    registry.RegisterMatcher("counting_orb", [](const frontend::PluginOptions& o) {
+      return frontend::BuiltinPlugins().CreateMatcher("orb", o);
+    });
+  }
+};
+
+// Deferred stereo matching (the default): the right image is extracted only where depth is
+// needed (initialisation, the close-point keyframe test, keyframes), and every keyframe still
+// carries stereo observations; stereo_every_frame extracts both images of every frame. Both
+// track every frame within the stereo ATE bound.
+TEST(SystemTest, StereoMatchingIsDeferredToWhereDepthIsNeeded) {
+  const test::RenderedSequence& seq = StereoSequence();
+  const int n = static_cast<int>(seq.times.size());
+  SystemOptions o = FastOptions(frontend::SensorMode::kStereo, true);
+  o.tracker.features = "counting_orb";
+  ASSERT_FALSE(o.tracker.stereo_every_frame);
+  CountingExtractorOrb deferred_plugins;
+  const RunResult deferred = RunSlam(o, seq, deferred_plugins.registry);
+  o.tracker.stereo_every_frame = true;
+  CountingExtractorOrb every_plugins;
+  const RunResult every = RunSlam(o, seq, every_plugins.registry);
+  const double ate_deferred = Ate(seq.ground_truth, deferred.trajectory);
+  const double ate_every = Ate(seq.ground_truth, every.trajectory);
+  std::printf(
+      "stereo, deferred matching: %d extractions, %d keyframes, ATE %.4f m; every frame: %d "
+      "extractions, ATE %.4f m (%d frames)\n",
+      deferred_plugins.extractions->load(), deferred.keyframes, ate_deferred,
+      every_plugins.extractions->load(), ate_every, n);
+  for (const RunResult* r : {&deferred, &every}) {
+    EXPECT_EQ(r->lost, 0);
+    ASSERT_EQ(r->trajectory.size(), seq.times.size());
+    EXPECT_GE(r->map_keyframes, 2);
+    EXPECT_EQ(r->keyframes_with_stereo, r->map_keyframes);
+  }
+  EXPECT_LT(ate_deferred, 0.03);
+  EXPECT_LT(ate_every, 0.03);
+  EXPECT_EQ(every_plugins.extractions->load(), 2 * n);
+  // Left images, plus the right images of keyframes and close-point tests.
+  EXPECT_GE(deferred_plugins.extractions->load(), n + deferred.keyframes);
+  EXPECT_LT(deferred_plugins.extractions->load(), 2 * n - n / 4);
 }
 
 TEST(SystemTest, FrameMatchingConfig) {

@@ -55,20 +55,27 @@ void OrbExtractorOptions::Check() const {
           "initial_fast_threshold must be in [1, 255]");
   Require(min_fast_threshold >= 1 && min_fast_threshold <= initial_fast_threshold,
           "min_fast_threshold must be in [1, initial_fast_threshold]");
+  Require(max_fast_threshold >= initial_fast_threshold && max_fast_threshold <= 255,
+          "max_fast_threshold must be in [initial_fast_threshold, 255]");
+  Require(target_corners_per_feature >= 1, "target_corners_per_feature must be >= 1");
   Require(cell_size >= 8, "cell_size must be >= 8");
   Require(num_threads == 1 || num_threads == 2, "num_threads must be 1 or 2");
 }
 
 OrbExtractorOptions OrbExtractorOptions::FromPluginOptions(const frontend::PluginOptions& options) {
-  options.CheckKnownKeys({"num_features", "scale_factor", "num_levels", "initial_fast_threshold",
-                          "min_fast_threshold", "cell_size", "num_threads"},
-                         "orb extractor");
+  options.CheckKnownKeys(
+      {"num_features", "scale_factor", "num_levels", "initial_fast_threshold", "min_fast_threshold",
+       "max_fast_threshold", "target_corners_per_feature", "cell_size", "num_threads"},
+      "orb extractor");
   OrbExtractorOptions o;
   o.num_features = options.GetInt("num_features", o.num_features);
   o.scale_factor = options.GetDouble("scale_factor", o.scale_factor);
   o.num_levels = options.GetInt("num_levels", o.num_levels);
   o.initial_fast_threshold = options.GetInt("initial_fast_threshold", o.initial_fast_threshold);
   o.min_fast_threshold = options.GetInt("min_fast_threshold", o.min_fast_threshold);
+  o.max_fast_threshold = options.GetInt("max_fast_threshold", o.max_fast_threshold);
+  o.target_corners_per_feature =
+      options.GetInt("target_corners_per_feature", o.target_corners_per_feature);
   o.cell_size = options.GetInt("cell_size", o.cell_size);
   o.num_threads = options.GetInt("num_threads", o.num_threads);
   o.Check();
@@ -180,6 +187,7 @@ OrbExtractor::OrbExtractor(const OrbExtractorOptions& options)
     share *= f;
   }
   features_per_level_[levels - 1] = std::max(0, options_.num_features - assigned);
+  fast_thresholds_.assign(levels, options_.initial_fast_threshold);
 
   // Circular patch: |(u, v)| <= r + 0.5, symmetric in u and v by construction.
   const double r2 = (kOrientationRadius + 0.5) * (kOrientationRadius + 0.5);
@@ -235,14 +243,15 @@ void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask,
     return cy * cells_x + cx;
   };
 
-  // Per-cell adaptive threshold: the whole level at initial_fast_threshold, then the cells
-  // that got no corner again at min_fast_threshold (ORB-SLAM runs both per cell; one pass
+  // Per-cell adaptive threshold: the whole level at the level's first-pass threshold, then the
+  // cells that got no corner again at min_fast_threshold (ORB-SLAM runs both per cell; one pass
   // over the level finds the same strong corners faster).
   corners.clear();
   cv::FAST(image(cv::Rect(b, b, image.cols - 2 * b, image.rows - 2 * b)), corners,
-           options_.initial_fast_threshold, true, cv::FastFeatureDetector::TYPE_9_16);
+           fast_thresholds_[l], true, cv::FastFeatureDetector::TYPE_9_16);
   for (cv::KeyPoint& kp : corners) kp.pt += cv::Point2f(b, b);
   corners.erase(std::remove_if(corners.begin(), corners.end(), masked_out), corners.end());
+  result->first_pass_corners = static_cast<int>(corners.size());
   std::vector<char> has_corner(cells_x * cells_y, 0);
   for (const cv::KeyPoint& kp : corners) has_corner[cell_of(kp)] = 1;
   for (int cy = 0; cy < cells_y; ++cy) {
@@ -382,6 +391,18 @@ frontend::FeatureSet OrbExtractor::Extract(const cv::Mat& gray, const cv::Mat& m
     if (error) std::rethrow_exception(error);
   } else {
     run_group(0);
+  }
+
+  // Step 2's threshold adaptation, from this call's first-pass counts.
+  for (int l = 0; l < levels; ++l) {
+    const double target =
+        static_cast<double>(options_.target_corners_per_feature) * features_per_level_[l];
+    int& threshold = fast_thresholds_[l];
+    if (results[l].first_pass_corners > 1.5 * target) {
+      threshold = std::min(threshold + 2, options_.max_fast_threshold);
+    } else if (results[l].first_pass_corners < target / 1.5) {
+      threshold = std::max(threshold - 2, options_.initial_fast_threshold);
+    }
   }
 
   std::vector<cv::Mat> level_descriptors;

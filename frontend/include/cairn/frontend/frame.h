@@ -30,9 +30,12 @@ const char* ToString(TrackingState state);
 struct Frame {
   std::int64_t id = -1;
   double timestamp = 0.0;  // seconds
-  // The images as tracked (CV_8UC1; stereo: rectified left and right).
+  // The images as tracked (CV_8UC1; stereo: rectified left and right, the right one only once
+  // stereo matching is done).
   std::vector<cv::Mat> images;
-  // Features per camera (stereo: [left, right]; otherwise one set).
+  // Stereo: the unrectified right image while its matching is deferred (empty once done).
+  cv::Mat pending_right;
+  // Features per camera (stereo: [left, right] once matched; otherwise one set).
   std::vector<FeatureSet> features;
   // Per feature of camera 0: u in the right rectified image (stereo, -1 when unmatched), the
   // depth along camera 0's axis in metres (stereo from disparity, RGB-D measured; -1 when none),

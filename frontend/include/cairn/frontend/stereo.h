@@ -44,6 +44,8 @@ class StereoRectifier {
   // Rectified copies of a pair (CV_8UC1); the input when no remap is needed.
   void Rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat* left_rect,
                cv::Mat* right_rect) const;
+  // One image of the pair: side 0 = left, 1 = right.
+  void RectifyOne(int side, const cv::Mat& image, cv::Mat* rectified) const;
 
  private:
   factors::CameraRig rectified_rig_;

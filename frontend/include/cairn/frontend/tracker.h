@@ -2,9 +2,15 @@
 // Tracking + the point-creation part of LocalMapping), feeding keyframes to the back-end.
 //
 // Per frame (Track):
-//  1. features: the extractor plugin on camera 0 (and, stereo, on the right rectified image, in a
-//     second thread); stereo pairs are rectified first (StereoRectifier), RGB-D depths are read
-//     at the keypoints; stereo depth = fx b / disparity (ComputeStereoMatches).
+//  1. features: the extractor plugin on camera 0 (and, stereo, on the right rectified image);
+//     stereo pairs are rectified first (StereoRectifier), RGB-D depths are read at the keypoints;
+//     stereo depth = fx b / disparity (ComputeStereoMatches). Stereo matching is deferred: by
+//     default the right image is rectified, extracted and matched only when depth is needed
+//     (initialisation, the keyframe decision's close-point test, a new keyframe, a lost frame),
+//     so ordinary frames are tracked with left-image observations of known landmarks (their
+//     poses come from the map's 3D points; stereo adds little there, and the left image gets
+//     both extraction threads). stereo_every_frame = true matches every frame (ORB-SLAM), in
+//     parallel with the left image when parallel_extraction.
 //  2. initialisation: stereo / RGB-D: the first frame with >= min_init_points points with depth
 //     becomes keyframe 0 at initial_world_from_body, its points the first landmarks. Mono: the
 //     first frame with enough features is the reference; every later frame is matched to it with
@@ -28,8 +34,9 @@
 //  6. keyframe decision (ORB-SLAM's NeedNewKeyFrame, simplified): a keyframe is made when
 //     min_frames_between_keyframes have passed and any of: max_frames_between_keyframes or
 //     max_keyframe_interval seconds since the last one; tracked inliers < keyframe_tracked_ratio *
-//     those of the last keyframe; (stereo/RGB-D) fewer than 100 close tracked points while >= 70
-//     close untracked points exist.
+//     those of the last keyframe; (stereo/RGB-D) fewer than 100 close tracked points (measured
+//     depth, or the landmark's depth in the camera when the feature has none) while >= 70 close
+//     untracked points (measured depth) exist.
 //  7. new landmarks: stereo / RGB-D: the unassociated features with a depth <= max_depth
 //     (max_depth_baselines * baseline for stereo), closest first, at most max_new_landmarks;
 //     mono: features of the new keyframe matched (plugin Matcher, unguided) with the unassociated
@@ -132,8 +139,11 @@ struct TrackerOptions {
   // Frames of LOST tracking after which stereo/RGB-D re-initialises at the predicted pose
   // (>= 1); mono resets its initialisation.
   int max_lost_frames = 5;
-  // Stereo: extract the right image in a second, persistent thread (its own extractor instance;
-  // results stay bit-identical run to run).
+  // Stereo: rectify, extract and match the right image on every frame instead of only where
+  // depth is needed (step 1 above).
+  bool stereo_every_frame = false;
+  // Stereo with stereo_every_frame: extract the right image in a second, persistent thread (its
+  // own extractor instance; results stay bit-identical run to run).
   bool parallel_extraction = true;
   // Pose of the first keyframe (world_from_body).
   factors::SE3d initial_world_from_body;
@@ -245,7 +255,13 @@ class Tracker {
   int MatchTrackedLandmarks(const Frame& reference, Frame* frame);
   int OptimizeFramePose(Frame* frame);
   bool TrackFrame(Frame* frame, FrameTiming* timing, int* num_matches);
-  bool NeedKeyframe(const Frame& frame) const;
+  // Stereo: the deferred right-image rectification, extraction and matching (no-op when done);
+  // adds its time to *extraction_ms when given.
+  void CompleteStereo(Frame* frame, double* extraction_ms = nullptr);
+  // Stereo: takes the right rectified image and its features into `frame`, fills right_u/depth.
+  void MatchStereo(const cv::Mat& right_rect, FeatureSet right_features, Frame* frame);
+  // May complete the frame's stereo matching (the close-point test).
+  bool NeedKeyframe(Frame* frame, double* extraction_ms);
   void CreateKeyframe(Frame* frame);
   std::vector<backend::LandmarkId> LocalLandmarkIds(const Frame& frame);
   // Moves archived landmarks observed by Map keyframes covisible with frame's reference keyframe

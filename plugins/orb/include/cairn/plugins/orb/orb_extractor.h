@@ -8,6 +8,13 @@
 //     its corners at initial_fast_threshold, or, when it has none, FAST runs again on the cell at
 //     min_fast_threshold (the per-cell adaptive threshold: weakly textured cells still
 //     contribute). Corners outside the optional mask (looked up at full resolution) are dropped.
+//     Frame-to-frame threshold adaptation: each level's first-pass threshold starts at
+//     initial_fast_threshold and moves by 2 per Extract call, towards
+//     target_corners_per_feature first-pass corners per feature of the level's share: up (to at
+//     most max_fast_threshold) above 1.5 times that, down (to initial_fast_threshold) below it /
+//     1.5. On corner-dense, noisy texture this keeps the strongest corners and cuts FAST's
+//     non-maximum suppression work; on ordinary images it stays at initial_fast_threshold.
+//     max_fast_threshold == initial_fast_threshold turns it off (Extract is then stateless).
 //  3. Uniform distribution: level l gets a share of num_features proportional to
 //     (1/scale_factor)^l; its corners are distributed with ORB-SLAM's quad-tree (nodes split until
 //     there are as many nodes as the share, then the strongest corner of each node is kept).
@@ -43,7 +50,9 @@ struct OrbExtractorOptions {
   int num_levels = 8;               // pyramid levels, in [1, 32]
   int initial_fast_threshold = 20;  // FAST threshold tried first in every cell, in [1, 255]
   int min_fast_threshold = 7;       // fallback threshold for cells with no corner, in [1, initial]
-  int cell_size = 35;               // side of the adaptive-threshold cells (pixels), >= 8
+  int max_fast_threshold = 40;      // cap of the adapted threshold, in [initial, 255]
+  int target_corners_per_feature = 8;  // first-pass corners aimed at per feature, >= 1
+  int cell_size = 35;                  // side of the adaptive-threshold cells (pixels), >= 8
   // Threads per Extract call, 1 or 2: the pyramid levels split into two groups of about equal
   // pixel count (the keypoints and their order do not depend on it).
   int num_threads = 2;
@@ -66,6 +75,8 @@ class OrbExtractor final : public frontend::FeatureExtractor {
   const OrbExtractorOptions& options() const { return options_; }
   // Features assigned to each level (sum num_features).
   const std::vector<int>& features_per_level() const { return features_per_level_; }
+  // First-pass FAST threshold of each level for the next Extract call (step 2 above).
+  const std::vector<int>& fast_thresholds() const { return fast_thresholds_; }
 
  private:
   // Per-thread scratch; orb computes descriptors only (one level at a time).
@@ -76,6 +87,7 @@ class OrbExtractor final : public frontend::FeatureExtractor {
   struct LevelResult {
     std::vector<frontend::Keypoint> keypoints;
     cv::Mat descriptors;
+    int first_pass_corners = 0;
   };
   // Steps 2-5 on pyramid level l (pyramid_ built).
   void ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask, LevelScratch* scratch,
@@ -85,6 +97,7 @@ class OrbExtractor final : public frontend::FeatureExtractor {
   std::vector<float> level_scales_;
   std::vector<int> features_per_level_;
   std::vector<int> umax_;  // half-widths of the circular orientation patch, per row
+  std::vector<int> fast_thresholds_;
   std::vector<cv::Mat> pyramid_;
   std::vector<LevelScratch> scratch_;
   int threads_ = 1;  // options_.num_threads capped by SetMaxThreads
