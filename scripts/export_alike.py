@@ -391,10 +391,26 @@ class LightGlueNet(nn.Module):
 def export_benchmark_models(out):
     torch.manual_seed(0)
     sp = SuperPointNet().eval()
+    lg = LightGlueNet().eval()
+    # Random weights with some structure, so that int8-vs-fp32 fidelity (quantize_onnx.py, the
+    # benchmark's *Int8VsFp32 cases) is measured on non-degenerate outputs; the timings do not
+    # depend on the values. SuperPoint: He init (PyTorch's default init shrinks the activations
+    # layer by layer until the heads output little more than their biases). LightGlue: small
+    # residual branches, final projection 16 * identity + random, matchability bias 5, so that a
+    # permuted noisy copy of a descriptor set has matches (otherwise no score reaches 0.1).
+    with torch.no_grad():
+        for m in sp.modules():
+            if isinstance(m, nn.Conv2d):
+                nn.init.kaiming_normal_(m.weight, nonlinearity='relu')
+                nn.init.normal_(m.bias, 0.0, 0.01)
+        for layer in list(lg.self_attn) + list(lg.cross_attn):
+            layer.ffn[3].weight.mul_(0.02)
+            layer.ffn[3].bias.mul_(0.02)
+        lg.final_proj.weight.add_(torch.eye(lg.final_proj.weight.shape[0]) * 16.0)
+        lg.matchability.bias.fill_(5.0)
     torch.onnx.export(sp, torch.zeros(1, 1, 304, 400), os.path.join(out, 'superpoint_fullsize_random.onnx'),
                       opset_version=OPSET, input_names=['image'], output_names=['semi', 'desc'],
                       dynamic_axes={'image': {2: 'H', 3: 'W'}, 'semi': {2: 'h', 3: 'w'}, 'desc': {2: 'h', 3: 'w'}})
-    lg = LightGlueNet().eval()
     n = 64
     inputs = (torch.rand(1, n, 2) * 2 - 1, torch.rand(1, n, 2) * 2 - 1,
               F.normalize(torch.randn(1, n, 256), dim=-1), F.normalize(torch.randn(1, n, 256), dim=-1))

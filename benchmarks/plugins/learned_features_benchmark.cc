@@ -6,6 +6,26 @@
 // heads, LightGlue with 9 layers, 256 dims, 4 heads): the timings are honest, the outputs
 // meaningless. ALIKE-t uses its published weights.
 //
+// int8 (scripts/quantize_onnx.py; benchmarks/plugins/CMakeLists.txt writes *_int8.onnx from the
+// same random models, SuperPoint calibrated on EuRoC frames other than the one timed here):
+//   BM_SuperPointInt8, BM_LightGlueInt8: the same cases as the fp32 ones, int8 model.
+//   BM_SuperPointInt8VsFp32, BM_LightGlueInt8VsFp32: fp32 and int8 calls INTERLEAVED in one loop
+//   (order alternating), so a load change hits both; counters fp32_ms / int8_ms (median wall),
+//   *_cpu2_ms (process CPU / 2 = on 2 idle cores), ratio_ms, ratio_cpu2 (int8 / fp32), and the
+//   fidelity of int8 against fp32 on the same input:
+//     SuperPoint: kp_within_1px = fraction of int8 detections (network output, network pixels,
+//       before threshold/selection) with an fp32 detection within 1 px; desc_cosine = mean
+//       cosine between the descriptors of those pairs, desc_cosine_centred the same after
+//       subtracting the fp32 mean descriptor (baseline: desc_cosine_centred_random_pairs, two
+//       different fp32 keypoints); kp_fp32 / kp_int8 = detection counts.
+//     LightGlue: matches_reproduced = fraction of fp32 matches (i, j) that int8 also returns;
+//       matches_fp32 / matches_int8 = counts (inputs: 512/1024 random unit descriptors, image 1 a
+//       permuted noisy copy of image 0 so that the matcher has something to agree on).
+//   The weights are random, so the features are meaningless, but the agreement still measures the
+//   quantisation error of these architectures (real weights give other activation statistics:
+//   check a real export's fidelity on real frames before relying on it,
+//   docs/superpoint_lightglue.md).
+//
 // BM_LowLightThreshold: on rendered low-light frames (sim/, RenderOptions::low_light) of the
 // default world, ALIKE-t keypoints and consecutive-frame mutual matches with a fixed score
 // threshold versus SL-SLAM's adaptive threshold (AdaptiveThreshold of superpoint_postprocess.h
@@ -13,12 +33,14 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -81,6 +103,10 @@ bool ModelsPresent(benchmark::State& state, const std::string& file) {
   return true;
 }
 
+// ONNX Runtime's first two runs of a session are 2-4x slower (arena growth, kernel set-up); the
+// timed loops start after this many untimed calls.
+constexpr int kWarmUpCalls = 3;
+
 cv::Mat EurocFrame() {
   std::vector<std::string> dirs;
   if (const char* env = std::getenv("CAIRN_DATA_DIR")) dirs.push_back(env);
@@ -97,21 +123,33 @@ cv::Mat EurocFrame() {
   return noise;
 }
 
-void BM_SuperPoint(benchmark::State& state) {
-  if (!ModelsPresent(state, "superpoint_fullsize_random.onnx")) return;
+const char kSuperPointFp32[] = "superpoint_fullsize_random.onnx";
+const char kSuperPointInt8[] = "superpoint_fullsize_random_int8.onnx";
+const char kLightGlueFp32[] = "lightglue_fullsize_random.onnx";
+const char kLightGlueInt8[] = "lightglue_fullsize_random_int8.onnx";
+
+superpoint_lightglue::SuperPointOptions SuperPointBenchOptions(const std::string& file,
+                                                               const benchmark::State& state) {
   superpoint_lightglue::SuperPointOptions o;
-  o.model = kModels + "/superpoint_fullsize_random.onnx";
+  o.model = kModels + "/" + file;
   o.input_width = static_cast<int>(state.range(0));
   o.input_height = static_cast<int>(state.range(1));
   o.threads = 2;
-  superpoint_lightglue::SuperPointExtractor extractor(o);
+  return o;
+}
+
+void RunSuperPoint(benchmark::State& state, const char* file) {
+  if (!ModelsPresent(state, file)) return;
+  superpoint_lightglue::SuperPointExtractor extractor(SuperPointBenchOptions(file, state));
   const cv::Mat image = EurocFrame();
-  extractor.Extract(image, cv::Mat());  // warm-up
+  for (int k = 0; k < kWarmUpCalls; ++k) extractor.Extract(image, cv::Mat());
   {
     CpuCounter cpu(&state);
     for (auto _ : state) benchmark::DoNotOptimize(extractor.Extract(image, cv::Mat()));
   }
 }
+void BM_SuperPoint(benchmark::State& state) { RunSuperPoint(state, kSuperPointFp32); }
+void BM_SuperPointInt8(benchmark::State& state) { RunSuperPoint(state, kSuperPointInt8); }
 BENCHMARK(BM_SuperPoint)
     ->Args({400, 300})
     ->Args({752, 480})
@@ -119,6 +157,122 @@ BENCHMARK(BM_SuperPoint)
     ->UseRealTime()
     ->Iterations(3)
     ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_SuperPointInt8)
+    ->Args({400, 300})
+    ->Args({752, 480})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Wall and process-CPU milliseconds of the calls of one variant of an interleaved comparison.
+struct CallTimes {
+  std::vector<double> wall_ms;
+  double cpu_s = 0.0;
+
+  template <typename F>
+  void Time(F&& call) {
+    const double cpu0 = ProcessCpuSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    call();
+    wall_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    cpu_s += ProcessCpuSeconds() - cpu0;
+  }
+  double cpu2_ms() const {
+    return wall_ms.empty() ? 0.0 : 1e3 * cpu_s / 2.0 / static_cast<double>(wall_ms.size());
+  }
+};
+
+// Runs fp32 and int8 alternately (the order swapped every iteration) and reports both.
+template <typename Fp32, typename Int8>
+void Interleave(benchmark::State& state, Fp32&& fp32, Int8&& int8) {
+  CallTimes t32, t8;
+  int64_t k = 0;
+  for (auto _ : state) {
+    if (k++ % 2 == 0) {
+      t32.Time(fp32);
+      t8.Time(int8);
+    } else {
+      t8.Time(int8);
+      t32.Time(fp32);
+    }
+  }
+  const double m32 = Median(t32.wall_ms), m8 = Median(t8.wall_ms);
+  state.counters["fp32_ms"] = m32;
+  state.counters["int8_ms"] = m8;
+  state.counters["ratio_ms"] = m32 > 0 ? m8 / m32 : 0.0;
+  state.counters["fp32_cpu2_ms"] = t32.cpu2_ms();
+  state.counters["int8_cpu2_ms"] = t8.cpu2_ms();
+  state.counters["ratio_cpu2"] = t32.cpu2_ms() > 0 ? t8.cpu2_ms() / t32.cpu2_ms() : 0.0;
+}
+
+void BM_SuperPointInt8VsFp32(benchmark::State& state) {
+  if (!ModelsPresent(state, kSuperPointFp32) || !ModelsPresent(state, kSuperPointInt8)) return;
+  superpoint_lightglue::SuperPointExtractor fp32(SuperPointBenchOptions(kSuperPointFp32, state));
+  superpoint_lightglue::SuperPointExtractor int8(SuperPointBenchOptions(kSuperPointInt8, state));
+  const cv::Mat image = EurocFrame();
+  for (int k = 0; k < kWarmUpCalls; ++k) {  // the last outputs are compared below
+    fp32.Extract(image, cv::Mat());
+    int8.Extract(image, cv::Mat());
+  }
+  const superpoint_lightglue::SuperPointDetections& a = fp32.last_network_output();
+  const superpoint_lightglue::SuperPointDetections& b = int8.last_network_output();
+  // Cosines also after subtracting the fp32 mean descriptor (random weights give descriptors
+  // with a large common component), and the same for random fp32 pairs as a baseline.
+  cv::Mat mean;
+  cv::reduce(a.descriptors, mean, 0, cv::REDUCE_AVG);
+  const auto centred_cosine = [&](const cv::Mat& x, const cv::Mat& y) {
+    const cv::Mat cx = x - mean, cy = y - mean;
+    return cx.dot(cy) / std::max(1e-12, cv::norm(cx) * cv::norm(cy));
+  };
+  int close = 0;
+  double cosine = 0.0, centred = 0.0;
+  for (int i = 0; i < b.size(); ++i) {
+    int best = -1;
+    double best_d2 = 1.0 + 1e-6;  // within 1 px
+    for (int j = 0; j < a.size(); ++j) {
+      const double dx = a.keypoints[j].x - b.keypoints[i].x;
+      const double dy = a.keypoints[j].y - b.keypoints[i].y;
+      const double d2 = dx * dx + dy * dy;
+      if (d2 <= best_d2) best_d2 = d2, best = j;
+    }
+    if (best < 0) continue;
+    ++close;
+    cosine += b.descriptors.row(i).dot(a.descriptors.row(best));
+    centred += centred_cosine(b.descriptors.row(i), a.descriptors.row(best));
+  }
+  double baseline = 0.0;
+  for (int i = 0; i + 1 < a.size(); ++i) {
+    baseline += centred_cosine(a.descriptors.row(i), a.descriptors.row((i * 7919 + 1) % a.size()));
+  }
+  state.counters["kp_fp32"] = a.size();
+  state.counters["kp_int8"] = b.size();
+  state.counters["kp_within_1px"] = b.size() > 0 ? static_cast<double>(close) / b.size() : 0.0;
+  state.counters["desc_cosine"] = close > 0 ? cosine / close : 0.0;
+  state.counters["desc_cosine_centred"] = close > 0 ? centred / close : 0.0;
+  state.counters["desc_cosine_centred_random_pairs"] =
+      a.size() > 1 ? baseline / (a.size() - 1) : 0.0;
+  Interleave(
+      state, [&] { benchmark::DoNotOptimize(fp32.Extract(image, cv::Mat())); },
+      [&] { benchmark::DoNotOptimize(int8.Extract(image, cv::Mat())); });
+}
+BENCHMARK(BM_SuperPointInt8VsFp32)
+    ->Args({400, 300})
+    ->Args({752, 480})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(6)
+    ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 
 frontend::FeatureSet RandomSuperPointSet(int n, std::mt19937* rng) {
@@ -140,21 +294,45 @@ frontend::FeatureSet RandomSuperPointSet(int n, std::mt19937* rng) {
   return set;
 }
 
-void BM_LightGlue(benchmark::State& state) {
-  if (!ModelsPresent(state, "lightglue_fullsize_random.onnx")) return;
+// Image 1 of the fidelity comparison: a permuted copy of `set` with keypoint noise (1 px) and
+// descriptor noise (sigma 0.15 per dimension, renormalised: about 60% of the pairs pass the
+// 0.1 score of the benchmark model, many near it).
+frontend::FeatureSet PermutedNoisyCopy(const frontend::FeatureSet& set, std::mt19937* rng) {
+  std::vector<int> perm(set.size());
+  for (int i = 0; i < set.size(); ++i) perm[i] = i;
+  std::shuffle(perm.begin(), perm.end(), *rng);
+  std::normal_distribution<float> g;
+  frontend::FeatureSet out = set;
+  out.descriptors = set.descriptors.clone();  // cv::Mat copies share the data
+  for (int i = 0; i < set.size(); ++i) {
+    out.keypoints[i] = set.keypoints[perm[i]];
+    out.keypoints[i].x = std::clamp(out.keypoints[i].x + g(*rng), 0.0f, 751.0f);
+    out.keypoints[i].y = std::clamp(out.keypoints[i].y + g(*rng), 0.0f, 479.0f);
+    for (int d = 0; d < set.descriptors.cols; ++d) {
+      out.descriptors.at<float>(i, d) = set.descriptors.at<float>(perm[i], d) + 0.15f * g(*rng);
+    }
+    cv::normalize(out.descriptors.row(i), out.descriptors.row(i));
+  }
+  return out;
+}
+
+void RunLightGlue(benchmark::State& state, const char* file) {
+  if (!ModelsPresent(state, file)) return;
   superpoint_lightglue::LightGlueOptions o;
-  o.model = kModels + "/lightglue_fullsize_random.onnx";
+  o.model = kModels + "/" + file;
   o.threads = 2;
   superpoint_lightglue::LightGlueMatcher matcher(o);
   std::mt19937 rng(1);
   const int n = static_cast<int>(state.range(0));
   const frontend::FeatureSet a = RandomSuperPointSet(n, &rng), b = RandomSuperPointSet(n, &rng);
-  matcher.Match(a, b, frontend::MatchOptions());  // warm-up
+  for (int k = 0; k < kWarmUpCalls; ++k) matcher.Match(a, b, frontend::MatchOptions());
   {
     CpuCounter cpu(&state);
     for (auto _ : state) benchmark::DoNotOptimize(matcher.Match(a, b, frontend::MatchOptions()));
   }
 }
+void BM_LightGlue(benchmark::State& state) { RunLightGlue(state, kLightGlueFp32); }
+void BM_LightGlueInt8(benchmark::State& state) { RunLightGlue(state, kLightGlueInt8); }
 BENCHMARK(BM_LightGlue)
     ->Arg(512)
     ->Arg(1024)
@@ -162,6 +340,56 @@ BENCHMARK(BM_LightGlue)
     ->UseRealTime()
     ->Iterations(2)
     ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_LightGlueInt8)
+    ->Arg(512)
+    ->Arg(1024)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
+void BM_LightGlueInt8VsFp32(benchmark::State& state) {
+  if (!ModelsPresent(state, kLightGlueFp32) || !ModelsPresent(state, kLightGlueInt8)) return;
+  superpoint_lightglue::LightGlueOptions o;
+  o.threads = 2;
+  o.model = kModels + "/" + kLightGlueFp32;
+  superpoint_lightglue::LightGlueMatcher fp32(o);
+  o.model = kModels + "/" + kLightGlueInt8;
+  superpoint_lightglue::LightGlueMatcher int8(o);
+  std::mt19937 rng(1);
+  const int n = static_cast<int>(state.range(0));
+  const frontend::FeatureSet a = RandomSuperPointSet(n, &rng), b = PermutedNoisyCopy(a, &rng);
+  for (int k = 1; k < kWarmUpCalls; ++k) {
+    fp32.Match(a, b, frontend::MatchOptions());
+    int8.Match(a, b, frontend::MatchOptions());
+  }
+  const std::vector<frontend::FeatureMatch> m32 = fp32.Match(a, b, frontend::MatchOptions());
+  const std::vector<frontend::FeatureMatch> m8 = int8.Match(a, b, frontend::MatchOptions());
+  std::vector<std::pair<int, int>> pairs8;
+  for (const frontend::FeatureMatch& m : m8) pairs8.emplace_back(m.index_a, m.index_b);
+  std::sort(pairs8.begin(), pairs8.end());
+  int reproduced = 0;
+  for (const frontend::FeatureMatch& m : m32) {
+    reproduced +=
+        std::binary_search(pairs8.begin(), pairs8.end(), std::make_pair(m.index_a, m.index_b));
+  }
+  state.counters["matches_fp32"] = m32.size();
+  state.counters["matches_int8"] = m8.size();
+  state.counters["matches_reproduced"] =
+      m32.empty() ? 0.0 : static_cast<double>(reproduced) / m32.size();
+  Interleave(
+      state, [&] { benchmark::DoNotOptimize(fp32.Match(a, b, frontend::MatchOptions())); },
+      [&] { benchmark::DoNotOptimize(int8.Match(a, b, frontend::MatchOptions())); });
+}
+BENCHMARK(BM_LightGlueInt8VsFp32)
+    ->Arg(512)
+    ->Arg(1024)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(4)
+    ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 
 void BM_Alike(benchmark::State& state) {
@@ -173,7 +401,7 @@ void BM_Alike(benchmark::State& state) {
   o.threads = 2;
   alike::AlikeExtractor extractor(o);
   const cv::Mat image = EurocFrame();
-  extractor.Extract(image);  // warm-up
+  for (int k = 0; k < kWarmUpCalls; ++k) extractor.Extract(image);
   {
     CpuCounter cpu(&state);
     for (auto _ : state) benchmark::DoNotOptimize(extractor.Extract(image));
@@ -197,7 +425,7 @@ void BM_AlikeNetworkOnly(benchmark::State& state) {
   cv::Mat image01;
   EurocFrame().convertTo(image01, CV_32F, 1.0 / 255.0);
   std::vector<float> descriptor_map;
-  extractor.RunNetwork(image01, &descriptor_map);  // warm-up
+  for (int k = 0; k < kWarmUpCalls; ++k) extractor.RunNetwork(image01, &descriptor_map);
   {
     CpuCounter cpu(&state);
     for (auto _ : state) benchmark::DoNotOptimize(extractor.RunNetwork(image01, &descriptor_map));

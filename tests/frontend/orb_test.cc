@@ -164,8 +164,8 @@ TEST_F(OrbRealImageTest, ExtractionIsDeterministicAndHonoursTheMask) {
 }
 
 // The first-pass FAST threshold adapts frame to frame: it stays at initial_fast_threshold on a
-// real EuRoC frame (about 4 corners per feature there), climbs by 2 per call to
-// max_fast_threshold on corner-dense blocky noise, and the keypoint budget is still filled.
+// real EuRoC frame (about 4 corners per feature there), reaches max_fast_threshold on
+// corner-dense blocky noise, and the keypoint budget is still filled.
 TEST_F(OrbRealImageTest, FastThresholdAdaptsToTheCornerDensity) {
   OrbExtractor real;
   for (int k = 0; k < 5; ++k) real.Extract(image0_);
@@ -176,14 +176,15 @@ TEST_F(OrbRealImageTest, FastThresholdAdaptsToTheCornerDensity) {
   rng.fill(blocks, cv::RNG::UNIFORM, 0, 256);
   cv::Mat dense;
   cv::resize(blocks, dense, image0_.size(), 0, 0, cv::INTER_NEAREST);
+  // The first call settles the threshold on its own image; later ones move it by at most 2.
   OrbExtractor adaptive;
+  FeatureSet set = adaptive.Extract(dense);
+  EXPECT_EQ(adaptive.fast_thresholds()[0], 40);
   std::vector<int> previous = adaptive.fast_thresholds();
-  FeatureSet set;
-  for (int k = 0; k < 15; ++k) {
+  for (int k = 0; k < 10; ++k) {
     set = adaptive.Extract(dense);
     for (std::size_t l = 0; l < previous.size(); ++l) {
-      EXPECT_GE(adaptive.fast_thresholds()[l], previous[l]) << "level " << l;
-      EXPECT_LE(adaptive.fast_thresholds()[l], previous[l] + 2) << "level " << l;
+      EXPECT_LE(std::abs(adaptive.fast_thresholds()[l] - previous[l]), 2) << "level " << l;
     }
     previous = adaptive.fast_thresholds();
   }

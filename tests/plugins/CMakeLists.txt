@@ -29,13 +29,41 @@ if(_sl_reason STREQUAL "")
     DEPENDS "${PROJECT_SOURCE_DIR}/scripts/export_test_models.py"
     COMMENT "Generating the superpoint_lightglue test models"
     VERBATIM)
-  add_custom_target(cairn_superpoint_lightglue_test_models DEPENDS "${_sl_models}/manifest.json")
+  # Their int8 versions (scripts/quantize_onnx.py, default synthetic calibration): <key>_int8.onnx.
+  set(_sl_int8 "")
+  set(_sl_int8_commands "")
+  foreach(_m superpoint_end2end superpoint_raw lightglue_random lightglue_identity)
+    list(APPEND _sl_int8 "${_sl_models}/${_m}_int8.onnx")
+    list(APPEND _sl_int8_commands COMMAND ${_sl_python} "${PROJECT_SOURCE_DIR}/scripts/quantize_onnx.py"
+         --force --quiet "${_sl_models}/${_m}.onnx" "${_sl_models}/${_m}_int8.onnx")
+  endforeach()
+  add_custom_command(
+    OUTPUT ${_sl_int8}
+    ${_sl_int8_commands}
+    DEPENDS "${_sl_models}/manifest.json" "${PROJECT_SOURCE_DIR}/scripts/quantize_onnx.py"
+    COMMENT "Quantising the superpoint_lightglue test models to int8"
+    VERBATIM)
+  add_custom_target(cairn_superpoint_lightglue_test_models DEPENDS "${_sl_models}/manifest.json" ${_sl_int8})
   add_dependencies(test_plugins_superpoint_lightglue cairn_superpoint_lightglue_test_models)
 else()
   message(STATUS "superpoint_lightglue tests: no test models (${_sl_reason})")
 endif()
 if(CAIRN_ENABLE_ASAN)
   set_property(TEST plugins/superpoint_lightglue APPEND PROPERTY ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
+endif()
+
+# The int8 test models (above) through the real plugin against fp32, and the quantiser's errors.
+cairn_add_test(plugins superpoint_lightglue_int8 SOURCES superpoint_lightglue_int8_test.cc
+               DEPS cairn::plugin_superpoint_lightglue cairn::plugins nlohmann_json::nlohmann_json)
+target_compile_definitions(test_plugins_superpoint_lightglue_int8 PRIVATE
+  CAIRN_SL_TEST_MODELS_DIR="${_sl_models}" CAIRN_SL_TEST_MODELS_REASON="${_sl_reason}"
+  CAIRN_SL_PYTHON="${_sl_python}" CAIRN_QUANTIZE_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/quantize_onnx.py")
+if(TARGET cairn_superpoint_lightglue_test_models)
+  add_dependencies(test_plugins_superpoint_lightglue_int8 cairn_superpoint_lightglue_test_models)
+endif()
+if(CAIRN_ENABLE_ASAN)
+  set_property(TEST plugins/superpoint_lightglue_int8 APPEND PROPERTY ENVIRONMENT
     "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
 endif()
 

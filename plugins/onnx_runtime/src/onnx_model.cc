@@ -199,6 +199,8 @@ OnnxModel::OnnxModel(const std::string& path, const OnnxModelOptions& options)
   session_options.SetInterOpNumThreads(options.inter_op_threads);
   session_options.SetExecutionMode(ExecutionMode::ORT_SEQUENTIAL);
   session_options.SetGraphOptimizationLevel(GraphOptimizationLevel::ORT_ENABLE_ALL);
+  session_options.AddConfigEntry("session.intra_op.allow_spinning",
+                                 options.allow_spinning ? "1" : "0");
   try {
     impl_->session = Ort::Session(Environment(), path.c_str(), session_options);
   } catch (const Ort::Exception& e) {

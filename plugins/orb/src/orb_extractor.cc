@@ -202,7 +202,7 @@ void OrbExtractor::SetMaxThreads(int threads) {
   threads_ = std::min(options_.num_threads, threads);
 }
 
-void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask,
+void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask, bool settle,
                                 LevelScratch* scratch, LevelResult* result) const {
   result->keypoints.clear();
   result->descriptors.release();
@@ -244,13 +244,25 @@ void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask,
   };
 
   // Per-cell adaptive threshold: the whole level at the level's first-pass threshold, then the
-  // cells that got no corner again at min_fast_threshold (ORB-SLAM runs both per cell; one pass
-  // over the level finds the same strong corners faster).
-  corners.clear();
-  cv::FAST(image(cv::Rect(b, b, image.cols - 2 * b, image.rows - 2 * b)), corners,
-           fast_thresholds_[l], true, cv::FastFeatureDetector::TYPE_9_16);
-  for (cv::KeyPoint& kp : corners) kp.pt += cv::Point2f(b, b);
-  corners.erase(std::remove_if(corners.begin(), corners.end(), masked_out), corners.end());
+  // cells that got no corner again at lower thresholds (ORB-SLAM runs both per cell; one pass
+  // over the level finds the same strong corners faster). The first call settles the
+  // threshold on its own image (steps of 4), so that the first frames see the same threshold as
+  // the following ones (a mono initialisation pairs them).
+  const double target =
+      static_cast<double>(options_.target_corners_per_feature) * features_per_level_[l];
+  int threshold = fast_thresholds_[l];
+  while (true) {
+    corners.clear();
+    cv::FAST(image(cv::Rect(b, b, image.cols - 2 * b, image.rows - 2 * b)), corners, threshold,
+             true, cv::FastFeatureDetector::TYPE_9_16);
+    for (cv::KeyPoint& kp : corners) kp.pt += cv::Point2f(b, b);
+    corners.erase(std::remove_if(corners.begin(), corners.end(), masked_out), corners.end());
+    if (!settle || corners.size() <= 1.5 * target || threshold >= options_.max_fast_threshold) {
+      break;
+    }
+    threshold = std::min(threshold + 4, options_.max_fast_threshold);
+  }
+  result->threshold = threshold;
   result->first_pass_corners = static_cast<int>(corners.size());
   std::vector<char> has_corner(cells_x * cells_y, 0);
   for (const cv::KeyPoint& kp : corners) has_corner[cell_of(kp)] = 1;
@@ -265,14 +277,22 @@ void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask,
       const int y1 = cy + 1 == cells_y ? static_cast<int>(max_y)
                                        : static_cast<int>(std::floor(min_y + (cy + 1) * cell_h));
       if (x1 <= x0 || y1 <= y0) continue;
-      cell_corners.clear();
-      cv::FAST(image(cv::Rect(x0 - 3, y0 - 3, x1 - x0 + 6, y1 - y0 + 6)), cell_corners,
-               options_.min_fast_threshold, true, cv::FastFeatureDetector::TYPE_9_16);
-      for (cv::KeyPoint& kp : cell_corners) {
-        kp.pt += cv::Point2f(x0 - 3, y0 - 3);
-        if (kp.pt.x < x0 || kp.pt.x >= x1 || kp.pt.y < y0 || kp.pt.y >= y1) continue;
-        if (masked_out(kp)) continue;
-        corners.push_back(kp);
+      // An adapted (raised) threshold falls back to initial_fast_threshold first: a weakly
+      // textured cell keeps its texture corners rather than jumping to noise-level ones.
+      for (const int fallback : {options_.initial_fast_threshold, options_.min_fast_threshold}) {
+        if (fallback >= threshold && fallback != options_.min_fast_threshold) continue;
+        cell_corners.clear();
+        cv::FAST(image(cv::Rect(x0 - 3, y0 - 3, x1 - x0 + 6, y1 - y0 + 6)), cell_corners, fallback,
+                 true, cv::FastFeatureDetector::TYPE_9_16);
+        bool found = false;
+        for (cv::KeyPoint& kp : cell_corners) {
+          kp.pt += cv::Point2f(x0 - 3, y0 - 3);
+          if (kp.pt.x < x0 || kp.pt.x >= x1 || kp.pt.y < y0 || kp.pt.y >= y1) continue;
+          if (masked_out(kp)) continue;
+          corners.push_back(kp);
+          found = true;
+        }
+        if (found) break;
       }
     }
   }
@@ -357,6 +377,7 @@ frontend::FeatureSet OrbExtractor::Extract(const cv::Mat& gray, const cv::Mat& m
   // Levels in two groups of about equal pixel count, the second in a worker thread; the result
   // does not depend on the split.
   std::vector<LevelResult> results(levels);
+  const bool settle = !settled_ && options_.max_fast_threshold > options_.initial_fast_threshold;
   if (scratch_.size() < 2) scratch_.resize(2);
   for (LevelScratch& scratch : scratch_) {
     if (scratch.orb.empty()) {
@@ -376,7 +397,7 @@ frontend::FeatureSet OrbExtractor::Extract(const cv::Mat& gray, const cv::Mat& m
   }
   auto run_group = [&](int g) {
     for (int l = 0; l < levels; ++l) {
-      if (group_of[l] == g) ExtractLevel(l, gray, mask, &scratch_[g], &results[l]);
+      if (group_of[l] == g) ExtractLevel(l, gray, mask, settle, &scratch_[g], &results[l]);
     }
   };
   if (threads_ > 1) {
@@ -394,10 +415,12 @@ frontend::FeatureSet OrbExtractor::Extract(const cv::Mat& gray, const cv::Mat& m
   }
 
   // Step 2's threshold adaptation, from this call's first-pass counts.
+  settled_ = true;
   for (int l = 0; l < levels; ++l) {
     const double target =
         static_cast<double>(options_.target_corners_per_feature) * features_per_level_[l];
     int& threshold = fast_thresholds_[l];
+    if (settle && !pyramid_[l].empty()) threshold = results[l].threshold;
     if (results[l].first_pass_corners > 1.5 * target) {
       threshold = std::min(threshold + 2, options_.max_fast_threshold);
     } else if (results[l].first_pass_corners < target / 1.5) {

@@ -56,7 +56,12 @@ struct Tensor {
 struct OnnxModelOptions {
   int intra_op_threads = 2;  // threads inside one operator, >= 1
   int inter_op_threads = 1;  // threads across operators, >= 1
-  void Check() const;        // throws std::invalid_argument naming the field
+  // Whether the intra-op pool's threads spin-wait for work (ORT's
+  // session.intra_op.allow_spinning). Off: they sleep between operators and between calls, so a
+  // model call once per frame leaves the cores to the tracker's other threads; on a loaded
+  // 2-core machine spinning cost int8 LightGlue 512 about 1.6x its CPU time.
+  bool allow_spinning = false;
+  void Check() const;  // throws std::invalid_argument naming the field
 };
 
 class OnnxModel {

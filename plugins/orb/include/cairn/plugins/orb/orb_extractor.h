@@ -8,13 +8,16 @@
 //     its corners at initial_fast_threshold, or, when it has none, FAST runs again on the cell at
 //     min_fast_threshold (the per-cell adaptive threshold: weakly textured cells still
 //     contribute). Corners outside the optional mask (looked up at full resolution) are dropped.
-//     Frame-to-frame threshold adaptation: each level's first-pass threshold starts at
-//     initial_fast_threshold and moves by 2 per Extract call, towards
-//     target_corners_per_feature first-pass corners per feature of the level's share: up (to at
-//     most max_fast_threshold) above 1.5 times that, down (to initial_fast_threshold) below it /
+//     Frame-to-frame threshold adaptation: each level's first-pass threshold aims at
+//     target_corners_per_feature first-pass corners per feature of the level's share. The first
+//     Extract call settles it on its image (from initial_fast_threshold up in steps of 4 while
+//     the count exceeds 1.5 times the aim); later calls move it by 2: up (to at most
+//     max_fast_threshold) above 1.5 times the aim, down (to initial_fast_threshold) below it /
 //     1.5. On corner-dense, noisy texture this keeps the strongest corners and cuts FAST's
-//     non-maximum suppression work; on ordinary images it stays at initial_fast_threshold.
-//     max_fast_threshold == initial_fast_threshold turns it off (Extract is then stateless).
+//     non-maximum suppression work; on ordinary images it stays at initial_fast_threshold. A
+//     cell without corners at a raised threshold tries initial_fast_threshold before
+//     min_fast_threshold. max_fast_threshold == initial_fast_threshold turns it off (Extract is
+//     then stateless).
 //  3. Uniform distribution: level l gets a share of num_features proportional to
 //     (1/scale_factor)^l; its corners are distributed with ORB-SLAM's quad-tree (nodes split until
 //     there are as many nodes as the share, then the strongest corner of each node is kept).
@@ -88,16 +91,19 @@ class OrbExtractor final : public frontend::FeatureExtractor {
     std::vector<frontend::Keypoint> keypoints;
     cv::Mat descriptors;
     int first_pass_corners = 0;
+    int threshold = 0;  // the first pass's
   };
   // Steps 2-5 on pyramid level l (pyramid_ built).
-  void ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask, LevelScratch* scratch,
-                    LevelResult* result) const;
+  // settle: the first call, which raises the level's threshold until its count is in the band.
+  void ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask, bool settle,
+                    LevelScratch* scratch, LevelResult* result) const;
 
   OrbExtractorOptions options_;
   std::vector<float> level_scales_;
   std::vector<int> features_per_level_;
   std::vector<int> umax_;  // half-widths of the circular orientation patch, per row
   std::vector<int> fast_thresholds_;
+  bool settled_ = false;  // after the first Extract call
   std::vector<cv::Mat> pyramid_;
   std::vector<LevelScratch> scratch_;
   int threads_ = 1;  // options_.num_threads capped by SetMaxThreads
