@@ -4,6 +4,12 @@
 # published exports (docs/superpoint_lightglue.md says where to get them); put them at these
 # paths or change them. LightGlue also does the frame-to-frame tracking (`frame_matching:
 # matcher`), as in SL-SLAM, instead of the constant-velocity projection search.
+# On a CPU, int8 versions run about 2.3x (SuperPoint) and 1.3x (LightGlue) faster:
+#   /usr/bin/python3 scripts/quantize_onnx.py models/superpoint.onnx models/superpoint_int8.onnx \
+#       --calibration .../mav0/cam0/data
+#   /usr/bin/python3 scripts/quantize_onnx.py models/superpoint_lightglue.onnx \
+#       models/superpoint_lightglue_int8.onnx
+# and name those files below (docs/superpoint_lightglue.md: fidelity and caveats).
 deterministic: false
 tracker:
   mode: stereo
