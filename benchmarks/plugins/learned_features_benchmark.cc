@@ -107,6 +107,13 @@ bool ModelsPresent(benchmark::State& state, const std::string& file) {
 // timed loops start after this many untimed calls.
 constexpr int kWarmUpCalls = 3;
 
+// Registration shared by the cases below: milliseconds, wall time, aggregates only.
+void Milliseconds(benchmark::internal::Benchmark* b) {
+  b->Unit(benchmark::kMillisecond)->UseRealTime()->ReportAggregatesOnly(true);
+}
+void SuperPointSizes(benchmark::internal::Benchmark* b) { b->Args({400, 300})->Args({752, 480}); }
+void LightGlueSizes(benchmark::internal::Benchmark* b) { b->Arg(512)->Arg(1024); }
+
 cv::Mat EurocFrame() {
   std::vector<std::string> dirs;
   if (const char* env = std::getenv("CAIRN_DATA_DIR")) dirs.push_back(env);
@@ -151,21 +158,15 @@ void RunSuperPoint(benchmark::State& state, const char* file) {
 void BM_SuperPoint(benchmark::State& state) { RunSuperPoint(state, kSuperPointFp32); }
 void BM_SuperPointInt8(benchmark::State& state) { RunSuperPoint(state, kSuperPointInt8); }
 BENCHMARK(BM_SuperPoint)
-    ->Args({400, 300})
-    ->Args({752, 480})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
+    ->Apply(SuperPointSizes)
+    ->Apply(Milliseconds)
     ->Iterations(3)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+    ->Repetitions(5);
 BENCHMARK(BM_SuperPointInt8)
-    ->Args({400, 300})
-    ->Args({752, 480})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
+    ->Apply(SuperPointSizes)
+    ->Apply(Milliseconds)
     ->Iterations(3)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+    ->Repetitions(5);
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -267,13 +268,10 @@ void BM_SuperPointInt8VsFp32(benchmark::State& state) {
       [&] { benchmark::DoNotOptimize(int8.Extract(image, cv::Mat())); });
 }
 BENCHMARK(BM_SuperPointInt8VsFp32)
-    ->Args({400, 300})
-    ->Args({752, 480})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
+    ->Apply(SuperPointSizes)
+    ->Apply(Milliseconds)
     ->Iterations(6)
-    ->Repetitions(3)
-    ->ReportAggregatesOnly(true);
+    ->Repetitions(3);
 
 frontend::FeatureSet RandomSuperPointSet(int n, std::mt19937* rng) {
   std::uniform_real_distribution<float> ux(0.0f, 751.0f), uy(0.0f, 479.0f);
@@ -333,22 +331,12 @@ void RunLightGlue(benchmark::State& state, const char* file) {
 }
 void BM_LightGlue(benchmark::State& state) { RunLightGlue(state, kLightGlueFp32); }
 void BM_LightGlueInt8(benchmark::State& state) { RunLightGlue(state, kLightGlueInt8); }
-BENCHMARK(BM_LightGlue)
-    ->Arg(512)
-    ->Arg(1024)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->Iterations(2)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_LightGlue)->Apply(LightGlueSizes)->Apply(Milliseconds)->Iterations(2)->Repetitions(5);
 BENCHMARK(BM_LightGlueInt8)
-    ->Arg(512)
-    ->Arg(1024)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
+    ->Apply(LightGlueSizes)
+    ->Apply(Milliseconds)
     ->Iterations(2)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+    ->Repetitions(5);
 
 void BM_LightGlueInt8VsFp32(benchmark::State& state) {
   if (!ModelsPresent(state, kLightGlueFp32) || !ModelsPresent(state, kLightGlueInt8)) return;
@@ -384,13 +372,10 @@ void BM_LightGlueInt8VsFp32(benchmark::State& state) {
       [&] { benchmark::DoNotOptimize(int8.Match(a, b, frontend::MatchOptions())); });
 }
 BENCHMARK(BM_LightGlueInt8VsFp32)
-    ->Arg(512)
-    ->Arg(1024)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
+    ->Apply(LightGlueSizes)
+    ->Apply(Milliseconds)
     ->Iterations(4)
-    ->Repetitions(3)
-    ->ReportAggregatesOnly(true);
+    ->Repetitions(3);
 
 void BM_Alike(benchmark::State& state) {
   if (!ModelsPresent(state, "alike-t.onnx")) return;
@@ -407,13 +392,7 @@ void BM_Alike(benchmark::State& state) {
     for (auto _ : state) benchmark::DoNotOptimize(extractor.Extract(image));
   }
 }
-BENCHMARK(BM_Alike)
-    ->Args({752, 480})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->Iterations(3)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_Alike)->Apply(Milliseconds)->Args({752, 480})->Iterations(3)->Repetitions(5);
 
 // The ALIKE network alone (padding, inference, output copies), without DKD and sampling.
 void BM_AlikeNetworkOnly(benchmark::State& state) {
@@ -431,12 +410,7 @@ void BM_AlikeNetworkOnly(benchmark::State& state) {
     for (auto _ : state) benchmark::DoNotOptimize(extractor.RunNetwork(image01, &descriptor_map));
   }
 }
-BENCHMARK(BM_AlikeNetworkOnly)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->Iterations(3)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_AlikeNetworkOnly)->Apply(Milliseconds)->Iterations(3)->Repetitions(5);
 
 // ALIKE's C++ post-processing alone (DKD: NMS, top-k, soft-argmax; descriptor sampling).
 void BM_AlikeDkdOnly(benchmark::State& state) {
@@ -456,12 +430,7 @@ void BM_AlikeDkdOnly(benchmark::State& state) {
     }
   }
 }
-BENCHMARK(BM_AlikeDkdOnly)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->Iterations(5)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_AlikeDkdOnly)->Apply(Milliseconds)->Iterations(5)->Repetitions(5);
 
 void BM_Orb(benchmark::State& state) {
   const std::unique_ptr<frontend::FeatureExtractor> orb = frontend::CreateFeatureExtractor("orb");
@@ -472,12 +441,7 @@ void BM_Orb(benchmark::State& state) {
     for (auto _ : state) benchmark::DoNotOptimize(orb->Extract(image));
   }
 }
-BENCHMARK(BM_Orb)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->Iterations(10)
-    ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_Orb)->Apply(Milliseconds)->Iterations(10)->Repetitions(5);
 
 // ---- low light
 // ------------------------------------------------------------------------------------

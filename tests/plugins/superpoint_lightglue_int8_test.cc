@@ -29,6 +29,7 @@
 #include "cairn/plugins/superpoint_lightglue/lightglue.h"
 #include "cairn/plugins/superpoint_lightglue/onnx_model.h"
 #include "cairn/plugins/superpoint_lightglue/superpoint.h"
+#include "plugins/permuted_copy.h"
 
 namespace cairn::plugins::superpoint_lightglue {
 namespace {
@@ -220,46 +221,6 @@ TEST(Int8LightGlue, RandomModelReproducesTheGoldenMatches) {
   EXPECT_LE(raw.size(), golden.size() / 2 + golden.size() / 10);
 }
 
-// b = a permuted noisy copy of a (per-dimension descriptor noise 0.02, keypoints moved 3 px).
-struct PermutedCopy {
-  frontend::FeatureSet a, b;
-  std::vector<int> source;  // per b-feature, its a-feature
-};
-
-PermutedCopy MakePermutedCopy(uint32_t seed, int n) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> normal;
-  std::uniform_real_distribution<float> ux(0, 751), uy(0, 479);
-  auto unit_row = [&](cv::Mat row, const float* base, float noise) {
-    for (int c = 0; c < 256; ++c) row.at<float>(c) = (base ? base[c] : 0.0f) + noise * normal(rng);
-    row /= cv::norm(row);
-  };
-  PermutedCopy p;
-  for (auto* s : {&p.a, &p.b}) {
-    s->image_size = {752, 480};
-    s->metric = frontend::DescriptorMetric::kL2;
-    s->descriptor_type = "superpoint";
-    s->descriptors.create(n, 256, CV_32F);
-  }
-  for (int i = 0; i < n; ++i) {
-    unit_row(p.a.descriptors.row(i), nullptr, 1.0f);
-    frontend::Keypoint k;
-    k.x = ux(rng);
-    k.y = uy(rng);
-    p.a.keypoints.push_back(k);
-  }
-  p.source.resize(n);
-  std::iota(p.source.begin(), p.source.end(), 0);
-  std::shuffle(p.source.begin(), p.source.end(), rng);
-  for (int j = 0; j < n; ++j) {
-    unit_row(p.b.descriptors.row(j), p.a.descriptors.ptr<float>(p.source[j]), 0.02f);
-    frontend::Keypoint k = p.a.keypoints[p.source[j]];
-    k.x = std::clamp(k.x + 3.0f, 0.0f, 751.0f);
-    p.b.keypoints.push_back(k);
-  }
-  return p;
-}
-
 // The identity model quantises meaningfully: its weights are exact in int8 (zero residual
 // branches, final projection 32 * identity: one entry per column, at the int8 maximum), so only
 // the dynamic uint8 quantisation of the descriptors (step ~ range / 255, ~1% of an element)
@@ -273,7 +234,7 @@ TEST(Int8LightGlue, IdentityModelStillMatchesAPermutedNoisyCopyExactly) {
   LightGlueMatcher matcher(o);
   for (uint32_t seed : {7u, 8u, 9u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    const PermutedCopy p = MakePermutedCopy(seed, 300);
+    const test::PermutedCopy p = test::MakePermutedCopy(seed, 300, 300, 0);
     const std::vector<frontend::FeatureMatch> m = matcher.Match(p.a, p.b, {});
     ASSERT_EQ(m.size(), 300u);
     for (const auto& x : m) {
