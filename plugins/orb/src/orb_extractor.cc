@@ -248,8 +248,7 @@ void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask,
   // over the level finds the same strong corners faster). The first call settles the
   // threshold on its own image (steps of 4), so that the first frames see the same threshold as
   // the following ones (a mono initialisation pairs them).
-  const double target =
-      static_cast<double>(options_.target_corners_per_feature) * features_per_level_[l];
+  const double target = CornerAim(l);
   int threshold = fast_thresholds_[l];
   while (true) {
     corners.clear();
@@ -279,8 +278,9 @@ void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask,
       if (x1 <= x0 || y1 <= y0) continue;
       // An adapted (raised) threshold falls back to initial_fast_threshold first: a weakly
       // textured cell keeps its texture corners rather than jumping to noise-level ones.
-      for (const int fallback : {options_.initial_fast_threshold, options_.min_fast_threshold}) {
-        if (fallback >= threshold && fallback != options_.min_fast_threshold) continue;
+      const int fallbacks[2] = {options_.initial_fast_threshold, options_.min_fast_threshold};
+      for (int f = threshold > options_.initial_fast_threshold ? 0 : 1; f < 2; ++f) {
+        const int fallback = fallbacks[f];
         cell_corners.clear();
         cv::FAST(image(cv::Rect(x0 - 3, y0 - 3, x1 - x0 + 6, y1 - y0 + 6)), cell_corners, fallback,
                  true, cv::FastFeatureDetector::TYPE_9_16);
@@ -417,8 +417,7 @@ frontend::FeatureSet OrbExtractor::Extract(const cv::Mat& gray, const cv::Mat& m
   // Step 2's threshold adaptation, from this call's first-pass counts.
   settled_ = true;
   for (int l = 0; l < levels; ++l) {
-    const double target =
-        static_cast<double>(options_.target_corners_per_feature) * features_per_level_[l];
+    const double target = CornerAim(l);
     int& threshold = fast_thresholds_[l];
     if (settle && !pyramid_[l].empty()) threshold = results[l].threshold;
     if (results[l].first_pass_corners > 1.5 * target) {

@@ -94,6 +94,10 @@ class OrbExtractor final : public frontend::FeatureExtractor {
     int threshold = 0;  // the first pass's
   };
   // Steps 2-5 on pyramid level l (pyramid_ built).
+  // First-pass corners aimed at on level l (step 2).
+  double CornerAim(int l) const {
+    return static_cast<double>(options_.target_corners_per_feature) * features_per_level_[l];
+  }
   // settle: the first call, which raises the level's threshold until its count is in the band.
   void ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask, bool settle,
                     LevelScratch* scratch, LevelResult* result) const;
