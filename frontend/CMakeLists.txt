@@ -9,13 +9,21 @@ cairn_add_library(frontend
   PUBLIC_DEPS cairn::factors opencv_core opencv_imgproc opencv_features2d)
 target_include_directories(cairn_frontend SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
-# Tracking and mapping: frames, stereo, pose-only optimisation, two-view initialisation, tracker.
+# Tracking and mapping, in rooms: frames and the frame builder (stereo, depth), the local map, the
+# map bootstrapper (two-view initialisation), the tracker (association, pose-only optimisation,
+# keyframe decision) and the local mapper. Only the Map's types of the back-end are used.
 find_package(OpenCV 4.6 REQUIRED COMPONENTS calib3d)
 find_package(opengv REQUIRED)
 target_sources(cairn_frontend PRIVATE
+  src/frame.cc
+  src/frame_builder.cc
+  src/local_map.cc
+  src/local_mapper.cc
+  src/map_bootstrapper.cc
   src/map_initializer.cc
   src/pose_optimizer.cc
   src/stereo.cc
   src/tracker.cc
+  src/tracker_association.cc
   src/triangulation.cc)
 target_link_libraries(cairn_frontend PUBLIC cairn::backend opencv_calib3d PRIVATE opengv)

@@ -504,4 +504,36 @@ void Map::Check() const {
   }
 }
 
+// ---- Keyframe updates ----------------------------------------------------------------------
+
+void Map::ApplyLandmarkUpdate(LandmarkUpdate update) {
+  for (LandmarkId id : update.removed) {
+    if (HasLandmark(id)) RemoveLandmark(id);
+  }
+  for (Landmark& l : update.added) AddLandmark(std::move(l));
+}
+
+void Map::KeepKnownUniqueObservations(Keyframe* keyframe) const {
+  std::set<LandmarkId> seen;
+  std::vector<Observation> kept;
+  kept.reserve(keyframe->observations.size());
+  for (Observation& o : keyframe->observations) {
+    if (HasLandmark(o.landmark_id) && seen.insert(o.landmark_id).second) {
+      kept.push_back(std::move(o));
+    }
+  }
+  keyframe->observations = std::move(kept);
+}
+
+int Map::AddMissingObservations(const std::vector<Observation>& observations) {
+  int added = 0;
+  for (const Observation& o : observations) {
+    if (!HasKeyframe(o.keyframe_id) || !HasLandmark(o.landmark_id)) continue;
+    if (keyframe(o.keyframe_id).FindObservation(o.camera_index, o.landmark_id)) continue;
+    AddObservation(o);
+    ++added;
+  }
+  return added;
+}
+
 }  // namespace cairn::backend

@@ -90,6 +90,9 @@ void BindTracker(const io::ConfigNode& node, frontend::TrackerOptions* o) {
   node.Get("triangulation_keyframes", &o->triangulation_keyframes);
   node.Get("max_init_frames", &o->max_init_frames);
   node.Get("min_found_ratio", &o->min_found_ratio);
+  node.Get("cull_redundant_keyframes", &o->cull_redundant_keyframes);
+  node.Get("redundant_keyframe_ratio", &o->redundant_keyframe_ratio);
+  node.Get("redundant_keyframe_observers", &o->redundant_keyframe_observers);
   node.Get("max_lost_frames", &o->max_lost_frames);
   node.Get("stereo_every_frame", &o->stereo_every_frame);
   node.Get("parallel_extraction", &o->parallel_extraction);
@@ -118,6 +121,7 @@ void BindSmoother(const io::ConfigNode& node, backend::SmootherOptions* o) {
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
   node.Get("deterministic", &options->deterministic);
   node.Get("queue_capacity", &options->queue_capacity);
+  node.Get("loop_queue_capacity", &options->loop_queue_capacity);
   if (auto c = node.Child("tracker")) BindTracker(*c, &options->tracker);
   if (auto c = node.Child("smoother")) BindSmoother(*c, &options->smoother);
 }

@@ -1,8 +1,15 @@
 #include "cairn/system/system.h"
 
-#include <set>
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 #include <utility>
+
+#include "cairn/frontend/keyframe_consumer.h"
+#include "cairn/frontend/local_mapper.h"
+#include "stage_worker.h"
 
 namespace cairn::system {
 
@@ -10,18 +17,135 @@ void SystemOptions::Check() const {
   tracker.Check();
   smoother.Check();
   if (queue_capacity < 1) throw std::invalid_argument("queue_capacity must be >= 1");
+  if (loop_queue_capacity < 1) throw std::invalid_argument("loop_queue_capacity must be >= 1");
 }
+
+// The stages and their wiring. Impl is the LocalMapper's KeyframeOptimizer (backend::Smoother).
+struct System::Impl final : frontend::KeyframeOptimizer {
+  Impl(SystemOptions o, const factors::CameraRig& rig, const frontend::PluginRegistry& plugins);
+
+  frontend::KeyframeOptimizerSummary InsertAndOptimize(backend::Keyframe keyframe) override;
+  // The mapping stage: LocalMapper::Process, then the finished keyframes to the loop closer.
+  void RunMapper(frontend::KeyframeUpdate update);
+  // The tracker's KeyframeSink: inline (deterministic) or into the mapping queue.
+  void OnKeyframe(frontend::KeyframeUpdate update);
+  void SyncIfChanged();
+  void RethrowWorkerError() const;
+  void Shutdown();
+
+  SystemOptions options;
+  std::unique_ptr<frontend::Tracker> tracker;
+  std::unique_ptr<backend::Smoother> smoother;
+  frontend::KeyframeRecorder loop_closer;  // the loop-closer stage (records ids only)
+  std::vector<FrameRecord> frames;
+  std::atomic<std::uint64_t> map_version{0};
+  std::uint64_t synced_version = 0;
+  bool shut_down = false;
+
+  mutable std::mutex records_mutex;
+  std::vector<KeyframeRecord> keyframe_records;
+  std::vector<frontend::RemovedKeyframe> removed_keyframes;
+  std::map<backend::KeyframeId, frontend::RemovedKeyframe> removed_by_id;
+
+  // Real-time mode only. Declared last, mapper after loop: destroyed (drained, joined) first.
+  std::unique_ptr<StageWorker<backend::KeyframeId>> loop_worker;
+  std::unique_ptr<StageWorker<frontend::KeyframeUpdate>> mapper_worker;
+};
+
+System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
+                   const frontend::PluginRegistry& plugins)
+    : options(std::move(o)) {
+  options.Check();
+  tracker = std::make_unique<frontend::Tracker>(options.tracker, rig, plugins);
+  smoother = std::make_unique<backend::Smoother>(options.smoother, tracker->tracking_rig());
+  tracker->SetMap(&smoother->map());
+  tracker->local_mapper().SetBackend(smoother->mutable_map(), this);
+  tracker->SetKeyframeSink([this](frontend::KeyframeUpdate u) { OnKeyframe(std::move(u)); });
+  if (!options.deterministic) {
+    loop_worker = std::make_unique<StageWorker<backend::KeyframeId>>(
+        "loop closer worker", options.loop_queue_capacity,
+        [this](backend::KeyframeId id) { loop_closer.Consume(id); });
+    mapper_worker = std::make_unique<StageWorker<frontend::KeyframeUpdate>>(
+        "smoother worker", options.queue_capacity,
+        [this](frontend::KeyframeUpdate u) { RunMapper(std::move(u)); });
+  }
+}
+
+frontend::KeyframeOptimizerSummary System::Impl::InsertAndOptimize(backend::Keyframe keyframe) {
+  const backend::KeyframeId id = keyframe.id;
+  const double timestamp = keyframe.timestamp;
+  backend::SmootherSummary summary = smoother->InsertKeyframe(std::move(keyframe));
+  frontend::KeyframeOptimizerSummary out;
+  out.keyframe_id = id;
+  out.iterations = summary.iterations;
+  out.initial_cost = summary.initial_cost;
+  out.final_cost = summary.final_cost;
+  out.outliers_removed = summary.outliers_removed;
+  out.left_window = summary.left_window;
+  out.seconds = summary.total_seconds;
+  {
+    std::lock_guard<std::mutex> lock(records_mutex);
+    keyframe_records.push_back({id, timestamp, std::move(summary)});
+  }
+  ++map_version;
+  return out;
+}
+
+void System::Impl::RunMapper(frontend::KeyframeUpdate update) {
+  const frontend::LocalMapperSummary summary = tracker->local_mapper().Process(std::move(update));
+  if (!summary.removed_keyframes.empty()) {
+    {
+      std::lock_guard<std::mutex> lock(records_mutex);
+      for (const frontend::RemovedKeyframe& r : summary.removed_keyframes) {
+        removed_keyframes.push_back(r);
+        removed_by_id[r.id] = r;
+      }
+    }
+    ++map_version;
+  }
+  for (backend::KeyframeId id : summary.KeyframeIds()) {
+    if (loop_worker) {
+      if (!loop_worker->Push(id)) return;  // its error is rethrown by the next Track call
+    } else {
+      loop_closer.Consume(id);
+    }
+  }
+}
+
+void System::Impl::OnKeyframe(frontend::KeyframeUpdate update) {
+  if (!mapper_worker) {
+    RunMapper(std::move(update));
+    return;
+  }
+  mapper_worker->Push(std::move(update));  // false: rethrown by the next Track call
+}
+
+void System::Impl::SyncIfChanged() {
+  const std::uint64_t version = map_version.load();
+  if (version == synced_version) return;
+  tracker->SyncFromMap();
+  synced_version = version;
+}
+
+void System::Impl::RethrowWorkerError() const {
+  if (mapper_worker && mapper_worker->error()) std::rethrow_exception(mapper_worker->error());
+  if (loop_worker && loop_worker->error()) std::rethrow_exception(loop_worker->error());
+}
+
+void System::Impl::Shutdown() {
+  if (shut_down) return;
+  shut_down = true;
+  if (mapper_worker) mapper_worker->Stop();  // drains the mapping queue (feeding the loop one)
+  if (loop_worker) loop_worker->Stop();
+  SyncIfChanged();
+  RethrowWorkerError();
+}
+
+// ---- System ---------------------------------------------------------------------------------
 
 System::System(SystemOptions options, const factors::CameraRig& rig,
                const frontend::PluginRegistry& plugins)
-    : options_(std::move(options)) {
-  options_.Check();
-  tracker_ = std::make_unique<frontend::Tracker>(options_.tracker, rig, plugins);
-  smoother_ = std::make_unique<backend::Smoother>(options_.smoother, tracker_->tracking_rig());
-  tracker_->SetMap(&smoother_->map());
-  tracker_->SetKeyframeSink([this](frontend::KeyframeMessage m) { OnKeyframe(std::move(m)); });
-  if (!options_.deterministic) worker_ = std::thread([this] { WorkerLoop(); });
-}
+    : impl_(std::make_unique<Impl>(std::move(options), rig, plugins)) {}
 
 System::~System() {
   try {
@@ -31,27 +155,27 @@ System::~System() {
 }
 
 frontend::FrameResult System::TrackMono(double timestamp, const cv::Mat& image) {
-  if (options_.tracker.mode != frontend::SensorMode::kMono) {
+  if (impl_->options.tracker.mode != frontend::SensorMode::kMono) {
     throw std::invalid_argument("TrackMono called on a system in mode " +
-                                std::string(frontend::ToString(options_.tracker.mode)));
+                                std::string(frontend::ToString(impl_->options.tracker.mode)));
   }
   return Track(timestamp, {image}, cv::Mat());
 }
 
 frontend::FrameResult System::TrackStereo(double timestamp, const cv::Mat& left,
                                           const cv::Mat& right) {
-  if (options_.tracker.mode != frontend::SensorMode::kStereo) {
+  if (impl_->options.tracker.mode != frontend::SensorMode::kStereo) {
     throw std::invalid_argument("TrackStereo called on a system in mode " +
-                                std::string(frontend::ToString(options_.tracker.mode)));
+                                std::string(frontend::ToString(impl_->options.tracker.mode)));
   }
   return Track(timestamp, {left, right}, cv::Mat());
 }
 
 frontend::FrameResult System::TrackRgbd(double timestamp, const cv::Mat& image,
                                         const cv::Mat& depth) {
-  if (options_.tracker.mode != frontend::SensorMode::kRgbd) {
+  if (impl_->options.tracker.mode != frontend::SensorMode::kRgbd) {
     throw std::invalid_argument("TrackRgbd called on a system in mode " +
-                                std::string(frontend::ToString(options_.tracker.mode)));
+                                std::string(frontend::ToString(impl_->options.tracker.mode)));
   }
   return Track(timestamp, {image}, depth);
 }
@@ -60,155 +184,46 @@ void System::RecordUnreadableFrame(double timestamp) {
   FrameRecord record;
   record.result.timestamp = timestamp;
   record.result.state = frontend::TrackingState::kLost;
-  frames_.push_back(record);
+  impl_->frames.push_back(record);
 }
 
 frontend::FrameResult System::Track(double timestamp, const std::vector<cv::Mat>& images,
                                     const cv::Mat& depth) {
-  if (shut_down_) throw std::invalid_argument("System: Track called after Shutdown()");
-  RethrowWorkerError();
-  const std::uint64_t version = map_version_.load();
-  if (version != synced_version_) {
-    tracker_->SyncFromMap();
-    synced_version_ = version;
-  }
-  frontend::FrameResult result = tracker_->Track(timestamp, images, depth);
-  if (options_.deterministic && map_version_.load() != synced_version_) {
-    tracker_->SyncFromMap();
-    synced_version_ = map_version_.load();
-  }
+  if (impl_->shut_down) throw std::invalid_argument("System: Track called after Shutdown()");
+  impl_->RethrowWorkerError();
+  impl_->SyncIfChanged();
+  frontend::FrameResult result = impl_->tracker->Track(timestamp, images, depth);
+  if (impl_->options.deterministic) impl_->SyncIfChanged();
   FrameRecord record;
   record.result = result;
   record.has_pose = result.has_pose;
-  frames_.push_back(record);
+  impl_->frames.push_back(record);
   return result;
 }
 
-void System::OnKeyframe(frontend::KeyframeMessage message) {
-  if (options_.deterministic) {
-    Apply(std::move(message));
-    return;
-  }
-  std::unique_lock<std::mutex> lock(queue_mutex_);
-  queue_cv_.wait(lock, [&] {
-    return static_cast<int>(queue_.size()) < options_.queue_capacity || worker_error_ != nullptr;
-  });
-  if (worker_error_) return;  // rethrown by the next Track call
-  queue_.push_back(std::move(message));
-  queue_cv_.notify_all();
-}
-
-void System::Apply(frontend::KeyframeMessage message) {
-  backend::Map* map = smoother_->mutable_map();
-  {
-    auto lock = map->WriteLock();
-    for (backend::LandmarkId id : message.culled_landmarks) {
-      if (map->HasLandmark(id)) map->RemoveLandmark(id);
-    }
-    for (backend::Landmark& l : message.new_landmarks) map->AddLandmark(std::move(l));
-  }
-  // This thread is the only writer: reads without the lock are safe here.
-  auto filter = [&](backend::Keyframe* kf) {
-    std::set<backend::LandmarkId> seen;
-    auto& obs = kf->observations;
-    std::vector<backend::Observation> kept;
-    kept.reserve(obs.size());
-    for (backend::Observation& o : obs) {
-      if (map->HasLandmark(o.landmark_id) && seen.insert(o.landmark_id).second) {
-        kept.push_back(std::move(o));
-      }
-    }
-    obs = std::move(kept);
-  };
-  auto insert = [&](backend::Keyframe kf) {
-    filter(&kf);
-    const backend::KeyframeId id = kf.id;
-    const double timestamp = kf.timestamp;
-    backend::SmootherSummary summary = smoother_->InsertKeyframe(std::move(kf));
-    {
-      std::lock_guard<std::mutex> lock(records_mutex_);
-      keyframe_records_.push_back({id, timestamp, std::move(summary)});
-    }
-    ++map_version_;
-  };
-  if (message.previous_keyframe) insert(std::move(*message.previous_keyframe));
-  if (!message.earlier_observations.empty()) {
-    auto lock = map->WriteLock();
-    for (const backend::Observation& o : message.earlier_observations) {
-      if (!map->HasKeyframe(o.keyframe_id) || !map->HasLandmark(o.landmark_id)) continue;
-      if (map->keyframe(o.keyframe_id).FindObservation(o.camera_index, o.landmark_id)) continue;
-      map->AddObservation(o);
-    }
-  }
-  insert(std::move(message.keyframe));
-}
-
-void System::WorkerLoop() {
-  for (;;) {
-    frontend::KeyframeMessage message;
-    {
-      std::unique_lock<std::mutex> lock(queue_mutex_);
-      queue_cv_.wait(lock, [&] { return stop_ || !queue_.empty(); });
-      if (queue_.empty()) return;  // stop_ and drained
-      message = std::move(queue_.front());
-      queue_.pop_front();
-      busy_ = true;
-      queue_cv_.notify_all();
-    }
-    try {
-      Apply(std::move(message));
-    } catch (const std::exception& e) {
-      std::lock_guard<std::mutex> lock(queue_mutex_);
-      worker_error_ =
-          std::make_exception_ptr(std::runtime_error(std::string("smoother worker: ") + e.what()));
-      busy_ = false;
-      queue_cv_.notify_all();
-      return;
-    }
-    std::lock_guard<std::mutex> lock(queue_mutex_);
-    busy_ = false;
-    queue_cv_.notify_all();
-  }
-}
-
-void System::RethrowWorkerError() {
-  std::lock_guard<std::mutex> lock(queue_mutex_);
-  if (worker_error_) {
-    std::exception_ptr e = worker_error_;
-    std::rethrow_exception(e);
-  }
-}
-
-void System::Shutdown() {
-  if (shut_down_) return;
-  shut_down_ = true;
-  if (worker_.joinable()) {
-    {
-      std::lock_guard<std::mutex> lock(queue_mutex_);
-      stop_ = true;
-    }
-    queue_cv_.notify_all();
-    worker_.join();
-  }
-  if (map_version_.load() != synced_version_) {
-    tracker_->SyncFromMap();
-    synced_version_ = map_version_.load();
-  }
-  RethrowWorkerError();
-}
+void System::Shutdown() { impl_->Shutdown(); }
 
 io::Trajectory System::Trajectory() const {
   io::Trajectory trajectory;
-  const backend::Map& m = smoother_->map();
+  const backend::Map& m = impl_->smoother->map();
+  std::lock_guard<std::mutex> records_lock(impl_->records_mutex);
   auto lock = m.ReadLock();
-  for (const FrameRecord& f : frames_) {
+  for (const FrameRecord& f : impl_->frames) {
     if (!f.has_pose) continue;
     io::StampedPose pose;
     pose.timestamp = f.result.timestamp;
     pose.world_from_body = f.result.world_from_body;
-    if (f.result.reference_keyframe >= 0 && m.HasKeyframe(f.result.reference_keyframe)) {
-      pose.world_from_body =
-          m.keyframe(f.result.reference_keyframe).WorldFromBody() * f.result.reference_from_body;
+    // A reference removed by keyframe culling: its parent at removal, and so on.
+    backend::KeyframeId reference = f.result.reference_keyframe;
+    factors::SE3d reference_from_body = f.result.reference_from_body;
+    while (reference >= 0 && !m.HasKeyframe(reference)) {
+      auto it = impl_->removed_by_id.find(reference);
+      if (it == impl_->removed_by_id.end()) break;
+      reference_from_body = it->second.parent_from_removed * reference_from_body;
+      reference = it->second.parent;
+    }
+    if (reference >= 0 && m.HasKeyframe(reference)) {
+      pose.world_from_body = m.keyframe(reference).WorldFromBody() * reference_from_body;
     }
     trajectory.push_back(pose);
   }
@@ -217,7 +232,7 @@ io::Trajectory System::Trajectory() const {
 
 io::Trajectory System::KeyframeTrajectory() const {
   io::Trajectory trajectory;
-  const backend::Map& m = smoother_->map();
+  const backend::Map& m = impl_->smoother->map();
   auto lock = m.ReadLock();
   for (backend::KeyframeId id : m.KeyframeIds()) {
     const backend::Keyframe& kf = m.keyframe(id);
@@ -226,9 +241,24 @@ io::Trajectory System::KeyframeTrajectory() const {
   return trajectory;
 }
 
+const std::vector<FrameRecord>& System::frames() const { return impl_->frames; }
+
 std::vector<KeyframeRecord> System::KeyframeRecords() const {
-  std::lock_guard<std::mutex> lock(records_mutex_);
-  return keyframe_records_;
+  std::lock_guard<std::mutex> lock(impl_->records_mutex);
+  return impl_->keyframe_records;
 }
+
+std::vector<frontend::RemovedKeyframe> System::RemovedKeyframes() const {
+  std::lock_guard<std::mutex> lock(impl_->records_mutex);
+  return impl_->removed_keyframes;
+}
+
+std::vector<backend::KeyframeId> System::LoopCloserKeyframes() const {
+  return impl_->loop_closer.ids();
+}
+
+const backend::Map& System::map() const { return impl_->smoother->map(); }
+const frontend::Tracker& System::tracker() const { return *impl_->tracker; }
+const SystemOptions& System::options() const { return impl_->options; }
 
 }  // namespace cairn::system

@@ -14,3 +14,11 @@ cairn_add_test(frontend orb SOURCES orb_test.cc
                DEPS cairn::plugin_orb cairn::plugins opencv_imgcodecs opencv_imgproc)
 cairn_add_test(frontend map_initializer SOURCES map_initializer_test.cc DEPS cairn::frontend)
 cairn_add_test(frontend pose_optimizer SOURCES pose_optimizer_test.cc DEPS cairn::frontend)
+
+# The rooms of tracking, each on a small synthetic scene with known answers.
+cairn_add_test(frontend frame_builder SOURCES frame_builder_test.cc
+               DEPS cairn::frontend cairn::plugins opencv_imgproc)
+cairn_add_test(frontend local_mapper SOURCES local_mapper_test.cc
+               DEPS cairn::frontend cairn_test_plugin_registry)
+cairn_add_test(frontend tracker SOURCES tracker_test.cc
+               DEPS cairn::frontend cairn::plugins cairn::sim cairn::io)

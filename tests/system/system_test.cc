@@ -13,6 +13,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -352,6 +353,115 @@ TEST(SystemTest, RealTimeModeTracks) {
   const RunResult r = RunSlam(FastOptions(frontend::SensorMode::kStereo, false), seq);
   EXPECT_EQ(r.lost, 0);
   EXPECT_LT(Ate(seq.ground_truth, r.trajectory), 0.03);
+}
+
+// The loop-closer stage receives every keyframe the LocalMapper finished, in order, in both
+// modes (real-time: through its own thread and queue, drained by Shutdown).
+TEST(SystemTest, LoopCloserStageReceivesEveryFinishedKeyframe) {
+  const test::RenderedSequence& seq = StereoSequence();
+  for (bool deterministic : {true, false}) {
+    SystemOptions o = FastOptions(frontend::SensorMode::kStereo, deterministic);
+    o.queue_capacity = 1;
+    o.loop_queue_capacity = 1;
+    System slam(o, seq.rig);
+    for (std::size_t k = 0; k < seq.times.size(); ++k) {
+      slam.TrackStereo(seq.times[k], seq.images[k][0], seq.images[k][1]);
+    }
+    slam.Shutdown();
+    std::vector<backend::KeyframeId> inserted;
+    for (const KeyframeRecord& r : slam.KeyframeRecords()) inserted.push_back(r.id);
+    EXPECT_GE(inserted.size(), 2u);
+    EXPECT_EQ(slam.LoopCloserKeyframes(), inserted) << "deterministic " << deterministic;
+  }
+}
+
+// The ORB plugin under the name "feedback_orb", whose (left) extractor records the match count it
+// was given before each Extract.
+struct FeedbackOrb {
+  std::shared_ptr<std::vector<int>> counts = std::make_shared<std::vector<int>>();
+  frontend::PluginRegistry registry;
+
+  class Extractor : public frontend::FeatureExtractor {
+   public:
+    Extractor(std::unique_ptr<frontend::FeatureExtractor> inner,
+              std::shared_ptr<std::vector<int>> counts)
+        : inner_(std::move(inner)), counts_(std::move(counts)) {}
+    frontend::FeatureSet Extract(const cv::Mat& gray, const cv::Mat& mask) override {
+      counts_->push_back(last_);
+      return inner_->Extract(gray, mask);
+    }
+    void SetLastMatchCount(int matches) override { last_ = matches; }
+    std::string name() const override { return "feedback_orb"; }
+
+   private:
+    std::unique_ptr<frontend::FeatureExtractor> inner_;
+    std::shared_ptr<std::vector<int>> counts_;
+    int last_ = -1;  // never set: -1
+  };
+
+  FeedbackOrb() {
+    auto c = counts;
+    registry.RegisterFeatureExtractor("feedback_orb", [c](const frontend::PluginOptions& o) {
+      return std::unique_ptr<frontend::FeatureExtractor>(
+          new Extractor(frontend::BuiltinPlugins().CreateFeatureExtractor("orb", o), c));
+    });
+    registry.RegisterMatcher("feedback_orb", [](const frontend::PluginOptions& o) {
+      return frontend::BuiltinPlugins().CreateMatcher("orb", o);
+    });
+  }
+};
+
+// Tracking feedback: inside the pipeline the extractor receives, before every frame, the inlier
+// count of the frame before (SL-SLAM's adaptive threshold term), not a constant.
+TEST(SystemTest, PipelineFeedsTheLastMatchCountToTheExtractor) {
+  const test::RenderedSequence& seq = StereoSequence();
+  FeedbackOrb plugins;
+  SystemOptions o = FastOptions(frontend::SensorMode::kRgbd, true);
+  o.tracker.features = "feedback_orb";
+  factors::CameraRig rig;
+  rig.AddCamera(seq.rig.name(0), seq.rig.camera(0), seq.rig.body_from_cam(0));
+  System slam(o, rig, plugins.registry);
+  std::vector<frontend::FrameResult> results;
+  for (std::size_t k = 0; k < seq.times.size(); ++k) {
+    results.push_back(slam.TrackRgbd(seq.times[k], seq.images[k][0], seq.depths[k]));
+  }
+  slam.Shutdown();
+  const std::vector<int>& counts = *plugins.counts;
+  ASSERT_EQ(counts.size(), results.size());
+  EXPECT_EQ(counts[0], 0);
+  std::set<int> distinct;
+  for (std::size_t k = 1; k < results.size(); ++k) {
+    ASSERT_EQ(results[k - 1].state, frontend::TrackingState::kOk);
+    EXPECT_EQ(counts[k], results[k - 1].num_inliers) << "frame " << k;
+    distinct.insert(counts[k]);
+  }
+  EXPECT_GT(distinct.size(), results.size() / 4);  // it varies frame to frame
+}
+
+// Redundant keyframe culling on the pipeline: it may remove keyframes; the Map stays consistent,
+// every frame keeps a pose, and the ATE stays within the stereo bound.
+TEST(SystemTest, RedundantKeyframeCullingKeepsThePipelineAccurate) {
+  const test::RenderedSequence& seq = StereoSequence();
+  SystemOptions o = FastOptions(frontend::SensorMode::kStereo, true);
+  o.tracker.cull_redundant_keyframes = true;
+  System slam(o, seq.rig);
+  for (std::size_t k = 0; k < seq.times.size(); ++k) {
+    EXPECT_EQ(slam.TrackStereo(seq.times[k], seq.images[k][0], seq.images[k][1]).state,
+              frontend::TrackingState::kOk);
+  }
+  slam.Shutdown();
+  const io::Trajectory trajectory = slam.Trajectory();
+  ASSERT_EQ(trajectory.size(), seq.times.size());
+  const double ate = Ate(seq.ground_truth, trajectory);
+  const int removed = static_cast<int>(slam.RemovedKeyframes().size());
+  std::printf("stereo with keyframe culling: %d of %zu keyframes removed, ATE %.4f m\n", removed,
+              slam.KeyframeRecords().size(), ate);
+  EXPECT_LT(ate, 0.03);
+  const auto lock = slam.map().ReadLock();
+  EXPECT_NO_THROW(slam.map().Check());
+  for (const frontend::RemovedKeyframe& r : slam.RemovedKeyframes()) {
+    EXPECT_FALSE(slam.map().HasKeyframe(r.id));
+  }
 }
 
 TEST(SystemTest, WrongModeAndBadImagesThrow) {

@@ -129,6 +129,13 @@ struct Landmark {
   std::vector<ObservationRef> observations;
 };
 
+// Landmark upkeep of one keyframe update (the front-end LocalMapper's), for
+// Map::ApplyLandmarkUpdate.
+struct LandmarkUpdate {
+  std::vector<LandmarkId> removed;  // culled landmarks (those not in the Map are skipped)
+  std::vector<Landmark> added;      // new landmarks, without observations
+};
+
 class Map {
  public:
   // ---- Threading (see the header comment) ----
@@ -182,6 +189,16 @@ class Map {
   // (keyframe, camera) observes both, the observation of `keep` is kept and that of `remove`
   // dropped. Throws when either is unknown or keep == remove.
   void MergeLandmarks(LandmarkId keep, LandmarkId remove);
+
+  // ---- Keyframe updates (the front-end LocalMapper's upkeep; the caller holds WriteLock()) ----
+  // Removes update.removed (skipping unknown ids), then adds update.added.
+  void ApplyLandmarkUpdate(LandmarkUpdate update);
+  // Keeps the observations of `keyframe` (not yet in the Map) whose landmark is in the Map, the
+  // first one per landmark (any camera); read-only on the Map.
+  void KeepKnownUniqueObservations(Keyframe* keyframe) const;
+  // Adds each observation whose keyframe and landmark exist and that the keyframe does not have
+  // yet (same camera and landmark); returns how many were added.
+  int AddMissingObservations(const std::vector<Observation>& observations);
 
   // ---- Covisibility ----
   int CovisibilityWeight(KeyframeId a, KeyframeId b) const;  // 0 when not covisible

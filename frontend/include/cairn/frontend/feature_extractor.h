@@ -29,6 +29,11 @@ class FeatureExtractor {
   // Caps the threads one Extract call may use (>= 1), for a caller that runs several extractors
   // at once (the tracker's stereo pair gets 1 each). Plugins that do not thread ignore it.
   virtual void SetMaxThreads(int threads) { (void)threads; }
+
+  // Tracking feedback: the number of features the tracker matched in the last frame (its
+  // inliers after pose optimisation; 0 when lost or before the first frame), given before each
+  // Extract. SL-SLAM's adaptive threshold uses it; plugins that do not adapt ignore it.
+  virtual void SetLastMatchCount(int matches) { (void)matches; }
 };
 
 // Throws std::invalid_argument (naming `who`) unless gray is a non-empty CV_8UC1 image and mask

@@ -55,6 +55,13 @@ struct Frame {
   int NumTracked() const;
   // Resizes the per-feature vectors to num_features() (right_u/depth -1, landmarks -1).
   void ResetAssociations();
+  // Drops every landmark association (landmarks -1, no outliers); stereo/depth data stay.
+  void ClearLandmarks();
 };
+
+// The features `indices` of `set` as a new set (same metric, type, levels, image size).
+FeatureSet FeatureSubset(const FeatureSet& set, const std::vector<int>& indices);
+// The scale of pyramid level `octave` (clamped to the set's levels; 1 without levels).
+float LevelScale(const FeatureSet& set, int octave);
 
 }  // namespace cairn::frontend

@@ -1,56 +1,43 @@
-// Tracker: visual tracking and local mapping of mono, stereo and RGB-D frames (after ORB-SLAM's
-// Tracking + the point-creation part of LocalMapping), feeding keyframes to the back-end.
+// Tracker: per-frame visual tracking of mono, stereo and RGB-D frames (after ORB-SLAM's
+// Tracking), the caller-thread stage of the pipeline. It owns the rooms of the tracking thread:
+// the FrameBuilder (frame_builder.h: rectification, extraction, deferred stereo / RGB-D depth),
+// the LocalMap (local_map.h), the MapBootstrapper (map_bootstrapper.h: the first keyframes) and
+// the LocalMapper (local_mapper.h), whose InsertKeyframe half runs here and whose Process half the
+// System runs on the mapping thread.
 //
 // Per frame (Track):
-//  1. features: the extractor plugin on camera 0 (and, stereo, on the right rectified image);
-//     stereo pairs are rectified first (StereoRectifier), RGB-D depths are read at the keypoints;
-//     stereo depth = fx b / disparity (ComputeStereoMatches). Stereo matching is deferred: by
-//     default the right image is rectified, extracted and matched only when depth is needed
-//     (initialisation, the keyframe decision's close-point test, a new keyframe, a lost frame),
-//     so ordinary frames are tracked with left-image observations of known landmarks (their
-//     poses come from the map's 3D points; stereo adds little there, and the left image gets
-//     both extraction threads). stereo_every_frame = true matches every frame (ORB-SLAM), in
-//     parallel with the left image when parallel_extraction.
-//  2. initialisation: stereo / RGB-D: the first frame with >= min_init_points points with depth
-//     becomes keyframe 0 at initial_world_from_body, its points the first landmarks. Mono: the
-//     first frame with enough features is the reference; every later frame is matched to it with
-//     the plugin Matcher and InitializeTwoView (map_initializer.h) is tried; on success keyframes
-//     0 and 1 and the triangulated landmarks (median depth 1) start the map.
+//  1. FrameBuilder::Build (camera-0 features; the extractor first receives the last frame's
+//     matched count, FeatureExtractor::SetLastMatchCount). Stereo matching is deferred to where
+//     depth is needed: initialisation, the keyframe decision's close-point test, a new keyframe,
+//     a lost frame (stereo_every_frame = true matches every frame, ORB-SLAM).
+//  2. not initialised: MapBootstrapper (stereo / RGB-D: one frame with depth; mono: two views).
 //  3. motion prior: constant velocity, T_pred = T_last * (T_prev^-1 T_last); a MotionPriorHook
 //     (IMU) may replace it.
-//  4. projection matching against the last frame (its tracked landmarks projected with the prior,
-//     search radius last_frame_radius * level scale, rotation-consistency check), or with
-//     frame_matching = kMatcher the plugin Matcher between the last frame and this one (SL-SLAM's
-//     LightGlue tracking) -> pose-only optimisation (pose_optimizer.h). When that leaves <
-//     min_last_frame_matches inliers: plain descriptor matching through the plugin Matcher against
-//     the last keyframe, then pose optimisation from the prior.
-//  5. local map: the landmarks of the tracker's local map (those seen by the last
-//     local_keyframes keyframes, plus map reuse: those of up to map_reuse_keyframes back-end
-//     keyframes most covisible with the reference keyframe and as many that look at the same
-//     place from nearby, which come back from the archive) not matched yet are projected (radius
-//     local_map_radius * level scale, predicted octave window +-1) and matched; pose
-//     optimisation again. Tracking is OK
-//     with >= min_inliers inliers, otherwise LOST (counted; the LostHook may give a pose).
+//  4. association with the last frame: projection matching (its tracked landmarks projected with
+//     the prior, search radius last_frame_radius * level scale, rotation-consistency check, twice
+//     the radius when < min_last_frame_matches), or with frame_matching = kMatcher the plugin
+//     Matcher between the last frame and this one (SL-SLAM's LightGlue tracking) -> pose-only
+//     optimisation (pose_optimizer.h). When that leaves < min_last_frame_matches inliers: plain
+//     descriptor matching through the plugin Matcher against the last keyframe, then pose
+//     optimisation from the prior.
+//  5. local map: the landmarks of the local map (those seen by the last local_keyframes
+//     keyframes, plus map reuse: those of up to map_reuse_keyframes back-end keyframes most
+//     covisible with the reference keyframe and as many that look at the same place from nearby,
+//     which come back from the archive) not matched yet are projected (radius local_map_radius *
+//     level scale, predicted octave window +-1) and matched; pose optimisation again. Tracking is
+//     OK with >= min_inliers inliers, otherwise LOST (counted; the LostHook may give a pose; after
+//     max_lost_frames stereo / RGB-D re-initialise at the predicted pose, mono starts over).
 //  6. keyframe decision (ORB-SLAM's NeedNewKeyFrame, simplified): a keyframe is made when
 //     min_frames_between_keyframes have passed and any of: max_frames_between_keyframes or
 //     max_keyframe_interval seconds since the last one; tracked inliers < keyframe_tracked_ratio *
 //     those of the last keyframe; (stereo/RGB-D) fewer than 100 close tracked points (measured
-//     depth, or the landmark's depth in the camera when the feature has none) while >= 70 close
+//     depth, or the landmark's depth in the camera when the feature has none) while > 70 close
 //     untracked points (measured depth) exist.
-//  7. new landmarks: stereo / RGB-D: the unassociated features with a depth <= max_depth
-//     (max_depth_baselines * baseline for stereo), closest first, at most max_new_landmarks;
-//     mono: features of the new keyframe matched (plugin Matcher, unguided) with the unassociated
-//     features of each of the last triangulation_keyframes keyframes, triangulated
-//     (triangulation.h) when the parallax exceeds min_parallax_degrees, both depths are positive
-//     and both reprojection errors pass chi2(2, 0.95).
-//  8. landmark culling (ORB-SLAM's MapPointCulling): a landmark created >= 2 keyframes ago that
-//     was found in fewer than min_found_ratio of the frames where it was predicted visible, or
-//     (mono) that has fewer than 2 keyframe observations 3 keyframes after its creation, leaves
-//     the local map and is listed in the next KeyframeMessage for removal from the back-end Map.
-//  9. the keyframe goes to the KeyframeSink (System inserts it into backend::Smoother inline, or
-//     queues it for its worker thread). SyncFromMap() (called by System after a smoother update)
-//     reads the back-end Map under its read lock and copies the optimised keyframe poses and
-//     landmark points into the local map; the last frame is moved with its reference keyframe.
+//  7. a keyframe: LocalMapper::InsertKeyframe (new landmarks, landmark culling), then the
+//     KeyframeUpdate goes to the KeyframeSink (System: inline, or the mapping thread's queue).
+//     SyncFromMap() (called by the System after a window optimisation) copies the optimised
+//     keyframe poses and landmark points into the local map; the last frame is moved with its
+//     reference keyframe.
 //
 // Seams: MotionPriorHook (IMU preintegration), KeyframeCallback (place recognition), LostHook
 // (relocalisation).
@@ -73,6 +60,10 @@
 #include "cairn/backend/map.h"
 #include "cairn/factors/camera_rig.h"
 #include "cairn/frontend/frame.h"
+#include "cairn/frontend/frame_builder.h"
+#include "cairn/frontend/local_map.h"
+#include "cairn/frontend/local_mapper.h"
+#include "cairn/frontend/map_bootstrapper.h"
 #include "cairn/frontend/map_initializer.h"
 #include "cairn/frontend/pose_optimizer.h"
 #include "cairn/frontend/registry.h"
@@ -91,11 +82,6 @@ enum class FrameMatching { kProjection, kMatcher };
 const char* ToString(FrameMatching matching);
 // "projection" or "matcher"; anything else throws std::invalid_argument.
 FrameMatching FrameMatchingFromString(const std::string& name);
-
-// The tracker's body frame in the dataset's (camera 0 of `rig`): identity, except mono, whose body
-// frame sits at the camera centre, SE3(I, body_from_cam0.translation()) (see tracking_rig()).
-// Ground truth in the tracker's frame is world_from_body * TrackedBodyOffset(mode, rig).
-factors::SE3d TrackedBodyOffset(SensorMode mode, const factors::CameraRig& rig);
 
 struct TrackerOptions {
   SensorMode mode = SensorMode::kStereo;
@@ -136,6 +122,13 @@ struct TrackerOptions {
   int max_init_frames = 30;           // a mono reference older than this is replaced
   // Culling.
   double min_found_ratio = 0.25;  // in [0, 1]
+  // Redundant keyframe culling (local_mapper.h, ORB-SLAM's KeyFrameCulling): a keyframe that left
+  // the optimised window whose landmarks are >= redundant_keyframe_ratio observed by >=
+  // redundant_keyframe_observers other keyframes is removed from the Map. Off by default
+  // (docs/pipeline.md has the figures with it on).
+  bool cull_redundant_keyframes = false;
+  double redundant_keyframe_ratio = 0.9;  // in (0, 1]
+  int redundant_keyframe_observers = 3;   // >= 1
   // Frames of LOST tracking after which stereo/RGB-D re-initialises at the predicted pose
   // (>= 1); mono resets its initialisation.
   int max_lost_frames = 5;
@@ -175,21 +168,14 @@ struct FrameResult {
   FrameTiming timing;
 };
 
-// What the tracker hands to the back-end for one keyframe.
-struct KeyframeMessage {
-  backend::Keyframe keyframe;                    // with its observations
-  std::vector<backend::Landmark> new_landmarks;  // created by this keyframe
-  // Observations of the new landmarks by EARLIER keyframes (mono triangulation, initialisation).
-  std::vector<backend::Observation> earlier_observations;
-  // Landmarks culled by the tracker, to remove from the Map before inserting the keyframe.
-  std::vector<backend::LandmarkId> culled_landmarks;
-  // Mono initialisation: the first keyframe, inserted before `keyframe` (id -1 when absent).
-  std::optional<backend::Keyframe> previous_keyframe;
-};
+// The options of the rooms, taken from the tracker's (one `tracker:` block in the config).
+FrameBuilderOptions ToFrameBuilderOptions(const TrackerOptions& options);
+LocalMapperOptions ToLocalMapperOptions(const TrackerOptions& options);
+MapBootstrapperOptions ToMapBootstrapperOptions(const TrackerOptions& options);
 
 class Tracker {
  public:
-  using KeyframeSink = std::function<void(KeyframeMessage message)>;
+  using KeyframeSink = std::function<void(KeyframeUpdate update)>;
   // An IMU prior: world_from_body at `timestamp` from the last frame's pose, or nullopt to use the
   // constant-velocity prior.
   using MotionPriorHook = std::function<std::optional<factors::SE3d>(
@@ -205,14 +191,16 @@ class Tracker {
   // known ones).
   Tracker(TrackerOptions options, const factors::CameraRig& rig, const PluginRegistry& plugins);
   ~Tracker();
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
 
   // The rig the back-end must use: stereo: the rectified pair; otherwise camera 0 of the input.
   // Mono: its body frame sits at the camera centre (body_from_cam keeps its rotation, loses its
   // translation): the lever arm's metric length has no meaning at the map's unknown scale, and
   // a metric offset in a map of another unit bends the trajectory (V1_02 mono ATE 0.11 m -> 0.005
   // m against camera centres). Mono poses are of that frame.
-  const factors::CameraRig& tracking_rig() const { return tracking_rig_; }
-  // Where SyncFromMap reads (may be set after construction; null: no sync).
+  const factors::CameraRig& tracking_rig() const { return frame_builder_->tracking_rig(); }
+  // Where SyncFromMap and map reuse read (may be set after construction; null: no sync).
   void SetMap(const backend::Map* map) { map_ = map; }
   void SetKeyframeSink(KeyframeSink sink) { sink_ = std::move(sink); }
   void SetMotionPriorHook(MotionPriorHook hook) { motion_prior_hook_ = std::move(hook); }
@@ -229,24 +217,28 @@ class Tracker {
   // back-end removed, and moves the last frame with its reference keyframe.
   void SyncFromMap();
 
+  // The LocalMapper whose InsertKeyframe the tracker calls; the System runs its Process.
+  LocalMapper& local_mapper() { return *local_mapper_; }
+  const LocalMap& local_map() const { return local_map_; }
+
   TrackingState state() const { return state_; }
   int num_lost_frames() const { return num_lost_frames_; }
-  int num_keyframes() const { return static_cast<int>(keyframe_order_.size()); }
-  int num_local_landmarks() const { return static_cast<int>(landmarks_.size()); }
+  int num_keyframes() const { return local_map_.keyframe_count(); }
+  int num_local_landmarks() const { return local_map_.num_landmarks(); }
   const Frame& last_frame() const { return last_frame_; }
   const TrackerOptions& options() const { return options_; }
 
  private:
-  struct LocalLandmark;
-  struct LocalKeyframe;
-  class ExtractionWorker;  // one persistent thread (deterministic memory layout)
-
-  FrameResult TrackInternal(double timestamp, const std::vector<cv::Mat>& images,
-                            const cv::Mat& depth);
-  void BuildFrame(double timestamp, const std::vector<cv::Mat>& images, const cv::Mat& depth,
-                  Frame* frame);
-  bool InitializeStereoRgbd(Frame* frame);
-  bool InitializeMono(Frame* frame);
+  // Steps of Track.
+  void Initialize(Frame* frame, FrameResult* result);
+  void TrackInitialized(Frame* frame, FrameResult* result);
+  void HandleLost(Frame* frame, FrameResult* result);
+  void UpdateMotionModel(const Frame& frame);
+  void FinishResult(Frame* frame, FrameResult* result);
+  // Association and pose.
+  factors::SE3d PredictPose(const Frame& frame) const;
+  bool TrackFrame(Frame* frame, FrameTiming* timing, int* num_matches);
+  int TrackLastFrame(const factors::SE3d& prior, Frame* frame, FrameTiming* timing);
   int MatchByProjection(const std::vector<backend::LandmarkId>& ids, const factors::SE3d& pose,
                         float radius, bool check_orientation, Frame* frame);
   int MatchLastKeyframe(Frame* frame);
@@ -254,30 +246,27 @@ class Tracker {
   // (its features with a live, non-outlier landmark); returns the number of features associated.
   int MatchTrackedLandmarks(const Frame& reference, Frame* frame);
   int OptimizeFramePose(Frame* frame);
-  bool TrackFrame(Frame* frame, FrameTiming* timing, int* num_matches);
-  // Stereo: the deferred right-image rectification, extraction and matching (no-op when done);
-  // adds its time to *extraction_ms when given.
-  void CompleteStereo(Frame* frame, double* extraction_ms = nullptr);
-  // Stereo: takes the right rectified image and its features into `frame`, fills right_u/depth.
-  void MatchStereo(const cv::Mat& right_rect, FeatureSet right_features, Frame* frame);
-  // May complete the frame's stereo matching (the close-point test).
-  bool NeedKeyframe(Frame* frame, double* extraction_ms);
-  void CreateKeyframe(Frame* frame);
+  // Local map and map reuse.
   std::vector<backend::LandmarkId> LocalLandmarkIds(const Frame& frame);
   // Moves archived landmarks observed by Map keyframes covisible with frame's reference keyframe
   // back into the local map (map_reuse_keyframes).
   void ReviveCovisibleLandmarks(const Frame& frame);
-  std::vector<backend::LandmarkId> CullLandmarks();
+  std::vector<backend::KeyframeId> NearbyMapKeyframes(const Frame& frame) const;
+  // Keyframes. NeedKeyframe may complete the frame's stereo matching (the close-point test).
+  bool NeedKeyframe(Frame* frame, double* extraction_ms);
+  bool NeedCloseKeyframe(Frame* frame, double* extraction_ms);
+  void MakeKeyframe(Frame* frame);
+  void PublishKeyframe(InsertedKeyframe inserted, const Frame& frame);
+  bool InitializeStereoRgbd(Frame* frame);
+  bool InitializeMono(Frame* frame);
   void ResetMap();
 
   TrackerOptions options_;
-  factors::CameraRig input_rig_;
-  factors::CameraRig tracking_rig_;
-  std::unique_ptr<StereoRectifier> rectifier_;
-  std::unique_ptr<FeatureExtractor> extractor_;
-  std::unique_ptr<FeatureExtractor> right_extractor_;
-  std::unique_ptr<ExtractionWorker> right_worker_;
+  std::unique_ptr<FrameBuilder> frame_builder_;
   std::unique_ptr<Matcher> matcher_;
+  std::unique_ptr<LocalMapper> local_mapper_;
+  std::unique_ptr<MapBootstrapper> bootstrapper_;
+  LocalMap local_map_;
   const backend::Map* map_ = nullptr;
   KeyframeSink sink_;
   MotionPriorHook motion_prior_hook_;
@@ -287,23 +276,14 @@ class Tracker {
   TrackingState state_ = TrackingState::kNotInitialized;
   int num_lost_frames_ = 0;
   int consecutive_lost_ = 0;
-  std::int64_t next_frame_id_ = 0;
-  backend::KeyframeId next_keyframe_id_ = 0;
-  backend::LandmarkId next_landmark_id_ = 0;
+  int last_match_count_ = 0;  // fed to the extractor (FrameBuilder::SetLastMatchCount)
   Frame last_frame_;
-  factors::SE3d last_reference_from_body_;  // last frame relative to its reference keyframe
-  std::optional<factors::SE3d> velocity_;   // T_prev^-1 T_last
-  Frame mono_reference_;                    // mono initialisation reference
-  std::map<backend::LandmarkId, std::unique_ptr<LocalLandmark>> landmarks_;
-  // Landmarks that left the local window (still in the Map), for map reuse.
-  std::map<backend::LandmarkId, std::unique_ptr<LocalLandmark>> archived_landmarks_;
+  factors::SE3d last_reference_from_body_;          // last frame relative to its reference keyframe
+  std::optional<factors::SE3d> velocity_;           // T_prev^-1 T_last
   backend::KeyframeId last_revival_keyframe_ = -1;  // reference keyframe of the last revival
-  std::map<backend::KeyframeId, std::unique_ptr<LocalKeyframe>> keyframes_;
-  std::vector<backend::KeyframeId> keyframe_order_;
   std::int64_t last_keyframe_frame_id_ = -1;
   double last_keyframe_timestamp_ = 0.0;
   int last_keyframe_tracked_ = 0;
-  std::vector<backend::LandmarkId> pending_culled_;
 };
 
 }  // namespace cairn::frontend

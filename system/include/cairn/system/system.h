@@ -1,5 +1,9 @@
-// System: the facade that wires the front-end tracker and the back-end smoother into a running
-// visual SLAM (DESIGN.md, "Data flow").
+// System: the facade that wires the pipeline's stages, threads and queues (DESIGN.md, "Data
+// flow"): the Tracker (frontend/tracker.h; with its FrameBuilder, LocalMap and the
+// LocalMapper's InsertKeyframe half), the LocalMapper's Process half (map upkeep, the window
+// optimisation by backend::Smoother behind frontend::KeyframeOptimizer, redundant keyframe
+// culling) and the loop-closer stage (frontend::KeyframeConsumer; today a KeyframeRecorder that
+// only records the ids of finished keyframes, no loop detection).
 //
 //   system::SystemOptions options = system::LoadSystemOptions("examples/config/euroc.yaml");
 //   system::System slam(options, dataset->rig());
@@ -8,36 +12,34 @@
 //   io::Trajectory trajectory = slam.Trajectory();
 //
 // Modes:
-//  - real-time (deterministic = false): tracking runs in the caller's thread; keyframes go into a
-//    bounded queue (queue_capacity; the tracker waits when it is full) served by one worker
-//    thread that owns backend::Smoother. The tracker reads the smoother's results from the Map
-//    under its read lock (map.h) at the start of the next frame after an update. Shutdown()
-//    drains the queue and joins the worker.
-//  - deterministic (deterministic = true): every keyframe is inserted inline, right after the
-//    frame that made it, and the tracker syncs immediately; only the tracker's stereo extraction
-//    thread (tracker.parallel_extraction, a pure function of the image) runs beside the caller,
-//    so two runs on the same input give bit-identical trajectories, in two processes or in one
-//    (the smoother's elimination order follows insertion order, never memory addresses).
+//  - real-time (deterministic = false), as ORB-SLAM: tracking runs in the caller's thread; each
+//    keyframe update goes into a bounded queue (queue_capacity; the tracker waits only when it
+//    is full) served by the mapping thread (LocalMapper::Process), which passes each finished
+//    keyframe id into a second bounded queue (loop_queue_capacity) served by the loop-closer
+//    thread. The tracker reads the smoother's results from the Map under its read lock (map.h)
+//    at the start of the next frame after an update. Shutdown() drains both queues, in order,
+//    and joins both threads.
+//  - deterministic (deterministic = true): the same stages inline, in a fixed order: the
+//    tracker's frame, then (for a keyframe) LocalMapper::Process, then the loop-closer stage,
+//    then the tracker syncs; only the tracker's stereo extraction thread
+//    (tracker.parallel_extraction, a pure function of the image) runs beside the caller, so two
+//    runs on the same input give bit-identical trajectories, in two processes or in one (the
+//    smoother's elimination order follows insertion order, never memory addresses).
 //
 // Trajectory(): one pose per frame that has one (tracked, or predicted while lost), in frame
 // order, expressed relative to its reference keyframe and refreshed from the Map's latest
-// keyframe poses (ORB-SLAM's trajectory output), world_from_body. In mono mode the body frame's
-// origin is the camera centre (Tracker::tracking_rig()); `cairn run` moves the ground truth the
-// same way before the ATE.
+// keyframe poses (ORB-SLAM's trajectory output), world_from_body; a reference keyframe removed
+// by redundant keyframe culling is replaced by its spanning-tree parent (the relative pose at
+// removal). In mono mode the body frame's origin is the camera centre (Tracker::tracking_rig());
+// `cairn run` moves the ground truth the same way before the ATE.
 //
-// Errors: bad options and images throw std::invalid_argument; a failure in the smoother worker is
-// rethrown (std::runtime_error) by the next Track* call or by Shutdown().
+// Errors: bad options and images throw std::invalid_argument; a failure in the mapping or
+// loop-closer thread is rethrown (std::runtime_error naming the stage) by the next Track* call
+// or by Shutdown().
 #pragma once
 
-#include <atomic>
-#include <condition_variable>
-#include <cstdint>
-#include <deque>
-#include <exception>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -55,14 +57,16 @@ namespace cairn::system {
 struct SystemOptions {
   frontend::TrackerOptions tracker;  // tracker.mode selects TrackMono / TrackStereo / TrackRgbd
   backend::SmootherOptions smoother;
-  bool deterministic = false;  // all stages inline (see the header comment)
-  int queue_capacity = 4;      // real-time: keyframes waiting for the smoother (>= 1)
+  bool deterministic = false;    // all stages inline (see the header comment)
+  int queue_capacity = 4;        // real-time: keyframe updates waiting for the mapper (>= 1)
+  int loop_queue_capacity = 16;  // real-time: keyframes waiting for the loop closer (>= 1)
   // Throws std::invalid_argument naming the bad field.
   void Check() const;
 };
 
-// Binds a YAML mapping (keys: deterministic, queue_capacity, tracker: {...}, smoother: {...};
-// see docs/pipeline.md) into *options; unknown keys are errors (io::LoadOptions).
+// Binds a YAML mapping (keys: deterministic, queue_capacity, loop_queue_capacity, tracker:
+// {...}, smoother: {...}; see docs/pipeline.md) into *options; unknown keys are errors
+// (io::LoadOptions).
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options);
 // Loads and Check()s a configuration file; throws io::ParseError naming the file, line and key.
 SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults = SystemOptions());
@@ -97,49 +101,33 @@ class System {
   // Records a frame that could not be read (a corrupt image): counted as lost, no pose.
   void RecordUnreadableFrame(double timestamp);
 
-  // Drains the keyframe queue and stops the worker (idempotent).
+  // Drains both queues and stops the workers (idempotent).
   void Shutdown();
 
   // Every frame with a pose (see the header comment).
   io::Trajectory Trajectory() const;
   // Keyframe poses from the Map (TUM order by id).
   io::Trajectory KeyframeTrajectory() const;
-  const std::vector<FrameRecord>& frames() const { return frames_; }
+  const std::vector<FrameRecord>& frames() const;
   // Smoother updates so far (copied under a lock).
   std::vector<KeyframeRecord> KeyframeRecords() const;
+  // Keyframes removed by redundant keyframe culling so far, in removal order.
+  std::vector<frontend::RemovedKeyframe> RemovedKeyframes() const;
+  // The keyframe ids the loop-closer stage has received so far, in order.
+  std::vector<backend::KeyframeId> LoopCloserKeyframes() const;
   // The back-end map (threading contract of map.h: hold map().ReadLock() while reading).
-  const backend::Map& map() const { return smoother_->map(); }
-  const frontend::Tracker& tracker() const { return *tracker_; }
-  const SystemOptions& options() const { return options_; }
+  const backend::Map& map() const;
+  const frontend::Tracker& tracker() const;
+  const SystemOptions& options() const;
   // The rig of the back-end (stereo: rectified).
-  const factors::CameraRig& tracking_rig() const { return tracker_->tracking_rig(); }
+  const factors::CameraRig& tracking_rig() const { return tracker().tracking_rig(); }
 
  private:
+  struct Impl;  // stages, threads, queues and records
   frontend::FrameResult Track(double timestamp, const std::vector<cv::Mat>& images,
                               const cv::Mat& depth);
-  void OnKeyframe(frontend::KeyframeMessage message);
-  void Apply(frontend::KeyframeMessage message);
-  void WorkerLoop();
-  void RethrowWorkerError();
 
-  SystemOptions options_;
-  std::unique_ptr<frontend::Tracker> tracker_;
-  std::unique_ptr<backend::Smoother> smoother_;
-  std::vector<FrameRecord> frames_;
-  std::atomic<std::uint64_t> map_version_{0};
-  std::uint64_t synced_version_ = 0;
-  bool shut_down_ = false;
-
-  mutable std::mutex records_mutex_;
-  std::vector<KeyframeRecord> keyframe_records_;
-
-  std::mutex queue_mutex_;
-  std::condition_variable queue_cv_;
-  std::deque<frontend::KeyframeMessage> queue_;
-  bool stop_ = false;
-  bool busy_ = false;
-  std::exception_ptr worker_error_;
-  std::thread worker_;
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace cairn::system
