@@ -109,39 +109,8 @@ Bootstrap MapBootstrapper::MakeMonoMap(const std::vector<FeatureMatch>& matches,
   kf1.SetWorldFromBody(world_from_body1);
   for (std::size_t k = 0; k < matches.size(); ++k) {
     if (!two_view.points_in_cam1[k]) continue;
-    const int ia = matches[k].index_a, ib = matches[k].index_b;
-    const backend::LandmarkId lid = local_map->NewLandmarkId();
-    const Eigen::Vector3d p = world_from_cam1 * *two_view.points_in_cam1[k];
-    backend::Landmark landmark;
-    landmark.id = lid;
-    landmark.point_in_world = p;
-    update.landmarks.added.push_back(landmark);
-    const Keypoint& ka = ref.features[0].keypoints[ia];
-    const Keypoint& kb = frame->features[0].keypoints[ib];
-    backend::Observation o0;
-    o0.keyframe_id = id0;
-    o0.landmark_id = lid;
-    o0.uv = Eigen::Vector2d(ka.x, ka.y);
-    o0.sigma = options_.pixel_sigma * ka.scale;
-    kf0.observations.push_back(o0);
-    backend::Observation o1 = o0;
-    o1.keyframe_id = id1;
-    o1.uv = Eigen::Vector2d(kb.x, kb.y);
-    o1.sigma = options_.pixel_sigma * kb.scale;
-    kf1.observations.push_back(o1);
-    ref.landmarks[ia] = lid;
-    frame->landmarks[ib] = lid;
-    auto local = std::make_unique<LocalLandmark>();
-    local->point = p;
-    local->descriptor = frame->features[0].descriptors.row(ib).clone();
-    local->octave = kb.octave;
-    local->angle = kb.angle;
-    local->creation_distance = (p - world_from_cam2.translation()).norm();
-    local->created_by = id1;
-    local->created_at_keyframe_count = 2;
-    local->keyframe_observations = 2;
-    local->last_keyframe = id1;
-    local_map->AddLandmark(lid, std::move(local));
+    AddTwoViewLandmark(matches[k], world_from_cam1 * *two_view.points_in_cam1[k],
+                       world_from_cam2.translation(), frame, &update, local_map);
   }
   for (backend::KeyframeId id : {id0, id1}) {
     auto local = std::make_unique<LocalKeyframe>();
@@ -158,6 +127,46 @@ Bootstrap MapBootstrapper::MakeMonoMap(const std::vector<FeatureMatch>& matches,
   b.inserted.tracked = two_view.num_triangulated;
   b.first_id = id0;
   return b;
+}
+
+void MapBootstrapper::AddTwoViewLandmark(const FeatureMatch& match, const Eigen::Vector3d& p,
+                                         const Eigen::Vector3d& cam2_centre, Frame* frame,
+                                         KeyframeUpdate* update, LocalMap* local_map) {
+  Frame& ref = mono_reference_;
+  backend::Keyframe& kf0 = update->keyframes[0];
+  backend::Keyframe& kf1 = update->keyframes[1];
+  const int ia = match.index_a, ib = match.index_b;
+  const backend::LandmarkId lid = local_map->NewLandmarkId();
+  backend::Landmark landmark;
+  landmark.id = lid;
+  landmark.point_in_world = p;
+  update->landmarks.added.push_back(landmark);
+  const Keypoint& ka = ref.features[0].keypoints[ia];
+  const Keypoint& kb = frame->features[0].keypoints[ib];
+  backend::Observation o0;
+  o0.keyframe_id = kf0.id;
+  o0.landmark_id = lid;
+  o0.uv = Eigen::Vector2d(ka.x, ka.y);
+  o0.sigma = options_.pixel_sigma * ka.scale;
+  kf0.observations.push_back(o0);
+  backend::Observation o1 = o0;
+  o1.keyframe_id = kf1.id;
+  o1.uv = Eigen::Vector2d(kb.x, kb.y);
+  o1.sigma = options_.pixel_sigma * kb.scale;
+  kf1.observations.push_back(o1);
+  ref.landmarks[ia] = lid;
+  frame->landmarks[ib] = lid;
+  auto local = std::make_unique<LocalLandmark>();
+  local->point = p;
+  local->descriptor = frame->features[0].descriptors.row(ib).clone();
+  local->octave = kb.octave;
+  local->angle = kb.angle;
+  local->creation_distance = (p - cam2_centre).norm();
+  local->created_by = kf1.id;
+  local->created_at_keyframe_count = 2;
+  local->keyframe_observations = 2;
+  local->last_keyframe = kf1.id;
+  local_map->AddLandmark(lid, std::move(local));
 }
 
 }  // namespace cairn::frontend

@@ -58,6 +58,10 @@ class MapBootstrapper {
   void SetReference(const Frame& frame);
   Bootstrap MakeMonoMap(const std::vector<FeatureMatch>& matches, const TwoViewResult& two_view,
                         Frame* frame, LocalMap* local_map);
+  // One triangulated match: the landmark at `p` (world), observed by both keyframes of `update`.
+  void AddTwoViewLandmark(const FeatureMatch& match, const Eigen::Vector3d& p,
+                          const Eigen::Vector3d& cam2_centre, Frame* frame, KeyframeUpdate* update,
+                          LocalMap* local_map);
 
   MapBootstrapperOptions options_;
   factors::CameraRig rig_;
