@@ -438,12 +438,16 @@ TEST(SystemTest, PipelineFeedsTheLastMatchCountToTheExtractor) {
   EXPECT_GT(distinct.size(), results.size() / 4);  // it varies frame to frame
 }
 
-// Redundant keyframe culling on the pipeline: it may remove keyframes; the Map stays consistent,
-// every frame keeps a pose, and the ATE stays within the stereo bound.
+// Redundant keyframe culling on the pipeline, with a keyframe every other frame and a short
+// window so that keyframes overlap and leave the window: some are removed, the Map stays
+// consistent, every frame keeps a pose (re-expressed against the parent of a removed reference)
+// and the ATE stays within the stereo bound.
 TEST(SystemTest, RedundantKeyframeCullingKeepsThePipelineAccurate) {
   const test::RenderedSequence& seq = StereoSequence();
   SystemOptions o = FastOptions(frontend::SensorMode::kStereo, true);
   o.tracker.cull_redundant_keyframes = true;
+  o.tracker.max_frames_between_keyframes = 2;
+  o.smoother.window_size = 3;
   System slam(o, seq.rig);
   for (std::size_t k = 0; k < seq.times.size(); ++k) {
     EXPECT_EQ(slam.TrackStereo(seq.times[k], seq.images[k][0], seq.images[k][1]).state,
@@ -457,6 +461,7 @@ TEST(SystemTest, RedundantKeyframeCullingKeepsThePipelineAccurate) {
   std::printf("stereo with keyframe culling: %d of %zu keyframes removed, ATE %.4f m\n", removed,
               slam.KeyframeRecords().size(), ate);
   EXPECT_LT(ate, 0.03);
+  EXPECT_GT(removed, 0);
   const auto lock = slam.map().ReadLock();
   EXPECT_NO_THROW(slam.map().Check());
   for (const frontend::RemovedKeyframe& r : slam.RemovedKeyframes()) {
