@@ -20,8 +20,10 @@
 //     keyframes ago that was found in fewer than min_found_ratio of the frames where it was
 //     predicted visible, or that has fewer than 2 keyframe observations, leaves the local map and
 //     is listed for removal from the back-end Map; one out of the local window is archived for
-//     map reuse (map_reuse_keyframes > 0). Note: the age counts keyframes of the LOCAL window
-//     (at most local_keyframes), as the tracker always did.
+//     map reuse (map_reuse_keyframes > 0). Known limitation, kept from the tracker so the
+//     figures do not move: the age counts keyframes of the LOCAL window, which stops growing at
+//     local_keyframes, so once the window is full a new landmark's age stays < 2 and these two
+//     rules no longer fire (only the smoother's outlier rejection removes landmarks then).
 // It returns a KeyframeUpdate: the keyframe(s) with observations and the Map upkeep.
 //
 // Process(update) -- on the MAPPING thread (real-time mode) or inline (deterministic mode):
