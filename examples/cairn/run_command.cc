@@ -3,6 +3,7 @@
 //
 //   cairn run --dataset euroc|tum|tumvi|kitti --path P --mode mono|stereo|rgbd [--config C]
 //             [--features orb] [--out DIR] [--force] [--deterministic] [--first N] [--frames N]
+//             [--realtime-rate R]
 #include <unistd.h>
 
 #include <cstdio>
@@ -28,6 +29,7 @@ struct RunArgs {
   bool deterministic = false;
   std::size_t first = 0;
   long frames = -1;
+  double realtime_rate = 0.0;
   bool quiet = false;
   std::string ground_truth;
   std::string calibration;
@@ -77,6 +79,7 @@ void Run(const RunArgs& args) {
   run.force = args.force;
   run.first_frame = args.first;
   run.max_frames = args.frames;
+  run.realtime_rate = args.realtime_rate;
   ProgressBar bar(!args.quiet && isatty(STDERR_FILENO));
   run.progress = [&](std::size_t done, std::size_t total) { bar.Update(done, total); };
   const cairn::system::RunSummary summary = cairn::system::RunDataset(dataset.get(), options, run);
@@ -107,6 +110,11 @@ void RegisterRunCommand(CLI::App* app) {
                 "all stages inline: bit-identical results run to run");
   run->add_option("--first", args->first, "first frame index")->capture_default_str();
   run->add_option("--frames", args->frames, "number of frames (default: all)");
+  run->add_option("--realtime-rate", args->realtime_rate,
+                  "feed frames at this multiple of the camera rate (1 = camera rate), dropping "
+                  "those that arrive while tracking is behind; 0 = every frame, at once")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   run->add_flag("--quiet", args->quiet, "no progress bar");
   run->add_option("--ground-truth", args->ground_truth,
                   "ground-truth file overriding the dataset's (.csv: EuRoC, else TUM)");

@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
-#include <sstream>
 #include <stdexcept>
+#include <thread>
+#include <utility>
+
+#include <nlohmann/json.hpp>
 
 namespace cairn::system {
 
@@ -24,30 +26,6 @@ double Quantile(std::vector<double> values, double p) {
 }
 
 namespace {
-
-std::string JsonEscape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buffer[8];
-      std::snprintf(buffer, sizeof(buffer), "\\u%04x", c);
-      out += buffer;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
-std::string Number(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream s;
-  s << std::setprecision(10) << v;
-  return s.str();
-}
 
 void PrepareOutput(const RunOptions& options) {
   if (options.output_dir.empty()) return;
@@ -97,50 +75,56 @@ void WriteOutputs(const RunOptions& options, const System& slam, const RunSummar
 }  // namespace
 
 std::string RunSummary::ToJson() const {
-  std::ostringstream s;
-  s << "{\n";
-  s << "  \"dataset\": \"" << JsonEscape(dataset) << "\",\n";
-  s << "  \"mode\": \"" << JsonEscape(mode) << "\",\n";
-  s << "  \"frames\": " << frames << ",\n";
-  s << "  \"tracked_frames\": " << tracked_frames << ",\n";
-  s << "  \"tracked_ratio\": " << Number(tracked_ratio) << ",\n";
-  s << "  \"lost_frames\": " << lost_frames << ",\n";
-  s << "  \"unreadable_frames\": " << unreadable_frames << ",\n";
-  s << "  \"not_initialized_frames\": " << not_initialized_frames << ",\n";
-  s << "  \"keyframes\": " << keyframes << ",\n";
-  s << "  \"landmarks\": " << landmarks << ",\n";
-  s << "  \"median_tracking_ms\": " << Number(median_tracking_ms) << ",\n";
-  s << "  \"p95_tracking_ms\": " << Number(p95_tracking_ms) << ",\n";
-  s << "  \"median_extraction_ms\": " << Number(median_extraction_ms) << ",\n";
-  s << "  \"median_smoother_ms\": " << Number(median_smoother_ms) << ",\n";
-  s << "  \"p95_smoother_ms\": " << Number(p95_smoother_ms) << ",\n";
-  s << "  \"wall_seconds\": " << Number(wall_seconds) << ",\n";
+  // Key order kept as written (benchmarks and users read the file by eye); NaN/inf become null.
+  nlohmann::ordered_json j;
+  j["dataset"] = dataset;
+  j["mode"] = mode;
+  j["frames"] = frames;
+  j["tracked_frames"] = tracked_frames;
+  j["tracked_ratio"] = tracked_ratio;
+  j["lost_frames"] = lost_frames;
+  j["unreadable_frames"] = unreadable_frames;
+  j["not_initialized_frames"] = not_initialized_frames;
+  j["dropped_frames"] = dropped_frames;
+  j["realtime_rate"] = realtime_rate;
+  j["keyframes"] = keyframes;
+  j["landmarks"] = landmarks;
+  j["median_tracking_ms"] = median_tracking_ms;
+  j["p95_tracking_ms"] = p95_tracking_ms;
+  j["median_extraction_ms"] = median_extraction_ms;
+  j["median_smoother_ms"] = median_smoother_ms;
+  j["p95_smoother_ms"] = p95_smoother_ms;
+  j["wall_seconds"] = wall_seconds;
   if (ate) {
     const eval::Statistics& st = ate->statistics;
-    s << "  \"ate\": {\"rmse\": " << Number(st.rmse) << ", \"mean\": " << Number(st.mean)
-      << ", \"median\": " << Number(st.median) << ", \"max\": " << Number(st.max)
-      << ", \"matched_poses\": " << ate->matched_poses << ", \"alignment\": \"" << ate_alignment
-      << "\"},\n";
+    j["ate"] = {{"rmse", st.rmse},
+                {"mean", st.mean},
+                {"median", st.median},
+                {"max", st.max},
+                {"matched_poses", ate->matched_poses},
+                {"alignment", ate_alignment}};
   } else {
-    s << "  \"ate\": null,\n";
+    j["ate"] = nullptr;
   }
-  s << "  \"warnings\": [";
-  for (std::size_t i = 0; i < warnings.size(); ++i) {
-    s << (i ? ", " : "") << '"' << JsonEscape(warnings[i]) << '"';
-  }
-  s << "]\n}\n";
-  return s.str();
+  j["warnings"] = warnings;
+  return j.dump(2) + "\n";
 }
 
-RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
-                      const RunOptions& run_options) {
+namespace {
+
+// [first, end) of the run; throws for a mode the dataset cannot feed or a bad range.
+std::pair<std::size_t, std::size_t> CheckRun(const io::Dataset& dataset,
+                                             const SystemOptions& options,
+                                             const RunOptions& run_options) {
   options.Check();
-  const frontend::SensorMode mode = options.tracker.mode;
-  if (mode == frontend::SensorMode::kStereo && dataset->rig().num_cameras() < 2) {
-    throw std::invalid_argument("stereo mode needs two cameras; " + dataset->name() + " has " +
-                                std::to_string(dataset->rig().num_cameras()));
+  if (!(run_options.realtime_rate >= 0.0)) {
+    throw std::invalid_argument("realtime_rate must be >= 0");
   }
-  const std::size_t total = dataset->num_frames();
+  if (options.tracker.mode == frontend::SensorMode::kStereo && dataset.rig().num_cameras() < 2) {
+    throw std::invalid_argument("stereo mode needs two cameras; " + dataset.name() + " has " +
+                                std::to_string(dataset.rig().num_cameras()));
+  }
+  const std::size_t total = dataset.num_frames();
   if (run_options.first_frame > total) {
     throw std::invalid_argument("first frame " + std::to_string(run_options.first_frame) +
                                 " is beyond the " + std::to_string(total) + " frames");
@@ -150,103 +134,169 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
     end =
         std::min(total, run_options.first_frame + static_cast<std::size_t>(run_options.max_frames));
   }
+  return {run_options.first_frame, end};
+}
+
+// Real-time feeding (see the header): frame i arrives at start + (t_i - t_first) / rate.
+class FramePacer {
+ public:
+  FramePacer(std::vector<std::int64_t> timestamps_ns, std::size_t first, std::size_t end,
+             double rate)
+      : timestamps_ns_(std::move(timestamps_ns)), first_(first), end_(end), rate_(rate) {}
+
+  // The frame to track next, given that `next` is the first not yet taken: sleeps until `next`
+  // arrives, or skips (drops) the frames that arrived before it and were superseded.
+  std::size_t Take(std::size_t next) {
+    if (rate_ <= 0.0 || next >= end_) return next;
+    if (next == first_ && !started_) {
+      start_ = Clock::now();
+      started_ = true;
+      return next;
+    }
+    const Clock::time_point now = Clock::now();
+    if (Arrival(next) > now) {
+      std::this_thread::sleep_until(Arrival(next));
+      return next;
+    }
+    std::size_t newest = next;
+    while (newest + 1 < end_ && Arrival(newest + 1) <= now) ++newest;
+    dropped_ += static_cast<int>(newest - next);
+    return newest;
+  }
+  int dropped() const { return dropped_; }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point Arrival(std::size_t i) const {
+    const double seconds =
+        static_cast<double>(timestamps_ns_[i] - timestamps_ns_[first_]) * 1e-9 / rate_;
+    return start_ +
+           std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  }
+
+  std::vector<std::int64_t> timestamps_ns_;
+  std::size_t first_, end_;
+  double rate_;
+  bool started_ = false;
+  Clock::time_point start_;
+  int dropped_ = 0;
+};
+
+// Tracks frame i of the dataset; an unreadable frame is recorded as lost with a warning.
+void FeedFrame(io::Dataset* dataset, std::size_t i, double timestamp, frontend::SensorMode mode,
+               System* slam, RunSummary* summary) {
+  io::CameraFrame frame;
+  try {
+    frame = dataset->LoadFrame(i);
+  } catch (const io::ParseError& e) {
+    slam->RecordUnreadableFrame(timestamp);
+    ++summary->unreadable_frames;
+    summary->warnings.push_back(e.what());
+    return;
+  }
+  switch (mode) {
+    case frontend::SensorMode::kMono:
+      slam->TrackMono(frame.timestamp(), frame.images.at(0));
+      break;
+    case frontend::SensorMode::kStereo:
+      slam->TrackStereo(frame.timestamp(), frame.images.at(0), frame.images.at(1));
+      break;
+    case frontend::SensorMode::kRgbd:
+      if (frame.depth.empty()) {
+        throw std::invalid_argument("rgbd mode: frame " + std::to_string(i) + " of " +
+                                    dataset->name() + " has no depth image");
+      }
+      slam->TrackRgbd(frame.timestamp(), frame.images.at(0), frame.depth);
+      break;
+  }
+}
+
+// Frame counts and timing quantiles of the finished run.
+void SummariseFrames(const System& slam, RunSummary* summary) {
+  std::vector<double> tracking, extraction, smoother;
+  summary->frames = static_cast<int>(slam.frames().size());
+  for (const FrameRecord& f : slam.frames()) {
+    if (f.result.frame_id >= 0) {
+      tracking.push_back(f.result.timing.total);
+      extraction.push_back(f.result.timing.extraction);
+    }
+    switch (f.result.state) {
+      case frontend::TrackingState::kOk:
+        ++summary->tracked_frames;
+        break;
+      case frontend::TrackingState::kLost:
+        ++summary->lost_frames;
+        break;
+      case frontend::TrackingState::kNotInitialized:
+        ++summary->not_initialized_frames;
+        break;
+    }
+  }
+  for (const KeyframeRecord& k : slam.KeyframeRecords()) {
+    smoother.push_back(k.summary.total_seconds * 1e3);
+  }
+  summary->tracked_ratio =
+      summary->frames > 0 ? static_cast<double>(summary->tracked_frames) / summary->frames : 0.0;
+  summary->median_tracking_ms = Quantile(tracking, 0.5);
+  summary->p95_tracking_ms = Quantile(tracking, 0.95);
+  summary->median_extraction_ms = Quantile(extraction, 0.5);
+  summary->median_smoother_ms = Quantile(smoother, 0.5);
+  summary->p95_smoother_ms = Quantile(smoother, 0.95);
+  auto lock = slam.map().ReadLock();
+  summary->keyframes = slam.map().num_keyframes();
+  summary->landmarks = slam.map().num_landmarks();
+}
+
+// The ATE against the dataset's ground truth, moved into the tracker's body frame (mono: at the
+// camera centre); SE(3) alignment, Sim(3) for mono.
+void ComputeAte(const io::Dataset& dataset, frontend::SensorMode mode, RunSummary* summary) {
+  if (dataset.ground_truth().empty() || summary->trajectory.size() < 3) return;
+  const bool mono = mode == frontend::SensorMode::kMono;
+  eval::ApeOptions ape;
+  ape.alignment.type = mono ? eval::AlignmentType::kSim3 : eval::AlignmentType::kSE3;
+  summary->ate_alignment = mono ? "sim3" : "se3";
+  io::Trajectory ground_truth = dataset.ground_truth();
+  const factors::SE3d offset = frontend::TrackedBodyOffset(mode, dataset.rig());
+  for (io::StampedPose& p : ground_truth) p.world_from_body = p.world_from_body * offset;
+  try {
+    summary->ate = eval::ComputeApe(ground_truth, summary->trajectory, ape);
+  } catch (const std::invalid_argument& e) {
+    summary->warnings.push_back(std::string("ATE not computed: ") + e.what());
+  }
+}
+
+}  // namespace
+
+RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
+                      const RunOptions& run_options) {
+  const auto [first, end] = CheckRun(*dataset, options, run_options);
   PrepareOutput(run_options);
 
   const auto start = std::chrono::steady_clock::now();
   System slam(options, dataset->rig());
   RunSummary summary;
   summary.dataset = dataset->name();
-  summary.mode = frontend::ToString(mode);
+  summary.mode = frontend::ToString(options.tracker.mode);
+  summary.realtime_rate = run_options.realtime_rate;
+  const std::vector<std::int64_t> timestamps_ns = dataset->frame_timestamps_ns();
+  FramePacer pacer(timestamps_ns, first, end, run_options.realtime_rate);
 
   auto finish = [&]() {
     slam.Shutdown();
     summary.trajectory = slam.Trajectory();
-    std::vector<double> tracking, extraction, smoother;
-    summary.frames = static_cast<int>(slam.frames().size());
-    for (const FrameRecord& f : slam.frames()) {
-      if (f.result.frame_id >= 0) {
-        tracking.push_back(f.result.timing.total);
-        extraction.push_back(f.result.timing.extraction);
-      }
-      switch (f.result.state) {
-        case frontend::TrackingState::kOk:
-          ++summary.tracked_frames;
-          break;
-        case frontend::TrackingState::kLost:
-          ++summary.lost_frames;
-          break;
-        case frontend::TrackingState::kNotInitialized:
-          ++summary.not_initialized_frames;
-          break;
-      }
-    }
-    for (const KeyframeRecord& k : slam.KeyframeRecords()) {
-      smoother.push_back(k.summary.total_seconds * 1e3);
-    }
-    summary.tracked_ratio =
-        summary.frames > 0 ? static_cast<double>(summary.tracked_frames) / summary.frames : 0.0;
-    summary.median_tracking_ms = Quantile(tracking, 0.5);
-    summary.p95_tracking_ms = Quantile(tracking, 0.95);
-    summary.median_extraction_ms = Quantile(extraction, 0.5);
-    summary.median_smoother_ms = Quantile(smoother, 0.5);
-    summary.p95_smoother_ms = Quantile(smoother, 0.95);
-    {
-      auto lock = slam.map().ReadLock();
-      summary.keyframes = slam.map().num_keyframes();
-      summary.landmarks = slam.map().num_landmarks();
-    }
-    if (!dataset->ground_truth().empty() && summary.trajectory.size() >= 3) {
-      eval::ApeOptions ape;
-      ape.alignment.type = mode == frontend::SensorMode::kMono ? eval::AlignmentType::kSim3
-                                                               : eval::AlignmentType::kSE3;
-      summary.ate_alignment = mode == frontend::SensorMode::kMono ? "sim3" : "se3";
-      // The ground truth in the tracker's body frame (mono: at the camera centre).
-      io::Trajectory ground_truth = dataset->ground_truth();
-      const factors::SE3d offset = frontend::TrackedBodyOffset(mode, dataset->rig());
-      for (io::StampedPose& p : ground_truth) p.world_from_body = p.world_from_body * offset;
-      try {
-        summary.ate = eval::ComputeApe(ground_truth, summary.trajectory, ape);
-      } catch (const std::invalid_argument& e) {
-        summary.warnings.push_back(std::string("ATE not computed: ") + e.what());
-      }
-    }
+    summary.dropped_frames = pacer.dropped();
+    SummariseFrames(slam, &summary);
+    ComputeAte(*dataset, options.tracker.mode, &summary);
     summary.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     WriteOutputs(run_options, slam, summary);
   };
 
   try {
-    for (std::size_t i = run_options.first_frame; i < end; ++i) {
-      io::CameraFrame frame;
-      const double t = static_cast<double>(dataset->frame_timestamps_ns()[i]) * 1e-9;
-      try {
-        frame = dataset->LoadFrame(i);
-      } catch (const io::ParseError& e) {
-        slam.RecordUnreadableFrame(t);
-        ++summary.unreadable_frames;
-        summary.warnings.push_back(e.what());
-        if (run_options.progress)
-          run_options.progress(i + 1 - run_options.first_frame, end - run_options.first_frame);
-        continue;
-      }
-      switch (mode) {
-        case frontend::SensorMode::kMono:
-          slam.TrackMono(frame.timestamp(), frame.images.at(0));
-          break;
-        case frontend::SensorMode::kStereo:
-          slam.TrackStereo(frame.timestamp(), frame.images.at(0), frame.images.at(1));
-          break;
-        case frontend::SensorMode::kRgbd:
-          if (frame.depth.empty()) {
-            throw std::invalid_argument("rgbd mode: frame " + std::to_string(i) + " of " +
-                                        dataset->name() + " has no depth image");
-          }
-          slam.TrackRgbd(frame.timestamp(), frame.images.at(0), frame.depth);
-          break;
-      }
-      if (run_options.progress) {
-        run_options.progress(i + 1 - run_options.first_frame, end - run_options.first_frame);
-      }
+    for (std::size_t i = pacer.Take(first); i < end; i = pacer.Take(i + 1)) {
+      FeedFrame(dataset, i, static_cast<double>(timestamps_ns[i]) * 1e-9, options.tracker.mode,
+                &slam, &summary);
+      if (run_options.progress) run_options.progress(i + 1 - first, end - first);
     }
   } catch (...) {
     try {

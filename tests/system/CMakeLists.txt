@@ -1,2 +1,5 @@
 cairn_add_test(system system SOURCES system_test.cc DEPS cairn::system)
 target_compile_definitions(test_system_system PRIVATE CAIRN_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+cairn_add_test(system dataset_runner SOURCES dataset_runner_test.cc
+               DEPS cairn::system nlohmann_json::nlohmann_json)

@@ -10,8 +10,14 @@
 //                   not apply are empty)
 //   summary.json    frames, tracked_frames, tracked_ratio, lost_frames, unreadable_frames,
 //                   keyframes, landmarks, median/p95 tracking ms, median/p95 smoother ms,
-//                   wall_seconds, and "ate" {rmse, mean, median, max, matched_poses, alignment}
-//                   when the dataset has ground truth (SE(3) alignment; Sim(3) for mono)
+//                   wall_seconds, realtime_rate, dropped_frames, and "ate" {rmse, mean, median,
+//                   max, matched_poses, alignment} when the dataset has ground truth (SE(3)
+//                   alignment; Sim(3) for mono); written with nlohmann-json
+// Real-time feeding (RunOptions::realtime_rate > 0): frame i arrives at wall time
+// start + (t_i - t_first) / realtime_rate, as from a camera driver that keeps only the newest
+// frame: the runner sleeps until the next frame arrives, and when tracking fell behind, the frames
+// that arrived meanwhile and were superseded by a newer one are dropped (counted in
+// dropped_frames, never tracked). Combine it with the System's real-time mode.
 // The outputs are written even when the run stops on an error (then rethrown), so what was
 // tracked stays readable.
 #pragma once
@@ -36,6 +42,8 @@ struct RunSummary {
   int lost_frames = 0;     // lost or unreadable
   int unreadable_frames = 0;
   int not_initialized_frames = 0;
+  int dropped_frames = 0;      // real-time feeding: superseded before tracking took them
+  double realtime_rate = 0.0;  // RunOptions::realtime_rate (0: as fast as possible)
   int keyframes = 0;
   int landmarks = 0;
   double tracked_ratio = 0.0;
@@ -59,6 +67,9 @@ struct RunOptions {
   // Frames [first_frame, first_frame + max_frames) (max_frames < 0: to the end).
   std::size_t first_frame = 0;
   long max_frames = -1;
+  // Real-time feeding at this multiple of the camera rate (1 = camera rate; see the header
+  // comment); 0 = every frame, as fast as possible. >= 0.
+  double realtime_rate = 0.0;
   // Called after every frame (done, total) and with the frame's result.
   std::function<void(std::size_t done, std::size_t total)> progress;
 };
