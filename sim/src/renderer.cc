@@ -585,68 +585,71 @@ RenderedFrame Renderer::Render(const factors::Camera& camera, const factors::SE3
       camera, [&world_from_cam](double) { return world_from_cam; }, time);
 }
 
-RenderedFrame Renderer::Render(const factors::Camera& camera,
-                               const std::function<factors::SE3d(double)>& world_from_cam_at,
-                               double time) const {
-  const int spp = options_.samples_per_pixel;
-  const std::shared_ptr<CameraTable> table_ptr = impl_->Table(camera, spp);
-  const CameraTable& table = *table_ptr;
-  const int w = table.width;
-  const int h = table.height;
-  const std::size_t n = static_cast<std::size_t>(w) * h;
-  const int threads = impl_->threads;
-  const float sub_scale = 1.0f / std::sqrt(static_cast<float>(spp));
+namespace {
 
-  std::vector<float> radiance(n);
-  std::vector<std::uint32_t> ids(n);
-  RenderedFrame frame;
-  frame.image.create(h, w, CV_8UC1);
-  frame.dynamic_mask = cv::Mat::zeros(h, w, CV_8UC1);
-  if (options_.depth) frame.depth = cv::Mat::zeros(h, w, CV_32FC1);
+// One instant's ray casting into a frame: radiance `out` per pixel; with `aux`, also the depth
+// (when rendered) and the dynamic-object mask of `frame`. `ids` is scratch (the face id per pixel).
+struct InstantRenderer {
+  const CameraTable& table;
+  const Scene& scene;
+  int threads;
+  int spp;
+  bool adaptive;
+  std::vector<std::uint32_t>* ids;
 
-  // Renders the radiance at one instant into `out`; with `aux`, also depth and the mask.
-  Scene scene;
-  auto render_instant = [&](double t, const factors::SE3d& world_from_cam, float* out, bool aux) {
-    impl_->BuildScene(world_, table, t, world_from_cam, &scene);
-    // Pass 1: pixel centres.
+  void Render(float* out, RenderedFrame* frame, bool aux, bool depth) const {
+    PixelCentres(out, aux ? frame : nullptr, depth);
+    if (spp > 1) Supersample(out);
+  }
+
+  // Pass 1: one ray through every pixel centre.
+  void PixelCentres(float* out, RenderedFrame* frame, bool depth) const {
+    const int w = table.width, h = table.height;
+    std::uint32_t* id = ids->data();
     ParallelFor(table.tiles_y, threads, [&](int ty) {
       const int r1 = std::min(h, (ty + 1) * kTile);
       for (int r = ty * kTile; r < r1; ++r) {
-        std::uint8_t* mask_row = aux ? frame.dynamic_mask.ptr<std::uint8_t>(r) : nullptr;
-        float* depth_row = aux && options_.depth ? frame.depth.ptr<float>(r) : nullptr;
+        std::uint8_t* mask_row =
+            frame != nullptr ? frame->dynamic_mask.ptr<std::uint8_t>(r) : nullptr;
+        float* depth_row = frame != nullptr && depth ? frame->depth.ptr<float>(r) : nullptr;
         for (int c = 0; c < w; ++c) {
           const std::size_t i = static_cast<std::size_t>(r) * w + c;
           const V3& d = table.rays[i];
           if (!(Dot(d, d) > 0.0f)) {
             out[i] = scene.background;
-            ids[i] = 0;
+            id[i] = 0;
             continue;
           }
           const int tile = ty * table.tiles_x + c / kTile;
           const Hit hit = scene.Trace(d, tile);
           out[i] = scene.Shade(hit, d, table.spacing[i]);
           if (hit.prim < 0) {
-            ids[i] = 0;
+            id[i] = 0;
             continue;
           }
           const Primitive& p = scene.prims[hit.prim];
-          ids[i] = p.face_id_base + static_cast<std::uint32_t>(hit.face);
+          id[i] = p.face_id_base + static_cast<std::uint32_t>(hit.face);
           if (mask_row != nullptr && p.dynamic) mask_row[c] = 255;
           if (depth_row != nullptr && d.z > 0.0f) depth_row[c] = hit.t * d.z;
         }
       }
     });
-    if (spp == 1) return;
-    // Pass 2: supersampling (everywhere, or where the face changes).
+  }
+
+  // Pass 2: spp sub-rays per pixel, everywhere or (adaptive) where the face changes.
+  void Supersample(float* out) const {
+    const int w = table.width, h = table.height;
+    const std::uint32_t* id = ids->data();
+    const float sub_scale = 1.0f / std::sqrt(static_cast<float>(spp));
     ParallelFor(table.tiles_y, threads, [&](int ty) {
       const int r1 = std::min(h, (ty + 1) * kTile);
       for (int r = ty * kTile; r < r1; ++r) {
         for (int c = 0; c < w; ++c) {
           const std::size_t i = static_cast<std::size_t>(r) * w + c;
-          if (options_.adaptive) {
-            const std::uint32_t id = ids[i];
-            const bool edge = (c > 0 && ids[i - 1] != id) || (c + 1 < w && ids[i + 1] != id) ||
-                              (r > 0 && ids[i - w] != id) || (r + 1 < h && ids[i + w] != id);
+          if (adaptive) {
+            const std::uint32_t v = id[i];
+            const bool edge = (c > 0 && id[i - 1] != v) || (c + 1 < w && id[i + 1] != v) ||
+                              (r > 0 && id[i - w] != v) || (r + 1 < h && id[i + w] != v);
             if (!edge) continue;
           }
           const int tile = ty * table.tiles_x + c / kTile;
@@ -664,6 +667,74 @@ RenderedFrame Renderer::Render(const factors::Camera& camera,
         }
       }
     });
+  }
+};
+
+// The sensor: exposure, read and shot noise (a hash of the seed, time and pose, so frames are
+// reproducible), gain, 8-bit quantisation of `radiance` into frame->image.
+void ApplySensor(const RenderOptions& options, const std::vector<float>& radiance, double time,
+                 const factors::SE3d& pose, int threads, RenderedFrame* frame) {
+  std::uint64_t key = Mix64(options.seed);
+  auto mix_double = [&key](double v) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &v, sizeof(bits));
+    key = Mix64(key ^ bits);
+  };
+  mix_double(time);
+  for (int k = 0; k < 3; ++k) mix_double(pose.translation()[k]);
+  const Eigen::Quaterniond& q = pose.rotation().quaternion();
+  for (int k = 0; k < 4; ++k) mix_double(q.coeffs()[k]);
+  const float signal_scale = static_cast<float>(255.0 * options.exposure * options.low_light);
+  const float read_var = static_cast<float>(options.noise_sigma * options.noise_sigma);
+  const float shot_var = static_cast<float>(options.shot_noise * options.shot_noise);
+  const bool noisy = read_var > 0.0f || shot_var > 0.0f;
+  const float gain = static_cast<float>(options.gain);
+  constexpr float kIrwinHallScale = 1.7320508f / 65536.0f;  // sqrt(3): unit variance
+  const int w = frame->image.cols;
+  ParallelFor(frame->image.rows, threads, [&](int r) {
+    std::uint8_t* row = frame->image.ptr<std::uint8_t>(r);
+    for (int c = 0; c < w; ++c) {
+      const std::size_t i = static_cast<std::size_t>(r) * w + c;
+      const float signal = signal_scale * radiance[i];
+      float v = signal;
+      if (noisy) {
+        const std::uint64_t hsh = Mix64(key + 0x9E3779B97F4A7C15ull * (i + 1));
+        const float sum = static_cast<float>((hsh & 0xffff) + ((hsh >> 16) & 0xffff) +
+                                             ((hsh >> 32) & 0xffff) + (hsh >> 48)) -
+                          2.0f * 65535.0f;
+        v += std::sqrt(read_var + shot_var * std::max(signal, 0.0f)) * sum * kIrwinHallScale;
+      }
+      v = std::clamp(gain * v + 0.5f, 0.0f, 255.0f);
+      row[c] = static_cast<std::uint8_t>(v);
+    }
+  });
+}
+
+}  // namespace
+
+RenderedFrame Renderer::Render(const factors::Camera& camera,
+                               const std::function<factors::SE3d(double)>& world_from_cam_at,
+                               double time) const {
+  const int spp = options_.samples_per_pixel;
+  const std::shared_ptr<CameraTable> table_ptr = impl_->Table(camera, spp);
+  const CameraTable& table = *table_ptr;
+  const int w = table.width;
+  const int h = table.height;
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+
+  std::vector<float> radiance(n);
+  std::vector<std::uint32_t> ids(n);
+  RenderedFrame frame;
+  frame.image.create(h, w, CV_8UC1);
+  frame.dynamic_mask = cv::Mat::zeros(h, w, CV_8UC1);
+  if (options_.depth) frame.depth = cv::Mat::zeros(h, w, CV_32FC1);
+
+  // Renders the radiance at one instant into `out`; with `aux`, also depth and the mask.
+  Scene scene;
+  const InstantRenderer instant{table, scene, impl_->threads, spp, options_.adaptive, &ids};
+  auto render_instant = [&](double t, const factors::SE3d& world_from_cam, float* out, bool aux) {
+    impl_->BuildScene(world_, table, t, world_from_cam, &scene);
+    instant.Render(out, &frame, aux, options_.depth);
   };
 
   const factors::SE3d pose_at_time = world_from_cam_at(time);
@@ -685,41 +756,7 @@ RenderedFrame Renderer::Render(const factors::Camera& camera,
       render_instant(time, pose_at_time, sub.data(), true);
     }
   }
-
-  // Sensor: exposure, noise, gain, quantisation.
-  std::uint64_t key = Mix64(options_.seed);
-  auto mix_double = [&key](double v) {
-    std::uint64_t bits;
-    std::memcpy(&bits, &v, sizeof(bits));
-    key = Mix64(key ^ bits);
-  };
-  mix_double(time);
-  for (int k = 0; k < 3; ++k) mix_double(pose_at_time.translation()[k]);
-  const Eigen::Quaterniond& q = pose_at_time.rotation().quaternion();
-  for (int k = 0; k < 4; ++k) mix_double(q.coeffs()[k]);
-  const float signal_scale = static_cast<float>(255.0 * options_.exposure * options_.low_light);
-  const float read_var = static_cast<float>(options_.noise_sigma * options_.noise_sigma);
-  const float shot_var = static_cast<float>(options_.shot_noise * options_.shot_noise);
-  const bool noisy = read_var > 0.0f || shot_var > 0.0f;
-  const float gain = static_cast<float>(options_.gain);
-  constexpr float kIrwinHallScale = 1.7320508f / 65536.0f;  // sqrt(3): unit variance
-  ParallelFor(h, threads, [&](int r) {
-    std::uint8_t* row = frame.image.ptr<std::uint8_t>(r);
-    for (int c = 0; c < w; ++c) {
-      const std::size_t i = static_cast<std::size_t>(r) * w + c;
-      const float signal = signal_scale * radiance[i];
-      float v = signal;
-      if (noisy) {
-        const std::uint64_t hsh = Mix64(key + 0x9E3779B97F4A7C15ull * (i + 1));
-        const float sum = static_cast<float>((hsh & 0xffff) + ((hsh >> 16) & 0xffff) +
-                                             ((hsh >> 32) & 0xffff) + (hsh >> 48)) -
-                          2.0f * 65535.0f;
-        v += std::sqrt(read_var + shot_var * std::max(signal, 0.0f)) * sum * kIrwinHallScale;
-      }
-      v = std::clamp(gain * v + 0.5f, 0.0f, 255.0f);
-      row[c] = static_cast<std::uint8_t>(v);
-    }
-  });
+  ApplySensor(options_, radiance, time, pose_at_time, impl_->threads, &frame);
   return frame;
 }
 

@@ -258,9 +258,9 @@ SplineState SE3Spline::Evaluate(double t) const {
   return state;
 }
 
-SE3Spline SE3Spline::Fit(const std::vector<TimedPose>& poses, const SplineFitOptions& options,
-                         SplineFitSummary* summary) {
-  options.Check();
+namespace {
+
+void CheckFitPoses(const std::vector<TimedPose>& poses) {
   if (poses.size() < 2) {
     throw std::invalid_argument("SE3Spline::Fit: at least 2 poses are needed (got " +
                                 std::to_string(poses.size()) + ")");
@@ -277,141 +277,182 @@ SE3Spline SE3Spline::Fit(const std::vector<TimedPose>& poses, const SplineFitOpt
                                   " (times must increase strictly)");
     }
   }
-  const double t0 = poses.front().time;
-  const double span = poses.back().time - t0;
-  const int num_segments =
-      std::max(1, static_cast<int>(std::ceil(span / options.knot_spacing - 1e-9)));
-  const double dt = span / num_segments;
-  const int n = num_segments + 3;
+}
 
-  // Locate every pose once: segment and u.
-  std::vector<int> segment(poses.size());
-  std::vector<double> u(poses.size());
+// The knot grid of a fit: n control points at t0 + (k - 1) dt, and each pose's segment and u.
+struct FitGrid {
+  double t0 = 0.0;
+  double dt = 0.0;
+  int num_segments = 0;
+  int n = 0;
+  std::vector<int> segment;
+  std::vector<double> u;
+};
+
+FitGrid MakeFitGrid(const std::vector<TimedPose>& poses, double knot_spacing) {
+  FitGrid grid;
+  grid.t0 = poses.front().time;
+  const double span = poses.back().time - grid.t0;
+  grid.num_segments = std::max(1, static_cast<int>(std::ceil(span / knot_spacing - 1e-9)));
+  grid.dt = span / grid.num_segments;
+  grid.n = grid.num_segments + 3;
+  grid.segment.resize(poses.size());
+  grid.u.resize(poses.size());
   for (std::size_t m = 0; m < poses.size(); ++m) {
-    const double s = std::clamp((poses[m].time - t0) / dt, 0.0, static_cast<double>(num_segments));
-    segment[m] = std::min(static_cast<int>(std::floor(s)), num_segments - 1);
-    u[m] = s - segment[m];
+    const double s = std::clamp((poses[m].time - grid.t0) / grid.dt, 0.0,
+                                static_cast<double>(grid.num_segments));
+    grid.segment[m] = std::min(static_cast<int>(std::floor(s)), grid.num_segments - 1);
+    grid.u[m] = s - grid.segment[m];
   }
+  return grid;
+}
 
-  // Positions: sparse normal equations of the linear least-squares problem.
-  std::vector<Eigen::Vector3d> positions(n, Eigen::Vector3d::Zero());
-  {
-    std::vector<Eigen::Triplet<double>> triplets;
-    triplets.reserve(poses.size() * 16 + n * 9);
-    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, 3);
-    for (std::size_t m = 0; m < poses.size(); ++m) {
-      double w[4];
-      PositionWeights(u[m], w);
-      const int i = segment[m];
-      for (int a = 0; a < 4; ++a) {
-        rhs.row(i + a) += w[a] * poses[m].world_from_body.translation().transpose();
-        for (int b = 0; b < 4; ++b) triplets.emplace_back(i + a, i + b, w[a] * w[b]);
+// Positions: sparse normal equations of the linear least-squares problem (data term plus the
+// second-difference smoothing term).
+std::vector<Eigen::Vector3d> FitPositions(const std::vector<TimedPose>& poses, const FitGrid& grid,
+                                          double smoothing_weight) {
+  const int n = grid.n;
+  std::vector<Eigen::Triplet<double>> triplets;
+  triplets.reserve(poses.size() * 16 + n * 9);
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, 3);
+  for (std::size_t m = 0; m < poses.size(); ++m) {
+    double w[4];
+    PositionWeights(grid.u[m], w);
+    const int i = grid.segment[m];
+    for (int a = 0; a < 4; ++a) {
+      rhs.row(i + a) += w[a] * poses[m].world_from_body.translation().transpose();
+      for (int b = 0; b < 4; ++b) triplets.emplace_back(i + a, i + b, w[a] * w[b]);
+    }
+  }
+  const double w2 = smoothing_weight * smoothing_weight;
+  const double second_difference[3] = {1.0, -2.0, 1.0};
+  for (int k = 1; k + 1 < n; ++k) {
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 3; ++b) {
+        triplets.emplace_back(k - 1 + a, k - 1 + b,
+                              w2 * second_difference[a] * second_difference[b]);
       }
     }
-    const double w2 = options.smoothing_weight * options.smoothing_weight;
-    const double second_difference[3] = {1.0, -2.0, 1.0};
-    for (int k = 1; k + 1 < n; ++k) {
-      for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b < 3; ++b) {
-          triplets.emplace_back(k - 1 + a, k - 1 + b,
-                                w2 * second_difference[a] * second_difference[b]);
-        }
-      }
-    }
-    // A tiny ridge keeps the system definite when the smoothing weight is 0 and a control point
-    // sees no pose.
-    for (int k = 0; k < n; ++k) triplets.emplace_back(k, k, 1e-12);
-    Eigen::SparseMatrix<double> normal(n, n);
-    normal.setFromTriplets(triplets.begin(), triplets.end());
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
-    if (solver.info() != Eigen::Success) {
-      throw std::invalid_argument("SE3Spline::Fit: the position problem is singular");
-    }
-    const Eigen::MatrixXd solution = solver.solve(rhs);
-    for (int k = 0; k < n; ++k) positions[k] = solution.row(k).transpose();
   }
+  // A tiny ridge keeps the system definite when the smoothing weight is 0 and a control point
+  // sees no pose.
+  for (int k = 0; k < n; ++k) triplets.emplace_back(k, k, 1e-12);
+  Eigen::SparseMatrix<double> normal(n, n);
+  normal.setFromTriplets(triplets.begin(), triplets.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
+  if (solver.info() != Eigen::Success) {
+    throw std::invalid_argument("SE3Spline::Fit: the position problem is singular");
+  }
+  const Eigen::MatrixXd solution = solver.solve(rhs);
+  std::vector<Eigen::Vector3d> positions(n);
+  for (int k = 0; k < n; ++k) positions[k] = solution.row(k).transpose();
+  return positions;
+}
 
-  // Rotations: geodesic resampling at the control-point times, then Ceres.
+// Rotations: geodesic resampling at the control-point times, linear extrapolation on SO(3) at
+// both ends, R_0 = R_1 (R_1^-1 R_2)^-1 and R_{n-1} = R_{n-2} (R_{n-3}^-1 R_{n-2}).
+std::vector<SO3d> ResampleRotations(const std::vector<TimedPose>& poses, const FitGrid& grid) {
+  const int n = grid.n;
   std::vector<SO3d> rotations(n);
-  {
-    std::size_t m = 0;
-    for (int k = 1; k + 1 < n; ++k) {
-      const double tau = std::min(t0 + (k - 1) * dt, poses.back().time);
-      while (m + 2 < poses.size() && poses[m + 1].time <= tau) ++m;
-      const double ta = poses[m].time, tb = poses[m + 1].time;
-      const double s = std::clamp((tau - ta) / (tb - ta), 0.0, 1.0);
-      rotations[k] = Interpolate(poses[m].world_from_body.rotation(),
-                                 poses[m + 1].world_from_body.rotation(), s);
-    }
-    // Linear extrapolation on SO(3): R_0 = R_1 (R_1^-1 R_2)^-1, R_{n-1} = R_{n-2} (R_{n-3}^-1
-    // R_{n-2}).
-    rotations[0] = rotations[1] * (rotations[1].Inverse() * rotations[2]).Inverse();
-    rotations[n - 1] = rotations[n - 2] * (rotations[n - 3].Inverse() * rotations[n - 2]);
-    MakeSignContinuous(&rotations);
+  std::size_t m = 0;
+  for (int k = 1; k + 1 < n; ++k) {
+    const double tau = std::min(grid.t0 + (k - 1) * grid.dt, poses.back().time);
+    while (m + 2 < poses.size() && poses[m + 1].time <= tau) ++m;
+    const double ta = poses[m].time, tb = poses[m + 1].time;
+    const double s = std::clamp((tau - ta) / (tb - ta), 0.0, 1.0);
+    rotations[k] = Interpolate(poses[m].world_from_body.rotation(),
+                               poses[m + 1].world_from_body.rotation(), s);
   }
-  SplineFitSummary result;
-  if (options.refine_rotations) {
-    std::vector<Eigen::Vector4d> q(n);
-    for (int k = 0; k < n; ++k) rotations[k].ToData(q[k].data());
-    ceres::Problem::Options problem_options;
-    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(problem_options);
-    ceres::EigenQuaternionManifold manifold;
-    for (std::size_t m = 0; m < poses.size(); ++m) {
-      const CumulativeBasis c = ComputeBasis(u[m]);
-      const int i = segment[m];
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationResidual, 3, 4, 4, 4, 4>(
-                                   new RotationResidual(c.b, poses[m].world_from_body.rotation())),
-                               nullptr, q[i].data(), q[i + 1].data(), q[i + 2].data(),
-                               q[i + 3].data());
-    }
-    if (options.smoothing_weight > 0.0) {
-      for (int k = 1; k + 1 < n; ++k) {
-        problem.AddResidualBlock(
-            new ceres::AutoDiffCostFunction<RotationSmoothnessResidual, 3, 4, 4, 4>(
-                new RotationSmoothnessResidual(options.smoothing_weight)),
-            nullptr, q[k - 1].data(), q[k].data(), q[k + 1].data());
-      }
-    }
-    for (int k = 0; k < n; ++k) {
-      if (problem.HasParameterBlock(q[k].data())) problem.SetManifold(q[k].data(), &manifold);
-    }
-    ceres::Solver::Options solver_options;
-    solver_options.max_num_iterations = options.max_iterations;
-    solver_options.linear_solver_type =
-        ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ||
-                ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
-            ? ceres::SPARSE_NORMAL_CHOLESKY
-            : ceres::DENSE_QR;
-    solver_options.function_tolerance = 1e-12;
-    solver_options.gradient_tolerance = 1e-14;
-    solver_options.parameter_tolerance = 1e-12;
-    solver_options.num_threads = 1;
-    ceres::Solver::Summary solver_summary;
-    ceres::Solve(solver_options, &problem, &solver_summary);
-    result.rotation_iterations = static_cast<int>(solver_summary.iterations.size()) - 1;
-    result.rotation_converged = solver_summary.termination_type == ceres::CONVERGENCE;
-    for (int k = 0; k < n; ++k) rotations[k] = SO3d::FromData(q[k].data());
-  }
+  rotations[0] = rotations[1] * (rotations[1].Inverse() * rotations[2]).Inverse();
+  rotations[n - 1] = rotations[n - 2] * (rotations[n - 3].Inverse() * rotations[n - 2]);
+  MakeSignContinuous(&rotations);
+  return rotations;
+}
 
-  SE3Spline spline(t0, dt, std::move(rotations), std::move(positions));
+// Refines the rotation control points with Ceres (data residuals on the cumulative basis, and the
+// smoothness residuals when smoothing_weight > 0).
+void RefineRotations(const std::vector<TimedPose>& poses, const FitGrid& grid,
+                     const SplineFitOptions& options, std::vector<SO3d>* rotations,
+                     SplineFitSummary* result) {
+  const int n = grid.n;
+  std::vector<Eigen::Vector4d> q(n);
+  for (int k = 0; k < n; ++k) (*rotations)[k].ToData(q[k].data());
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  ceres::EigenQuaternionManifold manifold;
+  for (std::size_t m = 0; m < poses.size(); ++m) {
+    const CumulativeBasis c = ComputeBasis(grid.u[m]);
+    const int i = grid.segment[m];
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationResidual, 3, 4, 4, 4, 4>(
+                                 new RotationResidual(c.b, poses[m].world_from_body.rotation())),
+                             nullptr, q[i].data(), q[i + 1].data(), q[i + 2].data(),
+                             q[i + 3].data());
+  }
+  if (options.smoothing_weight > 0.0) {
+    for (int k = 1; k + 1 < n; ++k) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RotationSmoothnessResidual, 3, 4, 4, 4>(
+              new RotationSmoothnessResidual(options.smoothing_weight)),
+          nullptr, q[k - 1].data(), q[k].data(), q[k + 1].data());
+    }
+  }
+  for (int k = 0; k < n; ++k) {
+    if (problem.HasParameterBlock(q[k].data())) problem.SetManifold(q[k].data(), &manifold);
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.linear_solver_type =
+      ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ||
+              ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)
+          ? ceres::SPARSE_NORMAL_CHOLESKY
+          : ceres::DENSE_QR;
+  solver_options.function_tolerance = 1e-12;
+  solver_options.gradient_tolerance = 1e-14;
+  solver_options.parameter_tolerance = 1e-12;
+  solver_options.num_threads = 1;
+  ceres::Solver::Summary solver_summary;
+  ceres::Solve(solver_options, &problem, &solver_summary);
+  result->rotation_iterations = static_cast<int>(solver_summary.iterations.size()) - 1;
+  result->rotation_converged = solver_summary.termination_type == ceres::CONVERGENCE;
+  for (int k = 0; k < n; ++k) (*rotations)[k] = SO3d::FromData(q[k].data());
+}
+
+// The fit's residuals at the input poses (RMSE and max of position and rotation errors).
+void MeasureFit(const SE3Spline& spline, const std::vector<TimedPose>& poses,
+                SplineFitSummary* result) {
+  double sum_p = 0.0, sum_r = 0.0;
+  for (const TimedPose& pose : poses) {
+    const SE3d fitted = spline.Pose(pose.time);
+    const double ep = (fitted.translation() - pose.world_from_body.translation()).norm();
+    const double er = (fitted.rotation().Inverse() * pose.world_from_body.rotation()).Log().norm();
+    sum_p += ep * ep;
+    sum_r += er * er;
+    result->position_max = std::max(result->position_max, ep);
+    result->rotation_max = std::max(result->rotation_max, er);
+  }
+  result->position_rmse = std::sqrt(sum_p / poses.size());
+  result->rotation_rmse = std::sqrt(sum_r / poses.size());
+}
+
+}  // namespace
+
+SE3Spline SE3Spline::Fit(const std::vector<TimedPose>& poses, const SplineFitOptions& options,
+                         SplineFitSummary* summary) {
+  options.Check();
+  CheckFitPoses(poses);
+  const FitGrid grid = MakeFitGrid(poses, options.knot_spacing);
+  std::vector<Eigen::Vector3d> positions = FitPositions(poses, grid, options.smoothing_weight);
+  std::vector<SO3d> rotations = ResampleRotations(poses, grid);
+  SplineFitSummary result;
+  if (options.refine_rotations) RefineRotations(poses, grid, options, &rotations, &result);
+
+  SE3Spline spline(grid.t0, grid.dt, std::move(rotations), std::move(positions));
   if (summary != nullptr) {
     result.num_poses = static_cast<int>(poses.size());
-    result.num_control_points = n;
-    result.knot_spacing = dt;
-    double sum_p = 0.0, sum_r = 0.0;
-    for (const TimedPose& pose : poses) {
-      const SE3d fitted = spline.Pose(pose.time);
-      const double ep = (fitted.translation() - pose.world_from_body.translation()).norm();
-      const double er =
-          (fitted.rotation().Inverse() * pose.world_from_body.rotation()).Log().norm();
-      sum_p += ep * ep;
-      sum_r += er * er;
-      result.position_max = std::max(result.position_max, ep);
-      result.rotation_max = std::max(result.rotation_max, er);
-    }
-    result.position_rmse = std::sqrt(sum_p / poses.size());
-    result.rotation_rmse = std::sqrt(sum_r / poses.size());
+    result.num_control_points = grid.n;
+    result.knot_spacing = grid.dt;
+    MeasureFit(spline, poses, &result);
     *summary = result;
   }
   return spline;

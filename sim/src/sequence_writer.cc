@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -236,6 +237,211 @@ std::string SequenceSummary::ToString() const {
   return s.str();
 }
 
+namespace {
+
+// The IMU stream of the sequence: a real log aligned to the trajectory, or synthesised.
+std::vector<ImuSample> SequenceImu(const SE3Spline& trajectory,
+                                   const SequenceWriterOptions& options,
+                                   const std::vector<ImuSample>* imu_log,
+                                   ImuLogAlignment imu_log_alignment, SequenceSummary* summary) {
+  if (imu_log != nullptr) {
+    ImuLogAlignmentResult aligned = AlignImuLog(*imu_log, trajectory, imu_log_alignment);
+    summary->imu_from_log = true;
+    summary->imu_log_offset_ns = aligned.offset_ns;
+    return std::move(aligned.samples);
+  }
+  ImuSynthesisOptions imu_options = options.imu;
+  imu_options.seed = options.seed * 0x9E3779B97F4A7C15ull + 0x494D55ull;
+  return SynthesizeImu(trajectory, imu_options);
+}
+
+// A non-empty output folder is refused without force; with force, only the entries the writer
+// makes are removed (nothing else the user keeps there).
+void ClearOutputFolder(const fs::path& root, bool force) {
+  if (!IsNonEmptyDirectory(root)) return;
+  if (!force) {
+    throw std::runtime_error(root.string() +
+                             ": the output folder exists and is not empty (force overwriting "
+                             "with --force / SequenceWriterOptions::force)");
+  }
+  std::error_code error;
+  if (!fs::is_directory(root, error)) {
+    throw std::runtime_error(root.string() + ": exists and is not a folder");
+  }
+  for (const char* entry : {"mav0", "rgbd", "groundtruth.txt", "rig.yaml"}) {
+    fs::remove_all(root / entry, error);
+    if (error) {
+      throw std::runtime_error((root / entry).string() + ": cannot remove (" + error.message() +
+                               ")");
+    }
+  }
+}
+
+// mav0/camN/{data,mask}, their sensor.yaml and the data.csv files (written at the end).
+struct CameraFolders {
+  std::vector<fs::path> dirs;
+  std::vector<TextFile> csv;
+};
+
+CameraFolders MakeCameraFolders(const fs::path& mav0, const factors::CameraRig& rig,
+                                const SequenceWriterOptions& options) {
+  CameraFolders folders;
+  for (int i = 0; i < rig.num_cameras(); ++i) {
+    const fs::path dir = mav0 / ("cam" + std::to_string(i));
+    MakeDirectories(dir / "data");
+    if (options.write_masks) MakeDirectories(dir / "mask");
+    WriteEurocCameraYaml(dir / "sensor.yaml", rig.name(i), rig.camera(i), rig.body_from_cam(i),
+                         options.camera_rate_hz);
+    folders.dirs.push_back(dir);
+    folders.csv.emplace_back((dir / "data.csv").string());
+    folders.csv.back() << "#timestamp [ns],filename\n";
+  }
+  return folders;
+}
+
+void WriteGroundTruthYaml(const fs::path& path) {
+  TextFile gt_yaml(path.string());
+  gt_yaml << "%YAML:1.0\n"
+          << "# General sensor definitions.\n"
+          << "sensor_type: visual-inertial\n"
+          << "comment: Exact ground truth of the Cairn simulator (the trajectory spline).\n\n"
+          << "# Sensor extrinsics wrt. the body-frame.\n"
+          << "T_BS:\n  cols: 4\n  rows: 4\n  data: " << EurocMatrix(SE3d(), "         ") << "\n";
+  gt_yaml.Write();
+}
+
+// mav0/imu0 and mav0/state_groundtruth_estimate0 (EuRoC) and groundtruth.txt (TUM), at the IMU
+// times.
+void WriteImuAndGroundTruth(const fs::path& root, const SE3Spline& trajectory,
+                            const std::vector<ImuSample>& imu, const SequenceWriterOptions& options,
+                            double imu_rate_hz) {
+  const fs::path imu_dir = root / "mav0" / "imu0";
+  const fs::path gt_dir = root / "mav0" / "state_groundtruth_estimate0";
+  MakeDirectories(imu_dir);
+  MakeDirectories(gt_dir);
+  WriteEurocImuYaml(imu_dir / "sensor.yaml", options.imu.noise, imu_rate_hz);
+  WriteGroundTruthYaml(gt_dir / "sensor.yaml");
+  TextFile imu_csv((imu_dir / "data.csv").string());
+  imu_csv << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+             "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  TextFile gt_csv((gt_dir / "data.csv").string());
+  gt_csv << "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], "
+            "q_RS_y [], q_RS_z [], v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], "
+            "b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], b_w_RS_S_z [rad s^-1], "
+            "b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n";
+  TextFile tum((root / "groundtruth.txt").string());
+  tum << "# timestamp tx ty tz qx qy qz qw (world_from_body, body = IMU; Cairn simulator)\n";
+  for (const ImuSample& s : imu) {
+    const std::string ns = std::to_string(s.timestamp_ns);
+    imu_csv << ns << "," << Num(s.gyro.x()) << "," << Num(s.gyro.y()) << "," << Num(s.gyro.z())
+            << "," << Num(s.accel.x()) << "," << Num(s.accel.y()) << "," << Num(s.accel.z())
+            << "\n";
+    const SplineState state = trajectory.Evaluate(trajectory.TimeFromNs(s.timestamp_ns));
+    const Eigen::Vector3d& p = state.world_from_body.translation();
+    const Eigen::Quaterniond& q = state.world_from_body.rotation().quaternion();
+    const Eigen::Vector3d& v = state.velocity;
+    gt_csv << ns << "," << Num(p.x()) << "," << Num(p.y()) << "," << Num(p.z()) << "," << Num(q.w())
+           << "," << Num(q.x()) << "," << Num(q.y()) << "," << Num(q.z()) << "," << Num(v.x())
+           << "," << Num(v.y()) << "," << Num(v.z()) << "," << Num(s.bias.gyro.x()) << ","
+           << Num(s.bias.gyro.y()) << "," << Num(s.bias.gyro.z()) << "," << Num(s.bias.accel.x())
+           << "," << Num(s.bias.accel.y()) << "," << Num(s.bias.accel.z()) << "\n";
+    tum << TumLine(NanosecondsToSecondsString(s.timestamp_ns), state.world_from_body);
+  }
+  imu_csv.Write();
+  gt_csv.Write();
+  tum.Write();
+}
+
+// Depth in metres (CV_32FC1) as TUM's 16-bit PNG values (metres * 5000, 0 = none).
+cv::Mat TumDepth(const cv::Mat& depth) {
+  cv::Mat depth16(depth.size(), CV_16UC1);
+  for (int r = 0; r < depth.rows; ++r) {
+    const float* in = depth.ptr<float>(r);
+    std::uint16_t* out = depth16.ptr<std::uint16_t>(r);
+    for (int c = 0; c < depth.cols; ++c) {
+      const double value = std::round(static_cast<double>(in[c]) * 5000.0);
+      out[c] = value > 0.0 ? static_cast<std::uint16_t>(std::min(value, 65535.0)) : 0;
+    }
+  }
+  return depth16;
+}
+
+// The TUM RGB-D layout of camera 0 (rgbd/): rgb, depth, masks, lists and ground truth.
+class RgbdWriter {
+ public:
+  RgbdWriter(const fs::path& rgbd, const factors::CameraRig& rig,
+             const SequenceWriterOptions& options)
+      : rgbd_(rgbd),
+        write_masks_(options.write_masks),
+        rgb_txt_((rgbd / "rgb.txt").string()),
+        depth_txt_((rgbd / "depth.txt").string()),
+        gt_((rgbd / "groundtruth.txt").string()) {
+    MakeDirectories(rgbd / "rgb");
+    MakeDirectories(rgbd / "depth");
+    if (write_masks_) MakeDirectories(rgbd / "mask");
+    WriteRigYaml(rgbd / "rig.yaml", rig, {0}, true, options.camera_rate_hz, nullptr, 0.0);
+    rgb_txt_ << "# color images (8-bit grey), Cairn simulator\n# timestamp filename\n";
+    depth_txt_ << "# depth maps (16-bit, metres * 5000), Cairn simulator\n# timestamp filename\n";
+    gt_ << "# ground truth trajectory of " << rig.name(0)
+        << " (world_from_cam), Cairn simulator\n# timestamp tx ty tz qx qy qz qw\n";
+  }
+
+  void Add(std::int64_t ns, const RenderedFrame& frame, const SE3d& world_from_cam) {
+    const std::string seconds = NanosecondsToSecondsString(ns);
+    WritePng(rgbd_ / "rgb" / (seconds + ".png"), frame.image);
+    WritePng(rgbd_ / "depth" / (seconds + ".png"), TumDepth(frame.depth));
+    if (write_masks_) WritePng(rgbd_ / "mask" / (seconds + ".png"), frame.dynamic_mask);
+    rgb_txt_ << seconds << " rgb/" << seconds << ".png\n";
+    depth_txt_ << seconds << " depth/" << seconds << ".png\n";
+    gt_ << TumLine(seconds, world_from_cam);
+  }
+
+  void Write() {
+    rgb_txt_.Write();
+    depth_txt_.Write();
+    gt_.Write();
+  }
+
+ private:
+  fs::path rgbd_;
+  bool write_masks_;
+  TextFile rgb_txt_, depth_txt_, gt_;
+};
+
+// Renders every camera at every frame time into the camera folders (and rgbd/ for camera 0).
+void RenderFrames(const World& world, const factors::CameraRig& rig, const SE3Spline& trajectory,
+                  const std::vector<std::int64_t>& frame_ns, const SequenceWriterOptions& options,
+                  CameraFolders* cameras, RgbdWriter* rgbd,
+                  const SequenceProgressCallback& progress) {
+  RenderOptions render_options = options.render;
+  render_options.seed = options.seed;
+  render_options.depth = options.write_depth;
+  const Renderer renderer(world, render_options);
+  const double t0 = trajectory.start_time();
+  const int num_frames = static_cast<int>(frame_ns.size());
+  if (progress) progress({0, num_frames});
+  for (int k = 0; k < num_frames; ++k) {
+    const std::int64_t ns = frame_ns[k];
+    const double t = trajectory.TimeFromNs(ns);
+    const std::string name = std::to_string(ns) + ".png";
+    for (int i = 0; i < rig.num_cameras(); ++i) {
+      const SE3d body_from_cam = rig.body_from_cam(i);
+      const auto world_from_cam_at = [&](double tau) {
+        const double time = std::clamp(t0 + tau, trajectory.start_time(), trajectory.end_time());
+        return trajectory.Pose(time) * body_from_cam;
+      };
+      const RenderedFrame frame = renderer.Render(rig.camera(i), world_from_cam_at, t - t0);
+      WritePng(cameras->dirs[i] / "data" / name, frame.image);
+      if (options.write_masks) WritePng(cameras->dirs[i] / "mask" / name, frame.dynamic_mask);
+      cameras->csv[i] << std::to_string(ns) << "," << name << "\n";
+      if (i == 0 && rgbd != nullptr) rgbd->Add(ns, frame, trajectory.Pose(t) * body_from_cam);
+    }
+    if (progress) progress({k + 1, num_frames});
+  }
+}
+
+}  // namespace
+
 SequenceSummary WriteSequence(const std::string& output_dir, const World& world,
                               const factors::CameraRig& rig, const SE3Spline& trajectory,
                               const SequenceWriterOptions& options,
@@ -251,40 +457,13 @@ SequenceSummary WriteSequence(const std::string& output_dir, const World& world,
     throw std::invalid_argument("WriteSequence: the trajectory (" + Num(trajectory.duration()) +
                                 " s) is shorter than one camera period");
   }
-
-  // IMU: synthesised or a real log aligned to the trajectory (before anything is written).
+  // The IMU before anything is written (a bad log leaves the folder untouched).
   SequenceSummary summary;
-  std::vector<ImuSample> imu;
-  if (imu_log != nullptr) {
-    ImuLogAlignmentResult aligned = AlignImuLog(*imu_log, trajectory, imu_log_alignment);
-    imu = std::move(aligned.samples);
-    summary.imu_from_log = true;
-    summary.imu_log_offset_ns = aligned.offset_ns;
-  } else {
-    ImuSynthesisOptions imu_options = options.imu;
-    imu_options.seed = options.seed * 0x9E3779B97F4A7C15ull + 0x494D55ull;
-    imu = SynthesizeImu(trajectory, imu_options);
-  }
+  const std::vector<ImuSample> imu =
+      SequenceImu(trajectory, options, imu_log, imu_log_alignment, &summary);
 
   const fs::path root(output_dir);
-  if (IsNonEmptyDirectory(root)) {
-    if (!options.force) {
-      throw std::runtime_error(output_dir +
-                               ": the output folder exists and is not empty (force overwriting "
-                               "with --force / SequenceWriterOptions::force)");
-    }
-    std::error_code error;
-    if (!fs::is_directory(root, error)) {
-      throw std::runtime_error(output_dir + ": exists and is not a folder");
-    }
-    for (const char* entry : {"mav0", "rgbd", "groundtruth.txt", "rig.yaml"}) {
-      fs::remove_all(root / entry, error);
-      if (error) {
-        throw std::runtime_error((root / entry).string() + ": cannot remove (" + error.message() +
-                                 ")");
-      }
-    }
-  }
+  ClearOutputFolder(root, options.force);
   const fs::path mav0 = root / "mav0";
   MakeDirectories(mav0);
   {
@@ -292,21 +471,9 @@ SequenceSummary WriteSequence(const std::string& output_dir, const World& world,
     body << "%YAML:1.0\ncomment: Cairn simulated sensor head\n";
     body.Write();
   }
-  const int num_cameras = rig.num_cameras();
-  std::vector<fs::path> camera_dirs;
-  std::vector<TextFile> camera_csv;
-  for (int i = 0; i < num_cameras; ++i) {
-    const fs::path dir = mav0 / ("cam" + std::to_string(i));
-    MakeDirectories(dir / "data");
-    if (options.write_masks) MakeDirectories(dir / "mask");
-    WriteEurocCameraYaml(dir / "sensor.yaml", rig.name(i), rig.camera(i), rig.body_from_cam(i),
-                         options.camera_rate_hz);
-    camera_dirs.push_back(dir);
-    camera_csv.emplace_back((dir / "data.csv").string());
-    camera_csv.back() << "#timestamp [ns],filename\n";
-  }
+  CameraFolders cameras = MakeCameraFolders(mav0, rig, options);
   std::vector<int> all_cameras;
-  for (int i = 0; i < num_cameras; ++i) all_cameras.push_back(i);
+  for (int i = 0; i < rig.num_cameras(); ++i) all_cameras.push_back(i);
   const double imu_rate_hz =
       summary.imu_from_log && imu.size() > 1
           ? 1e9 * (imu.size() - 1) /
@@ -314,127 +481,18 @@ SequenceSummary WriteSequence(const std::string& output_dir, const World& world,
           : options.imu.rate_hz;
   WriteRigYaml(root / "rig.yaml", rig, all_cameras, false, options.camera_rate_hz,
                &options.imu.noise, imu_rate_hz);
+  WriteImuAndGroundTruth(root, trajectory, imu, options, imu_rate_hz);
 
-  // IMU, ground truth (state_groundtruth_estimate0 and TUM), at the IMU times.
-  {
-    const fs::path imu_dir = mav0 / "imu0";
-    const fs::path gt_dir = mav0 / "state_groundtruth_estimate0";
-    MakeDirectories(imu_dir);
-    MakeDirectories(gt_dir);
-    WriteEurocImuYaml(imu_dir / "sensor.yaml", options.imu.noise, imu_rate_hz);
-    {
-      TextFile gt_yaml((gt_dir / "sensor.yaml").string());
-      gt_yaml << "%YAML:1.0\n"
-              << "# General sensor definitions.\n"
-              << "sensor_type: visual-inertial\n"
-              << "comment: Exact ground truth of the Cairn simulator (the trajectory spline).\n\n"
-              << "# Sensor extrinsics wrt. the body-frame.\n"
-              << "T_BS:\n  cols: 4\n  rows: 4\n  data: " << EurocMatrix(SE3d(), "         ")
-              << "\n";
-      gt_yaml.Write();
-    }
-    TextFile imu_csv((imu_dir / "data.csv").string());
-    imu_csv << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
-               "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
-    TextFile gt_csv((gt_dir / "data.csv").string());
-    gt_csv << "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], "
-              "q_RS_y [], q_RS_z [], v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], "
-              "b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], b_w_RS_S_z [rad s^-1], "
-              "b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n";
-    TextFile tum((root / "groundtruth.txt").string());
-    tum << "# timestamp tx ty tz qx qy qz qw (world_from_body, body = IMU; Cairn simulator)\n";
-    for (const ImuSample& s : imu) {
-      const std::string ns = std::to_string(s.timestamp_ns);
-      imu_csv << ns << "," << Num(s.gyro.x()) << "," << Num(s.gyro.y()) << "," << Num(s.gyro.z())
-              << "," << Num(s.accel.x()) << "," << Num(s.accel.y()) << "," << Num(s.accel.z())
-              << "\n";
-      const SplineState state = trajectory.Evaluate(trajectory.TimeFromNs(s.timestamp_ns));
-      const Eigen::Vector3d& p = state.world_from_body.translation();
-      const Eigen::Quaterniond& q = state.world_from_body.rotation().quaternion();
-      const Eigen::Vector3d& v = state.velocity;
-      gt_csv << ns << "," << Num(p.x()) << "," << Num(p.y()) << "," << Num(p.z()) << ","
-             << Num(q.w()) << "," << Num(q.x()) << "," << Num(q.y()) << "," << Num(q.z()) << ","
-             << Num(v.x()) << "," << Num(v.y()) << "," << Num(v.z()) << "," << Num(s.bias.gyro.x())
-             << "," << Num(s.bias.gyro.y()) << "," << Num(s.bias.gyro.z()) << ","
-             << Num(s.bias.accel.x()) << "," << Num(s.bias.accel.y()) << ","
-             << Num(s.bias.accel.z()) << "\n";
-      tum << TumLine(NanosecondsToSecondsString(s.timestamp_ns), state.world_from_body);
-    }
-    imu_csv.Write();
-    gt_csv.Write();
-    tum.Write();
-  }
-
-  // TUM RGB-D layout of camera 0.
-  const fs::path rgbd = root / "rgbd";
-  TextFile rgb_txt((rgbd / "rgb.txt").string());
-  TextFile depth_txt((rgbd / "depth.txt").string());
-  TextFile rgbd_gt((rgbd / "groundtruth.txt").string());
-  if (options.write_depth) {
-    MakeDirectories(rgbd / "rgb");
-    MakeDirectories(rgbd / "depth");
-    if (options.write_masks) MakeDirectories(rgbd / "mask");
-    WriteRigYaml(rgbd / "rig.yaml", rig, {0}, true, options.camera_rate_hz, nullptr, 0.0);
-    rgb_txt << "# color images (8-bit grey), Cairn simulator\n# timestamp filename\n";
-    depth_txt << "# depth maps (16-bit, metres * 5000), Cairn simulator\n# timestamp filename\n";
-    rgbd_gt << "# ground truth trajectory of " << rig.name(0)
-            << " (world_from_cam), Cairn simulator\n# timestamp tx ty tz qx qy qz qw\n";
-  }
-
-  // Frames.
-  RenderOptions render_options = options.render;
-  render_options.seed = options.seed;
-  render_options.depth = options.write_depth;
-  const Renderer renderer(world, render_options);
-  const double t0 = trajectory.start_time();
-  const int num_frames = static_cast<int>(frame_ns.size());
-  if (progress) progress({0, num_frames});
-  for (int k = 0; k < num_frames; ++k) {
-    const std::int64_t ns = frame_ns[k];
-    const double t = trajectory.TimeFromNs(ns);
-    const double sequence_time = t - t0;
-    const std::string name = std::to_string(ns) + ".png";
-    for (int i = 0; i < num_cameras; ++i) {
-      const SE3d body_from_cam = rig.body_from_cam(i);
-      const auto world_from_cam_at = [&](double tau) {
-        const double time = std::clamp(t0 + tau, trajectory.start_time(), trajectory.end_time());
-        return trajectory.Pose(time) * body_from_cam;
-      };
-      const RenderedFrame frame = renderer.Render(rig.camera(i), world_from_cam_at, sequence_time);
-      WritePng(camera_dirs[i] / "data" / name, frame.image);
-      if (options.write_masks) WritePng(camera_dirs[i] / "mask" / name, frame.dynamic_mask);
-      camera_csv[i] << std::to_string(ns) << "," << name << "\n";
-      if (i == 0 && options.write_depth) {
-        const std::string seconds = NanosecondsToSecondsString(ns);
-        cv::Mat depth16(frame.depth.size(), CV_16UC1);
-        for (int r = 0; r < frame.depth.rows; ++r) {
-          const float* in = frame.depth.ptr<float>(r);
-          std::uint16_t* out = depth16.ptr<std::uint16_t>(r);
-          for (int c = 0; c < frame.depth.cols; ++c) {
-            const double value = std::round(static_cast<double>(in[c]) * 5000.0);
-            out[c] = value > 0.0 ? static_cast<std::uint16_t>(std::min(value, 65535.0)) : 0;
-          }
-        }
-        WritePng(rgbd / "rgb" / (seconds + ".png"), frame.image);
-        WritePng(rgbd / "depth" / (seconds + ".png"), depth16);
-        if (options.write_masks) WritePng(rgbd / "mask" / (seconds + ".png"), frame.dynamic_mask);
-        rgb_txt << seconds << " rgb/" << seconds << ".png\n";
-        depth_txt << seconds << " depth/" << seconds << ".png\n";
-        rgbd_gt << TumLine(seconds, trajectory.Pose(t) * body_from_cam);
-      }
-    }
-    if (progress) progress({k + 1, num_frames});
-  }
-  for (const TextFile& csv : camera_csv) csv.Write();
-  if (options.write_depth) {
-    rgb_txt.Write();
-    depth_txt.Write();
-    rgbd_gt.Write();
-  }
+  std::optional<RgbdWriter> rgbd;
+  if (options.write_depth) rgbd.emplace(root / "rgbd", rig, options);
+  RenderFrames(world, rig, trajectory, frame_ns, options, &cameras, rgbd ? &*rgbd : nullptr,
+               progress);
+  for (const TextFile& csv : cameras.csv) csv.Write();
+  if (rgbd) rgbd->Write();
 
   summary.output_dir = output_dir;
-  summary.num_cameras = num_cameras;
-  summary.num_frames = num_frames;
+  summary.num_cameras = rig.num_cameras();
+  summary.num_frames = static_cast<int>(frame_ns.size());
   summary.num_imu_samples = static_cast<int>(imu.size());
   summary.duration = trajectory.duration();
   return summary;
