@@ -62,21 +62,8 @@ bool Exists(const fs::path& p) {
   return fs::exists(p, ec);
 }
 
-}  // namespace
-
-std::unique_ptr<Dataset> OpenEuroc(const std::string& path, const DatasetOptions& options,
-                                   bool tum_vi) {
-  RequireFolder(path, "dataset folder");
-  fs::path root(path);
-  fs::path mav0 = root / "mav0";
-  std::string name = BaseName(path);
-  if (!Exists(mav0) && name == "mav0") {
-    mav0 = root;
-    name = BaseName(fs::absolute(root).lexically_normal().parent_path().string());
-  }
-  RequireFolder(mav0.string(), "the EuRoC/ASL layout <sequence>/mav0/{cam0,cam1,imu0}");
-
-  // Camera streams.
+// The camera streams named in options.cameras (default cam0, and cam1 when present).
+std::vector<CameraStream> ReadCameraStreams(const fs::path& mav0, const DatasetOptions& options) {
   std::vector<std::string> names = options.cameras;
   if (names.empty()) {
     names.push_back("cam0");
@@ -93,26 +80,33 @@ std::unique_ptr<Dataset> OpenEuroc(const std::string& path, const DatasetOptions
     if (s.rows.empty()) throw ParseError(s.index, 0, "no images listed");
     streams.push_back(std::move(s));
   }
+  return streams;
+}
 
-  // Synchronise: identical timestamps in every camera, ends trimmed to the common interval.
-  std::int64_t first = streams[0].rows.front().timestamp_ns;
-  std::int64_t last = streams[0].rows.back().timestamp_ns;
-  for (const CameraStream& s : streams) {
+// Trims every stream to the time common to all (when asked, with more than one camera).
+void TrimToCommonInterval(const DatasetOptions& options, std::vector<CameraStream>* streams) {
+  std::int64_t first = (*streams)[0].rows.front().timestamp_ns;
+  std::int64_t last = (*streams)[0].rows.back().timestamp_ns;
+  for (const CameraStream& s : *streams) {
     first = std::max(first, s.rows.front().timestamp_ns);
     last = std::min(last, s.rows.back().timestamp_ns);
   }
-  if (options.trim_unmatched_camera_ends && streams.size() > 1) {
-    for (CameraStream& s : streams) {
-      if (first > last) {
-        throw ParseError(s.index, 0, "no time common to all cameras (mismatched stereo streams)");
-      }
-      s.rows.erase(std::remove_if(s.rows.begin(), s.rows.end(),
-                                  [&](const CsvRow& r) {
-                                    return r.timestamp_ns < first || r.timestamp_ns > last;
-                                  }),
-                   s.rows.end());
+  if (!options.trim_unmatched_camera_ends || streams->size() < 2) return;
+  for (CameraStream& s : *streams) {
+    if (first > last) {
+      throw ParseError(s.index, 0, "no time common to all cameras (mismatched stereo streams)");
     }
+    s.rows.erase(std::remove_if(s.rows.begin(), s.rows.end(),
+                                [&](const CsvRow& r) {
+                                  return r.timestamp_ns < first || r.timestamp_ns > last;
+                                }),
+                 s.rows.end());
   }
+}
+
+// Every camera must list the same timestamps as the first; the error names the first row that
+// has no partner.
+void CheckStreamsMatch(const std::vector<CameraStream>& streams) {
   const CameraStream& reference = streams[0];
   for (std::size_t c = 1; c < streams.size(); ++c) {
     const CameraStream& other = streams[c];
@@ -137,9 +131,12 @@ std::unique_ptr<Dataset> OpenEuroc(const std::string& path, const DatasetOptions
       ++j;
     }
   }
-  std::vector<FrameRecord> frames(reference.rows.size());
+}
+
+std::vector<FrameRecord> MakeFrames(const std::vector<CameraStream>& streams) {
+  std::vector<FrameRecord> frames(streams[0].rows.size());
   for (std::size_t k = 0; k < frames.size(); ++k) {
-    frames[k].timestamp_ns = reference.rows[k].timestamp_ns;
+    frames[k].timestamp_ns = streams[0].rows[k].timestamp_ns;
     for (const CameraStream& s : streams) {
       const Source source{s.index, s.rows[k].line};
       RequireFile(s.rows[k].image_path, source, "image");
@@ -147,63 +144,94 @@ std::unique_ptr<Dataset> OpenEuroc(const std::string& path, const DatasetOptions
       frames[k].sources.push_back(source);
     }
   }
+  return frames;
+}
 
-  // Calibration.
+// The rig: options.calibration_path (TUM-VI: dso/camchain.yaml by default) or each camera's
+// sensor.yaml.
+factors::CameraRig ReadRig(const fs::path& root, const std::vector<CameraStream>& streams,
+                           const DatasetOptions& options, bool tum_vi) {
   factors::CameraRig rig;
   std::string camchain = options.calibration_path;
   if (tum_vi && camchain.empty() && Exists(root / "dso" / "camchain.yaml")) {
     camchain = (root / "dso" / "camchain.yaml").string();
   }
-  if (!camchain.empty()) {
-    const RigCalibration calibration =
-        tum_vi ? ReadKalibrCamchain(camchain) : ReadRigYaml(camchain);
-    for (std::size_t c = 0; c < streams.size(); ++c) {
-      int index = calibration.rig.FindCamera(streams[c].name);
-      if (index < 0 && static_cast<int>(c) < calibration.rig.num_cameras()) {
-        index = static_cast<int>(c);
-      }
-      if (index < 0) {
-        throw ParseError(camchain, 0, "no calibration for camera '" + streams[c].name + "'");
-      }
-      rig.AddCamera(streams[c].name, calibration.rig.camera(index),
-                    calibration.rig.body_from_cam(index));
-    }
-  } else {
+  if (camchain.empty()) {
     for (const CameraStream& s : streams) {
       const CameraCalibration c =
           ReadEurocCameraYaml((fs::path(s.folder) / "sensor.yaml").string(), s.name);
       rig.AddCamera(s.name, c.camera, c.body_from_cam);
     }
+    return rig;
   }
+  const RigCalibration calibration = tum_vi ? ReadKalibrCamchain(camchain) : ReadRigYaml(camchain);
+  for (std::size_t c = 0; c < streams.size(); ++c) {
+    int index = calibration.rig.FindCamera(streams[c].name);
+    if (index < 0 && static_cast<int>(c) < calibration.rig.num_cameras()) {
+      index = static_cast<int>(c);
+    }
+    if (index < 0) {
+      throw ParseError(camchain, 0, "no calibration for camera '" + streams[c].name + "'");
+    }
+    rig.AddCamera(streams[c].name, calibration.rig.camera(index),
+                  calibration.rig.body_from_cam(index));
+  }
+  return rig;
+}
 
-  // IMU.
-  std::optional<ImuCalibration> imu;
-  std::vector<ImuSample> samples;
-  if (options.use_imu && Exists(mav0 / "imu0")) {
-    samples = ReadImuCsv((mav0 / "imu0" / "data.csv").string());
-    std::string imu_yaml = options.imu_calibration_path;
-    if (imu_yaml.empty()) {
-      for (const fs::path& p : {mav0 / "imu0" / "sensor.yaml", root / "dso" / "imu_config.yaml"}) {
-        if (Exists(p)) {
-          imu_yaml = p.string();
-          break;
-        }
+// mav0/imu0/data.csv and its calibration (imu0/sensor.yaml, TUM-VI dso/imu_config.yaml, or
+// options.imu_calibration_path), when options.use_imu and the IMU exists.
+std::optional<ImuCalibration> ReadImu(const fs::path& root, const fs::path& mav0,
+                                      const DatasetOptions& options,
+                                      std::vector<ImuSample>* samples) {
+  if (!options.use_imu || !Exists(mav0 / "imu0")) return std::nullopt;
+  *samples = ReadImuCsv((mav0 / "imu0" / "data.csv").string());
+  std::string imu_yaml = options.imu_calibration_path;
+  if (imu_yaml.empty()) {
+    for (const fs::path& p : {mav0 / "imu0" / "sensor.yaml", root / "dso" / "imu_config.yaml"}) {
+      if (Exists(p)) {
+        imu_yaml = p.string();
+        break;
       }
     }
-    imu = imu_yaml.empty() ? ImuCalibration() : ReadImuYaml(imu_yaml);
   }
+  return imu_yaml.empty() ? ImuCalibration() : ReadImuYaml(imu_yaml);
+}
 
-  // Ground truth.
-  Trajectory ground_truth;
+Trajectory ReadSequenceGroundTruth(const fs::path& mav0, const DatasetOptions& options,
+                                   bool tum_vi) {
   if (!options.ground_truth_path.empty()) {
-    ground_truth =
-        ReadGroundTruth(options.ground_truth_path, options, TrajectoryFormat::kEuroc, true);
-  } else {
-    const fs::path gt =
-        tum_vi ? mav0 / "mocap0" / "data.csv" : mav0 / "state_groundtruth_estimate0" / "data.csv";
-    if (Exists(gt)) ground_truth = ReadEurocTrajectory(gt.string());
+    return ReadGroundTruth(options.ground_truth_path, options, TrajectoryFormat::kEuroc, true);
   }
+  const fs::path gt =
+      tum_vi ? mav0 / "mocap0" / "data.csv" : mav0 / "state_groundtruth_estimate0" / "data.csv";
+  return Exists(gt) ? ReadEurocTrajectory(gt.string()) : Trajectory();
+}
 
+}  // namespace
+
+std::unique_ptr<Dataset> OpenEuroc(const std::string& path, const DatasetOptions& options,
+                                   bool tum_vi) {
+  RequireFolder(path, "dataset folder");
+  fs::path root(path);
+  fs::path mav0 = root / "mav0";
+  std::string name = BaseName(path);
+  if (!Exists(mav0) && name == "mav0") {
+    mav0 = root;
+    name = BaseName(fs::absolute(root).lexically_normal().parent_path().string());
+  }
+  RequireFolder(mav0.string(), "the EuRoC/ASL layout <sequence>/mav0/{cam0,cam1,imu0}");
+
+  // Cameras synchronised: identical timestamps in every camera, ends trimmed to the common
+  // interval.
+  std::vector<CameraStream> streams = ReadCameraStreams(mav0, options);
+  TrimToCommonInterval(options, &streams);
+  CheckStreamsMatch(streams);
+  std::vector<FrameRecord> frames = MakeFrames(streams);
+  factors::CameraRig rig = ReadRig(root, streams, options, tum_vi);
+  std::vector<ImuSample> samples;
+  std::optional<ImuCalibration> imu = ReadImu(root, mav0, options, &samples);
+  Trajectory ground_truth = ReadSequenceGroundTruth(mav0, options, tum_vi);
   return std::make_unique<RecordedDataset>(tum_vi ? DatasetKind::kTumVi : DatasetKind::kEuroc, name,
                                            std::move(rig), std::move(imu), std::move(ground_truth),
                                            std::move(frames), std::move(samples), options);
