@@ -10,6 +10,7 @@ cairn_add_library(io
     src/dataset.cc
     src/euroc.cc
     src/kitti.cc
+    src/output_file.cc
     src/text_file.cc
     src/trajectory_io.cc
     src/tum_rgbd.cc

@@ -3,7 +3,21 @@
 // there is printed by main() as "cairn: <what>" with exit status 1.
 #pragma once
 
+#include <stdexcept>
+#include <string>
+
 #include <CLI/CLI.hpp>
+
+// Thrown by a command that ends with a status other than 1: main() prints "cairn: <what>" and
+// returns `status` (e.g. 130 after an interrupt).
+class CommandExit : public std::runtime_error {
+ public:
+  CommandExit(int status, const std::string& what) : std::runtime_error(what), status_(status) {}
+  int status() const { return status_; }
+
+ private:
+  int status_;
+};
 
 // Registers every subcommand below; one line per command in commands.cc.
 void RegisterExtraCommands(CLI::App* app);

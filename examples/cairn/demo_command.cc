@@ -98,6 +98,7 @@ void Demo(const DemoArgs& args) {
   } else {
     fs::remove_all(sequence);
   }
+  CheckRunStatus(summary, args.out);
 }
 
 }  // namespace

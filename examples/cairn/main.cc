@@ -234,6 +234,9 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const CommandExit& e) {
+    std::cerr << "cairn: " << e.what() << std::endl;
+    return e.status();
   } catch (const std::exception& e) {
     std::cerr << "cairn: " << e.what() << std::endl;
     return 1;

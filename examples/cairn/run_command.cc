@@ -6,6 +6,9 @@
 //             [--realtime-rate R]
 #include <unistd.h>
 
+#include <array>
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <string>
 
@@ -17,6 +20,40 @@
 #include "slam_output.h"
 
 namespace {
+
+// Interrupts (SIGINT, SIGTERM, SIGHUP): the first stops the input; the run drains the pipeline,
+// writes every output (summary.json status "interrupted") and exits 128 + signal. A second
+// signal exits at once. Only lock-free atomics are touched in the handler.
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
+
+extern "C" void OnInterrupt(int signal) {
+  if (g_stop.exchange(true)) _exit(128 + signal);
+  g_signal.store(signal);
+}
+
+// Installs OnInterrupt for the lifetime of the object, restoring the earlier handlers after.
+class InterruptHandlers {
+ public:
+  InterruptHandlers() {
+    struct sigaction action = {};
+    action.sa_handler = OnInterrupt;
+    sigemptyset(&action.sa_mask);
+    for (std::size_t i = 0; i < kSignals.size(); ++i) {
+      sigaction(kSignals[i], &action, &previous_[i]);
+    }
+  }
+  ~InterruptHandlers() {
+    for (std::size_t i = 0; i < kSignals.size(); ++i)
+      sigaction(kSignals[i], &previous_[i], nullptr);
+  }
+  InterruptHandlers(const InterruptHandlers&) = delete;
+  InterruptHandlers& operator=(const InterruptHandlers&) = delete;
+
+ private:
+  static constexpr std::array<int, 3> kSignals = {SIGINT, SIGTERM, SIGHUP};
+  std::array<struct sigaction, 3> previous_{};
+};
 
 struct RunArgs {
   std::string dataset;
@@ -45,6 +82,7 @@ cairn::io::DatasetKind KindFromArgument(const std::string& name) {
 }
 
 void Run(const RunArgs& args) {
+  const InterruptHandlers interrupt_handlers;
   const cairn::io::DatasetKind kind = KindFromArgument(args.dataset);
   cairn::system::SystemOptions options;
   // Per-dataset defaults before the config file.
@@ -82,10 +120,13 @@ void Run(const RunArgs& args) {
   run.realtime_rate = args.realtime_rate;
   ProgressBar bar(!args.quiet && isatty(STDERR_FILENO));
   run.progress = [&](std::size_t done, std::size_t total) { bar.Update(done, total); };
+  run.stop = &g_stop;
   const cairn::system::RunSummary summary = cairn::system::RunDataset(dataset.get(), options, run);
   bar.Finish();
   PrintRunSummary(summary);
   std::printf("outputs in %s\n", args.out.c_str());
+  std::fflush(stdout);
+  CheckRunStatus(summary, args.out, g_signal.load());
 }
 
 }  // namespace

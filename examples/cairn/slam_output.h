@@ -1,10 +1,13 @@
 // Terminal output shared by `cairn run` and `cairn demo`: a progress bar and the run summary.
 #pragma once
 
+#include <csignal>
 #include <cstddef>
 #include <cstdio>
+#include <string>
 
 #include "cairn/system/dataset_runner.h"
+#include "commands.h"
 
 // A one-line progress bar on stderr (only when enabled, i.e. on a terminal).
 class ProgressBar {
@@ -45,8 +48,22 @@ inline void PrintRunSummary(const cairn::system::RunSummary& s) {
     std::printf("ATE (%s aligned): rmse %.4f m, median %.4f m, max %.4f m over %zu poses\n",
                 s.ate_alignment.c_str(), s.ate->statistics.rmse, s.ate->statistics.median,
                 s.ate->statistics.max, s.ate->matched_poses);
+  } else if (s.has_ground_truth) {
+    std::printf("ATE: not computed (%zu estimated poses)\n", s.trajectory.size());
   } else {
     std::printf("ATE: no ground truth\n");
   }
   for (const std::string& w : s.warnings) std::printf("warning: %s\n", w.c_str());
+}
+
+// Ends the command with a non-zero status when the run did not complete: 1 with the reason
+// for an error (e.g. no frame tracked), 128 + signal after an interrupt (`signal` 0: SIGINT).
+inline void CheckRunStatus(const cairn::system::RunSummary& s, const std::string& out,
+                           int signal = 0) {
+  if (s.status == "interrupted") {
+    throw CommandExit(128 + (signal > 0 ? signal : SIGINT),
+                      "interrupted after " + std::to_string(s.frames) +
+                          " frames; the outputs of those frames are in " + out);
+  }
+  if (s.status != "complete") throw CommandExit(1, s.error);
 }

@@ -11,19 +11,9 @@
 
 namespace cairn::io::internal {
 
-File OpenForWriting(const std::string& path) {
-  File f(std::fopen(path.c_str(), "w"));
-  if (!f) {
-    throw std::runtime_error(path + ": cannot open for writing (" + std::strerror(errno) + ")");
-  }
-  return f;
-}
+File OpenForWriting(const std::string& path) { return File(path); }
 
-void FinishWriting(File f, const std::string& path) {
-  const bool write_failed = std::ferror(f.get()) != 0;
-  const bool close_failed = std::fclose(f.release()) != 0;
-  if (write_failed || close_failed) throw std::runtime_error(path + ": write error");
-}
+void FinishWriting(File f, const std::string& path) { f.Commit(); }
 
 std::string Location(const std::string& file, std::size_t line) {
   return line == 0 ? file : file + ":" + std::to_string(line);

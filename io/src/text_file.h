@@ -12,21 +12,19 @@
 #include <string_view>
 #include <vector>
 
+#include "cairn/io/output_file.h"
 #include "cairn/io/trajectory_io.h"
 
 namespace cairn::io::internal {
 
-// RAII FILE* for the writers.
-struct FileCloser {
-  void operator()(std::FILE* f) const {
-    if (f != nullptr) std::fclose(f);
-  }
-};
-using File = std::unique_ptr<std::FILE, FileCloser>;
+// The writers' files: whole or absent (output_file.h).
+using File = OutputFile;
 
-// Opens `path` for writing; throws std::runtime_error naming the file and the reason.
+// Opens `path` for writing (a temporary file beside it); throws std::runtime_error naming the
+// file and the reason.
 File OpenForWriting(const std::string& path);
-// Closes `f`; throws std::runtime_error naming the file when a write or the close failed.
+// Flushes, closes and renames `f` over its path; throws std::runtime_error naming the file when
+// a write, the close or the rename failed (the temporary file is then removed).
 void FinishWriting(File f, const std::string& path);
 
 // Reads `path` line by line, calling visit(line_number, line) for every line that is neither

@@ -1,16 +1,20 @@
 #include "cairn/system/dataset_runner.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 #include <utility>
 
 #include <nlohmann/json.hpp>
+
+#include "cairn/io/output_file.h"
 
 namespace cairn::system {
 
@@ -45,31 +49,34 @@ void PrepareOutput(const RunOptions& options) {
   }
 }
 
+// timing.csv: one row per frame, one per smoother update.
+std::string TimingCsv(const System& slam) {
+  std::ostringstream out;
+  out << "kind,index,timestamp,extraction_ms,matching_ms,pose_optimization_ms,mapping_ms,"
+         "total_ms,smoother_ms\n";
+  out << std::setprecision(17);
+  for (std::size_t i = 0; i < slam.frames().size(); ++i) {
+    const frontend::FrameResult& f = slam.frames()[i].result;
+    out << "frame," << i << ',' << f.timestamp << ',' << f.timing.extraction << ','
+        << f.timing.matching << ',' << f.timing.pose_optimization << ',' << f.timing.mapping << ','
+        << f.timing.total << ",\n";
+  }
+  for (const KeyframeRecord& k : slam.KeyframeRecords()) {
+    out << "keyframe," << k.id << ',' << k.timestamp << ",,,,,," << k.summary.total_seconds * 1e3
+        << '\n';
+  }
+  return out.str();
+}
+
+// Every output is written whole or not at all (io::OutputFile), summary.json last, so a run
+// whose summary exists has all its outputs.
 void WriteOutputs(const RunOptions& options, const System& slam, const RunSummary& summary) {
   if (options.output_dir.empty()) return;
   const fs::path dir(options.output_dir);
   io::WriteTumTrajectory((dir / "trajectory.txt").string(), summary.trajectory);
   io::WriteTumTrajectory((dir / "keyframes.txt").string(), slam.KeyframeTrajectory());
-  {
-    std::ofstream out(dir / "timing.csv");
-    if (!out) throw std::runtime_error((dir / "timing.csv").string() + ": cannot write");
-    out << "kind,index,timestamp,extraction_ms,matching_ms,pose_optimization_ms,mapping_ms,"
-           "total_ms,smoother_ms\n";
-    out << std::setprecision(17);
-    for (std::size_t i = 0; i < slam.frames().size(); ++i) {
-      const frontend::FrameResult& f = slam.frames()[i].result;
-      out << "frame," << i << ',' << f.timestamp << ',' << f.timing.extraction << ','
-          << f.timing.matching << ',' << f.timing.pose_optimization << ',' << f.timing.mapping
-          << ',' << f.timing.total << ",\n";
-    }
-    for (const KeyframeRecord& k : slam.KeyframeRecords()) {
-      out << "keyframe," << k.id << ',' << k.timestamp << ",,,,,," << k.summary.total_seconds * 1e3
-          << '\n';
-    }
-  }
-  std::ofstream out(dir / "summary.json");
-  if (!out) throw std::runtime_error((dir / "summary.json").string() + ": cannot write");
-  out << summary.ToJson();
+  io::WriteFileAtomically((dir / "timing.csv").string(), TimingCsv(slam));
+  io::WriteFileAtomically((dir / "summary.json").string(), summary.ToJson());
 }
 
 }  // namespace
@@ -77,6 +84,8 @@ void WriteOutputs(const RunOptions& options, const System& slam, const RunSummar
 std::string RunSummary::ToJson() const {
   // Key order kept as written (benchmarks and users read the file by eye); NaN/inf become null.
   nlohmann::ordered_json j;
+  j["status"] = status;
+  if (!error.empty()) j["error"] = error;
   j["dataset"] = dataset;
   j["mode"] = mode;
   j["frames"] = frames;
@@ -278,6 +287,7 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
   summary.dataset = dataset->name();
   summary.mode = frontend::ToString(options.tracker.mode);
   summary.realtime_rate = run_options.realtime_rate;
+  summary.has_ground_truth = !dataset->ground_truth().empty();
   const std::vector<std::int64_t> timestamps_ns = dataset->frame_timestamps_ns();
   FramePacer pacer(timestamps_ns, first, end, run_options.realtime_rate);
 
@@ -291,21 +301,41 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     WriteOutputs(run_options, slam, summary);
   };
+  auto stop_requested = [&]() {
+    return run_options.stop != nullptr && run_options.stop->load(std::memory_order_relaxed);
+  };
 
+  std::size_t fed = 0;
   try {
-    for (std::size_t i = pacer.Take(first); i < end; i = pacer.Take(i + 1)) {
+    for (std::size_t i = pacer.Take(first); i < end && !stop_requested(); i = pacer.Take(i + 1)) {
       FeedFrame(dataset, i, static_cast<double>(timestamps_ns[i]) * 1e-9, options.tracker.mode,
                 &slam, &summary);
+      ++fed;
       if (run_options.progress) run_options.progress(i + 1 - first, end - first);
     }
-  } catch (...) {
-    try {
-      finish();
-    } catch (...) {
+  } catch (const std::exception& e) {
+    // The outputs of what was tracked, marked as failed; a run that failed before its first
+    // frame leaves an earlier run's outputs as they were.
+    summary.status = "error";
+    summary.error = e.what();
+    if (fed > 0) {
+      try {
+        finish();
+      } catch (...) {
+      }
     }
     throw;
   }
+  if (stop_requested()) summary.status = "interrupted";
   finish();
+  if (summary.status == "complete" && summary.tracked_frames == 0) {
+    summary.status = "error";
+    summary.error = "no frame was tracked (" + std::to_string(summary.frames) +
+                    " frames: " + std::to_string(summary.unreadable_frames) + " unreadable, " +
+                    std::to_string(summary.lost_frames - summary.unreadable_frames) + " lost, " +
+                    std::to_string(summary.not_initialized_frames) + " not initialised)";
+    WriteOutputs(run_options, slam, summary);
+  }
   return summary;
 }
 

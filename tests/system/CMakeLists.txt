@@ -3,3 +3,7 @@ target_compile_definitions(test_system_system PRIVATE CAIRN_TEST_SOURCE_DIR="${P
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 cairn_add_test(system dataset_runner SOURCES dataset_runner_test.cc
                DEPS cairn::system nlohmann_json::nlohmann_json)
+if(CAIRN_BUILD_EXAMPLES)
+  add_test(NAME system/cairn_run_interrupt
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cairn_run_interrupt_test.sh $<TARGET_FILE:cairn>)
+endif()

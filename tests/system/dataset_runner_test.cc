@@ -5,13 +5,16 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
+#include <iterator>
 #include <fstream>
 #include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "cairn/io/trajectory_io.h"
 #include "rendered_sequence.h"
 
 namespace cairn::system {
@@ -53,6 +56,31 @@ class InMemoryDataset : public io::Dataset {
   std::optional<io::ImuCalibration> imu_;
   std::size_t next_ = 0;
 };
+
+const test::RenderedSequence& Sequence();
+
+// The sequence with every image black (nothing to track).
+test::RenderedSequence BlackSequence() {
+  test::RenderedSequence seq = Sequence();
+  for (auto& images : seq.images) {
+    // A new buffer: assigning zeros() would write into the shared images of Sequence().
+    for (cv::Mat& image : images) image = cv::Mat(image.size(), image.type(), cv::Scalar(0));
+  }
+  return seq;
+}
+
+std::filesystem::path FreshFolder(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("cairn_runner_test_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+nlohmann::json ReadJson(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << path;
+  return nlohmann::json::parse(in);
+}
 
 const test::RenderedSequence& Sequence() {
   static const test::RenderedSequence seq = test::RenderSequence(2.0, 20.0, 0.5, false);
@@ -98,16 +126,14 @@ TEST(DatasetRunnerTest, NegativeRealtimeRateIsRejected) {
 
 TEST(DatasetRunnerTest, SummaryJsonHasTheDocumentedKeys) {
   InMemoryDataset dataset(Sequence());
-  const std::filesystem::path out =
-      std::filesystem::temp_directory_path() / ("cairn_runner_test_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(out);
+  const std::filesystem::path out = FreshFolder("keys");
   RunOptions run;
   run.output_dir = out.string();
   run.max_frames = 20;
   const RunSummary summary = RunDataset(&dataset, Deterministic(), run);
-  std::ifstream in(out / "summary.json");
-  ASSERT_TRUE(in.good());
-  const nlohmann::json j = nlohmann::json::parse(in);
+  const nlohmann::json j = ReadJson(out / "summary.json");
+  EXPECT_EQ(j.at("status").get<std::string>(), "complete");
+  EXPECT_FALSE(j.contains("error"));
   EXPECT_EQ(j.at("frames").get<int>(), 20);
   EXPECT_EQ(j.at("tracked_frames").get<int>(), summary.tracked_frames);
   EXPECT_EQ(j.at("dropped_frames").get<int>(), 0);
@@ -118,6 +144,73 @@ TEST(DatasetRunnerTest, SummaryJsonHasTheDocumentedKeys) {
                           "wall_seconds", "keyframes", "landmarks", "warnings"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
+  std::filesystem::remove_all(out);
+}
+
+TEST(DatasetRunnerTest, StopRequestDrainsAndWritesEveryOutputMarkedInterrupted) {
+  InMemoryDataset dataset(Sequence());
+  const std::filesystem::path out = FreshFolder("stop");
+  std::atomic<bool> stop{false};
+  RunOptions run;
+  run.output_dir = out.string();
+  run.stop = &stop;
+  run.progress = [&](std::size_t done, std::size_t) {
+    if (done == 12) stop = true;
+  };
+  SystemOptions options = Deterministic();
+  options.deterministic = false;  // the real-time pipeline: the queue must be drained
+  const RunSummary summary = RunDataset(&dataset, options, run);
+  EXPECT_EQ(summary.status, "interrupted");
+  EXPECT_EQ(summary.frames, 12);
+  const nlohmann::json j = ReadJson(out / "summary.json");
+  EXPECT_EQ(j.at("status").get<std::string>(), "interrupted");
+  EXPECT_EQ(j.at("frames").get<int>(), 12);
+  // Every output whole: the trajectory has a pose per tracked frame, the keyframes all of theirs.
+  EXPECT_EQ(io::ReadTumTrajectory((out / "trajectory.txt").string()).size(),
+            summary.trajectory.size());
+  EXPECT_EQ(static_cast<int>(io::ReadTumTrajectory((out / "keyframes.txt").string()).size()),
+            summary.keyframes);
+  for (const auto& entry : std::filesystem::directory_iterator(out)) {
+    EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
+  }
+  std::filesystem::remove_all(out);
+}
+
+TEST(DatasetRunnerTest, RunThatTracksNothingEndsWithAnError) {
+  InMemoryDataset dataset(BlackSequence());
+  const std::filesystem::path out = FreshFolder("black");
+  RunOptions run;
+  run.output_dir = out.string();
+  const RunSummary summary = RunDataset(&dataset, Deterministic(), run);
+  EXPECT_EQ(summary.tracked_frames, 0);
+  EXPECT_EQ(summary.status, "error");
+  EXPECT_NE(summary.error.find("no frame was tracked (40 frames"), std::string::npos)
+      << summary.error;
+  EXPECT_NE(summary.error.find("40 not initialised"), std::string::npos) << summary.error;
+  EXPECT_EQ(ReadJson(out / "summary.json").at("status").get<std::string>(), "error");
+  std::filesystem::remove_all(out);
+}
+
+TEST(DatasetRunnerTest, RerunFailingBeforeItsFirstFrameKeepsTheEarlierOutputs) {
+  InMemoryDataset dataset(Sequence());
+  const std::filesystem::path out = FreshFolder("rerun");
+  RunOptions run;
+  run.output_dir = out.string();
+  run.max_frames = 10;
+  const RunSummary first = RunDataset(&dataset, Deterministic(), run);
+  ASSERT_EQ(first.status, "complete");
+  std::ifstream before_in(out / "summary.json");
+  const std::string before((std::istreambuf_iterator<char>(before_in)),
+                           std::istreambuf_iterator<char>());
+  // RGB-D on a dataset without depth fails on its first frame.
+  SystemOptions rgbd = Deterministic();
+  rgbd.tracker.mode = frontend::SensorMode::kRgbd;
+  run.force = true;
+  EXPECT_THROW(RunDataset(&dataset, rgbd, run), std::invalid_argument);
+  std::ifstream after_in(out / "summary.json");
+  const std::string after((std::istreambuf_iterator<char>(after_in)),
+                          std::istreambuf_iterator<char>());
+  EXPECT_EQ(after, before);
   std::filesystem::remove_all(out);
 }
 

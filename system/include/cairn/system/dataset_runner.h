@@ -8,7 +8,8 @@
 //   timing.csv      kind,index,timestamp,extraction_ms,matching_ms,pose_optimization_ms,
 //                   mapping_ms,total_ms,smoother_ms   (kind = frame | keyframe; the columns that do
 //                   not apply are empty)
-//   summary.json    frames, tracked_frames, tracked_ratio, lost_frames, unreadable_frames,
+//   summary.json    status (complete | interrupted | error) and error, frames, tracked_frames,
+//   tracked_ratio, lost_frames, unreadable_frames,
 //                   keyframes, landmarks, median/p95 tracking ms, median/p95 smoother ms,
 //                   wall_seconds, realtime_rate, dropped_frames, and "ate" {rmse, mean, median,
 //                   max, matched_poses, alignment} when the dataset has ground truth (SE(3)
@@ -18,10 +19,15 @@
 // frame: the runner sleeps until the next frame arrives, and when tracking fell behind, the frames
 // that arrived meanwhile and were superseded by a newer one are dropped (counted in
 // dropped_frames, never tracked). Combine it with the System's real-time mode.
-// The outputs are written even when the run stops on an error (then rethrown), so what was
-// tracked stays readable.
+// Every output file is written whole or not at all (io::OutputFile: a temporary file renamed into
+// place), summary.json last. A run that stops on an error after its first frame writes the
+// outputs of what was tracked, with status "error" and the message in summary.json, and rethrows;
+// one that fails before its first frame writes nothing, so an earlier run's outputs stay as they
+// were. RunOptions::stop ends the input early (status "interrupted"). A run that tracked no frame
+// at all returns with status "error" and the reason (frames unreadable, lost, not initialised).
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <functional>
 #include <optional>
@@ -35,6 +41,9 @@
 namespace cairn::system {
 
 struct RunSummary {
+  // "complete", "interrupted" (RunOptions::stop) or "error" (then `error` holds the message).
+  std::string status = "complete";
+  std::string error;
   std::string dataset;  // the sequence name
   std::string mode;
   int frames = 0;
@@ -53,6 +62,7 @@ struct RunSummary {
   double median_smoother_ms = 0.0;
   double p95_smoother_ms = 0.0;
   double wall_seconds = 0.0;
+  bool has_ground_truth = false;          // the dataset has ground truth
   std::optional<eval::MetricResult> ate;  // against the dataset's ground truth
   std::string ate_alignment;              // "se3" or "sim3"
   std::vector<std::string> warnings;      // unreadable frames
@@ -70,6 +80,9 @@ struct RunOptions {
   // Real-time feeding at this multiple of the camera rate (1 = camera rate; see the header
   // comment); 0 = every frame, as fast as possible. >= 0.
   double realtime_rate = 0.0;
+  // When set and true (e.g. from a signal handler), input stops: the frames fed so far are
+  // drained through the System, the outputs written, and the summary's status is "interrupted".
+  const std::atomic<bool>* stop = nullptr;
   // Called after every frame (done, total) and with the frame's result.
   std::function<void(std::size_t done, std::size_t total)> progress;
 };
