@@ -71,6 +71,173 @@ Candidate Evaluate(const factors::SE3d& cam1_from_cam2, const std::vector<Eigen:
   return c;
 }
 
+// The correspondences that unproject in front of both views: unit bearings, and pixels of the
+// virtual pinhole (the camera's fx, fy, cx, cy without distortion) for the homography and F.
+struct TwoViewMatches {
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  std::vector<Eigen::Vector3d> f1, f2;
+  std::vector<cv::Point2f> p1, p2;
+  std::vector<int> index;  // into the caller's uv1 / uv2
+  int size() const { return static_cast<int>(index.size()); }
+  Eigen::Matrix3d K() const {
+    Eigen::Matrix3d k;
+    k << fx, 0, cx, 0, fy, cy, 0, 0, 1;
+    return k;
+  }
+};
+
+TwoViewMatches Unproject(const factors::Camera& camera, const std::vector<Eigen::Vector2d>& uv1,
+                         const std::vector<Eigen::Vector2d>& uv2) {
+  TwoViewMatches m;
+  const std::vector<double>& k = camera.params();
+  m.fx = k[0], m.fy = k[1], m.cx = k[2], m.cy = k[3];
+  for (std::size_t i = 0; i < uv1.size(); ++i) {
+    Eigen::Vector3d a, b;
+    if (!camera.Unproject(uv1[i], &a) || !camera.Unproject(uv2[i], &b) || a.z() <= 0 ||
+        b.z() <= 0) {
+      continue;
+    }
+    m.f1.push_back(a.normalized());
+    m.f2.push_back(b.normalized());
+    m.p1.emplace_back(static_cast<float>(m.fx * a.x() / a.z() + m.cx),
+                      static_cast<float>(m.fy * a.y() / a.z() + m.cy));
+    m.p2.emplace_back(static_cast<float>(m.fx * b.x() / b.z() + m.cx),
+                      static_cast<float>(m.fy * b.y() / b.z() + m.cy));
+    m.index.push_back(static_cast<int>(i));
+  }
+  return m;
+}
+
+// OpenGV's five-point solver (Nister) in RANSAC; cam1_from_cam2 with a unit baseline, or nullopt.
+std::optional<factors::SE3d> EstimateEssential(const TwoViewMatches& m,
+                                               const MapInitializerOptions& options) {
+  const double f = 0.5 * (m.fx + m.fy);
+  opengv::bearingVectors_t b1(m.f1.begin(), m.f1.end()), b2(m.f2.begin(), m.f2.end());
+  opengv::relative_pose::CentralRelativeAdapter adapter(b1, b2);
+  using Problem = opengv::sac_problems::relative_pose::CentralRelativePoseSacProblem;
+  opengv::sac::Ransac<Problem> ransac;
+  ransac.sac_model_ = std::make_shared<Problem>(adapter, Problem::NISTER, /*randomSeed=*/false);
+  ransac.threshold_ = 1.0 - std::cos(std::atan(std::sqrt(kChi2One) * options.sigma / f));
+  ransac.max_iterations_ = options.ransac_iterations;
+  if (!ransac.computeModel(0)) return std::nullopt;
+  const opengv::transformation_t T = ransac.model_coefficients_;
+  const Eigen::Matrix3d R = T.leftCols<3>();
+  return factors::SE3d(factors::SO3d::FromMatrix(R), T.col(3).normalized());
+}
+
+// ORB-SLAM's symmetric transfer score of H (x2 = H x1) and its inliers (chi2(2) both ways).
+double ScoreHomography(const cv::Mat& H, const TwoViewMatches& m, double sigma2,
+                       std::vector<bool>* inlier) {
+  Eigen::Matrix3d He;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) He(r, c) = H.at<double>(r, c);
+  }
+  const Eigen::Matrix3d Hinv = He.inverse();
+  double score = 0.0;
+  for (int i = 0; i < m.size(); ++i) {
+    const Eigen::Vector3d x1(m.p1[i].x, m.p1[i].y, 1), x2(m.p2[i].x, m.p2[i].y, 1);
+    const double e2 = ((He * x1).hnormalized() - x2.head<2>()).squaredNorm() / sigma2;
+    const double e1 = ((Hinv * x2).hnormalized() - x1.head<2>()).squaredNorm() / sigma2;
+    bool in = true;
+    for (const double e : {e2, e1}) {
+      if (e < kChi2Two) {
+        score += kChi2Two - e;
+      } else {
+        in = false;
+      }
+    }
+    (*inlier)[i] = in;
+  }
+  return score;
+}
+
+// ORB-SLAM's score of the fundamental matrix F = K^-T E K^-1, E = [t]x R for x1 = R x2 + t
+// (x1^T E x2 = 0): point-to-epipolar-line distances both ways against chi2(1), scored with
+// chi2(2) as in ORB-SLAM.
+double ScoreFundamental(const factors::SE3d& cam1_from_cam2, const TwoViewMatches& m, double sigma2,
+                        std::vector<bool>* inlier) {
+  const Eigen::Matrix3d K_inv = m.K().inverse();
+  const Eigen::Matrix3d E =
+      factors::SO3d::Hat(cam1_from_cam2.translation()) * cam1_from_cam2.rotation().Matrix();
+  const Eigen::Matrix3d F = K_inv.transpose() * E * K_inv;
+  double score = 0.0;
+  for (int i = 0; i < m.size(); ++i) {
+    const Eigen::Vector3d x1(m.p1[i].x, m.p1[i].y, 1), x2(m.p2[i].x, m.p2[i].y, 1);
+    const Eigen::Vector3d l1 = F * x2;              // line in image 1
+    const Eigen::Vector3d l2 = F.transpose() * x1;  // line in image 2
+    const double d1 = x1.dot(l1), d2 = x2.dot(l2);
+    const double e1 = d1 * d1 / (l1.head<2>().squaredNorm() * sigma2);
+    const double e2 = d2 * d2 / (l2.head<2>().squaredNorm() * sigma2);
+    bool in = true;
+    for (const double e : {e1, e2}) {
+      if (e < kChi2One) {
+        score += kChi2Two - e;
+      } else {
+        in = false;
+      }
+    }
+    (*inlier)[i] = in;
+  }
+  return score;
+}
+
+// The decompositions of H (cv::decomposeHomographyMat), each triangulated.
+std::vector<Candidate> HomographyCandidates(const cv::Mat& H, const TwoViewMatches& m,
+                                            const std::vector<bool>& inlier, double max_angle) {
+  cv::Mat Kcv = (cv::Mat_<double>(3, 3) << m.fx, 0, m.cx, 0, m.fy, m.cy, 0, 0, 1);
+  std::vector<cv::Mat> Rs, ts, normals;
+  cv::decomposeHomographyMat(H, Kcv, Rs, ts, normals);
+  std::vector<Candidate> candidates;
+  for (std::size_t s = 0; s < Rs.size(); ++s) {
+    // x2 = R x1 + t  (cam2_from_cam1), t in units of the plane distance.
+    Eigen::Matrix3d R;
+    Eigen::Vector3d t;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) R(r, c) = Rs[s].at<double>(r, c);
+      t[r] = ts[s].at<double>(r, 0);
+    }
+    if (!(t.norm() > 1e-9)) continue;
+    const factors::SE3d cam2_from_cam1(factors::SO3d::FromMatrix(R), t.normalized());
+    candidates.push_back(Evaluate(cam2_from_cam1.Inverse(), m.f1, m.f2, inlier, max_angle));
+  }
+  return candidates;
+}
+
+// The best candidate when it is a clear winner (ORB-SLAM: the runner-up under 0.7 of its
+// triangulated points for E, 0.75 for H) with enough points and parallax; nullptr otherwise.
+const Candidate* SelectCandidate(std::vector<Candidate>* candidates, bool homography,
+                                 const MapInitializerOptions& options) {
+  if (candidates->empty()) return nullptr;
+  std::sort(candidates->begin(), candidates->end(),
+            [](const Candidate& a, const Candidate& b) { return a.good > b.good; });
+  const Candidate& best = (*candidates)[0];
+  if (best.good < options.min_triangulated) return nullptr;
+  const double ambiguity = homography ? 0.75 : 0.7;
+  if (candidates->size() > 1 && (*candidates)[1].good > ambiguity * best.good) return nullptr;
+  if (best.parallax_degrees < options.min_parallax_degrees) return nullptr;
+  return &best;
+}
+
+// Fills `result` from the winner, scaled to median depth 1 in view 1; false when degenerate.
+bool ScaleToUnitMedianDepth(const Candidate& best, const TwoViewMatches& m, TwoViewResult* result) {
+  std::vector<double> depths;
+  for (const auto& p : best.points) {
+    if (p) depths.push_back(p->z());
+  }
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  const double median = depths[depths.size() / 2];
+  if (!(median > 0)) return false;
+  const double scale = 1.0 / median;
+  result->cam1_from_cam2 =
+      factors::SE3d(best.cam1_from_cam2.rotation(), best.cam1_from_cam2.translation() * scale);
+  for (int i = 0; i < m.size(); ++i) {
+    if (best.points[i]) result->points_in_cam1[m.index[i]] = *best.points[i] * scale;
+  }
+  result->num_triangulated = best.good;
+  result->median_parallax_degrees = best.parallax_degrees;
+  return true;
+}
+
 }  // namespace
 
 TwoViewResult InitializeTwoView(const factors::Camera& camera,
@@ -82,172 +249,44 @@ TwoViewResult InitializeTwoView(const factors::Camera& camera,
     throw std::invalid_argument("InitializeTwoView: uv1 and uv2 differ in size");
   }
   TwoViewResult result;
-  const std::size_t n = uv1.size();
-  result.points_in_cam1.assign(n, std::nullopt);
-  if (static_cast<int>(n) < options.min_triangulated) return result;
+  result.points_in_cam1.assign(uv1.size(), std::nullopt);
+  if (static_cast<int>(uv1.size()) < options.min_triangulated) return result;
+  const TwoViewMatches m = Unproject(camera, uv1, uv2);
+  if (m.size() < options.min_triangulated) return result;
+  const double sigma2 = options.sigma * options.sigma;
 
-  const std::vector<double>& k = camera.params();
-  const double fx = k[0], fy = k[1], cx = k[2], cy = k[3];
-  const double f = 0.5 * (fx + fy);
-  // Bearings and undistorted pixels of a virtual pinhole.
-  std::vector<Eigen::Vector3d> f1, f2;
-  std::vector<cv::Point2f> p1, p2;
-  std::vector<int> index;
-  for (std::size_t i = 0; i < n; ++i) {
-    Eigen::Vector3d a, b;
-    if (!camera.Unproject(uv1[i], &a) || !camera.Unproject(uv2[i], &b) || a.z() <= 0 ||
-        b.z() <= 0) {
-      continue;
-    }
-    f1.push_back(a.normalized());
-    f2.push_back(b.normalized());
-    p1.emplace_back(static_cast<float>(fx * a.x() / a.z() + cx),
-                    static_cast<float>(fy * a.y() / a.z() + cy));
-    p2.emplace_back(static_cast<float>(fx * b.x() / b.z() + cx),
-                    static_cast<float>(fy * b.y() / b.z() + cy));
-    index.push_back(static_cast<int>(i));
-  }
-  const int m = static_cast<int>(index.size());
-  if (m < options.min_triangulated) return result;
-  const double sigma = options.sigma;
-  const double sigma2 = sigma * sigma;
-
-  // ---- Essential matrix (OpenGV five-point in RANSAC). ----
-  opengv::bearingVectors_t b1(f1.begin(), f1.end()), b2(f2.begin(), f2.end());
-  opengv::relative_pose::CentralRelativeAdapter adapter(b1, b2);
-  using Problem = opengv::sac_problems::relative_pose::CentralRelativePoseSacProblem;
-  opengv::sac::Ransac<Problem> ransac;
-  ransac.sac_model_ = std::make_shared<Problem>(adapter, Problem::NISTER, /*randomSeed=*/false);
-  ransac.threshold_ = 1.0 - std::cos(std::atan(std::sqrt(kChi2One) * sigma / f));
-  ransac.max_iterations_ = options.ransac_iterations;
-  const bool essential_ok = ransac.computeModel(0);
-  factors::SE3d e_pose;
-  if (essential_ok) {
-    const opengv::transformation_t T = ransac.model_coefficients_;
-    const Eigen::Matrix3d R = T.leftCols<3>();
-    e_pose = factors::SE3d(factors::SO3d::FromMatrix(R), T.col(3).normalized());
-  }
-
-  // ---- Homography. ----
+  // Both models, scored as ORB-SLAM does; the homography wins above homography_ratio.
+  const std::optional<factors::SE3d> e_pose = EstimateEssential(m, options);
   cv::Mat H;
   std::vector<uchar> h_mask;
-  if (m >= 4) {
-    H = cv::findHomography(p1, p2, cv::RANSAC, std::sqrt(kChi2Two) * sigma, h_mask,
+  if (m.size() >= 4) {
+    H = cv::findHomography(m.p1, m.p2, cv::RANSAC, std::sqrt(kChi2Two) * options.sigma, h_mask,
                            options.ransac_iterations * 10, 0.999);
   }
-
-  // ---- Scores (ORB-SLAM). ----
-  double score_h = 0.0, score_f = 0.0;
-  std::vector<bool> inlier_h(m, false), inlier_f(m, false);
-  if (!H.empty()) {
-    Eigen::Matrix3d He, Hinv;
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) He(r, c) = H.at<double>(r, c);
-    }
-    Hinv = He.inverse();
-    for (int i = 0; i < m; ++i) {
-      const Eigen::Vector3d x1(p1[i].x, p1[i].y, 1), x2(p2[i].x, p2[i].y, 1);
-      const Eigen::Vector3d h21 = He * x1, h12 = Hinv * x2;
-      const double e2 = (h21.hnormalized() - x2.head<2>()).squaredNorm() / sigma2;
-      const double e1 = (h12.hnormalized() - x1.head<2>()).squaredNorm() / sigma2;
-      bool in = true;
-      if (e2 < kChi2Two)
-        score_h += kChi2Two - e2;
-      else
-        in = false;
-      if (e1 < kChi2Two)
-        score_h += kChi2Two - e1;
-      else
-        in = false;
-      inlier_h[i] = in;
-    }
-  }
-  if (essential_ok) {
-    // F = K^-T E K^-1 with E = [t]x R for x1 = R x2 + t  (x1^T E x2 = 0).
-    Eigen::Matrix3d K;
-    K << fx, 0, cx, 0, fy, cy, 0, 0, 1;
-    const Eigen::Matrix3d E = factors::SO3d::Hat(e_pose.translation()) * e_pose.rotation().Matrix();
-    const Eigen::Matrix3d F = K.inverse().transpose() * E * K.inverse();
-    for (int i = 0; i < m; ++i) {
-      const Eigen::Vector3d x1(p1[i].x, p1[i].y, 1), x2(p2[i].x, p2[i].y, 1);
-      const Eigen::Vector3d l1 = F * x2;              // line in image 1
-      const Eigen::Vector3d l2 = F.transpose() * x1;  // line in image 2
-      const double d1 = x1.dot(l1), d2 = x2.dot(l2);
-      const double e1 = d1 * d1 / (l1.head<2>().squaredNorm() * sigma2);
-      const double e2 = d2 * d2 / (l2.head<2>().squaredNorm() * sigma2);
-      bool in = true;
-      if (e1 < kChi2One)
-        score_f += kChi2Two - e1;
-      else
-        in = false;
-      if (e2 < kChi2One)
-        score_f += kChi2Two - e2;
-      else
-        in = false;
-      inlier_f[i] = in;
-    }
-  }
+  std::vector<bool> inlier_h(m.size(), false), inlier_f(m.size(), false);
+  const double score_h = H.empty() ? 0.0 : ScoreHomography(H, m, sigma2, &inlier_h);
+  const double score_f = e_pose ? ScoreFundamental(*e_pose, m, sigma2, &inlier_f) : 0.0;
   result.score_homography = score_h;
   result.score_fundamental = score_f;
   if (score_h + score_f <= 0) return result;
   const bool use_h = !H.empty() && score_h / (score_h + score_f) > options.homography_ratio;
   result.homography = use_h;
 
-  const double max_angle = std::atan(std::sqrt(kChi2Two) * sigma / f);
+  const double max_angle = std::atan(std::sqrt(kChi2Two) * options.sigma / (0.5 * (m.fx + m.fy)));
   std::vector<Candidate> candidates;
   if (use_h) {
-    cv::Mat Kcv = (cv::Mat_<double>(3, 3) << fx, 0, cx, 0, fy, cy, 0, 0, 1);
-    std::vector<cv::Mat> Rs, ts, normals;
-    cv::decomposeHomographyMat(H, Kcv, Rs, ts, normals);
-    for (std::size_t s = 0; s < Rs.size(); ++s) {
-      // x2 = R x1 + t  (cam2_from_cam1), t in units of the plane distance.
-      Eigen::Matrix3d R;
-      Eigen::Vector3d t;
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) R(r, c) = Rs[s].at<double>(r, c);
-        t[r] = ts[s].at<double>(r, 0);
-      }
-      if (!(t.norm() > 1e-9)) continue;
-      const factors::SE3d cam2_from_cam1(factors::SO3d::FromMatrix(R), t.normalized());
-      candidates.push_back(Evaluate(cam2_from_cam1.Inverse(), f1, f2, inlier_h, max_angle));
-    }
+    candidates = HomographyCandidates(H, m, inlier_h, max_angle);
   } else {
-    if (!essential_ok) return result;
+    if (!e_pose) return result;
     // OpenGV disambiguates the four decompositions internally; also try the twisted pair in
     // case its choice was wrong, and keep the best.
-    candidates.push_back(Evaluate(e_pose, f1, f2, inlier_f, max_angle));
-    const factors::SE3d flipped(e_pose.rotation(), -e_pose.translation());
-    candidates.push_back(Evaluate(flipped, f1, f2, inlier_f, max_angle));
+    candidates.push_back(Evaluate(*e_pose, m.f1, m.f2, inlier_f, max_angle));
+    const factors::SE3d flipped(e_pose->rotation(), -e_pose->translation());
+    candidates.push_back(Evaluate(flipped, m.f1, m.f2, inlier_f, max_angle));
   }
-  if (candidates.empty()) return result;
-  std::sort(candidates.begin(), candidates.end(),
-            [](const Candidate& a, const Candidate& b) { return a.good > b.good; });
-  const Candidate& best = candidates[0];
-  if (best.good < options.min_triangulated) return result;
-  if (candidates.size() > 1 && candidates[1].good > 0.7 * best.good && !use_h) return result;
-  if (use_h && candidates.size() > 1 && candidates[1].good > 0.75 * best.good) {
-    // Ambiguous planar solution (ORB-SLAM requires a clear winner).
-    return result;
-  }
-  if (best.parallax_degrees < options.min_parallax_degrees) return result;
-
-  // Scale: median depth 1 in view 1.
-  std::vector<double> depths;
-  for (const auto& p : best.points) {
-    if (p) depths.push_back(p->z());
-  }
-  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
-  const double median = depths[depths.size() / 2];
-  if (!(median > 0)) return result;
-  const double scale = 1.0 / median;
-  result.cam1_from_cam2 =
-      factors::SE3d(best.cam1_from_cam2.rotation(), best.cam1_from_cam2.translation() * scale);
-  for (int i = 0; i < m; ++i) {
-    if (best.points[i]) result.points_in_cam1[index[i]] = *best.points[i] * scale;
-  }
-  result.num_triangulated = best.good;
-  result.median_parallax_degrees = best.parallax_degrees;
-  result.success = true;
+  const Candidate* best = SelectCandidate(&candidates, use_h, options);
+  if (best == nullptr) return result;
+  result.success = ScaleToUnitMedianDepth(*best, m, &result);
   return result;
 }
 
