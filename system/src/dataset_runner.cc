@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -68,10 +71,84 @@ std::string TimingCsv(const System& slam) {
   return out.str();
 }
 
+// frames.csv, one row per frame as tracked: written as it goes into frames.csv.partial (whole
+// lines, flushed every `flush_every` frames, so a crash keeps what was done) and renamed to
+// frames.csv when the run's outputs are written.
+class FrameJournal {
+ public:
+  explicit FrameJournal(const RunOptions& options) : flush_every_(options.journal_every) {
+    if (options.output_dir.empty()) return;
+    path_ = (fs::path(options.output_dir) / "frames.csv").string();
+    partial_ = path_ + ".partial";
+    file_ = std::fopen(partial_.c_str(), "w");
+    if (file_ == nullptr) {
+      throw std::runtime_error(partial_ + ": cannot open for writing (" + std::strerror(errno) +
+                               ")");
+    }
+    buffer_ = "index,timestamp,state,tx,ty,tz,qx,qy,qz,qw\n";
+  }
+  // Not committed (the run failed before its first frame): nothing to keep. A crash never gets
+  // here, and leaves frames.csv.partial.
+  ~FrameJournal() {
+    if (file_ == nullptr) return;
+    std::fclose(file_);
+    std::remove(partial_.c_str());
+  }
+  FrameJournal(const FrameJournal&) = delete;
+  FrameJournal& operator=(const FrameJournal&) = delete;
+
+  void Append(const FrameRecord& record) {
+    if (file_ == nullptr) return;
+    const frontend::FrameResult& f = record.result;
+    const bool unreadable = f.frame_id < 0 && f.state == frontend::TrackingState::kLost;
+    char line[320];
+    int n = std::snprintf(line, sizeof(line), "%zu,%.9f,%s", rows_++, f.timestamp,
+                          unreadable ? "unreadable" : frontend::ToString(f.state));
+    if (record.has_pose) {
+      const Eigen::Vector3d& t = f.world_from_body.translation();
+      const Eigen::Quaterniond& q = f.world_from_body.rotation().quaternion();
+      n += std::snprintf(line + n, sizeof(line) - n, ",%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", t.x(),
+                         t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+    } else {
+      n += std::snprintf(line + n, sizeof(line) - n, ",,,,,,,");
+    }
+    buffer_.append(line, n);
+    buffer_ += '\n';
+    if (rows_ % static_cast<std::size_t>(flush_every_) == 0) Flush();
+  }
+
+  // Flushes what is left and renames frames.csv.partial to frames.csv.
+  void Commit() {
+    if (file_ == nullptr) return;
+    Flush();
+    const bool close_failed = std::fclose(std::exchange(file_, nullptr)) != 0;
+    if (close_failed || std::rename(partial_.c_str(), path_.c_str()) != 0) {
+      throw std::runtime_error(path_ + ": write error (" + std::strerror(errno) + ")");
+    }
+  }
+
+ private:
+  void Flush() {
+    if (buffer_.empty()) return;
+    const bool ok = std::fwrite(buffer_.data(), 1, buffer_.size(), file_) == buffer_.size() &&
+                    std::fflush(file_) == 0;
+    buffer_.clear();
+    if (!ok) throw std::runtime_error(partial_ + ": write error (" + std::strerror(errno) + ")");
+  }
+
+  int flush_every_;
+  std::string path_, partial_;
+  std::FILE* file_ = nullptr;
+  std::string buffer_;
+  std::size_t rows_ = 0;
+};
+
 // Every output is written whole or not at all (io::OutputFile), summary.json last, so a run
 // whose summary exists has all its outputs.
-void WriteOutputs(const RunOptions& options, const System& slam, const RunSummary& summary) {
+void WriteOutputs(const RunOptions& options, const System& slam, const RunSummary& summary,
+                  FrameJournal* journal) {
   if (options.output_dir.empty()) return;
+  journal->Commit();
   const fs::path dir(options.output_dir);
   io::WriteTumTrajectory((dir / "trajectory.txt").string(), summary.trajectory);
   io::WriteTumTrajectory((dir / "keyframes.txt").string(), slam.KeyframeTrajectory());
@@ -129,6 +206,7 @@ std::pair<std::size_t, std::size_t> CheckRun(const io::Dataset& dataset,
   if (!(run_options.realtime_rate >= 0.0)) {
     throw std::invalid_argument("realtime_rate must be >= 0");
   }
+  if (run_options.journal_every < 1) throw std::invalid_argument("journal_every must be >= 1");
   if (options.tracker.mode == frontend::SensorMode::kStereo && dataset.rig().num_cameras() < 2) {
     throw std::invalid_argument("stereo mode needs two cameras; " + dataset.name() + " has " +
                                 std::to_string(dataset.rig().num_cameras()));
@@ -290,6 +368,7 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
   summary.has_ground_truth = !dataset->ground_truth().empty();
   const std::vector<std::int64_t> timestamps_ns = dataset->frame_timestamps_ns();
   FramePacer pacer(timestamps_ns, first, end, run_options.realtime_rate);
+  FrameJournal journal(run_options);
 
   auto finish = [&]() {
     slam.Shutdown();
@@ -299,7 +378,7 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
     ComputeAte(*dataset, options.tracker.mode, &summary);
     summary.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    WriteOutputs(run_options, slam, summary);
+    WriteOutputs(run_options, slam, summary, &journal);
   };
   auto stop_requested = [&]() {
     return run_options.stop != nullptr && run_options.stop->load(std::memory_order_relaxed);
@@ -310,6 +389,7 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
     for (std::size_t i = pacer.Take(first); i < end && !stop_requested(); i = pacer.Take(i + 1)) {
       FeedFrame(dataset, i, static_cast<double>(timestamps_ns[i]) * 1e-9, options.tracker.mode,
                 &slam, &summary);
+      journal.Append(slam.frames().back());
       ++fed;
       if (run_options.progress) run_options.progress(i + 1 - first, end - first);
     }
@@ -334,7 +414,7 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
                     " frames: " + std::to_string(summary.unreadable_frames) + " unreadable, " +
                     std::to_string(summary.lost_frames - summary.unreadable_frames) + " lost, " +
                     std::to_string(summary.not_initialized_frames) + " not initialised)";
-    WriteOutputs(run_options, slam, summary);
+    WriteOutputs(run_options, slam, summary, &journal);
   }
   return summary;
 }

@@ -33,6 +33,7 @@ PY
   awk '!/^#/ && NF != 8 { bad = 1 } END { exit bad }' "$out/trajectory.txt" ||
     fail "SIG$sig: trajectory.txt has a partial line"
   [ "$(grep -vc '^#' "$out/trajectory.txt")" -gt 0 ] || fail "SIG$sig: empty trajectory"
-  if ls "$out" | grep -q '\.tmp\.'; then fail "SIG$sig: a temporary file was left"; fi
+  if ls "$out" | grep -q -e '\.tmp\.' -e '\.partial$'; then fail "SIG$sig: a temporary file was left"; fi
+  [ "$(grep -c ',ok,' "$out/frames.csv")" -gt 0 ] || fail "SIG$sig: frames.csv lists no tracked frame"
 done
 echo "cairn_run_interrupt: SIGINT and SIGTERM drained and wrote every output"

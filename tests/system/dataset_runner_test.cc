@@ -5,10 +5,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
-#include <iterator>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 
@@ -70,8 +71,9 @@ test::RenderedSequence BlackSequence() {
 }
 
 std::filesystem::path FreshFolder(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    ("cairn_runner_test_" + name + "_" + std::to_string(::getpid()));
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() /
+      ("cairn_runner_test_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   return dir;
 }
@@ -172,7 +174,33 @@ TEST(DatasetRunnerTest, StopRequestDrainsAndWritesEveryOutputMarkedInterrupted) 
             summary.keyframes);
   for (const auto& entry : std::filesystem::directory_iterator(out)) {
     EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
+    EXPECT_NE(entry.path().extension(), ".partial") << entry.path();
   }
+  std::filesystem::remove_all(out);
+}
+
+TEST(DatasetRunnerTest, FramesCsvListsEveryFrameWithItsState) {
+  InMemoryDataset dataset(Sequence());
+  const std::filesystem::path out = FreshFolder("frames");
+  RunOptions run;
+  run.output_dir = out.string();
+  run.max_frames = 15;
+  run.journal_every = 4;
+  const RunSummary summary = RunDataset(&dataset, Deterministic(), run);
+  EXPECT_FALSE(std::filesystem::exists(out / "frames.csv.partial"));
+  std::ifstream in(out / "frames.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  EXPECT_EQ(line, "index,timestamp,state,tx,ty,tz,qx,qy,qz,qw");
+  int rows = 0, ok = 0;
+  while (std::getline(in, line)) {
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 9) << line;
+    EXPECT_EQ(line.rfind(std::to_string(rows) + ",", 0), 0u) << line;
+    if (line.find(",ok,") != std::string::npos) ++ok;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 15);
+  EXPECT_EQ(ok, summary.tracked_frames);
   std::filesystem::remove_all(out);
 }
 

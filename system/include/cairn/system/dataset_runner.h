@@ -5,6 +5,11 @@
 // Outputs written into `output_dir` (created; a non-empty folder is refused unless force):
 //   trajectory.txt  TUM "t tx ty tz qx qy qz qw", world_from_body of every frame with a pose
 //   keyframes.txt   TUM, the keyframes' final poses
+//   frames.csv      index,timestamp,state,tx,ty,tz,qx,qy,qz,qw: every frame as tracked (state ok,
+//                   lost, not_initialized or unreadable; the pose at tracking time, empty without
+//                   one), so frozen poses can be told from tracked ones. Written as the run goes
+//                   into frames.csv.partial (whole lines, flushed every journal_every frames: a
+//                   crash keeps what was done), renamed to frames.csv with the other outputs
 //   timing.csv      kind,index,timestamp,extraction_ms,matching_ms,pose_optimization_ms,
 //                   mapping_ms,total_ms,smoother_ms   (kind = frame | keyframe; the columns that do
 //                   not apply are empty)
@@ -83,6 +88,8 @@ struct RunOptions {
   // When set and true (e.g. from a signal handler), input stops: the frames fed so far are
   // drained through the System, the outputs written, and the summary's status is "interrupted".
   const std::atomic<bool>* stop = nullptr;
+  // frames.csv.partial is flushed every this many frames (>= 1).
+  int journal_every = 20;
   // Called after every frame (done, total) and with the frame's result.
   std::function<void(std::size_t done, std::size_t total)> progress;
 };
