@@ -19,6 +19,22 @@ class CommandExit : public std::runtime_error {
   int status_;
 };
 
+// Rejects an empty path argument (`--out ""` would write nothing and exit 0).
+inline const CLI::Validator NonEmptyPath(
+    [](std::string& value) {
+      return value.empty() ? std::string("must not be empty") : std::string();
+    },
+    "PATH", "NonEmptyPath");
+
+// A count or index: digits only ("-1" would wrap round an unsigned option).
+inline const CLI::Validator NonNegativeInteger(
+    [](std::string& value) {
+      const bool digits =
+          !value.empty() && value.find_first_not_of("0123456789") == std::string::npos;
+      return digits ? std::string() : "must be a non-negative integer (got '" + value + "')";
+    },
+    "UINT", "NonNegativeInteger");
+
 // Registers every subcommand below; one line per command in commands.cc.
 void RegisterExtraCommands(CLI::App* app);
 

@@ -230,6 +230,19 @@ int main(int argc, char** argv) {
   // Subcommands defined in their own files (commands.h) run from their CLI11 callbacks.
   RegisterExtraCommands(&app);
 
+  // An unknown command word is an error (CLI11 would answer `cairn vocab --help` with the
+  // top-level help and exit 0).
+  std::string known;
+  bool is_command = false;
+  for (const CLI::App* sub : app.get_subcommands({})) {
+    known += (known.empty() ? "" : ", ") + sub->get_name();
+    if (argc > 1 && sub->get_name() == argv[1]) is_command = true;
+  }
+  if (argc > 1 && argv[1][0] != '-' && !is_command) {
+    std::cerr << "cairn: unknown command '" << argv[1] << "' (known: " << known << ")" << std::endl;
+    return 2;
+  }
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -223,6 +223,7 @@ void RegisterSimCommand(CLI::App* app) {
   CLI::App* sim = app->add_subcommand(
       "sim", "render a simulated stereo + IMU sequence (EuRoC/ASL layout; TUM RGB-D with --depth)");
   sim->add_option("--out", args->out, "output folder (must be empty or absent unless --force)")
+      ->check(NonEmptyPath)
       ->required();
   sim->add_option("--trajectory", args->trajectory,
                   "trajectory file (world_from_body, body = IMU) to fit a C2 spline to; default: "
