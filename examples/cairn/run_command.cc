@@ -3,8 +3,12 @@
 //
 //   cairn run --dataset euroc|tum|tumvi|kitti --path P --mode mono|stereo|rgbd [--config C]
 //             [--features orb] [--out DIR] [--force] [--deterministic] [--first N] [--frames N]
+//             [--realtime-rate R]
 #include <unistd.h>
 
+#include <array>
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <string>
 
@@ -17,6 +21,40 @@
 
 namespace {
 
+// Interrupts (SIGINT, SIGTERM, SIGHUP): the first stops the input; the run drains the pipeline,
+// writes every output (summary.json status "interrupted") and exits 128 + signal. A second
+// signal exits at once. Only lock-free atomics are touched in the handler.
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
+
+extern "C" void OnInterrupt(int signal) {
+  if (g_stop.exchange(true)) _exit(128 + signal);
+  g_signal.store(signal);
+}
+
+// Installs OnInterrupt for the lifetime of the object, restoring the earlier handlers after.
+class InterruptHandlers {
+ public:
+  InterruptHandlers() {
+    struct sigaction action = {};
+    action.sa_handler = OnInterrupt;
+    sigemptyset(&action.sa_mask);
+    for (std::size_t i = 0; i < kSignals.size(); ++i) {
+      sigaction(kSignals[i], &action, &previous_[i]);
+    }
+  }
+  ~InterruptHandlers() {
+    for (std::size_t i = 0; i < kSignals.size(); ++i)
+      sigaction(kSignals[i], &previous_[i], nullptr);
+  }
+  InterruptHandlers(const InterruptHandlers&) = delete;
+  InterruptHandlers& operator=(const InterruptHandlers&) = delete;
+
+ private:
+  static constexpr std::array<int, 3> kSignals = {SIGINT, SIGTERM, SIGHUP};
+  std::array<struct sigaction, 3> previous_{};
+};
+
 struct RunArgs {
   std::string dataset;
   std::string path;
@@ -28,6 +66,7 @@ struct RunArgs {
   bool deterministic = false;
   std::size_t first = 0;
   long frames = -1;
+  double realtime_rate = 0.0;
   bool quiet = false;
   std::string ground_truth;
   std::string calibration;
@@ -43,6 +82,7 @@ cairn::io::DatasetKind KindFromArgument(const std::string& name) {
 }
 
 void Run(const RunArgs& args) {
+  const InterruptHandlers interrupt_handlers;
   const cairn::io::DatasetKind kind = KindFromArgument(args.dataset);
   cairn::system::SystemOptions options;
   // Per-dataset defaults before the config file.
@@ -77,12 +117,16 @@ void Run(const RunArgs& args) {
   run.force = args.force;
   run.first_frame = args.first;
   run.max_frames = args.frames;
+  run.realtime_rate = args.realtime_rate;
   ProgressBar bar(!args.quiet && isatty(STDERR_FILENO));
   run.progress = [&](std::size_t done, std::size_t total) { bar.Update(done, total); };
+  run.stop = &g_stop;
   const cairn::system::RunSummary summary = cairn::system::RunDataset(dataset.get(), options, run);
   bar.Finish();
   PrintRunSummary(summary);
   std::printf("outputs in %s\n", args.out.c_str());
+  std::fflush(stdout);
+  CheckRunStatus(summary, args.out, g_signal.load());
 }
 
 }  // namespace
@@ -101,12 +145,21 @@ void RegisterRunCommand(CLI::App* app) {
   run->add_option("--config", args->config, "YAML configuration (examples/config/*.yaml)");
   run->add_option("--features", args->features, "feature plugin (default orb)");
   run->add_option("--out", args->out, "output folder (must be empty unless --force)")
+      ->check(NonEmptyPath)
       ->capture_default_str();
   run->add_flag("--force", args->force, "write into a non-empty output folder");
   run->add_flag("--deterministic", args->deterministic,
                 "all stages inline: bit-identical results run to run");
-  run->add_option("--first", args->first, "first frame index")->capture_default_str();
-  run->add_option("--frames", args->frames, "number of frames (default: all)");
+  run->add_option("--first", args->first, "first frame index")
+      ->check(NonNegativeInteger)
+      ->capture_default_str();
+  run->add_option("--frames", args->frames, "number of frames (default: all)")
+      ->check(NonNegativeInteger);
+  run->add_option("--realtime-rate", args->realtime_rate,
+                  "feed frames at this multiple of the camera rate (1 = camera rate), dropping "
+                  "those that arrive while tracking is behind; 0 = every frame, at once")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   run->add_flag("--quiet", args->quiet, "no progress bar");
   run->add_option("--ground-truth", args->ground_truth,
                   "ground-truth file overriding the dataset's (.csv: EuRoC, else TUM)");

@@ -1,0 +1,246 @@
+// system::RunDataset on an in-memory rendered stereo sequence: the run's counts, the summary.json
+// keys, and real-time feeding (frames superseded while tracking is behind are dropped).
+#include "cairn/system/dataset_runner.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cairn/io/trajectory_io.h"
+#include "rendered_sequence.h"
+
+namespace cairn::system {
+namespace {
+
+// A Dataset over frames held in memory (stereo, ground truth, no IMU).
+class InMemoryDataset : public io::Dataset {
+ public:
+  explicit InMemoryDataset(test::RenderedSequence seq) : seq_(std::move(seq)) {}
+  io::DatasetKind kind() const override { return io::DatasetKind::kEuroc; }
+  const std::string& name() const override { return name_; }
+  const factors::CameraRig& rig() const override { return seq_.rig; }
+  const std::optional<io::ImuCalibration>& imu() const override { return imu_; }
+  const io::Trajectory& ground_truth() const override { return seq_.ground_truth; }
+  std::size_t num_frames() const override { return seq_.times.size(); }
+  std::size_t num_imu_samples() const override { return 0; }
+  std::vector<std::int64_t> frame_timestamps_ns() const override {
+    std::vector<std::int64_t> ns;
+    for (double t : seq_.times) ns.push_back(static_cast<std::int64_t>(t * 1e9));
+    return ns;
+  }
+  std::optional<io::Measurement> Next() override {
+    if (next_ >= num_frames()) return std::nullopt;
+    return io::Measurement{LoadFrame(next_++)};
+  }
+  io::CameraFrame LoadFrame(std::size_t index) const override {
+    io::CameraFrame frame;
+    frame.index = index;
+    frame.timestamp_ns = frame_timestamps_ns().at(index);
+    frame.images = seq_.images.at(index);
+    frame.image_paths.assign(frame.images.size(), "memory");
+    return frame;
+  }
+  void Rewind() override { next_ = 0; }
+
+ private:
+  test::RenderedSequence seq_;
+  std::string name_ = "rendered";
+  std::optional<io::ImuCalibration> imu_;
+  std::size_t next_ = 0;
+};
+
+const test::RenderedSequence& Sequence();
+
+// The sequence with every image black (nothing to track).
+test::RenderedSequence BlackSequence() {
+  test::RenderedSequence seq = Sequence();
+  for (auto& images : seq.images) {
+    // A new buffer: assigning zeros() would write into the shared images of Sequence().
+    for (cv::Mat& image : images) image = cv::Mat(image.size(), image.type(), cv::Scalar(0));
+  }
+  return seq;
+}
+
+std::filesystem::path FreshFolder(const std::string& name) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() /
+      ("cairn_runner_test_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+nlohmann::json ReadJson(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << path;
+  return nlohmann::json::parse(in);
+}
+
+const test::RenderedSequence& Sequence() {
+  static const test::RenderedSequence seq = test::RenderSequence(2.0, 20.0, 0.5, false);
+  return seq;
+}
+
+SystemOptions Deterministic() {
+  SystemOptions options;
+  options.deterministic = true;
+  options.tracker.mode = frontend::SensorMode::kStereo;
+  return options;
+}
+
+TEST(DatasetRunnerTest, EveryFrameTrackedWithoutPacing) {
+  InMemoryDataset dataset(Sequence());
+  const RunSummary summary = RunDataset(&dataset, Deterministic(), RunOptions());
+  EXPECT_EQ(summary.frames, 40);
+  EXPECT_EQ(summary.dropped_frames, 0);
+  EXPECT_EQ(summary.tracked_frames + summary.not_initialized_frames, 40);
+  EXPECT_GE(summary.tracked_frames, 39);
+  ASSERT_TRUE(summary.ate.has_value());
+  EXPECT_LT(summary.ate->statistics.rmse, 0.05);
+}
+
+TEST(DatasetRunnerTest, FramesSupersededWhileTrackingIsBehindAreDropped) {
+  // At a million times the camera rate all 40 frames have arrived before the first one is
+  // tracked: the runner tracks the first, then only the newest, the last.
+  InMemoryDataset dataset(Sequence());
+  RunOptions run;
+  run.realtime_rate = 1e6;
+  const RunSummary summary = RunDataset(&dataset, Deterministic(), run);
+  EXPECT_EQ(summary.frames, 2);
+  EXPECT_EQ(summary.dropped_frames, 38);
+  EXPECT_EQ(summary.realtime_rate, 1e6);
+}
+
+TEST(DatasetRunnerTest, NegativeRealtimeRateIsRejected) {
+  InMemoryDataset dataset(Sequence());
+  RunOptions run;
+  run.realtime_rate = -1.0;
+  EXPECT_THROW(RunDataset(&dataset, Deterministic(), run), std::invalid_argument);
+}
+
+TEST(DatasetRunnerTest, SummaryJsonHasTheDocumentedKeys) {
+  InMemoryDataset dataset(Sequence());
+  const std::filesystem::path out = FreshFolder("keys");
+  RunOptions run;
+  run.output_dir = out.string();
+  run.max_frames = 20;
+  const RunSummary summary = RunDataset(&dataset, Deterministic(), run);
+  const nlohmann::json j = ReadJson(out / "summary.json");
+  EXPECT_EQ(j.at("status").get<std::string>(), "complete");
+  EXPECT_FALSE(j.contains("error"));
+  EXPECT_EQ(j.at("frames").get<int>(), 20);
+  EXPECT_EQ(j.at("tracked_frames").get<int>(), summary.tracked_frames);
+  EXPECT_EQ(j.at("dropped_frames").get<int>(), 0);
+  EXPECT_EQ(j.at("mode").get<std::string>(), "stereo");
+  EXPECT_DOUBLE_EQ(j.at("ate").at("rmse").get<double>(), summary.ate->statistics.rmse);
+  EXPECT_EQ(j.at("ate").at("alignment").get<std::string>(), "se3");
+  for (const char* key : {"median_tracking_ms", "p95_tracking_ms", "median_smoother_ms",
+                          "wall_seconds", "keyframes", "landmarks", "warnings"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  std::filesystem::remove_all(out);
+}
+
+TEST(DatasetRunnerTest, StopRequestDrainsAndWritesEveryOutputMarkedInterrupted) {
+  InMemoryDataset dataset(Sequence());
+  const std::filesystem::path out = FreshFolder("stop");
+  std::atomic<bool> stop{false};
+  RunOptions run;
+  run.output_dir = out.string();
+  run.stop = &stop;
+  run.progress = [&](std::size_t done, std::size_t) {
+    if (done == 12) stop = true;
+  };
+  SystemOptions options = Deterministic();
+  options.deterministic = false;  // the real-time pipeline: the queue must be drained
+  const RunSummary summary = RunDataset(&dataset, options, run);
+  EXPECT_EQ(summary.status, "interrupted");
+  EXPECT_EQ(summary.frames, 12);
+  const nlohmann::json j = ReadJson(out / "summary.json");
+  EXPECT_EQ(j.at("status").get<std::string>(), "interrupted");
+  EXPECT_EQ(j.at("frames").get<int>(), 12);
+  // Every output whole: the trajectory has a pose per tracked frame, the keyframes all of theirs.
+  EXPECT_EQ(io::ReadTumTrajectory((out / "trajectory.txt").string()).size(),
+            summary.trajectory.size());
+  EXPECT_EQ(static_cast<int>(io::ReadTumTrajectory((out / "keyframes.txt").string()).size()),
+            summary.keyframes);
+  for (const auto& entry : std::filesystem::directory_iterator(out)) {
+    EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
+    EXPECT_NE(entry.path().extension(), ".partial") << entry.path();
+  }
+  std::filesystem::remove_all(out);
+}
+
+TEST(DatasetRunnerTest, FramesCsvListsEveryFrameWithItsState) {
+  InMemoryDataset dataset(Sequence());
+  const std::filesystem::path out = FreshFolder("frames");
+  RunOptions run;
+  run.output_dir = out.string();
+  run.max_frames = 15;
+  run.journal_every = 4;
+  const RunSummary summary = RunDataset(&dataset, Deterministic(), run);
+  EXPECT_FALSE(std::filesystem::exists(out / "frames.csv.partial"));
+  std::ifstream in(out / "frames.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  EXPECT_EQ(line, "index,timestamp,state,tx,ty,tz,qx,qy,qz,qw");
+  int rows = 0, ok = 0;
+  while (std::getline(in, line)) {
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 9) << line;
+    EXPECT_EQ(line.rfind(std::to_string(rows) + ",", 0), 0u) << line;
+    if (line.find(",ok,") != std::string::npos) ++ok;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 15);
+  EXPECT_EQ(ok, summary.tracked_frames);
+  std::filesystem::remove_all(out);
+}
+
+TEST(DatasetRunnerTest, RunThatTracksNothingEndsWithAnError) {
+  InMemoryDataset dataset(BlackSequence());
+  const std::filesystem::path out = FreshFolder("black");
+  RunOptions run;
+  run.output_dir = out.string();
+  const RunSummary summary = RunDataset(&dataset, Deterministic(), run);
+  EXPECT_EQ(summary.tracked_frames, 0);
+  EXPECT_EQ(summary.status, "error");
+  EXPECT_NE(summary.error.find("no frame was tracked (40 frames"), std::string::npos)
+      << summary.error;
+  EXPECT_NE(summary.error.find("40 not initialised"), std::string::npos) << summary.error;
+  EXPECT_EQ(ReadJson(out / "summary.json").at("status").get<std::string>(), "error");
+  std::filesystem::remove_all(out);
+}
+
+TEST(DatasetRunnerTest, RerunFailingBeforeItsFirstFrameKeepsTheEarlierOutputs) {
+  InMemoryDataset dataset(Sequence());
+  const std::filesystem::path out = FreshFolder("rerun");
+  RunOptions run;
+  run.output_dir = out.string();
+  run.max_frames = 10;
+  const RunSummary first = RunDataset(&dataset, Deterministic(), run);
+  ASSERT_EQ(first.status, "complete");
+  std::ifstream before_in(out / "summary.json");
+  const std::string before((std::istreambuf_iterator<char>(before_in)),
+                           std::istreambuf_iterator<char>());
+  // RGB-D on a dataset without depth fails on its first frame.
+  SystemOptions rgbd = Deterministic();
+  rgbd.tracker.mode = frontend::SensorMode::kRgbd;
+  run.force = true;
+  EXPECT_THROW(RunDataset(&dataset, rgbd, run), std::invalid_argument);
+  std::ifstream after_in(out / "summary.json");
+  const std::string after((std::istreambuf_iterator<char>(after_in)),
+                          std::istreambuf_iterator<char>());
+  EXPECT_EQ(after, before);
+  std::filesystem::remove_all(out);
+}
+
+}  // namespace
+}  // namespace cairn::system
