@@ -18,4 +18,4 @@ target_sources(cairn_frontend PRIVATE
   src/stereo.cc
   src/tracker.cc
   src/triangulation.cc)
-target_link_libraries(cairn_frontend PUBLIC cairn::backend opencv_calib3d PRIVATE opengv)
+target_link_libraries(cairn_frontend PUBLIC cairn::map opencv_calib3d PRIVATE opengv)

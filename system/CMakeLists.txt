@@ -8,3 +8,6 @@ cairn_add_library(system
     src/system.cc
   PUBLIC_DEPS cairn::frontend cairn::backend cairn::io cairn::eval cairn::sim cairn::plugins
               Threads::Threads)
+# summary.json (header-only; not needed by consumers of the installed library).
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(cairn_system PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)

@@ -32,22 +32,12 @@ struct State {
 }  // namespace
 
 void GlobalBundleAdjustmentOptions::Check() const {
-  if (linear_solver != ceres::DENSE_SCHUR && linear_solver != ceres::SPARSE_SCHUR &&
-      linear_solver != ceres::ITERATIVE_SCHUR) {
-    Bad("linear_solver", "must be DENSE_SCHUR, SPARSE_SCHUR or ITERATIVE_SCHUR");
-  }
-  if (loss != RobustLoss::kNone && loss != RobustLoss::kHuber && loss != RobustLoss::kCauchy) {
-    Bad("loss", "is not a RobustLoss value");
-  }
-  if (!(loss_scale > 0.0)) Bad("loss_scale", "must be > 0");
+  solver.Check("GlobalBundleAdjustmentOptions.solver");
+  solver.RequireLinearSolver("GlobalBundleAdjustmentOptions.solver",
+                             {ceres::DENSE_SCHUR, ceres::SPARSE_SCHUR, ceres::ITERATIVE_SCHUR});
   if (!(chi2_mono > 0.0)) Bad("chi2_mono", "must be > 0");
   if (!(chi2_stereo > 0.0)) Bad("chi2_stereo", "must be > 0");
   if (!(chi2_depth > 0.0)) Bad("chi2_depth", "must be > 0");
-  if (max_iterations < 1) Bad("max_iterations", "must be >= 1");
-  if (!(function_tolerance >= 0.0)) Bad("function_tolerance", "must be >= 0");
-  if (!(gradient_tolerance >= 0.0)) Bad("gradient_tolerance", "must be >= 0");
-  if (!(parameter_tolerance >= 0.0)) Bad("parameter_tolerance", "must be >= 0");
-  if (num_threads < 1) Bad("num_threads", "must be >= 1");
   if (!gravity.allFinite()) Bad("gravity", "must be finite");
 }
 
@@ -61,8 +51,9 @@ GlobalBundleAdjustmentSummary GlobalBundleAdjustment(const factors::CameraRig& r
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.enable_fast_removal = true;
-  ceres::LossFunction* loss = internal::MakeLoss(options.loss, options.loss_scale);
-  const std::unique_ptr<ceres::LossFunction> loss_owner(loss);
+  const std::unique_ptr<ceres::LossFunction> loss_owner =
+      factors::MakeLossFunction(options.solver.loss, options.solver.loss_scale);
+  ceres::LossFunction* loss = loss_owner.get();
   factors::SE3Manifold se3;
   ceres::Problem problem(problem_options);
   std::map<KeyframeId, State> states;
@@ -149,14 +140,7 @@ GlobalBundleAdjustmentSummary GlobalBundleAdjustment(const factors::CameraRig& r
   summary.build_seconds = Seconds(start);
   if (problem.NumResidualBlocks() == 0) return summary;
 
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = options.linear_solver;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.function_tolerance = options.function_tolerance;
-  solver_options.gradient_tolerance = options.gradient_tolerance;
-  solver_options.parameter_tolerance = options.parameter_tolerance;
-  solver_options.num_threads = options.num_threads;
-  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Options solver_options = factors::ToCeresSolverOptions(options.solver);
   solver_options.linear_solver_ordering = ordering;
   Clock::time_point t = Clock::now();
   ceres::Solver::Summary s;

@@ -91,7 +91,11 @@ bool LinearizeAndMarginalize(ceres::Problem* problem,
   const int n = offset.back();
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
   Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
-  std::map<double*, Elimination> eliminations;
+  // One per eliminate_first block, eliminated in the caller's order (not by address, so that the
+  // rounding of the Schur updates, and the prior, do not change from one process to the next).
+  std::map<double*, size_t> first_index;
+  for (size_t k = 0; k < eliminate_first.size(); ++k) first_index.emplace(eliminate_first[k], k);
+  std::vector<Elimination> eliminations(eliminate_first.size());
 
   // Pass 2: evaluate and accumulate.
   for (size_t i = 0; i < residual_blocks.size(); ++i) {
@@ -137,7 +141,7 @@ bool LinearizeAndMarginalize(ceres::Problem* problem,
       if (first.count(block) > 0) landmark = block;
     }
     if (landmark != nullptr) {
-      Elimination& e = eliminations[landmark];
+      Elimination& e = eliminations[first_index.at(landmark)];
       for (const auto& [block, Jb] : J) {
         if (block != landmark) continue;
         if (e.H_ll.size() == 0) {
@@ -170,7 +174,8 @@ bool LinearizeAndMarginalize(ceres::Problem* problem,
   }
 
   // Eliminate the landmarks one by one.
-  for (const auto& [block, e] : eliminations) {
+  for (const Elimination& e : eliminations) {
+    if (e.H_ll.size() == 0) continue;  // in no residual
     const Eigen::MatrixXd H_inv = PseudoInverse(e.H_ll, options.relative_eigenvalue_threshold);
     for (const auto& [d1, H1] : e.H_ld) {
       const Eigen::MatrixXd A = H1.transpose() * H_inv;  // dd1 x dl

@@ -7,41 +7,14 @@
 
 #include "cairn/factors/camera.h"
 #include "cairn/factors/reprojection_factors.h"
+#include "cairn/factors/sqrt_information.h"
 
 namespace cairn::backend::internal {
 namespace {
 
-// SqrtInformationWeighted with a DIAGONAL square-root information, fixed sizes and no allocation:
-// r_w = diag(w) r, J_w = diag(w) J (the whitening of sqrt_information.h for independent rows;
-// per-residual hot path of every visual factor).
+// The visual factors on (world_from_body [7], point_in_world [3]), whitened by diag(1 / sigma).
 template <typename Cost, int kRows>
-class DiagonalWhitened final : public ceres::SizedCostFunction<kRows, 7, 3> {
- public:
-  // The inner cost function is built in place from `args`.
-  template <typename... Args>
-  explicit DiagonalWhitened(const Eigen::Matrix<double, kRows, 1>& weights, Args&&... args)
-      : cost_(std::forward<Args>(args)...), weights_(weights) {}
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override {
-    if (!cost_.Evaluate(parameters, residuals, jacobians)) return false;
-    Eigen::Map<Eigen::Matrix<double, kRows, 1>>(residuals).array() *= weights_.array();
-    if (jacobians != nullptr) {
-      if (jacobians[0] != nullptr) {
-        Eigen::Map<Eigen::Matrix<double, kRows, 7, Eigen::RowMajor>> J(jacobians[0]);
-        J = weights_.asDiagonal() * J;
-      }
-      if (jacobians[1] != nullptr) {
-        Eigen::Map<Eigen::Matrix<double, kRows, 3, Eigen::RowMajor>> J(jacobians[1]);
-        J = weights_.asDiagonal() * J;
-      }
-    }
-    return true;
-  }
-
- private:
-  const Cost cost_;
-  const Eigen::Matrix<double, kRows, 1> weights_;
-};
+using Whitened = factors::DiagonalSqrtInformationWeighted<Cost, kRows, 7, 3>;
 
 void CheckSigma(double sigma, const char* field) {
   if (!(sigma > 0.0) || !std::isfinite(sigma)) {
@@ -86,7 +59,7 @@ std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRi
               Eigen::Map<const factors::ModelIntrinsics<Model>>(right.params().data());
           *dof = 4;
           using Cost = factors::StereoReprojectionCostFunction<Model>;
-          return std::make_unique<DiagonalWhitened<Cost, 4>>(
+          return std::make_unique<Whitened<Cost, 4>>(
               Eigen::Vector4d::Constant(1.0 / o.sigma), k, rig.body_from_cam(o.camera_index), kr,
               rig.body_from_cam(o.right_camera_index), o.uv, *o.uv_right);
         }
@@ -94,27 +67,15 @@ std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRi
           *dof = 3;
           CheckSigma(o.depth_sigma, "depth_sigma");
           using Cost = factors::DepthReprojectionCostFunction<Model>;
-          return std::make_unique<DiagonalWhitened<Cost, 3>>(
+          return std::make_unique<Whitened<Cost, 3>>(
               Eigen::Vector3d(1.0 / o.sigma, 1.0 / o.sigma, 1.0 / o.depth_sigma), k,
               rig.body_from_cam(o.camera_index), o.uv, *o.depth);
         }
         *dof = 2;
         using Cost = factors::MonoReprojectionCostFunction<Model>;
-        return std::make_unique<DiagonalWhitened<Cost, 2>>(
-            Eigen::Vector2d::Constant(1.0 / o.sigma), k, rig.body_from_cam(o.camera_index), o.uv);
+        return std::make_unique<Whitened<Cost, 2>>(Eigen::Vector2d::Constant(1.0 / o.sigma), k,
+                                                   rig.body_from_cam(o.camera_index), o.uv);
       });
-}
-
-ceres::LossFunction* MakeLoss(RobustLoss loss, double scale) {
-  switch (loss) {
-    case RobustLoss::kNone:
-      return nullptr;
-    case RobustLoss::kHuber:
-      return new ceres::HuberLoss(scale);
-    case RobustLoss::kCauchy:
-      return new ceres::CauchyLoss(scale);
-  }
-  return nullptr;
 }
 
 }  // namespace cairn::backend::internal

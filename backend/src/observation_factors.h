@@ -1,14 +1,12 @@
-// Internal: the whitened analytic cost function of a Map observation, and robust losses; shared by
-// the smoother and global bundle adjustment.
+// Internal: the whitened analytic cost function of a Map observation; shared by the smoother and
+// global bundle adjustment.
 #pragma once
 
 #include <memory>
 
 #include <ceres/cost_function.h>
-#include <ceres/loss_function.h>
 
 #include "cairn/backend/map.h"
-#include "cairn/backend/smoother.h"
 #include "cairn/factors/camera_rig.h"
 
 namespace cairn::backend::internal {
@@ -21,8 +19,5 @@ std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRi
 
 // Throws std::invalid_argument naming the observation when its camera indices are not in the rig.
 void CheckObservationCameras(const factors::CameraRig& rig, const Observation& observation);
-
-// nullptr for kNone.
-ceres::LossFunction* MakeLoss(RobustLoss loss, double scale);
 
 }  // namespace cairn::backend::internal

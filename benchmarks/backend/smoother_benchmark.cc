@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Incremental smoother on a synthetic stereo stream"};
   const cairn::backend::SmootherOptions defaults;
   int num_keyframes = 300, window = 10, observations = 150, threads = 1;
-  int iterations = defaults.max_iterations;
+  int iterations = defaults.solver.max_iterations;
   int resolve_iterations = defaults.max_resolve_iterations;
   unsigned seed = 1;
   double sigma = 0.7;
@@ -122,11 +122,11 @@ int main(int argc, char** argv) {
     backend::SmootherOptions options;
     options.window_size = window;
     options.leave_policy = policy;
-    options.linear_solver = solver == "dense" ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
-    options.max_iterations = iterations;
+    options.solver.linear_solver = solver == "dense" ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
+    options.solver.max_iterations = iterations;
     options.max_resolve_iterations = resolve_iterations;
     options.marginalize_tracked_landmarks = !okvis;
-    options.num_threads = threads;
+    options.solver.num_threads = threads;
     backend::Smoother smoother(options, stream.rig);
     std::vector<double> latency_ms, cpu_ms;
     std::vector<SE3d> estimate;
@@ -195,7 +195,7 @@ int main(int argc, char** argv) {
     }
     backend::GlobalBundleAdjustmentOptions ba_options;
     ba_options.reject_outliers = true;
-    ba_options.num_threads = threads;
+    ba_options.solver.num_threads = threads;
     const auto t0 = std::chrono::steady_clock::now();
     const backend::GlobalBundleAdjustmentSummary batch_summary =
         backend::GlobalBundleAdjustment(stream.rig, &batch, ba_options);

@@ -60,15 +60,14 @@ bool SqrtInformationWeighted::Evaluate(double const* const* parameters, double* 
                                        double** jacobians) const {
   if (!cost_->Evaluate(parameters, residuals, jacobians)) return false;
   const int n = num_residuals();
-  Eigen::Map<Eigen::VectorXd> r(residuals, n);
-  r = sqrt_information_ * r;
+  Whiten(sqrt_information_, Eigen::Map<Eigen::VectorXd>(residuals, n));
   if (jacobians != nullptr) {
     const auto& sizes = parameter_block_sizes();
     for (size_t i = 0; i < sizes.size(); ++i) {
       if (jacobians[i] == nullptr) continue;
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(
-          jacobians[i], n, sizes[i]);
-      J = sqrt_information_ * J;
+      Whiten(sqrt_information_,
+             Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+                 jacobians[i], n, sizes[i]));
     }
   }
   return true;

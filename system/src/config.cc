@@ -34,9 +34,26 @@ void BindFloat(const io::ConfigNode& node, const std::string& key, float* field)
   if (node.Get(key, &value)) *field = static_cast<float>(value);
 }
 
+// The shared solver options (factors/solver_options.h), flat in the owner's mapping.
+void BindSolver(const io::ConfigNode& node, factors::SolverOptions* o) {
+  node.Get("max_iterations", &o->max_iterations);
+  node.Get("function_tolerance", &o->function_tolerance);
+  node.Get("gradient_tolerance", &o->gradient_tolerance);
+  node.Get("parameter_tolerance", &o->parameter_tolerance);
+  node.GetEnum("linear_solver", &o->linear_solver, &LinearSolverFromString);
+  node.Get("num_threads", &o->num_threads);
+  node.GetEnum("loss", &o->loss, &factors::RobustLossFromString);
+  node.Get("loss_scale", &o->loss_scale);
+}
+
 void BindPose(const io::ConfigNode& node, frontend::PoseOptimizerOptions* o) {
   node.Get("rounds", &o->rounds);
-  node.Get("iterations_per_round", &o->iterations_per_round);
+  // The solver options the hand-written LM reads (pose_optimizer.h).
+  node.Get("max_iterations", &o->solver.max_iterations);
+  node.Get("iterations_per_round", &o->solver.max_iterations);  // its older name
+  node.Get("function_tolerance", &o->solver.function_tolerance);
+  node.Get("parameter_tolerance", &o->solver.parameter_tolerance);
+  node.GetEnum("loss", &o->solver.loss, &factors::RobustLossFromString);
   node.Get("rounds_without_loss", &o->rounds_without_loss);
   node.Get("chi2_mono", &o->chi2_mono);
   node.Get("chi2_stereo", &o->chi2_stereo);
@@ -100,17 +117,12 @@ void BindSmoother(const io::ConfigNode& node, backend::SmootherOptions* o) {
   node.Get("num_covisible_keyframes", &o->num_covisible_keyframes);
   node.Get("min_covisibility_weight", &o->min_covisibility_weight);
   node.GetEnum("leave_policy", &o->leave_policy, &backend::LeavePolicyFromString);
-  node.GetEnum("linear_solver", &o->linear_solver, &LinearSolverFromString);
-  node.GetEnum("loss", &o->loss, &backend::RobustLossFromString);
-  node.Get("loss_scale", &o->loss_scale);
+  BindSolver(node, &o->solver);
   node.Get("reject_outliers", &o->reject_outliers);
   node.Get("chi2_mono", &o->chi2_mono);
   node.Get("chi2_stereo", &o->chi2_stereo);
   node.Get("chi2_depth", &o->chi2_depth);
-  node.Get("max_iterations", &o->max_iterations);
   node.Get("max_resolve_iterations", &o->max_resolve_iterations);
-  node.Get("function_tolerance", &o->function_tolerance);
-  node.Get("num_threads", &o->num_threads);
 }
 
 }  // namespace

@@ -10,6 +10,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <nlohmann/json.hpp>
+
 namespace cairn::system {
 
 namespace fs = std::filesystem;
@@ -25,28 +27,9 @@ double Quantile(std::vector<double> values, double p) {
 
 namespace {
 
-std::string JsonEscape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buffer[8];
-      std::snprintf(buffer, sizeof(buffer), "\\u%04x", c);
-      out += buffer;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
-std::string Number(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream s;
-  s << std::setprecision(10) << v;
-  return s.str();
+// A finite number, or null (JSON has no NaN or infinity).
+nlohmann::ordered_json Number(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
 }
 
 void PrepareOutput(const RunOptions& options) {
@@ -97,39 +80,36 @@ void WriteOutputs(const RunOptions& options, const System& slam, const RunSummar
 }  // namespace
 
 std::string RunSummary::ToJson() const {
-  std::ostringstream s;
-  s << "{\n";
-  s << "  \"dataset\": \"" << JsonEscape(dataset) << "\",\n";
-  s << "  \"mode\": \"" << JsonEscape(mode) << "\",\n";
-  s << "  \"frames\": " << frames << ",\n";
-  s << "  \"tracked_frames\": " << tracked_frames << ",\n";
-  s << "  \"tracked_ratio\": " << Number(tracked_ratio) << ",\n";
-  s << "  \"lost_frames\": " << lost_frames << ",\n";
-  s << "  \"unreadable_frames\": " << unreadable_frames << ",\n";
-  s << "  \"not_initialized_frames\": " << not_initialized_frames << ",\n";
-  s << "  \"keyframes\": " << keyframes << ",\n";
-  s << "  \"landmarks\": " << landmarks << ",\n";
-  s << "  \"median_tracking_ms\": " << Number(median_tracking_ms) << ",\n";
-  s << "  \"p95_tracking_ms\": " << Number(p95_tracking_ms) << ",\n";
-  s << "  \"median_extraction_ms\": " << Number(median_extraction_ms) << ",\n";
-  s << "  \"median_smoother_ms\": " << Number(median_smoother_ms) << ",\n";
-  s << "  \"p95_smoother_ms\": " << Number(p95_smoother_ms) << ",\n";
-  s << "  \"wall_seconds\": " << Number(wall_seconds) << ",\n";
+  nlohmann::ordered_json j;
+  j["dataset"] = dataset;
+  j["mode"] = mode;
+  j["frames"] = frames;
+  j["tracked_frames"] = tracked_frames;
+  j["tracked_ratio"] = Number(tracked_ratio);
+  j["lost_frames"] = lost_frames;
+  j["unreadable_frames"] = unreadable_frames;
+  j["not_initialized_frames"] = not_initialized_frames;
+  j["keyframes"] = keyframes;
+  j["landmarks"] = landmarks;
+  j["median_tracking_ms"] = Number(median_tracking_ms);
+  j["p95_tracking_ms"] = Number(p95_tracking_ms);
+  j["median_extraction_ms"] = Number(median_extraction_ms);
+  j["median_smoother_ms"] = Number(median_smoother_ms);
+  j["p95_smoother_ms"] = Number(p95_smoother_ms);
+  j["wall_seconds"] = Number(wall_seconds);
+  j["ate"] = nullptr;
   if (ate) {
     const eval::Statistics& st = ate->statistics;
-    s << "  \"ate\": {\"rmse\": " << Number(st.rmse) << ", \"mean\": " << Number(st.mean)
-      << ", \"median\": " << Number(st.median) << ", \"max\": " << Number(st.max)
-      << ", \"matched_poses\": " << ate->matched_poses << ", \"alignment\": \"" << ate_alignment
-      << "\"},\n";
-  } else {
-    s << "  \"ate\": null,\n";
+    j["ate"] = {{"rmse", Number(st.rmse)},
+                {"mean", Number(st.mean)},
+                {"median", Number(st.median)},
+                {"max", Number(st.max)},
+                {"matched_poses", ate->matched_poses},
+                {"alignment", ate_alignment}};
   }
-  s << "  \"warnings\": [";
-  for (std::size_t i = 0; i < warnings.size(); ++i) {
-    s << (i ? ", " : "") << '"' << JsonEscape(warnings[i]) << '"';
-  }
-  s << "]\n}\n";
-  return s.str();
+  j["warnings"] = warnings;
+  // Invalid UTF-8 (a file name, a message) is replaced rather than thrown on.
+  return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
 RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,

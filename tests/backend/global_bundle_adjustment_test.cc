@@ -150,10 +150,10 @@ TEST(GlobalBundleAdjustmentTest, BadOptionsAreNamed) {
       EXPECT_THAT(e.what(), HasSubstr("GlobalBundleAdjustmentOptions." + field));
     }
   };
-  expect_bad([](auto& o) { o.linear_solver = ceres::DENSE_QR; }, "linear_solver");
-  expect_bad([](auto& o) { o.loss_scale = -1.0; }, "loss_scale");
-  expect_bad([](auto& o) { o.max_iterations = 0; }, "max_iterations");
-  expect_bad([](auto& o) { o.num_threads = 0; }, "num_threads");
+  expect_bad([](auto& o) { o.solver.linear_solver = ceres::DENSE_QR; }, "solver.linear_solver");
+  expect_bad([](auto& o) { o.solver.loss_scale = -1.0; }, "solver.loss_scale");
+  expect_bad([](auto& o) { o.solver.max_iterations = 0; }, "solver.max_iterations");
+  expect_bad([](auto& o) { o.solver.num_threads = 0; }, "solver.num_threads");
   expect_bad([](auto& o) { o.chi2_stereo = 0.0; }, "chi2_stereo");
   test::StereoStreamOptions so;
   so.num_keyframes = 3;

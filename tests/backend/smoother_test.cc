@@ -44,15 +44,19 @@ TEST(SmootherOptionsTest, DefaultsPassAndBadFieldsAreNamed) {
       },
       "num_covisible_keyframes");
   expect_bad([](SmootherOptions& o) { o.min_covisibility_weight = 0; }, "min_covisibility_weight");
-  expect_bad([](SmootherOptions& o) { o.linear_solver = ceres::DENSE_QR; }, "linear_solver");
-  expect_bad([](SmootherOptions& o) { o.loss_scale = 0.0; }, "loss_scale");
+  expect_bad([](SmootherOptions& o) { o.solver.linear_solver = ceres::DENSE_QR; },
+             "solver.linear_solver");
+  expect_bad([](SmootherOptions& o) { o.solver.loss_scale = 0.0; }, "solver.loss_scale");
   expect_bad([](SmootherOptions& o) { o.chi2_mono = -1.0; }, "chi2_mono");
   expect_bad([](SmootherOptions& o) { o.chi2_stereo = std::nan(""); }, "chi2_stereo");
   expect_bad([](SmootherOptions& o) { o.chi2_depth = 0.0; }, "chi2_depth");
-  expect_bad([](SmootherOptions& o) { o.max_iterations = 0; }, "max_iterations");
+  expect_bad([](SmootherOptions& o) { o.solver.max_iterations = 0; }, "solver.max_iterations");
   expect_bad([](SmootherOptions& o) { o.max_resolve_iterations = 0; }, "max_resolve_iterations");
-  expect_bad([](SmootherOptions& o) { o.function_tolerance = -1.0; }, "function_tolerance");
-  expect_bad([](SmootherOptions& o) { o.num_threads = 0; }, "num_threads");
+  expect_bad([](SmootherOptions& o) { o.solver.function_tolerance = -1.0; },
+             "solver.function_tolerance");
+  expect_bad([](SmootherOptions& o) { o.solver.num_threads = 0; }, "solver.num_threads");
+  expect_bad([](SmootherOptions& o) { o.solver.gradient_tolerance = -1.0; },
+             "solver.gradient_tolerance");
   expect_bad([](SmootherOptions& o) { o.gravity.x() = INFINITY; }, "gravity");
   SmootherOptions bad;
   bad.window_size = 1;
@@ -281,6 +285,53 @@ TEST(MarginalizationTest, RejectsMalformedInput) {
   EXPECT_TRUE((result.prior.J.transpose() * result.prior.J).isApprox(I, 1e-12));
 }
 
+// The prior must not depend on where the landmark blocks live in memory (the elimination follows
+// the eliminate_first order), so that a run gives the same bits in every process.
+TEST(MarginalizationTest, PriorDoesNotDependOnBlockAddresses) {
+  std::mt19937 rng(17);
+  std::normal_distribution<double> n(0.0, 1.0);
+  auto random_matrix = [&] {
+    Eigen::Matrix3d A = Eigen::Matrix3d::Identity();
+    for (int i = 0; i < 9; ++i) A.data()[i] += 0.3 * n(rng);
+    return A;
+  };
+  constexpr int kLandmarks = 12;
+  struct Term {
+    Eigen::Matrix3d A0, A1, A_landmark;
+    Eigen::Vector3d z;
+  };
+  std::vector<Term> terms;  // two per landmark, each A0 x0 + A1 x1 + A l_j - z
+  for (int j = 0; j < 2 * kLandmarks; ++j) {
+    terms.push_back({random_matrix(), random_matrix(), random_matrix(),
+                     Eigen::Vector3d(n(rng), n(rng), n(rng))});
+  }
+  // `reversed`: landmark j is stored at slot kLandmarks - 1 - j (addresses in the opposite order).
+  auto marginalize = [&](bool reversed) {
+    std::vector<Eigen::Vector3d> poses(2, Eigen::Vector3d(0.1, -0.2, 0.3));
+    std::vector<Eigen::Vector3d> storage(kLandmarks, Eigen::Vector3d(1.0, 2.0, 3.0));
+    auto landmark = [&](int j) { return storage[reversed ? kLandmarks - 1 - j : j].data(); };
+    ceres::Problem problem;
+    std::vector<ceres::ResidualBlockId> ids;
+    for (int j = 0; j < 2 * kLandmarks; ++j) {
+      const Term& t = terms[j];
+      ids.push_back(problem.AddResidualBlock(new LinearFactor({t.A0, t.A1, t.A_landmark}, t.z, 0.5),
+                                             nullptr, poses[0].data(), poses[1].data(),
+                                             landmark(j / 2)));
+    }
+    std::vector<double*> first;
+    for (int j = 0; j < kLandmarks; ++j) first.push_back(landmark(j));
+    MarginalizationResult result;
+    EXPECT_TRUE(LinearizeAndMarginalize(&problem, ids, first, {poses[1].data()}, &result));
+    return result.prior;
+  };
+  const factors::MarginalizationPrior a = marginalize(false);
+  const factors::MarginalizationPrior b = marginalize(true);
+  ASSERT_EQ(a.J.rows(), b.J.rows());
+  ASSERT_EQ(a.J.cols(), 3);
+  EXPECT_TRUE((a.J.array() == b.J.array()).all()) << a.J - b.J;  // bit for bit
+  EXPECT_TRUE((a.r0.array() == b.r0.array()).all()) << a.r0 - b.r0;
+}
+
 // ---- The smoother on a synthetic stereo stream ---------------------------------------------
 
 struct RunResult {
@@ -382,7 +433,7 @@ TEST(SmootherTest, SparseSchurAndCovisibleKeyframesAgreeWithDefaults) {
   const test::SyntheticStereoStream stream = test::SyntheticStereoStream::Generate(so);
   SmootherOptions dense;
   SmootherOptions sparse;
-  sparse.linear_solver = ceres::SPARSE_SCHUR;
+  sparse.solver.linear_solver = ceres::SPARSE_SCHUR;
   SmootherOptions covisible;
   covisible.num_covisible_keyframes = 3;
   covisible.window_size = 5;

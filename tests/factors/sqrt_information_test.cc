@@ -102,5 +102,65 @@ TEST(SqrtInformationWeighted, RejectsMismatchedSizes) {
                std::invalid_argument);
 }
 
+// Two blocks (sizes 2 and 1) to check that every Jacobian block is whitened.
+class TwoBlockCost final : public ceres::SizedCostFunction<3, 2, 1> {
+ public:
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    double* first[1] = {jacobians != nullptr ? jacobians[0] : nullptr};
+    if (!linear_.Evaluate(parameters, residuals, jacobians != nullptr ? first : nullptr)) {
+      return false;
+    }
+    const double z = parameters[1][0];
+    for (int i = 0; i < 3; ++i) residuals[i] += (i + 1.0) * z;
+    if (jacobians != nullptr && jacobians[1] != nullptr) {
+      for (int i = 0; i < 3; ++i) jacobians[1][i] = i + 1.0;
+    }
+    return true;
+  }
+
+ private:
+  LinearCost linear_;
+};
+
+TEST(DiagonalSqrtInformationWeighted, EqualsTheDenseWhiteningOfTheSameDiagonal) {
+  const Eigen::Vector3d w(2.0, 0.5, 1.0 / 0.7);
+  const DiagonalSqrtInformationWeighted<TwoBlockCost, 3, 2, 1> diagonal(w);
+  const SqrtInformationWeighted dense(std::make_unique<TwoBlockCost>(),
+                                      Eigen::MatrixXd(w.asDiagonal()));
+  const double x[2] = {0.3, -0.7};
+  const double z[1] = {1.5};
+  const double* params[2] = {x, z};
+  Eigen::Vector3d r_diagonal, r_dense;
+  Eigen::Matrix<double, 3, 2, Eigen::RowMajor> J0_diagonal, J0_dense;
+  Eigen::Vector3d J1_diagonal, J1_dense;
+  double* jacobians_diagonal[2] = {J0_diagonal.data(), J1_diagonal.data()};
+  double* jacobians_dense[2] = {J0_dense.data(), J1_dense.data()};
+  ASSERT_TRUE(diagonal.Evaluate(params, r_diagonal.data(), jacobians_diagonal));
+  ASSERT_TRUE(dense.Evaluate(params, r_dense.data(), jacobians_dense));
+  EXPECT_TRUE(r_diagonal.isApprox(r_dense, 1e-15));
+  EXPECT_TRUE(J0_diagonal.isApprox(J0_dense, 1e-15));
+  EXPECT_TRUE(J1_diagonal.isApprox(J1_dense, 1e-15));
+  // By hand: row i scaled by w_i.
+  const Eigen::Vector3d raw = LinearCost::A() * Eigen::Vector2d(x[0], x[1]) +
+                              Eigen::Vector3d(1.0, -2.0, 0.5) + z[0] * Eigen::Vector3d(1, 2, 3);
+  EXPECT_TRUE(r_diagonal.isApprox(w.cwiseProduct(raw), 1e-15));
+  EXPECT_TRUE(J1_diagonal.isApprox(w.cwiseProduct(Eigen::Vector3d(1, 2, 3)), 1e-15));
+  // A null Jacobian block is skipped.
+  double* only_second[2] = {nullptr, J1_diagonal.data()};
+  ASSERT_TRUE(diagonal.Evaluate(params, r_diagonal.data(), only_second));
+  EXPECT_TRUE(J1_diagonal.isApprox(J1_dense, 1e-15));
+}
+
+TEST(Whiten, ScalesRowsOrMultipliesByTheDenseRoot) {
+  const Eigen::Matrix3d S = SqrtInformationFromCovariance(TestCovariance());
+  Eigen::Matrix<double, 3, 2> J = LinearCost::A();
+  Whiten(S, J);
+  EXPECT_TRUE(J.isApprox(S * LinearCost::A(), 1e-15));
+  Eigen::Vector4d r(1.0, 2.0, 3.0, 4.0);
+  Whiten(Eigen::Vector2d(10.0, 0.5).asDiagonal(), r.head(2));  // a block expression
+  EXPECT_EQ(r, Eigen::Vector4d(10.0, 1.0, 3.0, 4.0));
+}
+
 }  // namespace
 }  // namespace cairn::factors

@@ -144,7 +144,10 @@ TEST_P(PoseOptimizerTest, ResidualsMatchTheFactorsAndPassTheGradientCheck) {
   const factors::SE3Manifold manifold;
   const std::vector<double> pose = test::ToVector(p.world_from_body);
   for (int i = 1; i < 6; ++i) {  // good observations (i % 5 != 0)
-    const PoseObservation& o = p.observations[i];
+    PoseObservation o = p.observations[i];
+    // Non-unit sigmas, so that the whitening is compared too.
+    o.sigma = 0.5 + 0.3 * i;
+    o.depth_sigma = 0.005 * i;
     const factors::ModelIntrinsics<factors::PinholeModel> k =
         Eigen::Map<const factors::ModelIntrinsics<factors::PinholeModel>>(
             rig.camera(0).params().data());
@@ -190,6 +193,47 @@ TEST(PoseOptimizer, EmptyAndBadInput) {
   PoseOptimizerOptions options;
   options.rounds = 0;
   EXPECT_THROW(OptimizePose(rig, {}, options, &pose, &inliers), std::invalid_argument);
+  options = PoseOptimizerOptions();
+  options.solver.max_iterations = 0;
+  EXPECT_THROW(OptimizePose(rig, {}, options, &pose, &inliers), std::invalid_argument);
+}
+
+// The shared solver options drive the hand-written LM: the iteration cap per round and the loss.
+TEST(PoseOptimizer, FollowsTheSharedSolverOptions) {
+  const factors::CameraRig rig = MakeRig();
+  const Problem p = MakeProblem(rig, Kind::kStereo, 4);
+  const factors::SE3d start =
+      p.world_from_body * factors::SE3d(factors::SO3d::Exp(Eigen::Vector3d(0.01, 0.02, -0.01)),
+                                        Eigen::Vector3d(0.03, -0.02, 0.02));
+  std::vector<bool> inliers;
+  PoseOptimizerOptions capped;
+  capped.solver.max_iterations = 1;
+  factors::SE3d pose = start;
+  const PoseOptimizerSummary one = OptimizePose(rig, p.observations, capped, &pose, &inliers);
+  EXPECT_LE(one.iterations, capped.rounds);
+  for (factors::RobustLoss loss : {factors::RobustLoss::kCauchy, factors::RobustLoss::kHuber}) {
+    SCOPED_TRACE(factors::ToString(loss));
+    PoseOptimizerOptions options;
+    options.solver.loss = loss;
+    pose = start;
+    const PoseOptimizerSummary s = OptimizePose(rig, p.observations, options, &pose, &inliers);
+    ASSERT_TRUE(s.success);
+    EXPECT_LT((p.world_from_body.Inverse() * pose).translation().norm(), 0.02);
+    int wrong = 0;
+    for (std::size_t i = 0; i < inliers.size(); ++i) wrong += p.is_outlier[i] && inliers[i];
+    EXPECT_EQ(wrong, 0);
+  }
+  // Without any robust loss the 20 % outliers of the first round pull the pose further away than
+  // Huber's first round does: the loss choice reaches the solver.
+  PoseOptimizerOptions no_loss, huber;
+  no_loss.rounds = huber.rounds = 1;
+  no_loss.rounds_without_loss = huber.rounds_without_loss = 0;
+  no_loss.solver.loss = factors::RobustLoss::kNone;
+  factors::SE3d pose_none = start, pose_huber = start;
+  OptimizePose(rig, p.observations, no_loss, &pose_none, &inliers);
+  OptimizePose(rig, p.observations, huber, &pose_huber, &inliers);
+  EXPECT_GT((p.world_from_body.Inverse() * pose_none).translation().norm(),
+            (p.world_from_body.Inverse() * pose_huber).translation().norm());
 }
 
 }  // namespace

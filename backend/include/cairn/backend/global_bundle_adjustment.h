@@ -12,35 +12,40 @@
 // removed from the Map).
 #pragma once
 
+#include <string>
 #include <vector>
-
-#include <ceres/types.h>
 
 #include <Eigen/Core>
 
 #include "cairn/backend/map.h"
-#include "cairn/backend/smoother.h"
 #include "cairn/factors/camera_rig.h"
+#include "cairn/factors/solver_options.h"
 
 namespace cairn::backend {
 
+// Global BA's defaults of the shared solver options: up to 100 iterations, tight tolerances
+// (1e-8, 1e-12, 1e-10), SPARSE_SCHUR (or DENSE_SCHUR, ITERATIVE_SCHUR), Huber loss of scale
+// sqrt(5.991).
+inline factors::SolverOptions GlobalBundleAdjustmentSolverDefaults() {
+  factors::SolverOptions solver;
+  solver.max_iterations = 100;
+  solver.function_tolerance = 1e-8;
+  solver.gradient_tolerance = 1e-12;
+  solver.parameter_tolerance = 1e-10;
+  solver.linear_solver = ceres::SPARSE_SCHUR;
+  return solver;
+}
+
 struct GlobalBundleAdjustmentOptions {
-  ceres::LinearSolverType linear_solver = ceres::SPARSE_SCHUR;  // or DENSE_SCHUR, ITERATIVE_SCHUR
-  RobustLoss loss = RobustLoss::kHuber;
-  double loss_scale = 2.447;  // whitened units; > 0
+  factors::SolverOptions solver = GlobalBundleAdjustmentSolverDefaults();
   bool reject_outliers = false;
   double chi2_mono = 5.991;
   double chi2_stereo = 9.488;
   double chi2_depth = 7.815;
   bool use_imu = true;                         // IMU factors from the keyframes' preintegrations
   std::vector<KeyframeId> fixed_keyframe_ids;  // empty: the first keyframe
-  int max_iterations = 100;
-  double function_tolerance = 1e-8;
-  double gradient_tolerance = 1e-12;
-  double parameter_tolerance = 1e-10;
-  int num_threads = 1;
   Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);
-  // Throws std::invalid_argument naming the bad field.
+  // Throws std::invalid_argument naming the bad field ("GlobalBundleAdjustmentOptions.solver.*").
   void Check() const;
 };
 

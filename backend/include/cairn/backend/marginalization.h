@@ -13,7 +13,8 @@
 // columns are dropped: they are known).
 //
 // Structure: `eliminate_first` blocks (landmarks) must each appear in residuals with no other
-// eliminate_first block; they are eliminated block by block (3x3 pseudo-inverses) into a dense
+// eliminate_first block; they are eliminated block by block (3x3 pseudo-inverses, in the order of
+// eliminate_first, never by address: the prior is the same bits in every process) into a dense
 // system over the remaining blocks, and the other marginalised blocks (poses, velocities, biases)
 // are then removed with factors::SchurComplement. Cost: O(#residuals) plus a dense Schur complement
 // over the remaining blocks, instead of a dense factorisation over every landmark.

@@ -8,7 +8,8 @@
 //     `num_covisible_keyframes` keyframes selected by covisibility with the new keyframe (weight
 //     >= min_covisibility_weight); the landmarks they observe; every observation of those
 //     landmarks.
-//  2. solve: Levenberg-Marquardt (Ceres) over the window's poses (and velocities/biases where IMU
+//  2. solve: Levenberg-Marquardt (Ceres, options.solver: factors::SolverOptions) over the window's
+//  poses (and velocities/biases where IMU
 //     factors or priors touch them) and landmarks, with the residuals below, landmarks eliminated
 //     first (Schur complement, DENSE_SCHUR or SPARSE_SCHUR).
 //  3. outlier rejection: every visual residual whose whitened squared norm exceeds the chi-square
@@ -21,12 +22,12 @@
 //       whenever it observes a window landmark (as do all keyframes outside the window that do);
 //     - kMarginalize (VINS-Mono / OKVIS): it is marginalised (see below).
 //
-// Residuals (all whitened by the observation's sigma, pixels -> unitless):
+// Residuals (all whitened by the observation's sigma, pixels -> unitless, through
+// factors::DiagonalSqrtInformationWeighted, sqrt_information.h):
 //  - mono: factors::MonoReprojectionCostFunction, 2 rows, chi2_mono (5.991 = chi2(2, 0.95));
 //  - stereo (uv_right set): factors::StereoReprojectionCostFunction, 4 rows [uL vL uR vR] (a
-//  general
-//    rig; both cameras of the same model), chi2_stereo (9.488 = chi2(4, 0.95); ORB-SLAM's 7.815 is
-//    for its 3-row rectified [uL vL uR] residual);
+//    general rig; both cameras of the same model), chi2_stereo (9.488 = chi2(4, 0.95);
+//    ORB-SLAM's 7.815 is for its 3-row rectified [uL vL uR] residual);
 //  - depth (depth set): factors::DepthReprojectionCostFunction, 3 rows, chi2_depth (7.815);
 //  - IMU (keyframe.preintegration set, from the previously inserted keyframe):
 //    factors::MakeImuFactor, 15 rows, on (pose, velocity, bias) of both keyframes;
@@ -62,20 +63,16 @@
 // WriteLock() (e.g. a loop closer); write-back skips keyframes/landmarks removed meanwhile.
 #pragma once
 
-#include <deque>
-#include <map>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <ceres/types.h>
 
 #include <Eigen/Core>
 
 #include "cairn/backend/map.h"
 #include "cairn/factors/camera_rig.h"
 #include "cairn/factors/marginalization_prior_factor.h"
-#include "cairn/factors/pose_manifold.h"
+#include "cairn/factors/solver_options.h"
 
 namespace cairn::backend {
 
@@ -84,29 +81,32 @@ const char* ToString(LeavePolicy policy);
 // "fix", "marginalize"; throws std::invalid_argument listing the known names.
 LeavePolicy LeavePolicyFromString(const std::string& name);
 
-enum class RobustLoss { kNone, kHuber, kCauchy };
-const char* ToString(RobustLoss loss);
-// "none", "huber", "cauchy"; throws std::invalid_argument listing the known names.
-RobustLoss RobustLossFromString(const std::string& name);
+// The robust loss of the visual residuals (factors/solver_options.h).
+using factors::RobustLoss;
+using factors::RobustLossFromString;
+using factors::ToString;
+
+// The smoother's defaults of the shared solver options: a few iterations per update (4, then
+// max_resolve_iterations after outlier rejection), DENSE_SCHUR (or SPARSE_SCHUR), Huber loss of
+// scale sqrt(5.991) on the whitened visual residuals.
+inline factors::SolverOptions SmootherSolverDefaults() {
+  factors::SolverOptions solver;
+  solver.max_iterations = 4;  // first solve
+  return solver;
+}
 
 struct SmootherOptions {
   int window_size = 10;              // keyframes optimised per update (>= 2)
   int num_covisible_keyframes = 0;   // kFix only: extra optimised keyframes (>= 0)
   int min_covisibility_weight = 15;  // shared landmarks to be selected (>= 1)
   LeavePolicy leave_policy = LeavePolicy::kFix;
-  ceres::LinearSolverType linear_solver = ceres::DENSE_SCHUR;  // or SPARSE_SCHUR
-  RobustLoss loss = RobustLoss::kHuber;                        // on the visual residuals
-  double loss_scale = 2.447;                                   // whitened units (sqrt(5.991)); > 0
-  bool reject_outliers = true;                                 // chi-square test then re-solve
-  double chi2_mono = 5.991;                                    // 2 dof, 95 %
-  double chi2_stereo = 9.488;                                  // 4 dof, 95 %
-  double chi2_depth = 7.815;                                   // 3 dof, 95 %
-  int max_iterations = 4;                                      // first solve (>= 1)
-  int max_resolve_iterations = 1;    // solve after outlier rejection (>= 1)
-  double function_tolerance = 1e-6;  // Ceres stopping criteria (>= 0)
-  double gradient_tolerance = 1e-10;
-  double parameter_tolerance = 1e-8;
-  int num_threads = 1;                                     // Ceres threads (>= 1)
+  // Iterations, tolerances, linear solver (DENSE_SCHUR or SPARSE_SCHUR), threads, robust loss.
+  factors::SolverOptions solver = SmootherSolverDefaults();
+  bool reject_outliers = true;                             // chi-square test then re-solve
+  double chi2_mono = 5.991;                                // 2 dof, 95 %
+  double chi2_stereo = 9.488;                              // 4 dof, 95 %
+  double chi2_depth = 7.815;                               // 3 dof, 95 %
+  int max_resolve_iterations = 1;                          // solve after outlier rejection (>= 1)
   Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);  // world frame, IMU factors
   // kMarginalize: when a keyframe leaves, also marginalise the landmarks it sees that are still
   // tracked by the newest keyframe (VINS-Mono, the default; they re-enter as new variables when
@@ -114,7 +114,7 @@ struct SmootherOptions {
   // when tracks are long, see docs/backend.md).
   bool marginalize_tracked_landmarks = true;
   factors::MarginalizationOptions marginalization;  // kMarginalize
-  // Throws std::invalid_argument naming the bad field.
+  // Throws std::invalid_argument naming the bad field (e.g. "SmootherOptions.solver.loss_scale").
   void Check() const;
 };
 
@@ -145,6 +145,8 @@ class Smoother {
   // Calls options.Check(); throws std::invalid_argument for a rig without cameras.
   Smoother(SmootherOptions options, factors::CameraRig rig);
   ~Smoother();
+  Smoother(const Smoother&) = delete;
+  Smoother& operator=(const Smoother&) = delete;
 
   // Inserts `keyframe` (its observations may reference `new_landmarks` and landmarks already in
   // the map; camera indices must exist in the rig) and optimises the window. Throws
@@ -152,33 +154,19 @@ class Smoother {
   SmootherSummary InsertKeyframe(Keyframe keyframe, std::vector<Landmark> new_landmarks = {});
 
   // The map (see the threading contract in map.h).
-  const Map& map() const { return map_; }
-  Map* mutable_map() { return &map_; }
-  const SmootherOptions& options() const { return options_; }
-  const factors::CameraRig& rig() const { return rig_; }
+  const Map& map() const;
+  Map* mutable_map();
+  const SmootherOptions& options() const;
+  const factors::CameraRig& rig() const;
   // Keyframes of the active window, oldest first.
-  std::vector<KeyframeId> Window() const { return {window_.begin(), window_.end()}; }
-  int num_priors() const { return static_cast<int>(priors_.size()); }
+  std::vector<KeyframeId> Window() const;
+  int num_priors() const;
   // Drops the marginalisation priors (the next solve holds its oldest keyframe fixed instead).
-  void ResetMarginalization() { priors_.clear(); }
+  void ResetMarginalization();
 
  private:
-  struct Problem;
-  struct Prior {
-    factors::MarginalizationPrior prior;
-    std::vector<std::pair<KeyframeId, int>> blocks;  // (keyframe, 0 pose | 1 velocity | 2 bias)
-  };
-
-  SmootherOptions options_;
-  factors::CameraRig rig_;
-  Map map_;
-  factors::SE3Manifold se3_manifold_;
-  std::deque<KeyframeId> window_;
-  std::map<KeyframeId, KeyframeId> previous_keyframe_;  // insertion order, for IMU factors
-  KeyframeId last_inserted_ = -1;
-  std::vector<Prior> priors_;
-  // kMarginalize: observations of a landmark by keyframes with id <= this were marginalised.
-  std::map<LandmarkId, KeyframeId> consumed_until_;
+  class Impl;  // smoother_impl.h: the window, the priors and the steps of InsertKeyframe
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace cairn::backend

@@ -2,7 +2,9 @@
 // landmarks, robustified, with chi-square inlier classification (ORB-SLAM's PoseOptimization).
 //
 // Residuals (the definitions of factors/reprojection_factors.h, whitened by the observation's
-// pixel sigma; evaluated by hand-written code here, checked against those factors in tests):
+// pixel sigma with factors::Whiten, S = diag(1 / sigma), the whitening of every Cairn factor
+// (sqrt_information.h); evaluated by hand-written code here, checked against those factors in
+// tests):
 //  - mono:   MonoReprojectionFactor, 2 rows, outlier when r^T r > chi2_mono (5.991 = chi2(2, .95));
 //  - stereo: StereoReprojectionFactor (uv_right in camera right_camera_index), 4 rows,
 //            chi2_stereo (9.488 = chi2(4, .95));
@@ -10,11 +12,13 @@
 //            chi2_depth (7.815 = chi2(3, .95)).
 // The pose block is world_from_body [qx qy qz qw tx ty tz] on SE3Manifold; the points are constant
 // blocks. Algorithm: `rounds` rounds of Levenberg-Marquardt (a dense 6x6 system in the tangent
-// space of SE3Manifold, at most iterations_per_round iterations, stopping when the cost drops by
-// less than 1e-6 relative) over the current inliers with a Huber loss of scale
-// sqrt(chi2) of the residual's dimension (none in the last `rounds_without_loss` rounds); after
-// every round ALL observations are re-classified by their chi-square value at the new pose (an
-// outlier may come back). Observations whose point is behind the camera are outliers.
+// space of SE3Manifold, at most solver.max_iterations iterations, stopping when the cost drops by
+// less than solver.function_tolerance relative or the step is under solver.parameter_tolerance)
+// over the current inliers with the robust loss solver.loss (Huber by default; Cauchy; none) of
+// scale sqrt(chi2) of the residual's dimension (ORB-SLAM; solver.loss_scale is not used), none in
+// the last `rounds_without_loss` rounds; after every round ALL observations are re-classified by
+// their chi-square value at the new pose (an outlier may come back). Observations whose point is
+// behind the camera are outliers.
 #pragma once
 
 #include <optional>
@@ -24,6 +28,7 @@
 
 #include "cairn/factors/camera_rig.h"
 #include "cairn/factors/se3.h"
+#include "cairn/factors/solver_options.h"
 
 namespace cairn::frontend {
 
@@ -39,14 +44,26 @@ struct PoseObservation {
   Eigen::Vector3d point_in_world = Eigen::Vector3d::Zero();
 };
 
+// The pose optimiser's defaults of the shared solver options (factors/solver_options.h): 10
+// iterations per round, function_tolerance 1e-6 (Ceres' default), parameter_tolerance 1e-9 (an
+// absolute tangent step, radians and metres), Huber loss. linear_solver and num_threads are
+// not used (one dense 6x6 system).
+inline factors::SolverOptions PoseOptimizerSolverDefaults() {
+  factors::SolverOptions solver;
+  solver.max_iterations = 10;  // per round (the configuration key iterations_per_round)
+  solver.function_tolerance = 1e-6;
+  solver.parameter_tolerance = 1e-9;
+  return solver;
+}
+
 struct PoseOptimizerOptions {
-  int rounds = 4;                 // classification rounds (>= 1)
-  int iterations_per_round = 10;  // LM iterations per round (>= 1)
-  int rounds_without_loss = 2;    // last rounds without the robust loss (>= 0)
+  int rounds = 4;               // classification rounds (>= 1)
+  int rounds_without_loss = 2;  // last rounds without the robust loss (>= 0)
   double chi2_mono = 5.991;
   double chi2_stereo = 9.488;
   double chi2_depth = 7.815;
-  // Throws std::invalid_argument naming the bad field.
+  factors::SolverOptions solver = PoseOptimizerSolverDefaults();
+  // Throws std::invalid_argument naming the bad field ("PoseOptimizerOptions.<field>").
   void Check() const;
 };
 
@@ -69,7 +86,8 @@ PoseOptimizerSummary OptimizePose(const factors::CameraRig& rig,
 namespace internal {
 
 // One observation's whitened residual (rows 2, 3 or 4, as above) and its Jacobian w.r.t. the
-// right perturbation [rho; phi] of world_from_body (SE3Manifold's tangent).
+// right perturbation [rho; phi] of world_from_body (SE3Manifold's tangent). Rows: [u v] of
+// camera_index, then [u v] of right_camera_index (stereo) or the depth (RGB-D).
 struct PoseResidual {
   int rows = 0;
   Eigen::Matrix<double, 4, 1> residual;
