@@ -68,16 +68,14 @@ TEST(SmootherOptionsTest, EnumNamesRoundTrip) {
   for (LeavePolicy p : {LeavePolicy::kFix, LeavePolicy::kMarginalize}) {
     EXPECT_EQ(LeavePolicyFromString(ToString(p)), p);
   }
-  for (RobustLoss l : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
-    EXPECT_EQ(RobustLossFromString(ToString(l)), l);
-  }
   try {
     LeavePolicyFromString("drop");
     ADD_FAILURE();
   } catch (const std::invalid_argument& e) {
     EXPECT_THAT(e.what(), HasSubstr("fix, marginalize"));
   }
-  EXPECT_THROW(RobustLossFromString("tukey"), std::invalid_argument);
+  // The robust loss names are factors::SolverOptions' (tests/factors/solver_options_test.cc).
+  EXPECT_EQ(RobustLossFromString("cauchy"), RobustLoss::kCauchy);
 }
 
 // ---- Linear-Gaussian marginalisation -------------------------------------------------------
