@@ -48,6 +48,9 @@ bool PoseResidualEvaluator::Evaluate(const PoseObservation& o,
     d_pb.leftCols<3>() = -Eigen::Matrix3d::Identity();
     d_pb.rightCols<3>() = factors::SO3d::Hat(p_b);
   }
+  // Whitening with factors::Whiten, S = diag(1 / sigma) for the pixel rows and 1 / depth_sigma for
+  // the depth row. The pixel Jacobian is whitened before the chain rule: d r_w = S d_uv R_cb d_pb.
+  const Eigen::Vector2d pixel_weights = Eigen::Vector2d::Constant(1.0 / o.sigma);
   auto project = [&](int camera, int row) {
     const Eigen::Matrix3d& R_cb = cam_from_body_rotation_[camera];
     const Eigen::Vector3d p_c = R_cb * p_b + cam_from_body_translation_[camera];
@@ -56,23 +59,26 @@ bool PoseResidualEvaluator::Evaluate(const PoseObservation& o,
     if (!rig_.camera(camera).Project(p_c, &uv, want_jacobian ? &d_uv : nullptr)) return false;
     const Eigen::Vector2d& observed = row == 0 ? o.uv : *o.uv_right;
     out->residual.segment<2>(row) = uv - observed;
-    if (want_jacobian) out->jacobian.middleRows<2>(row) = d_uv * R_cb * d_pb;
+    factors::Whiten(pixel_weights.asDiagonal(), out->residual.segment<2>(row));
+    if (want_jacobian) {
+      factors::Whiten(pixel_weights.asDiagonal(), d_uv);
+      out->jacobian.middleRows<2>(row) = d_uv * R_cb * d_pb;
+    }
     if (row == 0 && o.depth) {
+      const Eigen::Matrix<double, 1, 1> depth_weight(1.0 / o.depth_sigma);
       out->residual(2) = p_c.z() - *o.depth;
-      if (want_jacobian) out->jacobian.row(2) = R_cb.row(2) * d_pb;
+      factors::Whiten(depth_weight, out->residual.segment<1>(2));
+      if (want_jacobian) {
+        out->jacobian.row(2) = R_cb.row(2) * d_pb;
+        factors::Whiten(depth_weight, out->jacobian.row(2));
+      }
     }
     return true;
   };
   out->rows = o.uv_right ? 4 : (o.depth ? 3 : 2);
   if (!project(o.camera_index, 0)) return false;
   if (o.uv_right && !project(o.right_camera_index, 2)) return false;
-  // Whitening, S = diag(1 / sigma) (the depth row: 1 / depth_sigma).
-  Eigen::Vector4d weights = Eigen::Vector4d::Constant(1.0 / o.sigma);
-  if (o.depth && !o.uv_right) weights(2) = 1.0 / o.depth_sigma;
-  const int m = out->rows;
-  factors::Whiten(weights.head(m).asDiagonal(), out->residual.head(m));
-  if (want_jacobian) factors::Whiten(weights.head(m).asDiagonal(), out->jacobian.topRows(m));
-  return out->residual.head(m).allFinite();
+  return out->residual.head(out->rows).allFinite();
 }
 
 }  // namespace internal
