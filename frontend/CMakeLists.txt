@@ -26,4 +26,4 @@ target_sources(cairn_frontend PRIVATE
   src/tracker.cc
   src/tracker_association.cc
   src/triangulation.cc)
-target_link_libraries(cairn_frontend PUBLIC cairn::backend opencv_calib3d PRIVATE opengv)
+target_link_libraries(cairn_frontend PUBLIC cairn::map opencv_calib3d PRIVATE opengv)

@@ -193,7 +193,8 @@ std::string RunSummary::ToJson() const {
     j["ate"] = nullptr;
   }
   j["warnings"] = warnings;
-  return j.dump(2) + "\n";
+  // Invalid UTF-8 (a file name, a message) is replaced rather than thrown on.
+  return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
 namespace {
