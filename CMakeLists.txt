@@ -34,6 +34,7 @@ if(CAIRN_BUILD_BENCHMARKS)
 endif()
 
 # ---- Modules (see DESIGN.md for the allowed dependency direction) --------------------------------
+add_subdirectory(core)
 add_subdirectory(factors)
 add_subdirectory(backend)
 add_subdirectory(io)

@@ -1,5 +1,5 @@
 # cairn::factors: Lie groups, manifolds, camera models, IMU preintegration and Ceres residuals.
-# Depends on Eigen and Ceres only.
+# Depends on core, Eigen and Ceres only.
 cairn_add_library(factors
   SOURCES
     src/camera.cc
@@ -14,4 +14,4 @@ cairn_add_library(factors
     src/snavely_reprojection_factor.cc
     src/marginalization_prior_factor.cc
     src/sqrt_information.cc
-  PUBLIC_DEPS Eigen3::Eigen Ceres::ceres)
+  PUBLIC_DEPS cairn::core Eigen3::Eigen Ceres::ceres)

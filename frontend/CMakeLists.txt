@@ -5,8 +5,9 @@ cairn_add_library(frontend
   SOURCES
     src/features.cc
     src/matcher.cc
+    src/plugin_options.cc
     src/registry.cc
-  PUBLIC_DEPS cairn::factors opencv_core opencv_imgproc opencv_features2d)
+  PUBLIC_DEPS cairn::core cairn::factors opencv_core opencv_imgproc opencv_features2d)
 target_include_directories(cairn_frontend SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # Tracking and mapping: frames, stereo, pose-only optimisation, two-view initialisation, tracker.

@@ -1,4 +1,5 @@
 add_subdirectory(common)
+add_subdirectory(core)
 add_subdirectory(factors)
 add_subdirectory(backend)
 add_subdirectory(io)

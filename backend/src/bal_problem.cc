@@ -11,6 +11,7 @@
 
 #include <ceres/rotation.h>
 
+#include "cairn/core/check.h"
 #include "cairn/factors/snavely_reprojection_factor.h"
 
 namespace cairn::backend {
@@ -89,9 +90,7 @@ class TokenReader {
   int token_line_ = 1;
 };
 
-void Require(bool ok, const std::string& what) {
-  if (!ok) throw std::invalid_argument(what);
-}
+using core::Require;
 
 double Median(std::vector<double> v) {
   const size_t mid = v.size() / 2;

@@ -11,74 +11,59 @@
 #include <ceres/solver.h>
 
 #include "bal_native_solver.h"
+#include "cairn/core/check.h"
+#include "cairn/core/enum_names.h"
 #include "cairn/factors/snavely_reprojection_factor.h"
 
 namespace cairn::backend {
 
-const char* ToString(BundleAdjusterLoss loss) {
-  switch (loss) {
-    case BundleAdjusterLoss::kTrivial:
-      return "trivial";
-    case BundleAdjusterLoss::kHuber:
-      return "huber";
-    case BundleAdjusterLoss::kCauchy:
-      return "cauchy";
-  }
-  return "unknown";
-}
+namespace {
+constexpr core::EnumNames<BundleAdjusterLoss, 3> kLossNames(
+    "loss", {{{BundleAdjusterLoss::kTrivial, "trivial"},
+              {BundleAdjusterLoss::kHuber, "huber"},
+              {BundleAdjusterLoss::kCauchy, "cauchy"}}});
+}  // namespace
+
+const char* ToString(BundleAdjusterLoss loss) { return kLossNames.ToString(loss); }
 
 BundleAdjusterLoss BundleAdjusterLossFromString(const std::string& name) {
-  for (const auto loss :
-       {BundleAdjusterLoss::kTrivial, BundleAdjusterLoss::kHuber, BundleAdjusterLoss::kCauchy}) {
-    if (name == ToString(loss)) return loss;
-  }
-  throw std::invalid_argument("loss: unknown name '" + name + "' (known: trivial, huber, cauchy)");
+  return kLossNames.FromString(name);
 }
 
-const char* ToString(BundleAdjusterEngine engine) {
-  switch (engine) {
-    case BundleAdjusterEngine::kAuto:
-      return "auto";
-    case BundleAdjusterEngine::kCeres:
-      return "ceres";
-    case BundleAdjusterEngine::kNative:
-      return "native";
-  }
-  return "unknown";
-}
+namespace {
+constexpr core::EnumNames<BundleAdjusterEngine, 3> kEngineNames(
+    "engine", {{{BundleAdjusterEngine::kAuto, "auto"},
+                {BundleAdjusterEngine::kCeres, "ceres"},
+                {BundleAdjusterEngine::kNative, "native"}}});
+}  // namespace
+
+const char* ToString(BundleAdjusterEngine engine) { return kEngineNames.ToString(engine); }
 
 BundleAdjusterEngine BundleAdjusterEngineFromString(const std::string& name) {
-  for (const auto engine :
-       {BundleAdjusterEngine::kAuto, BundleAdjusterEngine::kCeres, BundleAdjusterEngine::kNative}) {
-    if (name == ToString(engine)) return engine;
-  }
-  throw std::invalid_argument("engine: unknown name '" + name + "' (known: auto, ceres, native)");
+  return kEngineNames.FromString(name);
 }
 
 void BundleAdjusterOptions::Check() const {
-  auto require = [](bool ok, const std::string& what) {
-    if (!ok) throw std::invalid_argument(what);
-  };
-  require(linear_solver == ceres::SPARSE_SCHUR || linear_solver == ceres::DENSE_SCHUR ||
-              linear_solver == ceres::ITERATIVE_SCHUR,
-          "linear_solver must be SPARSE_SCHUR, DENSE_SCHUR or ITERATIVE_SCHUR");
-  require(preconditioner == ceres::JACOBI || preconditioner == ceres::SCHUR_JACOBI ||
-              preconditioner == ceres::CLUSTER_JACOBI ||
-              preconditioner == ceres::CLUSTER_TRIDIAGONAL,
-          "preconditioner must be JACOBI, SCHUR_JACOBI, CLUSTER_JACOBI or CLUSTER_TRIDIAGONAL");
-  require(dense_linear_algebra == ceres::EIGEN || dense_linear_algebra == ceres::LAPACK,
-          "dense_linear_algebra must be EIGEN or LAPACK");
-  require(strategy == ceres::LEVENBERG_MARQUARDT || strategy == ceres::DOGLEG,
-          "strategy must be LEVENBERG_MARQUARDT or DOGLEG");
-  require(loss_scale > 0.0, "loss_scale must be > 0");
-  require(max_iterations >= 0, "max_iterations must be >= 0");
-  require(function_tolerance >= 0.0, "function_tolerance must be >= 0");
-  require(gradient_tolerance >= 0.0, "gradient_tolerance must be >= 0");
-  require(parameter_tolerance >= 0.0, "parameter_tolerance must be >= 0");
-  require(num_threads >= 1, "num_threads must be >= 1");
-  require(engine != BundleAdjusterEngine::kNative || internal::NativeSolverSupports(*this),
-          "engine: native supports only linear_solver DENSE_SCHUR, strategy "
-          "LEVENBERG_MARQUARDT, loss trivial and use_analytic_jacobians");
+  core::Require(linear_solver == ceres::SPARSE_SCHUR || linear_solver == ceres::DENSE_SCHUR ||
+                    linear_solver == ceres::ITERATIVE_SCHUR,
+                "linear_solver must be SPARSE_SCHUR, DENSE_SCHUR or ITERATIVE_SCHUR");
+  core::Require(
+      preconditioner == ceres::JACOBI || preconditioner == ceres::SCHUR_JACOBI ||
+          preconditioner == ceres::CLUSTER_JACOBI || preconditioner == ceres::CLUSTER_TRIDIAGONAL,
+      "preconditioner must be JACOBI, SCHUR_JACOBI, CLUSTER_JACOBI or CLUSTER_TRIDIAGONAL");
+  core::Require(dense_linear_algebra == ceres::EIGEN || dense_linear_algebra == ceres::LAPACK,
+                "dense_linear_algebra must be EIGEN or LAPACK");
+  core::Require(strategy == ceres::LEVENBERG_MARQUARDT || strategy == ceres::DOGLEG,
+                "strategy must be LEVENBERG_MARQUARDT or DOGLEG");
+  core::Require(loss_scale > 0.0, "loss_scale must be > 0");
+  core::Require(max_iterations >= 0, "max_iterations must be >= 0");
+  core::Require(function_tolerance >= 0.0, "function_tolerance must be >= 0");
+  core::Require(gradient_tolerance >= 0.0, "gradient_tolerance must be >= 0");
+  core::Require(parameter_tolerance >= 0.0, "parameter_tolerance must be >= 0");
+  core::Require(num_threads >= 1, "num_threads must be >= 1");
+  core::Require(engine != BundleAdjusterEngine::kNative || internal::NativeSolverSupports(*this),
+                "engine: native supports only linear_solver DENSE_SCHUR, strategy "
+                "LEVENBERG_MARQUARDT, loss trivial and use_analytic_jacobians");
 }
 
 BundleAdjusterSummary SolveBal(BalProblem* problem, const BundleAdjusterOptions& options) {

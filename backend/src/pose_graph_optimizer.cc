@@ -9,6 +9,7 @@
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 
+#include "cairn/core/enum_names.h"
 #include "cairn/factors/pose_manifold.h"
 #include "cairn/factors/relative_pose_factors.h"
 
@@ -111,34 +112,30 @@ ceres::Problem::Options ProblemOptions() {
 
 }  // namespace
 
-const char* ToString(PoseGraphCost cost) {
-  return cost == PoseGraphCost::kGeodesic ? "geodesic" : "chordal";
-}
+namespace {
+constexpr core::EnumNames<PoseGraphCost, 2> kCostNames("pose graph cost",
+                                                       {{{PoseGraphCost::kGeodesic, "geodesic"},
+                                                         {PoseGraphCost::kChordal, "chordal"}}});
+}  // namespace
+
+const char* ToString(PoseGraphCost cost) { return kCostNames.ToString(cost); }
 
 PoseGraphCost PoseGraphCostFromString(const std::string& name) {
-  if (name == "geodesic") return PoseGraphCost::kGeodesic;
-  if (name == "chordal") return PoseGraphCost::kChordal;
-  throw std::invalid_argument("unknown pose graph cost '" + name + "' (known: geodesic, chordal)");
+  return kCostNames.FromString(name);
 }
 
-const char* ToString(PoseGraphInitialization init) {
-  switch (init) {
-    case PoseGraphInitialization::kGiven:
-      return "given";
-    case PoseGraphInitialization::kChordal:
-      return "chordal";
-    case PoseGraphInitialization::kGivenOrChordal:
-      return "given-or-chordal";
-  }
-  return "?";
-}
+namespace {
+constexpr core::EnumNames<PoseGraphInitialization, 3> kInitializationNames(
+    "pose graph initialisation",
+    {{{PoseGraphInitialization::kGiven, "given"},
+      {PoseGraphInitialization::kChordal, "chordal"},
+      {PoseGraphInitialization::kGivenOrChordal, "given-or-chordal"}}});
+}  // namespace
+
+const char* ToString(PoseGraphInitialization init) { return kInitializationNames.ToString(init); }
 
 PoseGraphInitialization PoseGraphInitializationFromString(const std::string& name) {
-  if (name == "given") return PoseGraphInitialization::kGiven;
-  if (name == "chordal") return PoseGraphInitialization::kChordal;
-  if (name == "given-or-chordal") return PoseGraphInitialization::kGivenOrChordal;
-  throw std::invalid_argument("unknown pose graph initialisation '" + name +
-                              "' (known: given, chordal, given-or-chordal)");
+  return kInitializationNames.FromString(name);
 }
 
 void PoseGraphOptimizerOptions::Check() const {

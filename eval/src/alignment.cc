@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include <Eigen/SVD>
+#include "cairn/core/enum_names.h"
 
 namespace cairn::eval {
 namespace {
@@ -34,27 +35,18 @@ Eigen::Matrix3Xd Positions(const std::vector<factors::SE3d>& poses, std::size_t 
 
 }  // namespace
 
-std::string ToString(AlignmentType type) {
-  switch (type) {
-    case AlignmentType::kNone:
-      return "none";
-    case AlignmentType::kSE3:
-      return "se3";
-    case AlignmentType::kSim3:
-      return "sim3";
-    case AlignmentType::kPosYaw:
-      return "posyaw";
-  }
-  return "unknown";
-}
+namespace {
+constexpr core::EnumNames<AlignmentType, 4> kAlignmentNames("alignment type",
+                                                            {{{AlignmentType::kNone, "none"},
+                                                              {AlignmentType::kSE3, "se3"},
+                                                              {AlignmentType::kSim3, "sim3"},
+                                                              {AlignmentType::kPosYaw, "posyaw"}}});
+}  // namespace
+
+std::string ToString(AlignmentType type) { return kAlignmentNames.ToString(type); }
 
 AlignmentType AlignmentTypeFromString(const std::string& name) {
-  for (const AlignmentType t :
-       {AlignmentType::kNone, AlignmentType::kSE3, AlignmentType::kSim3, AlignmentType::kPosYaw}) {
-    if (ToString(t) == name) return t;
-  }
-  throw std::invalid_argument("alignment type: unknown name '" + name +
-                              "' (known: none, se3, sim3, posyaw)");
+  return kAlignmentNames.FromString(name);
 }
 
 factors::SE3d Similarity::Apply(const factors::SE3d& est_world_from_body) const {

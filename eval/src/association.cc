@@ -40,7 +40,7 @@ void AssociationOptions::Check() const {
   }
 }
 
-Association AssociateTrajectories(const io::Trajectory& ref, const io::Trajectory& est,
+Association AssociateTrajectories(const factors::Trajectory& ref, const factors::Trajectory& est,
                                   const AssociationOptions& options) {
   options.Check();
   Association result;
@@ -48,8 +48,8 @@ Association AssociateTrajectories(const io::Trajectory& ref, const io::Trajector
   // evo: snd_longer = len(est) > len(ref); the shorter one is iterated; the offset is applied to
   // the estimate's stamps (to the iterated stamps with a minus sign when est is the shorter).
   const bool est_longer = est.size() > ref.size();
-  const io::Trajectory& shorter = est_longer ? ref : est;
-  const io::Trajectory& longer = est_longer ? est : ref;
+  const factors::Trajectory& shorter = est_longer ? ref : est;
+  const factors::Trajectory& longer = est_longer ? est : ref;
   const double offset = est_longer ? options.offset : -options.offset;
 
   std::vector<double> shifted(longer.size());

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
+#include "cairn/core/enum_names.h"
 
 namespace cairn::eval {
 namespace {
@@ -11,7 +12,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 // Matched pose lists of an association.
-void MatchedPoses(const io::Trajectory& ref, const io::Trajectory& est,
+void MatchedPoses(const factors::Trajectory& ref, const factors::Trajectory& est,
                   const AssociationOptions& options, std::vector<factors::SE3d>* ref_poses,
                   std::vector<factors::SE3d>* est_poses, std::vector<double>* timestamps) {
   const Association a = AssociateTrajectories(ref, est, options);
@@ -41,7 +42,7 @@ void CheckSameSize(std::size_t a, std::size_t b) {
 
 // Associates ref and est, aligns est to ref (result->alignment, result->matched_poses) and returns
 // the matched reference poses and the aligned estimate poses.
-void MatchAndAlign(const io::Trajectory& ref, const io::Trajectory& est,
+void MatchAndAlign(const factors::Trajectory& ref, const factors::Trajectory& est,
                    const AssociationOptions& association, const AlignmentOptions& alignment,
                    std::vector<factors::SE3d>* ref_poses, std::vector<factors::SE3d>* aligned,
                    MetricResult* result) {
@@ -60,39 +61,30 @@ void MatchAndAlign(const io::Trajectory& ref, const io::Trajectory& est,
 
 }  // namespace
 
-std::string ToString(PoseRelation relation) {
-  switch (relation) {
-    case PoseRelation::kTranslationPart:
-      return "trans_part";
-    case PoseRelation::kRotationPart:
-      return "rot_part";
-    case PoseRelation::kRotationAngleRad:
-      return "angle_rad";
-    case PoseRelation::kRotationAngleDeg:
-      return "angle_deg";
-    case PoseRelation::kFullTransformation:
-      return "full";
-  }
-  return "unknown";
-}
+namespace {
+constexpr core::EnumNames<PoseRelation, 5> kRelationNames(
+    "pose relation", {{{PoseRelation::kTranslationPart, "trans_part"},
+                       {PoseRelation::kRotationPart, "rot_part"},
+                       {PoseRelation::kRotationAngleRad, "angle_rad"},
+                       {PoseRelation::kRotationAngleDeg, "angle_deg"},
+                       {PoseRelation::kFullTransformation, "full"}}});
+}  // namespace
+
+std::string ToString(PoseRelation relation) { return kRelationNames.ToString(relation); }
 
 PoseRelation PoseRelationFromString(const std::string& name) {
-  for (const PoseRelation r : {PoseRelation::kTranslationPart, PoseRelation::kRotationPart,
-                               PoseRelation::kRotationAngleRad, PoseRelation::kRotationAngleDeg,
-                               PoseRelation::kFullTransformation}) {
-    if (ToString(r) == name) return r;
-  }
-  throw std::invalid_argument("pose relation: unknown name '" + name +
-                              "' (known: trans_part, rot_part, angle_rad, angle_deg, full)");
+  return kRelationNames.FromString(name);
 }
 
-std::string ToString(DeltaUnit unit) { return unit == DeltaUnit::kFrames ? "frames" : "m"; }
+namespace {
+constexpr core::EnumNames<DeltaUnit, 2> kDeltaUnitNames("delta unit",
+                                                        {{{DeltaUnit::kFrames, "frames"},
+                                                          {DeltaUnit::kMeters, "m"}}});
+}  // namespace
 
-DeltaUnit DeltaUnitFromString(const std::string& name) {
-  if (name == "frames") return DeltaUnit::kFrames;
-  if (name == "m") return DeltaUnit::kMeters;
-  throw std::invalid_argument("delta unit: unknown name '" + name + "' (known: frames, m)");
-}
+std::string ToString(DeltaUnit unit) { return kDeltaUnitNames.ToString(unit); }
+
+DeltaUnit DeltaUnitFromString(const std::string& name) { return kDeltaUnitNames.FromString(name); }
 
 Statistics ComputeStatistics(const std::vector<double>& errors) {
   if (errors.empty()) throw std::invalid_argument("statistics: no errors");
@@ -224,7 +216,7 @@ void RpeOptions::Check() const {
   }
 }
 
-MetricResult ComputeApe(const io::Trajectory& ref, const io::Trajectory& est,
+MetricResult ComputeApe(const factors::Trajectory& ref, const factors::Trajectory& est,
                         const ApeOptions& options) {
   options.Check();
   std::vector<factors::SE3d> ref_poses, aligned;
@@ -235,7 +227,7 @@ MetricResult ComputeApe(const io::Trajectory& ref, const io::Trajectory& est,
   return result;
 }
 
-MetricResult ComputeRpe(const io::Trajectory& ref, const io::Trajectory& est,
+MetricResult ComputeRpe(const factors::Trajectory& ref, const factors::Trajectory& est,
                         const RpeOptions& options) {
   options.Check();
   std::vector<factors::SE3d> ref_poses, aligned;

@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include "cairn/core/check.h"
 
 namespace cairn::factors {
 namespace {
@@ -11,28 +12,20 @@ namespace {
 // Consecutive Integrate() intervals must meet within this [s].
 constexpr double kContinuityTolerance = 1e-6;
 
-void CheckPositive(const char* owner, const char* field, double value) {
-  if (!(std::isfinite(value) && value > 0.0)) {
-    std::ostringstream msg;
-    msg << owner << "." << field << " must be finite and positive, got " << value;
-    throw std::invalid_argument(msg.str());
-  }
-}
-
 }  // namespace
 
 void ImuNoise::Check() const {
-  CheckPositive("ImuNoise", "gyro_noise_density", gyro_noise_density);
-  CheckPositive("ImuNoise", "accel_noise_density", accel_noise_density);
-  CheckPositive("ImuNoise", "gyro_random_walk", gyro_random_walk);
-  CheckPositive("ImuNoise", "accel_random_walk", accel_random_walk);
+  core::RequirePositive("ImuNoise", "gyro_noise_density", gyro_noise_density);
+  core::RequirePositive("ImuNoise", "accel_noise_density", accel_noise_density);
+  core::RequirePositive("ImuNoise", "gyro_random_walk", gyro_random_walk);
+  core::RequirePositive("ImuNoise", "accel_random_walk", accel_random_walk);
 }
 
 void ImuPreintegrationOptions::Check() const {
-  CheckPositive("ImuPreintegrationOptions", "reintegration_gyro_bias_threshold",
-                reintegration_gyro_bias_threshold);
-  CheckPositive("ImuPreintegrationOptions", "reintegration_accel_bias_threshold",
-                reintegration_accel_bias_threshold);
+  core::RequirePositive("ImuPreintegrationOptions", "reintegration_gyro_bias_threshold",
+                        reintegration_gyro_bias_threshold);
+  core::RequirePositive("ImuPreintegrationOptions", "reintegration_accel_bias_threshold",
+                        reintegration_accel_bias_threshold);
 }
 
 ImuPreintegration::ImuPreintegration(const ImuNoise& noise, const ImuBias& linearization_bias,

@@ -7,6 +7,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "cairn/core/check.h"
 #include "cairn/factors/pose_manifold.h"
 
 namespace cairn::factors {
@@ -14,7 +15,7 @@ namespace {
 
 using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-[[noreturn]] void Fail(const std::string& message) { throw std::invalid_argument(message); }
+using core::Fail;
 
 // Square, finite and symmetric (to options.symmetry_tolerance); `what` names the argument.
 void CheckSymmetric(const Eigen::MatrixXd& H, const char* what,

@@ -9,6 +9,7 @@
 
 #include <ceres/autodiff_cost_function.h>
 
+#include "cairn/core/check.h"
 #include "cairn/factors/pose_manifold.h"
 #include "cairn/factors/sqrt_information.h"
 
@@ -18,9 +19,7 @@ namespace {
 using RowMatrix23 = Eigen::Matrix<double, 2, 3, Eigen::RowMajor>;
 
 [[noreturn]] void ThrowInvalid(const char* factor, const char* field, const std::string& what) {
-  std::ostringstream msg;
-  msg << factor << ": " << field << " " << what;
-  throw std::invalid_argument(msg.str());
+  core::Fail(factor, ": ", field, " ", what);
 }
 
 template <typename Derived>

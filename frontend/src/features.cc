@@ -3,24 +3,21 @@
 #include <stdexcept>
 #include <string>
 
+#include "cairn/core/enum_names.h"
 #include "cairn/frontend/feature_extractor.h"
 
 namespace cairn::frontend {
 
-const char* ToString(DescriptorMetric metric) {
-  switch (metric) {
-    case DescriptorMetric::kHamming:
-      return "hamming";
-    case DescriptorMetric::kL2:
-      return "l2";
-  }
-  return "unknown";
-}
+namespace {
+constexpr core::EnumNames<DescriptorMetric, 2> kMetricNames(
+    "descriptor metric",
+    {{{DescriptorMetric::kHamming, "hamming"}, {DescriptorMetric::kL2, "l2"}}});
+}  // namespace
+
+const char* ToString(DescriptorMetric metric) { return kMetricNames.ToString(metric); }
 
 DescriptorMetric DescriptorMetricFromString(const std::string& name) {
-  if (name == "hamming") return DescriptorMetric::kHamming;
-  if (name == "l2") return DescriptorMetric::kL2;
-  throw std::invalid_argument("unknown descriptor metric '" + name + "' (known: hamming, l2)");
+  return kMetricNames.FromString(name);
 }
 
 void FeatureSet::Check() const {

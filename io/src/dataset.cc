@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "cairn/core/enum_names.h"
 #include "recorded_dataset.h"
 #include "text_file.h"
 
@@ -23,24 +24,6 @@ std::unique_ptr<Dataset> OpenKitti(const std::string& path, const DatasetOptions
 namespace {
 
 namespace fs = std::filesystem;
-
-template <typename Enum, std::size_t N>
-Enum FromName(const std::string& name, const Enum (&values)[N], const char* what) {
-  std::string known;
-  for (const Enum v : values) {
-    if (ToString(v) == name) return v;
-    known += (known.empty() ? "" : ", ") + ToString(v);
-  }
-  throw std::invalid_argument(std::string(what) + ": unknown name '" + name + "' (known: " + known +
-                              ")");
-}
-
-constexpr DatasetKind kKinds[] = {DatasetKind::kEuroc, DatasetKind::kTumRgbd, DatasetKind::kTumVi,
-                                  DatasetKind::kKitti};
-constexpr ImageMode kImageModes[] = {ImageMode::kUnchanged, ImageMode::kGray, ImageMode::kColor};
-constexpr TumIntrinsics kTumIntrinsics[] = {TumIntrinsics::kAuto, TumIntrinsics::kFreiburg1,
-                                            TumIntrinsics::kFreiburg2, TumIntrinsics::kFreiburg3,
-                                            TumIntrinsics::kRosDefault};
 
 [[noreturn]] void FailAt(const internal::Source& source, const std::string& path,
                          const std::string& what) {
@@ -69,58 +52,42 @@ std::int64_t Measurement::timestamp_ns() const {
   return std::get<ImuSample>(data).timestamp_ns;
 }
 
-std::string ToString(DatasetKind kind) {
-  switch (kind) {
-    case DatasetKind::kEuroc:
-      return "euroc";
-    case DatasetKind::kTumRgbd:
-      return "tum_rgbd";
-    case DatasetKind::kTumVi:
-      return "tum_vi";
-    case DatasetKind::kKitti:
-      return "kitti";
-  }
-  return "unknown";
-}
+namespace {
+constexpr core::EnumNames<DatasetKind, 4> kKindNames("dataset kind",
+                                                     {{{DatasetKind::kEuroc, "euroc"},
+                                                       {DatasetKind::kTumRgbd, "tum_rgbd"},
+                                                       {DatasetKind::kTumVi, "tum_vi"},
+                                                       {DatasetKind::kKitti, "kitti"}}});
+}  // namespace
 
-DatasetKind DatasetKindFromString(const std::string& name) {
-  return FromName(name, kKinds, "dataset kind");
-}
+std::string ToString(DatasetKind kind) { return kKindNames.ToString(kind); }
 
-std::string ToString(ImageMode mode) {
-  switch (mode) {
-    case ImageMode::kUnchanged:
-      return "unchanged";
-    case ImageMode::kGray:
-      return "gray";
-    case ImageMode::kColor:
-      return "color";
-  }
-  return "unknown";
-}
+DatasetKind DatasetKindFromString(const std::string& name) { return kKindNames.FromString(name); }
 
-ImageMode ImageModeFromString(const std::string& name) {
-  return FromName(name, kImageModes, "image mode");
-}
+namespace {
+constexpr core::EnumNames<ImageMode, 3> kImageModeNames("image mode",
+                                                        {{{ImageMode::kUnchanged, "unchanged"},
+                                                          {ImageMode::kGray, "gray"},
+                                                          {ImageMode::kColor, "color"}}});
+}  // namespace
 
-std::string ToString(TumIntrinsics intrinsics) {
-  switch (intrinsics) {
-    case TumIntrinsics::kAuto:
-      return "auto";
-    case TumIntrinsics::kFreiburg1:
-      return "fr1";
-    case TumIntrinsics::kFreiburg2:
-      return "fr2";
-    case TumIntrinsics::kFreiburg3:
-      return "fr3";
-    case TumIntrinsics::kRosDefault:
-      return "ros_default";
-  }
-  return "unknown";
-}
+std::string ToString(ImageMode mode) { return kImageModeNames.ToString(mode); }
+
+ImageMode ImageModeFromString(const std::string& name) { return kImageModeNames.FromString(name); }
+
+namespace {
+constexpr core::EnumNames<TumIntrinsics, 5> kTumIntrinsicsNames(
+    "TUM intrinsics", {{{TumIntrinsics::kAuto, "auto"},
+                        {TumIntrinsics::kFreiburg1, "fr1"},
+                        {TumIntrinsics::kFreiburg2, "fr2"},
+                        {TumIntrinsics::kFreiburg3, "fr3"},
+                        {TumIntrinsics::kRosDefault, "ros_default"}}});
+}  // namespace
+
+std::string ToString(TumIntrinsics intrinsics) { return kTumIntrinsicsNames.ToString(intrinsics); }
 
 TumIntrinsics TumIntrinsicsFromString(const std::string& name) {
-  return FromName(name, kTumIntrinsics, "TUM intrinsics");
+  return kTumIntrinsicsNames.FromString(name);
 }
 
 void DatasetOptions::Check() const {

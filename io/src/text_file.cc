@@ -26,7 +26,7 @@ void FinishWriting(File f, const std::string& path) {
 }
 
 std::string Location(const std::string& file, std::size_t line) {
-  return line == 0 ? file : file + ":" + std::to_string(line);
+  return ParseError::Location(file, line);
 }
 
 // Reads `path` line by line, calling visit(line_number, line) for every line that is neither

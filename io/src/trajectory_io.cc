@@ -13,6 +13,7 @@
 
 #include <Eigen/SVD>
 
+#include "cairn/core/enum_names.h"
 #include "text_file.h"
 
 namespace cairn::io {
@@ -58,28 +59,17 @@ void CheckTimeOrder(double previous, double current, bool has_previous, const Re
 
 }  // namespace
 
-ParseError::ParseError(const std::string& file, std::size_t line, const std::string& what)
-    : std::runtime_error(Location(file, line) + ": " + what), file_(file), line_(line) {}
+namespace {
+constexpr core::EnumNames<TrajectoryFormat, 3> kFormatNames(
+    "trajectory format", {{{TrajectoryFormat::kTum, "tum"},
+                           {TrajectoryFormat::kKitti, "kitti"},
+                           {TrajectoryFormat::kEuroc, "euroc"}}});
+}  // namespace
 
-std::string ToString(TrajectoryFormat format) {
-  switch (format) {
-    case TrajectoryFormat::kTum:
-      return "tum";
-    case TrajectoryFormat::kKitti:
-      return "kitti";
-    case TrajectoryFormat::kEuroc:
-      return "euroc";
-  }
-  return "unknown";
-}
+std::string ToString(TrajectoryFormat format) { return kFormatNames.ToString(format); }
 
 TrajectoryFormat TrajectoryFormatFromString(const std::string& name) {
-  for (const TrajectoryFormat f :
-       {TrajectoryFormat::kTum, TrajectoryFormat::kKitti, TrajectoryFormat::kEuroc}) {
-    if (ToString(f) == name) return f;
-  }
-  throw std::invalid_argument("trajectory format: unknown name '" + name +
-                              "' (known: tum, kitti, euroc)");
+  return kFormatNames.FromString(name);
 }
 
 void ReadOptions::Check() const {

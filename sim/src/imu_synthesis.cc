@@ -8,17 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "cairn/core/strings.h"
+
 namespace cairn::sim {
-namespace {
-
-std::string Num(double x) {
-  std::ostringstream s;
-  s.precision(17);
-  s << x;
-  return s.str();
-}
-
-}  // namespace
 
 std::uint64_t GaussianGenerator::Next() {
   // SplitMix64 (Steele, Lea, Flood 2014).
@@ -49,7 +41,7 @@ double GaussianGenerator::Normal() {
 void ImuSynthesisOptions::Check() const {
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) {
     throw std::invalid_argument("ImuSynthesisOptions.rate_hz must be finite and > 0 (got " +
-                                Num(rate_hz) + ")");
+                                core::FormatDouble(rate_hz) + ")");
   }
   if (add_noise) noise.Check();
   if (!initial_bias.gyro.allFinite() || !initial_bias.accel.allFinite()) {

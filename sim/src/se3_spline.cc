@@ -15,6 +15,7 @@
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#include "cairn/core/strings.h"
 
 namespace cairn::sim {
 namespace {
@@ -122,23 +123,16 @@ SO3d Interpolate(const SO3d& a, const SO3d& b, double s) {
   return a * SO3d::Exp((a.Inverse() * b).Log() * s);
 }
 
-std::string Num(double x) {
-  std::ostringstream s;
-  s.precision(17);
-  s << x;
-  return s.str();
-}
-
 }  // namespace
 
 void SplineFitOptions::Check() const {
   if (!(knot_spacing > 0.0) || !std::isfinite(knot_spacing)) {
     throw std::invalid_argument("SplineFitOptions.knot_spacing must be finite and > 0 (got " +
-                                Num(knot_spacing) + ")");
+                                core::FormatDouble(knot_spacing) + ")");
   }
   if (!(smoothing_weight >= 0.0) || !std::isfinite(smoothing_weight)) {
     throw std::invalid_argument("SplineFitOptions.smoothing_weight must be finite and >= 0 (got " +
-                                Num(smoothing_weight) + ")");
+                                core::FormatDouble(smoothing_weight) + ")");
   }
   if (max_iterations < 1) {
     throw std::invalid_argument("SplineFitOptions.max_iterations must be >= 1 (got " +
@@ -167,7 +161,7 @@ SE3Spline::SE3Spline(double start_time, double knot_spacing, std::vector<SO3d> r
   }
   if (!(knot_spacing_ > 0.0) || !std::isfinite(knot_spacing_)) {
     throw std::invalid_argument("SE3Spline: knot_spacing must be finite and > 0 (got " +
-                                Num(knot_spacing_) + ")");
+                                core::FormatDouble(knot_spacing_) + ")");
   }
   if (rotations_.size() != positions_.size()) {
     throw std::invalid_argument("SE3Spline: " + std::to_string(rotations_.size()) +
@@ -203,8 +197,9 @@ void SE3Spline::Locate(double t, int* segment, double* u) const {
                            knot_spacing_;
   const int n = num_segments();
   if (!(s >= -tolerance && s <= n + tolerance)) {
-    throw std::out_of_range("SE3Spline: time " + Num(t) + " is outside [" + Num(start_time()) +
-                            ", " + Num(end_time()) + "]");
+    throw std::out_of_range("SE3Spline: time " + core::FormatDouble(t) + " is outside [" +
+                            core::FormatDouble(start_time()) + ", " +
+                            core::FormatDouble(end_time()) + "]");
   }
   const double clamped = std::clamp(s, 0.0, static_cast<double>(n));
   const int i = std::min(static_cast<int>(std::floor(clamped)), n - 1);
@@ -273,7 +268,8 @@ SE3Spline SE3Spline::Fit(const std::vector<TimedPose>& poses, const SplineFitOpt
     }
     if (m > 0 && !(pose.time > poses[m - 1].time)) {
       throw std::invalid_argument("SE3Spline::Fit: pose " + std::to_string(m) + " time " +
-                                  Num(pose.time) + " does not follow " + Num(poses[m - 1].time) +
+                                  core::FormatDouble(pose.time) + " does not follow " +
+                                  core::FormatDouble(poses[m - 1].time) +
                                   " (times must increase strictly)");
     }
   }
@@ -420,7 +416,8 @@ SE3Spline SE3Spline::Fit(const std::vector<TimedPose>& poses, const SplineFitOpt
 void ProceduralTrajectoryOptions::Check() const {
   if (!(duration > 0.0) || !std::isfinite(duration)) {
     throw std::invalid_argument(
-        "ProceduralTrajectoryOptions.duration must be finite and > 0 (got " + Num(duration) + ")");
+        "ProceduralTrajectoryOptions.duration must be finite and > 0 (got " +
+        core::FormatDouble(duration) + ")");
   }
   if (!std::isfinite(start_time)) {
     throw std::invalid_argument("ProceduralTrajectoryOptions.start_time is not finite");
@@ -428,7 +425,7 @@ void ProceduralTrajectoryOptions::Check() const {
   if (!(knot_spacing > 0.0) || !std::isfinite(knot_spacing)) {
     throw std::invalid_argument(
         "ProceduralTrajectoryOptions.knot_spacing must be finite and > 0 (got " +
-        Num(knot_spacing) + ")");
+        core::FormatDouble(knot_spacing) + ")");
   }
   if (!room_min.allFinite() || !room_max.allFinite() ||
       !(room_max.array() > room_min.array()).all()) {
@@ -438,7 +435,7 @@ void ProceduralTrajectoryOptions::Check() const {
   if (!(amplitude_fraction > 0.0 && amplitude_fraction < 0.5)) {
     throw std::invalid_argument(
         "ProceduralTrajectoryOptions.amplitude_fraction must be in (0, 0.5) (got " +
-        Num(amplitude_fraction) + ")");
+        core::FormatDouble(amplitude_fraction) + ")");
   }
   if (!std::isfinite(height)) {
     throw std::invalid_argument("ProceduralTrajectoryOptions.height is not finite");

@@ -9,15 +9,19 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "cairn/core/enum_names.h"
 #include "random.h"
 
 namespace cairn::sim {
 namespace {
 
-constexpr std::pair<TexturePattern, const char*> kPatternNames[] = {
-    {TexturePattern::kRectangles, "rectangles"}, {TexturePattern::kBlobs, "blobs"},
-    {TexturePattern::kNoise, "noise"},           {TexturePattern::kMixed, "mixed"},
-    {TexturePattern::kChecker, "checker"},       {TexturePattern::kUniform, "uniform"}};
+constexpr core::EnumNames<TexturePattern, 6> kPatternNames(
+    "texture pattern", {{{TexturePattern::kRectangles, "rectangles"},
+                         {TexturePattern::kBlobs, "blobs"},
+                         {TexturePattern::kNoise, "noise"},
+                         {TexturePattern::kMixed, "mixed"},
+                         {TexturePattern::kChecker, "checker"},
+                         {TexturePattern::kUniform, "uniform"}}});
 
 // Value noise: octaves of bilinearly interpolated random lattices, from `largest` texels down to
 // 4 texels, amplitude halving per octave; the sum has zero mean and peak amplitude `amplitude`.
@@ -121,20 +125,11 @@ void AddBlobs(Rng* rng, double largest, const double (&coverage)[3], cv::Mat* ou
 }  // namespace
 
 std::string TexturePatternToString(TexturePattern pattern) {
-  for (const auto& [p, name] : kPatternNames) {
-    if (p == pattern) return name;
-  }
-  throw std::invalid_argument("unknown TexturePattern value " +
-                              std::to_string(static_cast<int>(pattern)));
+  return kPatternNames.ToString(pattern);
 }
 
 TexturePattern TexturePatternFromString(const std::string& name) {
-  std::string known;
-  for (const auto& [p, n] : kPatternNames) {
-    if (name == n) return p;
-    known += std::string(known.empty() ? "" : ", ") + n;
-  }
-  throw std::invalid_argument("unknown texture pattern '" + name + "' (known: " + known + ")");
+  return kPatternNames.FromString(name);
 }
 
 void Texture::Check(const std::string& what) const {

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 
+#include "cairn/core/enum_names.h"
 #include "random.h"
 
 namespace cairn::sim {
@@ -41,25 +42,17 @@ void Box::SetAllFaces(const Texture& texture) {
   }
 }
 
-std::string ObjectPathTypeToString(ObjectPath::Type type) {
-  switch (type) {
-    case ObjectPath::Type::kStatic:
-      return "static";
-    case ObjectPath::Type::kWaypoints:
-      return "waypoints";
-    case ObjectPath::Type::kCircle:
-      return "circle";
-  }
-  throw std::invalid_argument("unknown ObjectPath::Type value " +
-                              std::to_string(static_cast<int>(type)));
-}
+namespace {
+constexpr core::EnumNames<ObjectPath::Type, 3> kPathTypeNames(
+    "path type", {{{ObjectPath::Type::kStatic, "static"},
+                   {ObjectPath::Type::kWaypoints, "waypoints"},
+                   {ObjectPath::Type::kCircle, "circle"}}});
+}  // namespace
+
+std::string ObjectPathTypeToString(ObjectPath::Type type) { return kPathTypeNames.ToString(type); }
 
 ObjectPath::Type ObjectPathTypeFromString(const std::string& name) {
-  if (name == "static") return ObjectPath::Type::kStatic;
-  if (name == "waypoints") return ObjectPath::Type::kWaypoints;
-  if (name == "circle") return ObjectPath::Type::kCircle;
-  throw std::invalid_argument("unknown path type '" + name +
-                              "' (known: static, waypoints, circle)");
+  return kPathTypeNames.FromString(name);
 }
 
 factors::SE3d ObjectPath::WorldFromPath(double t) const {

@@ -1,31 +1,95 @@
 // YAML binding of SystemOptions (io/config.h mechanism). The key names are the field names.
+#include <optional>
 #include <stdexcept>
 #include <string>
 
 #include <ceres/types.h>
 
+#include "cairn/core/enum_names.h"
+#include "cairn/frontend/registry.h"
 #include "cairn/system/system.h"
 
 namespace cairn::system {
 
 namespace {
 
+constexpr core::EnumNames<ceres::LinearSolverType, 2> kLinearSolverNames(
+    "linear solver",
+    {{{ceres::DENSE_SCHUR, "dense_schur"}, {ceres::SPARSE_SCHUR, "sparse_schur"}}});
+
 ceres::LinearSolverType LinearSolverFromString(const std::string& name) {
-  if (name == "dense_schur") return ceres::DENSE_SCHUR;
-  if (name == "sparse_schur") return ceres::SPARSE_SCHUR;
-  throw std::invalid_argument("unknown linear solver '" + name +
-                              "' (known: dense_schur, sparse_schur)");
+  return kLinearSolverNames.FromString(name);
 }
 
+// Reads one typed value of a declared plugin option into `options`, with its file:line.
+void BindPluginOption(const io::ConfigNode& map, const frontend::OptionDoc& doc,
+                      frontend::PluginOptions* options) {
+  const std::optional<io::ConfigNode> value = map.Child(doc.key);
+  if (!value) return;
+  const frontend::OptionOrigin origin{value->file(), value->line(), value->path()};
+  switch (doc.type) {
+    case frontend::OptionType::kBool: {
+      bool v = false;
+      map.Get(doc.key, &v);
+      options->Set(doc.key, frontend::PluginValue(v), origin);
+      return;
+    }
+    case frontend::OptionType::kInt: {
+      int v = 0;
+      map.Get(doc.key, &v);
+      options->Set(doc.key, frontend::PluginValue(v), origin);
+      return;
+    }
+    case frontend::OptionType::kNumber: {
+      double v = 0.0;
+      map.Get(doc.key, &v);
+      options->Set(doc.key, frontend::PluginValue(v), origin);
+      return;
+    }
+    case frontend::OptionType::kString: {
+      std::string v;
+      map.Get(doc.key, &v);
+      options->Set(doc.key, frontend::PluginValue(v), origin);
+      return;
+    }
+  }
+}
+
+// The options of the `Interface` plugin named `plugin` under `key`, checked when the file loads:
+// declared options are read with their types (ParseError "<file>:<line>: <path>: expected ...");
+// a key the plugin does not declare is a ParseError at its line ("unknown key ..."); then the
+// values go through the plugin's own checks. A plugin that declares no options gets every value
+// as text and checks it when it is built. An unknown plugin name is a ParseError listing the
+// known ones.
+template <typename Interface>
 void BindPluginOptions(const io::ConfigNode& node, const std::string& key,
-                       frontend::PluginOptions* options) {
-  std::optional<io::ConfigNode> child = node.Child(key);
-  if (!child) return;
-  if (!child->IsMap()) child->Fail("expected a mapping of plugin options");
-  for (const std::string& k : child->Keys()) {
-    std::string value;
-    child->Get(k, &value);
-    options->Set(k, value);
+                       const std::string& plugin, frontend::PluginOptions* options) {
+  const frontend::PluginRegistry& registry = frontend::BuiltinPlugins();
+  const frontend::PluginOptionsInfo* info = nullptr;
+  try {
+    info = &registry.OptionsOf<Interface>(plugin);
+  } catch (const std::invalid_argument& e) {
+    node.Child("features").value_or(node).Fail(e.what());
+  }
+  const std::optional<io::ConfigNode> child = node.Child(key);
+  if (child) {
+    if (!child->IsMap()) child->Fail("expected a mapping of plugin options");
+    options->set_origin({child->file(), child->line(), child->path()});
+    if (info->declared()) {
+      for (const frontend::OptionDoc& doc : info->options) BindPluginOption(*child, doc, options);
+      child->CheckAllKeysUsed();
+    } else {
+      for (const std::string& k : child->Keys()) {
+        std::string value;
+        child->Get(k, &value);
+        options->Set(k, value);
+      }
+    }
+  }
+  try {
+    registry.CheckOptions<Interface>(plugin, *options);
+  } catch (const std::invalid_argument& e) {  // values set in code (no file origin)
+    child.value_or(node).Fail(e.what());
   }
 }
 
@@ -63,8 +127,9 @@ void BindInitializer(const io::ConfigNode& node, frontend::MapInitializerOptions
 void BindTracker(const io::ConfigNode& node, frontend::TrackerOptions* o) {
   node.GetEnum("mode", &o->mode, &frontend::SensorModeFromString);
   node.Get("features", &o->features);
-  BindPluginOptions(node, "extractor", &o->extractor_options);
-  BindPluginOptions(node, "matcher", &o->matcher_options);
+  BindPluginOptions<frontend::FeatureExtractor>(node, "extractor", o->features,
+                                                &o->extractor_options);
+  BindPluginOptions<frontend::Matcher>(node, "matcher", o->features, &o->matcher_options);
   node.GetEnum("frame_matching", &o->frame_matching, &frontend::FrameMatchingFromString);
   node.Get("pixel_sigma", &o->pixel_sigma);
   BindFloat(node, "last_frame_radius", &o->last_frame_radius);

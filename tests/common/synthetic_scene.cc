@@ -5,13 +5,10 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include "cairn/core/check.h"
 
 namespace cairn::test {
 namespace {
-
-void Require(bool ok, const char* field, const char* what) {
-  if (!ok) throw std::invalid_argument(std::string(field) + " " + what);
-}
 
 // world_from_cam for a camera at `center` looking at `target`, with world z up.
 factors::SE3d LookAt(const Eigen::Vector3d& center, const Eigen::Vector3d& target) {
@@ -45,26 +42,26 @@ bool SyntheticCamera::InImage(const Eigen::Vector2d& uv) const {
 }
 
 void SyntheticSceneOptions::Check() const {
-  Require(num_cameras >= 2, "num_cameras", "must be >= 2");
-  Require(num_points >= 1, "num_points", "must be >= 1");
-  Require(extent > 0.0, "extent", "must be > 0");
-  Require(path_radius > extent * std::sqrt(3.0), "path_radius",
-          "must put the cameras outside the point box");
-  Require(std::isfinite(path_height), "path_height", "must be finite");
-  Require(arc_degrees > 0.0 && arc_degrees <= 360.0, "arc_degrees", "must be in (0, 360]");
-  Require(focal > 0.0, "focal", "must be > 0");
-  Require(std::isfinite(k1) && std::isfinite(k2), "k1/k2", "must be finite");
-  Require(width > 0 && height > 0, "width/height", "must be > 0");
-  Require(min_depth > 0.0, "min_depth", "must be > 0");
-  Require(min_track_length >= 1, "min_track_length", "must be >= 1");
+  core::Require(num_cameras >= 2, "num_cameras must be >= 2");
+  core::Require(num_points >= 1, "num_points must be >= 1");
+  core::Require(extent > 0.0, "extent must be > 0");
+  core::Require(path_radius > extent * std::sqrt(3.0),
+                "path_radius must put the cameras outside the point box");
+  core::Require(std::isfinite(path_height), "path_height must be finite");
+  core::Require(arc_degrees > 0.0 && arc_degrees <= 360.0, "arc_degrees must be in (0, 360]");
+  core::Require(focal > 0.0, "focal must be > 0");
+  core::Require(std::isfinite(k1) && std::isfinite(k2), "k1/k2 must be finite");
+  core::Require(width > 0 && height > 0, "width/height must be > 0");
+  core::Require(min_depth > 0.0, "min_depth must be > 0");
+  core::Require(min_track_length >= 1, "min_track_length must be >= 1");
 }
 
 void SyntheticNoiseOptions::Check() const {
-  Require(pixel_sigma >= 0.0, "pixel_sigma", "must be >= 0");
-  Require(rotation_sigma >= 0.0, "rotation_sigma", "must be >= 0");
-  Require(translation_sigma >= 0.0, "translation_sigma", "must be >= 0");
-  Require(point_sigma >= 0.0, "point_sigma", "must be >= 0");
-  Require(outlier_ratio >= 0.0 && outlier_ratio <= 1.0, "outlier_ratio", "must be in [0, 1]");
+  core::Require(pixel_sigma >= 0.0, "pixel_sigma must be >= 0");
+  core::Require(rotation_sigma >= 0.0, "rotation_sigma must be >= 0");
+  core::Require(translation_sigma >= 0.0, "translation_sigma must be >= 0");
+  core::Require(point_sigma >= 0.0, "point_sigma must be >= 0");
+  core::Require(outlier_ratio >= 0.0 && outlier_ratio <= 1.0, "outlier_ratio must be in [0, 1]");
 }
 
 SyntheticScene GenerateSyntheticScene(const SyntheticSceneOptions& options, uint32_t seed) {

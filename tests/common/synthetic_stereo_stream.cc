@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "cairn/core/check.h"
 #include "cairn/factors/camera.h"
 
 namespace cairn::test {
@@ -14,10 +15,6 @@ namespace {
 
 using factors::SE3d;
 using factors::SO3d;
-
-void Require(bool ok, const std::string& field, const std::string& why) {
-  if (!ok) throw std::invalid_argument("StereoStreamOptions." + field + " " + why);
-}
 
 Eigen::Vector3d PathPosition(double s) {
   return Eigen::Vector3d(s, 3.0 * std::sin(s / 15.0), 0.6 * std::sin(s / 7.0));
@@ -37,19 +34,20 @@ SE3d PathPose(double s) {
 }  // namespace
 
 SyntheticStereoStream SyntheticStereoStream::Generate(const StereoStreamOptions& o) {
-  Require(o.num_keyframes >= 1, "num_keyframes", "must be >= 1");
-  Require(o.width > 0 && o.height > 0, "width/height", "must be > 0");
-  Require(o.focal > 0.0, "focal", "must be > 0");
-  Require(o.baseline > 0.0, "baseline", "must be > 0");
-  Require(o.pixel_sigma >= 0.0, "pixel_sigma", "must be >= 0");
-  Require(o.target_observations >= 1, "target_observations", "must be >= 1");
-  Require(o.keyframe_spacing > 0.0, "keyframe_spacing", "must be > 0");
-  Require(o.min_depth > 0.0 && o.max_depth > o.min_depth, "min_depth/max_depth",
-          "must satisfy 0 < min_depth < max_depth");
-  Require(o.outlier_fraction >= 0.0 && o.outlier_fraction < 1.0, "outlier_fraction",
-          "must be in [0, 1)");
-  Require(o.border >= 0.0 && 2 * o.border < std::min(o.width, o.height), "border",
-          "must be >= 0 and leave an image");
+  const core::Checker require("StereoStreamOptions");
+  require(o.num_keyframes >= 1, "num_keyframes must be >= 1");
+  require(o.width > 0 && o.height > 0, "width/height must be > 0");
+  require(o.focal > 0.0, "focal must be > 0");
+  require(o.baseline > 0.0, "baseline must be > 0");
+  require(o.pixel_sigma >= 0.0, "pixel_sigma must be >= 0");
+  require(o.target_observations >= 1, "target_observations must be >= 1");
+  require(o.keyframe_spacing > 0.0, "keyframe_spacing must be > 0");
+  require(o.min_depth > 0.0 && o.max_depth > o.min_depth,
+          "min_depth/max_depth must satisfy 0 < min_depth < max_depth");
+  require(o.outlier_fraction >= 0.0 && o.outlier_fraction < 1.0,
+          "outlier_fraction must be in [0, 1)");
+  require(o.border >= 0.0 && 2 * o.border < std::min(o.width, o.height),
+          "border must be >= 0 and leave an image");
 
   SyntheticStereoStream out;
   out.options = o;

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "cairn/eval/metrics.h"
+#include "cairn/io/trajectory_io.h"
 #include "common/test_data.h"
 
 namespace cairn::eval {

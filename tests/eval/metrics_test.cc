@@ -1,4 +1,5 @@
 #include "cairn/eval/metrics.h"
+#include "cairn/io/trajectory_io.h"
 
 #include <cmath>
 #include <random>

@@ -2,6 +2,7 @@
 // and has the reference, estimate and error curves at the pixels PlotAxes maps their data to;
 // the top view has equal scale; RPE plots; bad inputs; nice ticks.
 #include "cairn/eval/plot.h"
+#include "cairn/io/trajectory_io.h"
 
 #include <cmath>
 #include <cstdio>

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -89,24 +88,28 @@ class NearestNeighbourMatcher final : public frontend::Matcher {
 
 }  // namespace
 
+namespace {
+struct GridTestOptions {
+  int spacing = 16;  // pixels between grid corners
+  int border = 2;    // patch half-size (pixels)
+};
+struct NoOptions {};
+}  // namespace
+
 void RegisterGridTestPlugin(frontend::PluginRegistry* registry) {
-  registry->RegisterFeatureExtractor(
-      "grid_test",
-      [](const frontend::PluginOptions& options) -> std::unique_ptr<frontend::FeatureExtractor> {
-        options.CheckKnownKeys({"spacing", "border"}, "grid_test extractor");
-        const int spacing = options.GetInt("spacing", 16);
-        const int border = options.GetInt("border", 2);
-        if (spacing < 1) throw std::invalid_argument("grid_test extractor: spacing must be >= 1");
-        if (border < 0) throw std::invalid_argument("grid_test extractor: border must be >= 0");
-        return std::make_unique<GridCornerExtractor>(spacing, border);
+  frontend::OptionSchema<GridTestOptions> schema("grid_test extractor");
+  schema.Add("spacing", &GridTestOptions::spacing, "pixels between grid corners",
+             frontend::AtLeast(1));
+  schema.Add("border", &GridTestOptions::border, "patch half-size", frontend::AtLeast(0));
+  registry->Register<frontend::FeatureExtractor>(
+      "grid_test", schema,
+      [](const GridTestOptions& o) {
+        return std::make_unique<GridCornerExtractor>(o.spacing, o.border);
       },
       "test plugin: grid corners with patch descriptors");
-  registry->RegisterMatcher(
-      "grid_test",
-      [](const frontend::PluginOptions& options) -> std::unique_ptr<frontend::Matcher> {
-        options.CheckKnownKeys({}, "grid_test matcher");
-        return std::make_unique<NearestNeighbourMatcher>();
-      });
+  registry->Register<frontend::Matcher>(
+      "grid_test", frontend::OptionSchema<NoOptions>("grid_test matcher"),
+      [](const NoOptions&) { return std::make_unique<NearestNeighbourMatcher>(); });
 }
 
 }  // namespace cairn::plugins

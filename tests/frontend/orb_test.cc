@@ -16,6 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "cairn/core/descriptor_distance.h"
 #include "cairn/frontend/registry.h"
 #include "cairn/plugins/orb/orb_extractor.h"
 #include "cairn/plugins/orb/orb_matcher.h"
@@ -359,8 +360,8 @@ TEST_F(OrbRealImageTest, ProjectionGuidedSearchStaysWithinTheRadius) {
     for (int j = 0; j < b.size(); ++j) {
       const cv::Point2f d = b.keypoints[j].pt() - options.predicted_in_b[m.index_a];
       if (std::hypot(d.x, d.y) > options.search_radius) continue;
-      best = std::min(best, HammingDistance(a.descriptors.ptr<uint8_t>(m.index_a),
-                                            b.descriptors.ptr<uint8_t>(j), 32));
+      best = std::min(best, core::HammingDistance(a.descriptors.ptr<uint8_t>(m.index_a),
+                                                  b.descriptors.ptr<uint8_t>(j), 32));
     }
     EXPECT_EQ(static_cast<int>(m.distance), best);
   }
@@ -492,20 +493,6 @@ TEST(OrbMatcherTest, RejectsUnmatchableSets) {
   EXPECT_THROW(matcher.Match(binary, floats), std::invalid_argument);
   floats.descriptor_type = "superpoint";
   EXPECT_THROW(matcher.Match(floats, floats), std::invalid_argument);  // not binary
-}
-
-TEST(HammingDistanceTest, CountsBits) {
-  std::mt19937 rng(3);
-  for (int n : {1, 7, 8, 31, 32, 61}) {
-    std::vector<uint8_t> a(n), b(n);
-    int expected = 0;
-    for (int i = 0; i < n; ++i) {
-      a[i] = static_cast<uint8_t>(rng());
-      b[i] = static_cast<uint8_t>(rng());
-      expected += __builtin_popcount(a[i] ^ b[i]);
-    }
-    EXPECT_EQ(HammingDistance(a.data(), b.data(), n), expected) << n;
-  }
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "cairn/core/enum_names.h"
 #include "io/io_test_util.h"
 
 namespace cairn::io {
@@ -20,12 +21,10 @@ using ::testing::HasSubstr;
 
 // A local stand-in for another module's Options (io never includes those modules).
 enum class Mode { kFast, kAccurate };
-std::string ToString(Mode m) { return m == Mode::kFast ? "fast" : "accurate"; }
-Mode ModeFromString(const std::string& name) {
-  if (name == "fast") return Mode::kFast;
-  if (name == "accurate") return Mode::kAccurate;
-  throw std::invalid_argument("mode: unknown name '" + name + "' (known: fast, accurate)");
-}
+constexpr core::EnumNames<Mode, 2> kModeNames("mode", {{{Mode::kFast, "fast"},
+                                                        {Mode::kAccurate, "accurate"}}});
+std::string ToString(Mode m) { return kModeNames.ToString(m); }
+Mode ModeFromString(const std::string& name) { return kModeNames.FromString(name); }
 
 struct SolverOptions {
   int max_iterations = 10;           // Iterations per solve.
@@ -196,7 +195,7 @@ TEST(ConfigTest, CheckFailuresAndMissingKeys) {
   ExpectError([&] { LoadApp(path); }, path + ":1: required key 'dataset' is missing");
   WriteText(path, "dataset: x\nsolver:\n  mode: slow\n");
   ExpectError([&] { LoadApp(path); },
-              path + ":3: solver.mode: mode: unknown name 'slow' (known: fast, accurate)");
+              path + ":3: solver.mode: unknown mode 'slow' (known: fast, accurate)");
 }
 
 TEST(ConfigTest, FileProblems) {

@@ -240,8 +240,7 @@ TEST(TumRgbdOptionsTest, CheckNamesTheField) {
     DatasetKindFromString("bonn");
     ADD_FAILURE() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(),
-                 "dataset kind: unknown name 'bonn' (known: euroc, tum_rgbd, tum_vi, kitti)");
+    EXPECT_STREQ(e.what(), "unknown dataset kind 'bonn' (known: euroc, tum_rgbd, tum_vi, kitti)");
   }
 }
 
@@ -288,9 +287,7 @@ TEST(TumRgbdOptionsTest, LoadsDatasetOptionsFromYaml) {
         LoadOptions<DatasetOptions>(ConfigNode::Load(path).RequiredChild("dataset"),
                                     BindDatasetOptions);
       },
-      path +
-          ":2: dataset.image_mode: image mode: unknown name 'sepia' (known: unchanged, gray, "
-          "color)");
+      path + ":2: dataset.image_mode: unknown image mode 'sepia' (known: unchanged, gray, color)");
 }
 
 }  // namespace

@@ -290,7 +290,9 @@ TEST(AlikeExtractorTest, ResizedInputMapsKeypointsBackAndHonoursMask) {
   for (const frontend::Keypoint& k : set.keypoints) max_x = std::max(max_x, k.x);
   EXPECT_LT(max_x, gray.cols / 2 + 1.0f);
   EXPECT_GT(max_x, gray.cols / 4.0f) << "keypoints were not mapped back to full resolution";
-  EXPECT_NO_THROW(frontend::CreateMatcher("alike", options));
+  EXPECT_NO_THROW(frontend::CreateMatcher("alike", {{"min_similarity", "0.7"}}));
+  // The extractor's keys are not the matcher's.
+  EXPECT_THROW(frontend::CreateMatcher("alike", options), std::invalid_argument);
 }
 
 }  // namespace

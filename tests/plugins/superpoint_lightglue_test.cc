@@ -167,7 +167,7 @@ TEST(SuperPointLightGlueAvailability, ReportsInstallCommandWhenUnavailable) {
     EXPECT_THAT(OnnxRuntimeVersion(), ::testing::StartsWith("1."));
     for (const auto& info : frontend::RegisteredPlugins()) {
       if (info.name == "superpoint_lightglue") {
-        EXPECT_TRUE(info.has_extractor && info.has_matcher);
+        EXPECT_TRUE(info.Provides("feature extractor") && info.Provides("matcher"));
         EXPECT_THAT(info.description, ::testing::Not(HasSubstr("unavailable")));
       }
     }
@@ -318,17 +318,22 @@ TEST(LightGlueNormalisation, MatchesTheGoldenInputs) {
 }
 
 TEST(SuperPointLightGlueOptions, ChecksKeysAndValues) {
-  frontend::PluginOptions o{{"extractor_model", "sp.onnx"},
-                            {"max_keypoints", "500"},
-                            {"matcher_model", "lg.onnx"},
-                            {"adaptive_threshold", "off"}};
+  frontend::PluginOptions o{
+      {"extractor_model", "sp.onnx"}, {"max_keypoints", "500"}, {"adaptive_threshold", "off"}};
   const SuperPointOptions sp = SuperPointOptions::FromPluginOptions(o);
   EXPECT_EQ(sp.model, "sp.onnx");
   EXPECT_EQ(sp.max_keypoints, 500);
   EXPECT_FALSE(sp.adaptive_threshold);
   EXPECT_EQ(sp.input_width, 400);  // SL-SLAM's size by default
   EXPECT_EQ(sp.input_height, 300);
-  EXPECT_EQ(LightGlueOptions::FromPluginOptions(o).model, "lg.onnx");
+  EXPECT_EQ(LightGlueOptions::FromPluginOptions({{"matcher_model", "lg.onnx"}}).model, "lg.onnx");
+  // The extractor and the matcher have their own keys: one's key is unknown to the other.
+  EXPECT_THAT(
+      [] {
+        LightGlueOptions::FromPluginOptions({{"extractor_model", "x"}});
+      },
+      ::testing::ThrowsMessage<std::invalid_argument>(
+          HasSubstr("unknown option 'extractor_model'")));
   EXPECT_THAT(
       [] {
         SuperPointOptions::FromPluginOptions({{"extractor_modle", "x"}});
@@ -609,13 +614,15 @@ TEST(SuperPointLightGlueErrors, NameTheModelAndTheTensor) {
 
 TEST(SuperPointLightGlueRegistry, CreatesExtractorAndMatcherByName) {
   REQUIRE_ORT();
-  const frontend::PluginOptions options{{"extractor_model", Models().Model("superpoint_end2end")},
-                                        {"matcher_model", Models().Model("lightglue_identity")},
-                                        {"input_width", "0"},
-                                        {"input_height", "0"},
-                                        {"threads", "1"}};
-  auto extractor = frontend::CreateFeatureExtractor("superpoint_lightglue", options);
-  auto matcher = frontend::CreateMatcher("superpoint_lightglue", options);
+  const frontend::PluginOptions extractor_options{
+      {"extractor_model", Models().Model("superpoint_end2end")},
+      {"input_width", "0"},
+      {"input_height", "0"},
+      {"threads", "1"}};
+  const frontend::PluginOptions matcher_options{
+      {"matcher_model", Models().Model("lightglue_identity")}, {"matcher_threads", "1"}};
+  auto extractor = frontend::CreateFeatureExtractor("superpoint_lightglue", extractor_options);
+  auto matcher = frontend::CreateMatcher("superpoint_lightglue", matcher_options);
   EXPECT_EQ(extractor->name(), "superpoint_lightglue");
   EXPECT_EQ(matcher->name(), "superpoint_lightglue");
   const cv::Mat image = GoldenImage();

@@ -14,15 +14,9 @@ namespace cairn::plugins::alike {
 
 using onnx_runtime::ElementType;
 using onnx_runtime::OnnxModel;
-using onnx_runtime::OnnxModelOptions;
 using onnx_runtime::ShapeToString;
 using onnx_runtime::Tensor;
 using onnx_runtime::TensorInfo;
-
-const std::vector<std::string> kPluginOptionKeys = {
-    "model",     "model_kind",      "input_width",    "input_height", "radius",
-    "top_k",     "score_threshold", "n_limit",        "sub_pixel",    "max_keypoints",
-    "cell_size", "threads",         "min_similarity", "ratio",        "mutual"};
 
 int AlikeDescriptorDim(const std::string& model_kind) {
   if (model_kind == "auto") return 0;
@@ -33,47 +27,43 @@ int AlikeDescriptorDim(const std::string& model_kind) {
                               "' (known: auto, alike-t, alike-s, alike-n, alike-l)");
 }
 
-void AlikeOptions::Check() const {
-  auto fail = [](const std::string& what) { throw std::invalid_argument("AlikeOptions::" + what); };
-  if (model.empty()) {
-    fail(
-        "model (plugin option model) is required: the path of an ALIKE ONNX file written by "
-        "scripts/export_alike.py (docs/alike.md)");
-  }
-  AlikeDescriptorDim(model_kind);
-  const bool native = input_width == 0 && input_height == 0;
-  if (!native && (input_width < 32 || input_height < 32)) {
-    fail("input_width/input_height must both be 0 (native size) or both >= 32, got " +
-         std::to_string(input_width) + " x " + std::to_string(input_height));
-  }
-  if (radius < 1 || radius > 8) fail("radius must be in [1, 8], got " + std::to_string(radius));
-  if (top_k < 0) fail("top_k must be >= 0, got " + std::to_string(top_k));
-  if (!(score_threshold >= 0.0f && score_threshold < 1.0f)) {
-    fail("score_threshold must be in [0, 1), got " + std::to_string(score_threshold));
-  }
-  if (n_limit < 1) fail("n_limit must be >= 1, got " + std::to_string(n_limit));
-  if (max_keypoints < 1) fail("max_keypoints must be >= 1, got " + std::to_string(max_keypoints));
-  if (!(cell_size >= 0.0f)) fail("cell_size must be >= 0, got " + std::to_string(cell_size));
-  if (threads < 1) fail("threads must be >= 1, got " + std::to_string(threads));
+const frontend::OptionSchema<AlikeOptions>& AlikeOptions::Schema() {
+  using O = AlikeOptions;
+  static const frontend::OptionSchema<O> schema = [] {
+    frontend::OptionSchema<O> s("AlikeOptions");
+    s.Add("model", &O::model, "path of the ALIKE ONNX file",
+          frontend::NotEmpty("is required: the path of an ALIKE ONNX file written by "
+                             "scripts/export_alike.py (docs/alike.md)"));
+    s.Add("model_kind", &O::model_kind, "auto, alike-t, alike-s, alike-n, alike-l (checks D)");
+    s.Add("input_width", &O::input_width, "network input width (0 and 0: native size)");
+    s.Add("input_height", &O::input_height, "network input height");
+    s.Add("radius", &O::radius, "NMS / soft-argmax radius", frontend::InRange(1, 8));
+    s.Add("top_k", &O::top_k, "> 0: top-k maxima; 0: threshold mode", frontend::AtLeast(0));
+    s.Add("score_threshold", &O::score_threshold, "threshold mode: minimum score",
+          frontend::InRangeClosedOpen(0.0f, 1.0f));
+    s.Add("n_limit", &O::n_limit, "threshold mode: at most this many", frontend::AtLeast(1));
+    s.Add("sub_pixel", &O::sub_pixel, "soft-argmax refinement");
+    s.Add("max_keypoints", &O::max_keypoints, "budget after the uniform selection",
+          frontend::AtLeast(1));
+    s.Add("cell_size", &O::cell_size, "selection cells (full-res pixels); 0 = automatic",
+          frontend::AtLeast(0.0f));
+    s.Add("threads", &O::threads, "ONNX Runtime intra-op threads", frontend::AtLeast(1));
+    s.AddValidator([](const O& o) { AlikeDescriptorDim(o.model_kind); });
+    s.AddCheck(
+        [](const O& o) {
+          const bool native = o.input_width == 0 && o.input_height == 0;
+          return native || (o.input_width >= 32 && o.input_height >= 32);
+        },
+        "input_width/input_height must both be 0 (native size) or both >= 32");
+    return s;
+  }();
+  return schema;
 }
 
+void AlikeOptions::Check() const { Schema().Check(*this); }
+
 AlikeOptions AlikeOptions::FromPluginOptions(const frontend::PluginOptions& options) {
-  options.CheckKnownKeys(kPluginOptionKeys, "alike");
-  AlikeOptions o;
-  o.model = options.GetString("model", o.model);
-  o.model_kind = options.GetString("model_kind", o.model_kind);
-  o.input_width = options.GetInt("input_width", o.input_width);
-  o.input_height = options.GetInt("input_height", o.input_height);
-  o.radius = options.GetInt("radius", o.radius);
-  o.top_k = options.GetInt("top_k", o.top_k);
-  o.score_threshold = static_cast<float>(options.GetDouble("score_threshold", o.score_threshold));
-  o.n_limit = options.GetInt("n_limit", o.n_limit);
-  o.sub_pixel = options.GetBool("sub_pixel", o.sub_pixel);
-  o.max_keypoints = options.GetInt("max_keypoints", o.max_keypoints);
-  o.cell_size = static_cast<float>(options.GetDouble("cell_size", o.cell_size));
-  o.threads = options.GetInt("threads", o.threads);
-  o.Check();
-  return o;
+  return Schema().Parse(options);
 }
 
 namespace {
@@ -207,17 +197,15 @@ AlikeDetections DetectAndDescribe(const cv::Mat& score_map, const float* descrip
 
 AlikeExtractor::AlikeExtractor(const AlikeOptions& options) : options_(options) {
   options_.Check();
-  OnnxModelOptions model_options;
-  model_options.intra_op_threads = options_.threads;
-  model_ = std::make_unique<OnnxModel>(options_.model, model_options);
-  const OnnxModel& m = *model_;
-  m.ExpectInputCount(1);
-  m.ExpectInput("image", ElementType::kFloat32, {1, 1, -1, -1});
-  m.ExpectOutput("score_map", ElementType::kFloat32, {1, 1, -1, -1});
   const int want = AlikeDescriptorDim(options_.model_kind);
-  const TensorInfo& desc =
-      m.ExpectOutput("descriptor_map", ElementType::kFloat32, {1, want > 0 ? want : -1, -1, -1});
-  dim_ = static_cast<int>(desc.shape[1]);
+  onnx_runtime::ModelSignature signature;
+  signature.input_count = 1;
+  signature.inputs = {{"image", ElementType::kFloat32, {1, 1, -1, -1}}};
+  signature.outputs = {
+      {"score_map", ElementType::kFloat32, {1, 1, -1, -1}},
+      {"descriptor_map", ElementType::kFloat32, {1, want > 0 ? want : -1, -1, -1}}};
+  model_ = onnx_runtime::OpenModel(options_.model, options_.threads, signature);
+  dim_ = static_cast<int>(model_->FindOutput("descriptor_map")->shape[1]);
   if (want > 0 && dim_ < 0) dim_ = want;
 }
 

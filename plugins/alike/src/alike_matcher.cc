@@ -9,26 +9,24 @@
 
 namespace cairn::plugins::alike {
 
-void AlikeMatcherOptions::Check() const {
-  auto fail = [](const std::string& what) {
-    throw std::invalid_argument("AlikeMatcherOptions::" + what);
-  };
-  if (!(min_similarity >= -1.0f && min_similarity <= 1.0f)) {
-    fail("min_similarity must be in [-1, 1], got " + std::to_string(min_similarity));
-  }
-  if (!(ratio > 0.0f && ratio <= 1.0f)) {
-    fail("ratio must be in (0, 1], got " + std::to_string(ratio));
-  }
+const frontend::OptionSchema<AlikeMatcherOptions>& AlikeMatcherOptions::Schema() {
+  using O = AlikeMatcherOptions;
+  static const frontend::OptionSchema<O> schema = [] {
+    frontend::OptionSchema<O> s("AlikeMatcherOptions");
+    s.Add("min_similarity", &O::min_similarity, "smallest cosine similarity of a match",
+          frontend::InRange(-1.0f, 1.0f));
+    s.Add("ratio", &O::ratio, "Lowe ratio on L2 distances (1 = off)",
+          frontend::InRangeOpenClosed(0.0f, 1.0f));
+    s.Add("mutual", &O::mutual, "mutual check");
+    return s;
+  }();
+  return schema;
 }
 
+void AlikeMatcherOptions::Check() const { Schema().Check(*this); }
+
 AlikeMatcherOptions AlikeMatcherOptions::FromPluginOptions(const frontend::PluginOptions& options) {
-  options.CheckKnownKeys(kPluginOptionKeys, "alike");
-  AlikeMatcherOptions o;
-  o.min_similarity = static_cast<float>(options.GetDouble("min_similarity", o.min_similarity));
-  o.ratio = static_cast<float>(options.GetDouble("ratio", o.ratio));
-  o.mutual = options.GetBool("mutual", o.mutual);
-  o.Check();
-  return o;
+  return Schema().Parse(options);
 }
 
 AlikeMatcher::AlikeMatcher(const AlikeMatcherOptions& options) : options_(options) {

@@ -18,20 +18,16 @@ void RegisterAlikePlugin(frontend::PluginRegistry* registry) {
       onnx_runtime::OnnxRuntimeAvailable()
           ? ""
           : " (unavailable: " + onnx_runtime::OnnxRuntimeUnavailableMessage() + ")";
-  registry->RegisterFeatureExtractor(
-      "alike",
-      [](const frontend::PluginOptions& options) -> std::unique_ptr<frontend::FeatureExtractor> {
-        return std::make_unique<AlikeExtractor>(AlikeOptions::FromPluginOptions(options));
-      },
+  registry->Register<frontend::FeatureExtractor>(
+      "alike", AlikeOptions::Schema(),
+      [](const AlikeOptions& o) { return std::make_unique<AlikeExtractor>(o); },
       "ALIKE keypoints and descriptors (published weights, scripts/export_alike.py) on ONNX "
       "Runtime" +
           suffix);
   // The matcher needs no model, so it works without ONNX Runtime too.
-  registry->RegisterMatcher(
-      "alike",
-      [](const frontend::PluginOptions& options) -> std::unique_ptr<frontend::Matcher> {
-        return std::make_unique<AlikeMatcher>(AlikeMatcherOptions::FromPluginOptions(options));
-      },
+  registry->Register<frontend::Matcher>(
+      "alike", AlikeMatcherOptions::Schema(),
+      [](const AlikeMatcherOptions& o) { return std::make_unique<AlikeMatcher>(o); },
       "mutual nearest neighbours of ALIKE descriptors (cosine similarity)");
 }
 

@@ -55,6 +55,18 @@ void OnnxModelOptions::Check() const {
   }
 }
 
+std::unique_ptr<OnnxModel> OpenModel(const std::string& path, int intra_op_threads,
+                                     const ModelSignature& signature) {
+  OnnxModelOptions options;
+  options.intra_op_threads = intra_op_threads;
+  auto model = std::make_unique<OnnxModel>(path, options);
+  for (const TensorSpec& t : signature.inputs) model->ExpectInput(t.name, t.type, t.shape);
+  if (signature.input_count >= 0) model->ExpectInputCount(signature.input_count);
+  for (const TensorSpec& t : signature.outputs) model->ExpectOutput(t.name, t.type, t.shape);
+  if (signature.output_count >= 0) model->ExpectOutputCount(signature.output_count);
+  return model;
+}
+
 namespace {
 
 const TensorInfo* Find(const std::vector<TensorInfo>& infos, const std::string& name) {

@@ -17,10 +17,6 @@ namespace {
 constexpr int kOrientationRadius = 15;  // circular patch of the intensity centroid
 constexpr double kTwoPi = 6.283185307179586;
 
-void Require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument("OrbExtractorOptions." + message);
-}
-
 struct QuadNode {
   float x0, x1, y0, y1;
   std::vector<int> indices;
@@ -47,39 +43,41 @@ void SplitNode(const QuadNode& node, const std::vector<cv::KeyPoint>& keypoints,
 
 }  // namespace
 
-void OrbExtractorOptions::Check() const {
-  Require(num_features >= 1, "num_features must be >= 1");
-  Require(std::isfinite(scale_factor) && scale_factor > 1.0, "scale_factor must be > 1");
-  Require(num_levels >= 1 && num_levels <= 32, "num_levels must be in [1, 32]");
-  Require(initial_fast_threshold >= 1 && initial_fast_threshold <= 255,
-          "initial_fast_threshold must be in [1, 255]");
-  Require(min_fast_threshold >= 1 && min_fast_threshold <= initial_fast_threshold,
-          "min_fast_threshold must be in [1, initial_fast_threshold]");
-  Require(max_fast_threshold >= initial_fast_threshold && max_fast_threshold <= 255,
-          "max_fast_threshold must be in [initial_fast_threshold, 255]");
-  Require(target_corners_per_feature >= 1, "target_corners_per_feature must be >= 1");
-  Require(cell_size >= 8, "cell_size must be >= 8");
-  Require(num_threads == 1 || num_threads == 2, "num_threads must be 1 or 2");
+const frontend::OptionSchema<OrbExtractorOptions>& OrbExtractorOptions::Schema() {
+  using O = OrbExtractorOptions;
+  static const frontend::OptionSchema<O> schema = [] {
+    frontend::OptionSchema<O> s("OrbExtractorOptions");
+    s.Add("num_features", &O::num_features, "target number of keypoints over all levels",
+          frontend::AtLeast(1));
+    s.Add("scale_factor", &O::scale_factor, "ratio between consecutive pyramid levels",
+          frontend::OptionRule<double>{[](double v) { return std::isfinite(v) && v > 1.0; },
+                                       "must be > 1"});
+    s.Add("num_levels", &O::num_levels, "pyramid levels", frontend::InRange(1, 32));
+    s.Add("initial_fast_threshold", &O::initial_fast_threshold,
+          "FAST threshold tried first in every cell", frontend::InRange(1, 255));
+    s.Add("min_fast_threshold", &O::min_fast_threshold,
+          "fallback threshold for cells with no corner", frontend::AtLeast(1));
+    s.Add("max_fast_threshold", &O::max_fast_threshold, "cap of the adapted threshold",
+          frontend::InRange(1, 255));
+    s.Add("target_corners_per_feature", &O::target_corners_per_feature,
+          "first-pass corners aimed at per feature", frontend::AtLeast(1));
+    s.Add("cell_size", &O::cell_size, "side of the adaptive-threshold cells (pixels)",
+          frontend::AtLeast(8));
+    s.Add("num_threads", &O::num_threads, "threads per Extract call",
+          frontend::OneOf(std::vector<int>{1, 2}));
+    s.AddCheck([](const O& o) { return o.min_fast_threshold <= o.initial_fast_threshold; },
+               "min_fast_threshold must be in [1, initial_fast_threshold]");
+    s.AddCheck([](const O& o) { return o.max_fast_threshold >= o.initial_fast_threshold; },
+               "max_fast_threshold must be in [initial_fast_threshold, 255]");
+    return s;
+  }();
+  return schema;
 }
 
+void OrbExtractorOptions::Check() const { Schema().Check(*this); }
+
 OrbExtractorOptions OrbExtractorOptions::FromPluginOptions(const frontend::PluginOptions& options) {
-  options.CheckKnownKeys(
-      {"num_features", "scale_factor", "num_levels", "initial_fast_threshold", "min_fast_threshold",
-       "max_fast_threshold", "target_corners_per_feature", "cell_size", "num_threads"},
-      "orb extractor");
-  OrbExtractorOptions o;
-  o.num_features = options.GetInt("num_features", o.num_features);
-  o.scale_factor = options.GetDouble("scale_factor", o.scale_factor);
-  o.num_levels = options.GetInt("num_levels", o.num_levels);
-  o.initial_fast_threshold = options.GetInt("initial_fast_threshold", o.initial_fast_threshold);
-  o.min_fast_threshold = options.GetInt("min_fast_threshold", o.min_fast_threshold);
-  o.max_fast_threshold = options.GetInt("max_fast_threshold", o.max_fast_threshold);
-  o.target_corners_per_feature =
-      options.GetInt("target_corners_per_feature", o.target_corners_per_feature);
-  o.cell_size = options.GetInt("cell_size", o.cell_size);
-  o.num_threads = options.GetInt("num_threads", o.num_threads);
-  o.Check();
-  return o;
+  return Schema().Parse(options);
 }
 
 std::vector<cv::KeyPoint> DistributeQuadTree(const std::vector<cv::KeyPoint>& keypoints,

@@ -7,81 +7,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "cairn/core/descriptor_distance.h"
+
 namespace cairn::plugins::orb {
 namespace {
 
 constexpr double kTwoPi = 6.283185307179586;
-
-void Require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument("OrbMatcherOptions." + message);
-}
-
-int HammingPortable(const uint8_t* a, const uint8_t* b, int num_bytes) {
-  int d = 0;
-  int i = 0;
-  for (; i + 8 <= num_bytes; i += 8) {
-    uint64_t x, y;
-    std::memcpy(&x, a + i, 8);
-    std::memcpy(&y, b + i, 8);
-    uint64_t v = x ^ y;
-    v = v - ((v >> 1) & 0x5555555555555555ULL);
-    v = (v & 0x3333333333333333ULL) + ((v >> 2) & 0x3333333333333333ULL);
-    v = (v + (v >> 4)) & 0x0F0F0F0F0F0F0F0FULL;
-    d += static_cast<int>((v * 0x0101010101010101ULL) >> 56);
-  }
-  for (; i < num_bytes; ++i) d += __builtin_popcount(static_cast<unsigned>(a[i] ^ b[i]));
-  return d;
-}
-
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-__attribute__((target("popcnt"))) int HammingPopcnt(const uint8_t* a, const uint8_t* b,
-                                                    int num_bytes) {
-  int d = 0;
-  int i = 0;
-  for (; i + 8 <= num_bytes; i += 8) {
-    uint64_t x, y;
-    std::memcpy(&x, a + i, 8);
-    std::memcpy(&y, b + i, 8);
-    d += __builtin_popcountll(x ^ y);
-  }
-  for (; i < num_bytes; ++i) d += __builtin_popcount(static_cast<unsigned>(a[i] ^ b[i]));
-  return d;
-}
-// Distances from `a` to the `num_b` rows of b (row stride `step` bytes) into `out`.
-__attribute__((target("popcnt"))) void HammingRowPopcnt(const uint8_t* a, const uint8_t* b,
-                                                        size_t step, int num_b, int num_bytes,
-                                                        int* out) {
-  if (num_bytes == 32) {
-    uint64_t x[4];
-    std::memcpy(x, a, 32);
-    for (int j = 0; j < num_b; ++j, b += step) {
-      uint64_t y[4];
-      std::memcpy(y, b, 32);
-      out[j] =
-          static_cast<int>(__builtin_popcountll(x[0] ^ y[0]) + __builtin_popcountll(x[1] ^ y[1]) +
-                           __builtin_popcountll(x[2] ^ y[2]) + __builtin_popcountll(x[3] ^ y[3]));
-    }
-    return;
-  }
-  for (int j = 0; j < num_b; ++j, b += step) out[j] = HammingPopcnt(a, b, num_bytes);
-}
-void HammingRowPortable(const uint8_t* a, const uint8_t* b, size_t step, int num_b, int num_bytes,
-                        int* out) {
-  for (int j = 0; j < num_b; ++j, b += step) out[j] = HammingPortable(a, b, num_bytes);
-}
-using HammingFn = int (*)(const uint8_t*, const uint8_t*, int);
-using HammingRowFn = void (*)(const uint8_t*, const uint8_t*, size_t, int, int, int*);
-const bool kHasPopcnt = __builtin_cpu_supports("popcnt");
-const HammingFn kHamming = kHasPopcnt ? HammingPopcnt : HammingPortable;
-const HammingRowFn kHammingRow = kHasPopcnt ? HammingRowPopcnt : HammingRowPortable;
-#else
-constexpr auto kHamming = HammingPortable;
-void HammingRow(const uint8_t* a, const uint8_t* b, size_t step, int num_b, int num_bytes,
-                int* out) {
-  for (int j = 0; j < num_b; ++j, b += step) out[j] = HammingPortable(a, b, num_bytes);
-}
-constexpr auto kHammingRow = HammingRow;
-#endif
 
 // Best and second-best distances of one a-feature.
 struct Candidate {
@@ -106,39 +37,37 @@ struct Candidate {
 
 }  // namespace
 
-int HammingDistance(const uint8_t* a, const uint8_t* b, int num_bytes) {
-  return kHamming(a, b, num_bytes);
+const frontend::OptionSchema<OrbMatcherOptions>& OrbMatcherOptions::Schema() {
+  using O = OrbMatcherOptions;
+  static const frontend::OptionSchema<O> schema = [] {
+    frontend::OptionSchema<O> s("OrbMatcherOptions");
+    s.Add("ratio", &O::ratio, "Lowe ratio for brute force (1 = off)",
+          frontend::InRangeOpenClosed(0.0f, 1.0f));
+    s.Add("max_distance", &O::max_distance, "largest Hamming distance (bits), brute force",
+          frontend::AtLeast(0.0f));
+    s.Add("mutual", &O::mutual, "brute force: keep mutual best matches only");
+    s.Add("guided_ratio", &O::guided_ratio, "Lowe ratio for projection search",
+          frontend::InRangeOpenClosed(0.0f, 1.0f));
+    s.Add("guided_max_distance", &O::guided_max_distance,
+          "largest Hamming distance (bits), projection search", frontend::AtLeast(0.0f));
+    s.Add("check_orientation", &O::check_orientation, "rotation-histogram consistency");
+    s.Add("histogram_bins", &O::histogram_bins, "bins of the rotation histogram",
+          frontend::AtLeast(1));
+    s.Add("histogram_keep", &O::histogram_keep, "fullest bins kept", frontend::AtLeast(1));
+    s.Add("grid_cell_size", &O::grid_cell_size, "pixels of b's grid index for projection search",
+          frontend::OptionRule<float>{[](float v) { return std::isfinite(v) && v > 0.0f; },
+                                      "must be finite and > 0"});
+    s.AddCheck([](const O& o) { return o.histogram_keep <= o.histogram_bins; },
+               "histogram_keep must be in [1, histogram_bins]");
+    return s;
+  }();
+  return schema;
 }
 
-void OrbMatcherOptions::Check() const {
-  Require(ratio > 0.0f && ratio <= 1.0f, "ratio must be in (0, 1]");
-  Require(max_distance >= 0.0f, "max_distance must be >= 0");
-  Require(guided_ratio > 0.0f && guided_ratio <= 1.0f, "guided_ratio must be in (0, 1]");
-  Require(guided_max_distance >= 0.0f, "guided_max_distance must be >= 0");
-  Require(histogram_bins >= 1, "histogram_bins must be >= 1");
-  Require(histogram_keep >= 1 && histogram_keep <= histogram_bins,
-          "histogram_keep must be in [1, histogram_bins]");
-  Require(std::isfinite(grid_cell_size) && grid_cell_size > 0.0f, "grid_cell_size must be > 0");
-}
+void OrbMatcherOptions::Check() const { Schema().Check(*this); }
 
 OrbMatcherOptions OrbMatcherOptions::FromPluginOptions(const frontend::PluginOptions& options) {
-  options.CheckKnownKeys(
-      {"ratio", "max_distance", "mutual", "guided_ratio", "guided_max_distance",
-       "check_orientation", "histogram_bins", "histogram_keep", "grid_cell_size"},
-      "orb matcher");
-  OrbMatcherOptions o;
-  o.ratio = static_cast<float>(options.GetDouble("ratio", o.ratio));
-  o.max_distance = static_cast<float>(options.GetDouble("max_distance", o.max_distance));
-  o.mutual = options.GetBool("mutual", o.mutual);
-  o.guided_ratio = static_cast<float>(options.GetDouble("guided_ratio", o.guided_ratio));
-  o.guided_max_distance =
-      static_cast<float>(options.GetDouble("guided_max_distance", o.guided_max_distance));
-  o.check_orientation = options.GetBool("check_orientation", o.check_orientation);
-  o.histogram_bins = options.GetInt("histogram_bins", o.histogram_bins);
-  o.histogram_keep = options.GetInt("histogram_keep", o.histogram_keep);
-  o.grid_cell_size = static_cast<float>(options.GetDouble("grid_cell_size", o.grid_cell_size));
-  o.Check();
-  return o;
+  return Schema().Parse(options);
 }
 
 OrbMatcher::OrbMatcher(const OrbMatcherOptions& options) : options_(options) { options_.Check(); }
@@ -200,8 +129,8 @@ std::vector<frontend::FeatureMatch> OrbMatcher::Match(const frontend::FeatureSet
     std::vector<int> best_distance_of_b(num_b, std::numeric_limits<int>::max());
     std::vector<int> row(num_b);
     for (int i = 0; i < num_a; ++i) {
-      kHammingRow(a.descriptors.ptr<uint8_t>(i), b.descriptors.ptr<uint8_t>(0),
-                  b.descriptors.step[0], num_b, bytes, row.data());
+      core::HammingDistances(a.descriptors.ptr<uint8_t>(i), b.descriptors.ptr<uint8_t>(0),
+                             b.descriptors.step[0], num_b, bytes, row.data());
       Candidate& c = best_of_a[i];
       for (int j = 0; j < num_b; ++j) {
         const int d = row[j];
@@ -256,7 +185,7 @@ std::vector<frontend::FeatureMatch> OrbMatcher::Match(const frontend::FeatureSet
                 std::abs(kb.octave - predicted_octave) > options.octave_window) {
               continue;
             }
-            c.Offer(j, kHamming(da, b.descriptors.ptr<uint8_t>(j), bytes));
+            c.Offer(j, core::HammingDistance(da, b.descriptors.ptr<uint8_t>(j), bytes));
           }
         }
       }

@@ -8,18 +8,15 @@
 namespace cairn::plugins {
 
 void RegisterOrbPlugin(frontend::PluginRegistry* registry) {
-  registry->RegisterFeatureExtractor(
-      "orb",
-      [](const frontend::PluginOptions& options) -> std::unique_ptr<frontend::FeatureExtractor> {
-        return std::make_unique<orb::OrbExtractor>(
-            orb::OrbExtractorOptions::FromPluginOptions(options));
-      },
+  using orb::OrbExtractorOptions;
+  using orb::OrbMatcherOptions;
+  registry->Register<frontend::FeatureExtractor>(
+      "orb", OrbExtractorOptions::Schema(),
+      [](const OrbExtractorOptions& o) { return std::make_unique<orb::OrbExtractor>(o); },
       "ORB: FAST on a scale pyramid, quad-tree distribution, rotated BRIEF (256 bits)");
-  registry->RegisterMatcher(
-      "orb", [](const frontend::PluginOptions& options) -> std::unique_ptr<frontend::Matcher> {
-        return std::make_unique<orb::OrbMatcher>(
-            orb::OrbMatcherOptions::FromPluginOptions(options));
-      });
+  registry->Register<frontend::Matcher>(
+      "orb", OrbMatcherOptions::Schema(),
+      [](const OrbMatcherOptions& o) { return std::make_unique<orb::OrbMatcher>(o); });
 }
 
 }  // namespace cairn::plugins

@@ -8,30 +8,25 @@
 
 namespace cairn::plugins::superpoint_lightglue {
 
-void LightGlueOptions::Check() const {
-  if (model.empty()) {
-    throw std::invalid_argument(
-        "LightGlueOptions::model (plugin option matcher_model) is required: the path of a "
-        "LightGlue ONNX file (docs/superpoint_lightglue.md)");
-  }
-  if (!(min_score >= 0.0f && min_score <= 1.0f)) {
-    throw std::invalid_argument("LightGlueOptions::min_score must be in [0, 1], got " +
-                                std::to_string(min_score));
-  }
-  if (threads < 1) {
-    throw std::invalid_argument("LightGlueOptions::threads must be >= 1, got " +
-                                std::to_string(threads));
-  }
+const frontend::OptionSchema<LightGlueOptions>& LightGlueOptions::Schema() {
+  using O = LightGlueOptions;
+  static const frontend::OptionSchema<O> schema = [] {
+    frontend::OptionSchema<O> s("LightGlueOptions");
+    s.Add("matcher_model", &O::model, "path of the LightGlue ONNX file",
+          frontend::NotEmpty("is required: the path of a LightGlue ONNX file "
+                             "(docs/superpoint_lightglue.md)"));
+    s.Add("min_score", &O::min_score, "keep matches with a score >= min_score",
+          frontend::InRange(0.0f, 1.0f));
+    s.Add("matcher_threads", &O::threads, "ONNX Runtime intra-op threads", frontend::AtLeast(1));
+    return s;
+  }();
+  return schema;
 }
 
+void LightGlueOptions::Check() const { Schema().Check(*this); }
+
 LightGlueOptions LightGlueOptions::FromPluginOptions(const frontend::PluginOptions& options) {
-  options.CheckKnownKeys(kPluginOptionKeys, "superpoint_lightglue");
-  LightGlueOptions o;
-  o.model = options.GetString("matcher_model", o.model);
-  o.min_score = static_cast<float>(options.GetDouble("min_score", o.min_score));
-  o.threads = options.GetInt("matcher_threads", o.threads);
-  o.Check();
-  return o;
+  return Schema().Parse(options);
 }
 
 std::vector<float> NormalizeKeypoints(const std::vector<cv::Point2f>& kpts, cv::Size image_size) {
@@ -52,23 +47,24 @@ std::vector<float> NormalizeKeypoints(const std::vector<cv::Point2f>& kpts, cv::
 
 LightGlueMatcher::LightGlueMatcher(const LightGlueOptions& options) : options_(options) {
   options_.Check();
-  OnnxModelOptions model_options;
-  model_options.intra_op_threads = options_.threads;
-  model_ = std::make_unique<OnnxModel>(options_.model, model_options);
+  onnx_runtime::ModelSignature signature;
+  signature.input_count = 4;
+  signature.inputs = {{"kpts0", ElementType::kFloat32, {1, -1, 2}},
+                      {"kpts1", ElementType::kFloat32, {1, -1, 2}},
+                      {"desc0", ElementType::kFloat32, {1, -1, -1}},
+                      {"desc1", ElementType::kFloat32, {1, -1, -1}}};
+  signature.outputs = {{"matches0", ElementType::kInt64, {-1, 2}},
+                       {"mscores0", ElementType::kFloat32, {-1}}};
+  model_ = onnx_runtime::OpenModel(options_.model, options_.threads, signature);
   const OnnxModel& m = *model_;
-  m.ExpectInputCount(4);
-  m.ExpectInput("kpts0", ElementType::kFloat32, {1, -1, 2});
-  m.ExpectInput("kpts1", ElementType::kFloat32, {1, -1, 2});
-  const TensorInfo& d0 = m.ExpectInput("desc0", ElementType::kFloat32, {1, -1, -1});
-  const TensorInfo& d1 = m.ExpectInput("desc1", ElementType::kFloat32, {1, -1, -1});
+  const TensorInfo& d0 = *m.FindInput("desc0");
+  const TensorInfo& d1 = *m.FindInput("desc1");
   if (d0.shape[2] > 0) descriptor_dim_ = static_cast<int>(d0.shape[2]);
   if (d1.shape[2] > 0 && d1.shape[2] != descriptor_dim_) {
     throw std::invalid_argument(m.path() + ": inputs 'desc0' " + ShapeToString(d0.shape) +
                                 " and 'desc1' " + ShapeToString(d1.shape) +
                                 " have different descriptor sizes");
   }
-  m.ExpectOutput("matches0", ElementType::kInt64, {-1, 2});
-  m.ExpectOutput("mscores0", ElementType::kFloat32, {-1});
 }
 
 std::vector<LightGlueMatcher::RawMatch> LightGlueMatcher::RunModel(const std::vector<float>& kpts0,

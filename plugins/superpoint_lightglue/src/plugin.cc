@@ -21,17 +21,13 @@ void RegisterSuperpointLightgluePlugin(frontend::PluginRegistry* registry) {
       OnnxRuntimeAvailable() ? "" : " (unavailable: " + OnnxRuntimeUnavailableMessage() + ")";
   // Without ONNX Runtime the factories throw std::runtime_error with the install command (after
   // the options are checked, so typos are still reported first).
-  registry->RegisterFeatureExtractor(
-      "superpoint_lightglue",
-      [](const frontend::PluginOptions& options) -> std::unique_ptr<frontend::FeatureExtractor> {
-        return std::make_unique<SuperPointExtractor>(SuperPointOptions::FromPluginOptions(options));
-      },
+  registry->Register<frontend::FeatureExtractor>(
+      "superpoint_lightglue", SuperPointOptions::Schema(),
+      [](const SuperPointOptions& o) { return std::make_unique<SuperPointExtractor>(o); },
       "SuperPoint keypoints and descriptors on ONNX Runtime (SL-SLAM adaptive threshold)" + suffix);
-  registry->RegisterMatcher(
-      "superpoint_lightglue",
-      [](const frontend::PluginOptions& options) -> std::unique_ptr<frontend::Matcher> {
-        return std::make_unique<LightGlueMatcher>(LightGlueOptions::FromPluginOptions(options));
-      },
+  registry->Register<frontend::Matcher>(
+      "superpoint_lightglue", LightGlueOptions::Schema(),
+      [](const LightGlueOptions& o) { return std::make_unique<LightGlueMatcher>(o); },
       "LightGlue matching of SuperPoint features on ONNX Runtime" + suffix);
 }
 

@@ -5,91 +5,75 @@
 #include <stdexcept>
 #include <utility>
 
+#include "cairn/core/enum_names.h"
 #include "cairn/plugins/onnx_runtime/dense_features.h"
 
 namespace cairn::plugins::superpoint_lightglue {
 
-const std::vector<std::string> kPluginOptionKeys = {
-    "extractor_model",    "model_kind", "input_width",    "input_height",  "detection_threshold",
-    "adaptive_threshold", "nms_radius", "remove_borders", "max_keypoints", "cell_size",
-    "binary_descriptors", "threads",    "matcher_model",  "min_score",     "matcher_threads"};
+namespace {
 
-const char* ToString(SuperPointModelKind kind) {
-  switch (kind) {
-    case SuperPointModelKind::kAuto:
-      return "auto";
-    case SuperPointModelKind::kEndToEnd:
-      return "end2end";
-    case SuperPointModelKind::kRawHeads:
-      return "raw";
-  }
-  return "auto";
-}
+constexpr core::EnumNames<SuperPointModelKind, 3> kModelKindNames(
+    "model_kind", {{{SuperPointModelKind::kAuto, "auto"},
+                    {SuperPointModelKind::kEndToEnd, "end2end"},
+                    {SuperPointModelKind::kRawHeads, "raw"}}});
+
+}  // namespace
+
+const char* ToString(SuperPointModelKind kind) { return kModelKindNames.ToString(kind); }
 
 SuperPointModelKind SuperPointModelKindFromString(const std::string& name) {
-  if (name == "auto") return SuperPointModelKind::kAuto;
-  if (name == "end2end") return SuperPointModelKind::kEndToEnd;
-  if (name == "raw") return SuperPointModelKind::kRawHeads;
-  throw std::invalid_argument("superpoint_lightglue: unknown model_kind '" + name +
-                              "' (known: auto, end2end, raw)");
+  return kModelKindNames.FromString(name);
 }
 
-void SuperPointOptions::Check() const {
-  auto fail = [](const std::string& what) {
-    throw std::invalid_argument("SuperPointOptions::" + what);
-  };
-  if (model.empty()) {
-    fail(
-        "model (plugin option extractor_model) is required: the path of a SuperPoint ONNX file "
-        "(docs/superpoint_lightglue.md)");
-  }
-  const bool native = input_width == 0 && input_height == 0;
-  if (!native && (input_width < 16 || input_height < 16)) {
-    fail("input_width/input_height must both be 0 (native size) or both >= 16, got " +
-         std::to_string(input_width) + " x " + std::to_string(input_height));
-  }
-  if (!(detection_threshold >= 0.0f && detection_threshold < 1.0f)) {
-    fail("detection_threshold must be in [0, 1), got " + std::to_string(detection_threshold));
-  }
-  if (nms_radius < 0) fail("nms_radius must be >= 0, got " + std::to_string(nms_radius));
-  if (remove_borders < 0) {
-    fail("remove_borders must be >= 0, got " + std::to_string(remove_borders));
-  }
-  if (max_keypoints < 1) fail("max_keypoints must be >= 1, got " + std::to_string(max_keypoints));
-  if (!(cell_size >= 0.0f)) fail("cell_size must be >= 0, got " + std::to_string(cell_size));
-  if (threads < 1) fail("threads must be >= 1, got " + std::to_string(threads));
-  adaptive.Check();
+const frontend::OptionSchema<SuperPointOptions>& SuperPointOptions::Schema() {
+  using O = SuperPointOptions;
+  static const frontend::OptionSchema<O> schema = [] {
+    frontend::OptionSchema<O> s("SuperPointOptions");
+    s.Add("extractor_model", &O::model, "path of the SuperPoint ONNX file",
+          frontend::NotEmpty("is required: the path of a SuperPoint ONNX file "
+                             "(docs/superpoint_lightglue.md)"));
+    s.AddEnum("model_kind", &O::model_kind, kModelKindNames, "export kind (auto: by the outputs)");
+    s.Add("input_width", &O::input_width, "network input width (0 and 0: native size)");
+    s.Add("input_height", &O::input_height, "network input height");
+    s.Add("detection_threshold", &O::detection_threshold,
+          "fixed threshold / lower clamp of the adaptive one",
+          frontend::InRangeClosedOpen(0.0f, 1.0f));
+    s.Add("adaptive_threshold", &O::adaptive_threshold, "SL-SLAM's per-frame threshold");
+    s.Add("nms_radius", &O::nms_radius, "NMS radius (raw heads only)", frontend::AtLeast(0));
+    s.Add("remove_borders", &O::remove_borders, "border pixels dropped (raw heads only)",
+          frontend::AtLeast(0));
+    s.Add("max_keypoints", &O::max_keypoints, "budget after selection", frontend::AtLeast(1));
+    s.Add("cell_size", &O::cell_size, "selection cells (full-res pixels); 0 = automatic",
+          frontend::AtLeast(0.0f));
+    s.Add("binary_descriptors", &O::binary_descriptors, "output 32-byte sign bits");
+    s.Add("threads", &O::threads, "ONNX Runtime intra-op threads", frontend::AtLeast(1));
+    s.AddCheck(
+        [](const O& o) {
+          const bool native = o.input_width == 0 && o.input_height == 0;
+          return native || (o.input_width >= 16 && o.input_height >= 16);
+        },
+        "input_width/input_height must both be 0 (native size) or both >= 16");
+    s.AddFixup([](O* o) { o->adaptive.min_threshold = o->detection_threshold; });
+    s.AddValidator([](const O& o) { o.adaptive.Check(); });
+    return s;
+  }();
+  return schema;
 }
+
+void SuperPointOptions::Check() const { Schema().Check(*this); }
 
 SuperPointOptions SuperPointOptions::FromPluginOptions(const frontend::PluginOptions& options) {
-  options.CheckKnownKeys(kPluginOptionKeys, "superpoint_lightglue");
-  SuperPointOptions o;
-  o.model = options.GetString("extractor_model", o.model);
-  o.model_kind = SuperPointModelKindFromString(options.GetString("model_kind", "auto"));
-  o.input_width = options.GetInt("input_width", o.input_width);
-  o.input_height = options.GetInt("input_height", o.input_height);
-  o.detection_threshold =
-      static_cast<float>(options.GetDouble("detection_threshold", o.detection_threshold));
-  o.adaptive_threshold = options.GetBool("adaptive_threshold", o.adaptive_threshold);
-  o.nms_radius = options.GetInt("nms_radius", o.nms_radius);
-  o.remove_borders = options.GetInt("remove_borders", o.remove_borders);
-  o.max_keypoints = options.GetInt("max_keypoints", o.max_keypoints);
-  o.cell_size = static_cast<float>(options.GetDouble("cell_size", o.cell_size));
-  o.binary_descriptors = options.GetBool("binary_descriptors", o.binary_descriptors);
-  o.threads = options.GetInt("threads", o.threads);
-  o.adaptive.min_threshold = o.detection_threshold;
-  o.Check();
-  return o;
+  return Schema().Parse(options);
 }
 
 SuperPointExtractor::SuperPointExtractor(const SuperPointOptions& options) : options_(options) {
   options_.Check();
-  OnnxModelOptions model_options;
-  model_options.intra_op_threads = options_.threads;
-  model_ = std::make_unique<OnnxModel>(options_.model, model_options);
+  onnx_runtime::ModelSignature signature;
+  signature.input_count = 1;
+  signature.inputs = {{"image", ElementType::kFloat32, {1, 1, -1, -1}}};
+  model_ = onnx_runtime::OpenModel(options_.model, options_.threads, signature);
   const OnnxModel& m = *model_;
-  const TensorInfo& image = m.ExpectInput("image", ElementType::kFloat32, {1, 1, -1, -1});
-  m.ExpectInputCount(1);
+  const TensorInfo& image = *m.FindInput("image");
   fixed_height_ = static_cast<int>(image.shape[2]);
   fixed_width_ = static_cast<int>(image.shape[3]);
   if ((fixed_width_ > 0) != (fixed_height_ > 0)) {

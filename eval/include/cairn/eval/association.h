@@ -12,7 +12,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "cairn/io/trajectory_io.h"
+#include "cairn/factors/trajectory.h"
 
 namespace cairn::eval {
 
@@ -33,7 +33,7 @@ struct Association {
 };
 
 // Associates ref and est by timestamp; an empty result when nothing matches.
-Association AssociateTrajectories(const io::Trajectory& ref, const io::Trajectory& est,
+Association AssociateTrajectories(const factors::Trajectory& ref, const factors::Trajectory& est,
                                   const AssociationOptions& options = {});
 
 }  // namespace cairn::eval

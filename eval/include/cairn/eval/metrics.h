@@ -37,7 +37,7 @@
 #include "cairn/eval/alignment.h"
 #include "cairn/eval/association.h"
 #include "cairn/factors/se3.h"
-#include "cairn/io/trajectory_io.h"
+#include "cairn/factors/trajectory.h"
 
 namespace cairn::eval {
 
@@ -125,9 +125,9 @@ struct MetricResult {
 };
 
 // Associates, aligns and evaluates. Throws std::invalid_argument when no poses match.
-MetricResult ComputeApe(const io::Trajectory& ref, const io::Trajectory& est,
+MetricResult ComputeApe(const factors::Trajectory& ref, const factors::Trajectory& est,
                         const ApeOptions& options = {});
-MetricResult ComputeRpe(const io::Trajectory& ref, const io::Trajectory& est,
+MetricResult ComputeRpe(const factors::Trajectory& ref, const factors::Trajectory& est,
                         const RpeOptions& options = {});
 
 }  // namespace cairn::eval

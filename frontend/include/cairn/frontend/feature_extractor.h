@@ -13,6 +13,7 @@ namespace cairn::frontend {
 
 class FeatureExtractor {
  public:
+  static constexpr const char* kPluginKind = "feature extractor";  // registry.h
   virtual ~FeatureExtractor() = default;
 
   // Detects and describes features of `gray` (CV_8UC1, any size). `mask` (CV_8UC1, same size as

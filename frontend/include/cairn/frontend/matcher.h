@@ -67,6 +67,7 @@ struct MatchOptions {
 
 class Matcher {
  public:
+  static constexpr const char* kPluginKind = "matcher";  // registry.h
   virtual ~Matcher() = default;
 
   // Matches a against b. Each a-feature and each b-feature appears in at most one match; matches

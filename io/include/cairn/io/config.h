@@ -43,7 +43,7 @@
 #include <string>
 #include <vector>
 
-#include "cairn/io/trajectory_io.h"  // ParseError
+#include "cairn/io/parse_error.h"
 
 namespace cairn::io {
 

@@ -1,8 +1,7 @@
 // Trajectory files: reading and writing the TUM, KITTI and EuRoC/ASL formats.
 //
-// A trajectory is a time-ordered list of poses world_from_body (a transform named a_from_b maps
-// b-coordinates to a-coordinates, DESIGN.md): the body origin in world coordinates is
-// world_from_body.translation(). Times are double seconds; units are metres.
+// The trajectory type (StampedPose, Trajectory) is factors::Trajectory
+// (cairn/factors/trajectory.h).
 //
 // Formats (one pose per line; blank lines are ignored everywhere):
 //  - TUM RGB-D (kTum): "timestamp tx ty tz qx qy qz qw", whitespace separated, timestamp in
@@ -35,37 +34,17 @@
 // nanoseconds, round(t * 1e9).
 #pragma once
 
-#include <cstddef>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "cairn/factors/se3.h"
+#include "cairn/factors/trajectory.h"
+#include "cairn/io/parse_error.h"
 
 namespace cairn::io {
 
-// One timestamped pose.
-struct StampedPose {
-  double timestamp = 0.0;         // Seconds.
-  factors::SE3d world_from_body;  // Body (sensor) pose in the world (trajectory) frame.
-};
-
-// A trajectory: poses in increasing time order (readers enforce this; equal consecutive times
-// only with ReadOptions::allow_duplicate_timestamps).
-using Trajectory = std::vector<StampedPose>;
-
-// A malformed trajectory file (or one that cannot be opened).
-class ParseError : public std::runtime_error {
- public:
-  // line == 0: the error concerns the whole file (e.g. it cannot be opened).
-  ParseError(const std::string& file, std::size_t line, const std::string& what);
-  const std::string& file() const { return file_; }
-  std::size_t line() const { return line_; }
-
- private:
-  std::string file_;
-  std::size_t line_;
-};
+using factors::StampedPose;
+using factors::Trajectory;
 
 enum class TrajectoryFormat { kTum, kKitti, kEuroc };
 

@@ -44,9 +44,6 @@
 
 namespace cairn::plugins::alike {
 
-// Every option key of the plugin (extractor and matcher share one option map).
-extern const std::vector<std::string> kPluginOptionKeys;
-
 // Descriptor width of an ALIKE configuration ("alike-t" 64, "alike-s" 96, "alike-n" 128,
 // "alike-l" 128); 0 for "auto". Throws std::invalid_argument for other names.
 int AlikeDescriptorDim(const std::string& model_kind);
@@ -65,9 +62,10 @@ struct AlikeOptions {
   float cell_size = 0.0f;        // selection cells (full-res px), >= 0; 0 = automatic
   int threads = 2;               // ONNX Runtime intra-op threads, >= 1
 
+  // The extractor's plugin options (keys = field names; plugin_options.h).
+  static const frontend::OptionSchema<AlikeOptions>& Schema();
   void Check() const;  // throws std::invalid_argument naming the field
-  // Keys: model, model_kind, input_width, input_height, radius, top_k, score_threshold, n_limit,
-  // sub_pixel, max_keypoints, cell_size, threads (and the matcher's keys, ignored here).
+  // Schema().Parse(options).
   static AlikeOptions FromPluginOptions(const frontend::PluginOptions& options);
 };
 

@@ -24,8 +24,10 @@ struct AlikeMatcherOptions {
   float ratio = 1.0f;           // Lowe ratio on L2 distances, in (0, 1]; 1 disables it
   bool mutual = true;           // mutual check
 
+  // The matcher's plugin options (keys = field names; plugin_options.h).
+  static const frontend::OptionSchema<AlikeMatcherOptions>& Schema();
   void Check() const;  // throws std::invalid_argument naming the field
-  static AlikeMatcherOptions FromPluginOptions(const frontend::PluginOptions& options);
+  static AlikeMatcherOptions FromPluginOptions(const frontend::PluginOptions& options);  // Schema()
 };
 
 class AlikeMatcher final : public frontend::Matcher {

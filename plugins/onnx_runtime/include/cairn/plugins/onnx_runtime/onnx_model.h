@@ -111,4 +111,25 @@ class OnnxModel {
   std::unique_ptr<Impl> impl_;
 };
 
+// What a plugin expects of its model: named tensors with element type and shape (-1: any size),
+// and optionally the exact number of inputs / outputs (-1: not checked).
+struct TensorSpec {
+  std::string name;
+  ElementType type = ElementType::kFloat32;
+  std::vector<int64_t> shape;
+};
+struct ModelSignature {
+  std::vector<TensorSpec> inputs;
+  std::vector<TensorSpec> outputs;
+  int input_count = -1;
+  int output_count = -1;
+};
+
+// The session set-up of every ONNX plugin, written once: loads `path` with `intra_op_threads`
+// (the other OnnxModelOptions at their defaults) and checks `signature` in this order: the named
+// inputs, the input count, the named outputs, the output count (OnnxModel::Expect*, errors naming
+// the file and tensor).
+std::unique_ptr<OnnxModel> OpenModel(const std::string& path, int intra_op_threads,
+                                     const ModelSignature& signature = {});
+
 }  // namespace cairn::plugins::onnx_runtime

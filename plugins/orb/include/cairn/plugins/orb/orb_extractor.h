@@ -60,10 +60,11 @@ struct OrbExtractorOptions {
   // pixel count (the keypoints and their order do not depend on it).
   int num_threads = 2;
 
+  // The plugin options (keys = field names), their docs and checks (plugin_options.h).
+  static const frontend::OptionSchema<OrbExtractorOptions>& Schema();
   // Throws std::invalid_argument naming the bad field.
   void Check() const;
-  // Reads the fields of the same names from `options` (defaults for absent keys) and Check()s;
-  // unknown keys are errors.
+  // Schema().Parse(options): defaults for absent keys; unknown keys and bad values are errors.
   static OrbExtractorOptions FromPluginOptions(const frontend::PluginOptions& options);
 };
 

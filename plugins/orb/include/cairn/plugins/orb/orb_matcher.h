@@ -35,9 +35,11 @@ struct OrbMatcherOptions {
   int histogram_keep = 3;              // fullest bins kept, in [1, histogram_bins]
   float grid_cell_size = 16.0f;        // pixels of b's grid index for projection search, > 0
 
+  // The plugin options (keys = field names), their docs and checks (plugin_options.h).
+  static const frontend::OptionSchema<OrbMatcherOptions>& Schema();
   // Throws std::invalid_argument naming the bad field.
   void Check() const;
-  // Fields of the same names from `options`; unknown keys are errors.
+  // Schema().Parse(options): unknown keys and bad values are errors.
   static OrbMatcherOptions FromPluginOptions(const frontend::PluginOptions& options);
 };
 
@@ -55,9 +57,6 @@ class OrbMatcher final : public frontend::Matcher {
  private:
   OrbMatcherOptions options_;
 };
-
-// Number of differing bits of two `num_bytes`-byte strings (hardware popcount when available).
-int HammingDistance(const uint8_t* a, const uint8_t* b, int num_bytes);
 
 // The indices of `matches` that pass the rotation-histogram check (ascending). Angles from
 // a.keypoints / b.keypoints (radians).

@@ -34,8 +34,11 @@ struct LightGlueOptions {
   float min_score = 0.1f;  // keep matches with mscore >= min_score, in [0, 1]
   int threads = 2;         // ONNX Runtime intra-op threads (plugin option matcher_threads)
 
+  // The matcher's plugin options: matcher_model (-> model), min_score, matcher_threads
+  // (-> threads).
+  static const frontend::OptionSchema<LightGlueOptions>& Schema();
   void Check() const;  // throws std::invalid_argument naming the field
-  static LightGlueOptions FromPluginOptions(const frontend::PluginOptions& options);
+  static LightGlueOptions FromPluginOptions(const frontend::PluginOptions& options);  // Schema()
 };
 
 // kpts (pixels of an image of `image_size`) -> LightGlue-normalised, N x 2 floats row-major.

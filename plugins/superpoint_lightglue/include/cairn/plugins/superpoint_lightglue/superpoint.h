@@ -43,9 +43,6 @@
 
 namespace cairn::plugins::superpoint_lightglue {
 
-// Every option key of the plugin (extractor and matcher).
-extern const std::vector<std::string> kPluginOptionKeys;
-
 enum class SuperPointModelKind { kAuto, kEndToEnd, kRawHeads };
 const char* ToString(SuperPointModelKind kind);  // "auto", "end2end", "raw"
 SuperPointModelKind SuperPointModelKindFromString(const std::string& name);
@@ -65,11 +62,12 @@ struct SuperPointOptions {
   bool binary_descriptors = false;      // output 32-byte sign bits instead of floats
   int threads = 2;                      // ONNX Runtime intra-op threads, >= 1
 
+  // The extractor's plugin options: extractor_model (-> model), model_kind, input_width,
+  // input_height, detection_threshold, adaptive_threshold, nms_radius, remove_borders,
+  // max_keypoints, cell_size, binary_descriptors, threads (plugin_options.h).
+  static const frontend::OptionSchema<SuperPointOptions>& Schema();
   void Check() const;  // throws std::invalid_argument naming the field
-  // Keys: extractor_model, model_kind, input_width, input_height, detection_threshold,
-  // adaptive_threshold, nms_radius, remove_borders, max_keypoints, cell_size,
-  // binary_descriptors, threads; the matcher's keys (kPluginOptionKeys) are accepted and ignored,
-  // since the extractor and the matcher of the plugin share one option map.
+  // Schema().Parse(options) (also sets adaptive.min_threshold = detection_threshold).
   static SuperPointOptions FromPluginOptions(const frontend::PluginOptions& options);
 };
 

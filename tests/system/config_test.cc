@@ -1,0 +1,140 @@
+// Plugin options in configuration files (system/src/config.cc): typed, located and checked when
+// the file loads, through the plugin's own OptionSchema.
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "cairn/core/parse_error.h"
+#include "cairn/system/system.h"
+
+namespace cairn::system {
+namespace {
+
+using ::testing::HasSubstr;
+
+// Writes `yaml` to a temporary file and returns the error of loading it ("" when it loads).
+class ConfigFile {
+ public:
+  explicit ConfigFile(const std::string& yaml)
+      : path_(::testing::TempDir() + "/cairn_plugin_config_" +
+              ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".yaml") {
+    std::ofstream(path_) << yaml;
+  }
+  ~ConfigFile() { std::remove(path_.c_str()); }
+  const std::string& path() const { return path_; }
+
+  // The ParseError of LoadSystemOptions; fails the test when it loads or throws something else.
+  core::ParseError Error() const {
+    try {
+      LoadSystemOptions(path_);
+    } catch (const core::ParseError& e) {
+      return e;
+    }
+    ADD_FAILURE() << path_ << " loaded, expected a ParseError";
+    return core::ParseError(path_, 0, "<none>");
+  }
+
+ private:
+  std::string path_;
+};
+
+TEST(PluginConfigTest, UnknownPluginKeyFailsAtLoadWithFileAndLine) {
+  const ConfigFile file(
+      "tracker:\n"
+      "  features: orb\n"
+      "  extractor:\n"
+      "    num_features: 800\n"
+      "    num_featurs: 900\n");
+  const core::ParseError e = file.Error();
+  EXPECT_EQ(e.file(), file.path());
+  EXPECT_EQ(e.line(), 5u);
+  EXPECT_THAT(e.what(), HasSubstr(file.path() + ":5: unknown key 'tracker.extractor.num_featurs'"));
+  EXPECT_THAT(e.what(), HasSubstr("num_features"));  // the known keys are listed
+}
+
+TEST(PluginConfigTest, UnknownMatcherKeyFailsAtLoad) {
+  // A matcher key in the matcher map of another plugin kind: alike's matcher has no "ratios".
+  const ConfigFile file(
+      "tracker:\n  features: alike\n  matcher: {min_similarity: 0.7, ratios: 1}\n");
+  const core::ParseError e = file.Error();
+  EXPECT_EQ(e.line(), 3u);
+  EXPECT_THAT(e.what(), HasSubstr("unknown key 'tracker.matcher.ratios'"));
+}
+
+TEST(PluginConfigTest, WronglyTypedValueNamesFileLineAndKey) {
+  const ConfigFile file(
+      "tracker:\n"
+      "  extractor:\n"
+      "    num_features: many\n");
+  const core::ParseError e = file.Error();
+  EXPECT_EQ(e.line(), 3u);
+  EXPECT_THAT(e.what(), HasSubstr(file.path() + ":3: tracker.extractor.num_features: expected an "
+                                                "integer, found 'many'"));
+  const ConfigFile flag("tracker:\n  matcher: {mutual: perhaps}\n");
+  const core::ParseError f = flag.Error();
+  EXPECT_EQ(f.line(), 2u);
+  EXPECT_THAT(f.what(), HasSubstr("tracker.matcher.mutual: expected true or false"));
+}
+
+TEST(PluginConfigTest, PluginChecksRunAtLoadAtTheValuesLine) {
+  const ConfigFile file(
+      "tracker:\n"
+      "  features: orb\n"
+      "  matcher:\n"
+      "    mutual: false\n"
+      "    ratio: 1.5\n");
+  const core::ParseError e = file.Error();
+  EXPECT_EQ(e.line(), 5u);
+  EXPECT_THAT(e.what(),
+              HasSubstr("tracker.matcher.ratio: OrbMatcherOptions.ratio must be in (0, 1], "
+                        "got 1.5"));
+  // A check across fields points at the plugin's mapping.
+  const ConfigFile cross(
+      "tracker:\n  extractor:\n    initial_fast_threshold: 10\n"
+      "    min_fast_threshold: 12\n");
+  const core::ParseError c = cross.Error();
+  EXPECT_EQ(c.line(), 3u);
+  EXPECT_THAT(c.what(), HasSubstr("tracker.extractor: OrbExtractorOptions.min_fast_threshold"));
+  // A required option missing (the SuperPoint model) is found at load time too, without ORT.
+  const ConfigFile missing(
+      "tracker:\n  features: superpoint_lightglue\n  extractor: {threads: 1}\n");
+  EXPECT_THAT(missing.Error().what(), HasSubstr("SuperPointOptions.extractor_model is required"));
+}
+
+TEST(PluginConfigTest, UnknownPluginNameListsTheKnownOnes) {
+  const ConfigFile file("deterministic: true\ntracker:\n  features: sift\n");
+  const core::ParseError e = file.Error();
+  EXPECT_EQ(e.line(), 3u);
+  EXPECT_THAT(e.what(), HasSubstr("unknown feature extractor 'sift'"));
+  EXPECT_THAT(e.what(), HasSubstr("orb"));
+}
+
+TEST(PluginConfigTest, ValuesKeepTheirTypesAndOrigin) {
+  const ConfigFile file(
+      "tracker:\n"
+      "  features: orb\n"
+      "  extractor: {num_features: 1200, scale_factor: 1.25}\n"
+      "  matcher: {mutual: false}\n");
+  const SystemOptions o = LoadSystemOptions(file.path());
+  const frontend::PluginOptions& e = o.tracker.extractor_options;
+  EXPECT_EQ(e.GetInt("num_features", 0), 1200);
+  EXPECT_DOUBLE_EQ(e.GetDouble("scale_factor", 0.0), 1.25);
+  EXPECT_EQ(e.OriginOf("num_features").file, file.path());
+  EXPECT_EQ(e.OriginOf("num_features").line, 3u);
+  EXPECT_EQ(e.OriginOf("num_features").path, "tracker.extractor.num_features");
+  EXPECT_FALSE(o.tracker.matcher_options.GetBool("mutual", true));
+  // A typed int is not silently a bool: reading it as one is an error at its line.
+  try {
+    e.GetBool("num_features", false);
+    ADD_FAILURE() << "an int read as a bool";
+  } catch (const core::ParseError& error) {
+    EXPECT_EQ(error.line(), 3u);
+    EXPECT_THAT(error.what(), HasSubstr("tracker.extractor.num_features"));
+  }
+}
+
+}  // namespace
+}  // namespace cairn::system
