@@ -14,6 +14,12 @@ namespace {
 
 const OptionOrigin kNoOrigin;
 
+constexpr core::EnumNames<OptionType, 4> kTypeNames("option type",
+                                                    {{{OptionType::kBool, "bool"},
+                                                      {OptionType::kInt, "int"},
+                                                      {OptionType::kNumber, "number"},
+                                                      {OptionType::kString, "string"}}});
+
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -65,19 +71,7 @@ bool ParseInt(const std::string& s, int* v) {
 
 }  // namespace
 
-const char* internal::TypeName(OptionType type) {
-  switch (type) {
-    case OptionType::kBool:
-      return "bool";
-    case OptionType::kInt:
-      return "int";
-    case OptionType::kNumber:
-      return "number";
-    case OptionType::kString:
-      return "string";
-  }
-  return "string";
-}
+const char* internal::TypeName(OptionType type) { return kTypeNames.ToString(type); }
 
 PluginOptions::PluginOptions(
     std::initializer_list<std::pair<const std::string, std::string>> values) {

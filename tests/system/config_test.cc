@@ -56,11 +56,12 @@ TEST(PluginConfigTest, UnknownPluginKeyFailsAtLoadWithFileAndLine) {
 }
 
 TEST(PluginConfigTest, UnknownMatcherKeyFailsAtLoad) {
-  // A matcher key in the matcher map of another plugin kind: alike's matcher has no "ratios".
+  // alike's matcher has no "ratios" (its extractor needs its model, given here).
   const ConfigFile file(
-      "tracker:\n  features: alike\n  matcher: {min_similarity: 0.7, ratios: 1}\n");
+      "tracker:\n  features: alike\n  extractor: {model: alike-t.onnx}\n"
+      "  matcher: {min_similarity: 0.7, ratios: 1}\n");
   const core::ParseError e = file.Error();
-  EXPECT_EQ(e.line(), 3u);
+  EXPECT_EQ(e.line(), 4u);
   EXPECT_THAT(e.what(), HasSubstr("unknown key 'tracker.matcher.ratios'"));
 }
 

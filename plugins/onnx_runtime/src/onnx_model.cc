@@ -60,10 +60,10 @@ std::unique_ptr<OnnxModel> OpenModel(const std::string& path, int intra_op_threa
   OnnxModelOptions options;
   options.intra_op_threads = intra_op_threads;
   auto model = std::make_unique<OnnxModel>(path, options);
-  for (const TensorSpec& t : signature.inputs) model->ExpectInput(t.name, t.type, t.shape);
   if (signature.input_count >= 0) model->ExpectInputCount(signature.input_count);
-  for (const TensorSpec& t : signature.outputs) model->ExpectOutput(t.name, t.type, t.shape);
+  for (const TensorSpec& t : signature.inputs) model->ExpectInput(t.name, t.type, t.shape);
   if (signature.output_count >= 0) model->ExpectOutputCount(signature.output_count);
+  for (const TensorSpec& t : signature.outputs) model->ExpectOutput(t.name, t.type, t.shape);
   return model;
 }
 

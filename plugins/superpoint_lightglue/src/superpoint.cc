@@ -69,10 +69,10 @@ SuperPointOptions SuperPointOptions::FromPluginOptions(const frontend::PluginOpt
 SuperPointExtractor::SuperPointExtractor(const SuperPointOptions& options) : options_(options) {
   options_.Check();
   onnx_runtime::ModelSignature signature;
-  signature.input_count = 1;
   signature.inputs = {{"image", ElementType::kFloat32, {1, 1, -1, -1}}};
   model_ = onnx_runtime::OpenModel(options_.model, options_.threads, signature);
   const OnnxModel& m = *model_;
+  m.ExpectInputCount(1);  // after 'image', so that a matcher model is named as no extractor
   const TensorInfo& image = *m.FindInput("image");
   fixed_height_ = static_cast<int>(image.shape[2]);
   fixed_width_ = static_cast<int>(image.shape[3]);

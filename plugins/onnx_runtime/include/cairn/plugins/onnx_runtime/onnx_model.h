@@ -126,9 +126,9 @@ struct ModelSignature {
 };
 
 // The session set-up of every ONNX plugin, written once: loads `path` with `intra_op_threads`
-// (the other OnnxModelOptions at their defaults) and checks `signature` in this order: the named
-// inputs, the input count, the named outputs, the output count (OnnxModel::Expect*, errors naming
-// the file and tensor).
+// (the other OnnxModelOptions at their defaults) and checks `signature` in this order: the input
+// count, the named inputs, the output count, the named outputs (OnnxModel::Expect*, errors naming
+// the file and the tensor).
 std::unique_ptr<OnnxModel> OpenModel(const std::string& path, int intra_op_threads,
                                      const ModelSignature& signature = {});
 
