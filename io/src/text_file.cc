@@ -16,7 +16,7 @@ File OpenForWriting(const std::string& path) { return File(path); }
 void FinishWriting(File f, const std::string& path) { f.Commit(); }
 
 std::string Location(const std::string& file, std::size_t line) {
-  return line == 0 ? file : file + ":" + std::to_string(line);
+  return ParseError::Location(file, line);
 }
 
 // Reads `path` line by line, calling visit(line_number, line) for every line that is neither

@@ -9,3 +9,4 @@ if(CAIRN_BUILD_EXAMPLES)
   add_test(NAME system/cairn_run_interrupt
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cairn_run_interrupt_test.sh $<TARGET_FILE:cairn>)
 endif()
+cairn_add_test(system plugin_config SOURCES config_test.cc DEPS cairn::system)
