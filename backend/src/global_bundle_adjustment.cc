@@ -10,6 +10,7 @@
 
 #include <ceres/ceres.h>
 
+#include "cairn/core/check.h"
 #include "cairn/factors/imu_factor.h"
 #include "cairn/factors/pose_manifold.h"
 #include "observation_factors.h"
@@ -21,9 +22,6 @@ using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
 }
-[[noreturn]] void Bad(const std::string& field, const std::string& why) {
-  throw std::invalid_argument("GlobalBundleAdjustmentOptions." + field + " " + why);
-}
 
 struct State {
   std::array<double, 7> pose;
@@ -34,13 +32,14 @@ struct State {
 }  // namespace
 
 void GlobalBundleAdjustmentOptions::Check() const {
+  const core::Checker check("GlobalBundleAdjustmentOptions");
   solver.Check("GlobalBundleAdjustmentOptions.solver");
   solver.RequireLinearSolver("GlobalBundleAdjustmentOptions.solver",
                              {ceres::DENSE_SCHUR, ceres::SPARSE_SCHUR, ceres::ITERATIVE_SCHUR});
-  if (!(chi2_mono > 0.0)) Bad("chi2_mono", "must be > 0");
-  if (!(chi2_stereo > 0.0)) Bad("chi2_stereo", "must be > 0");
-  if (!(chi2_depth > 0.0)) Bad("chi2_depth", "must be > 0");
-  if (!gravity.allFinite()) Bad("gravity", "must be finite");
+  if (!(chi2_mono > 0.0)) check.Fail("chi2_mono must be > 0");
+  if (!(chi2_stereo > 0.0)) check.Fail("chi2_stereo must be > 0");
+  if (!(chi2_depth > 0.0)) check.Fail("chi2_depth must be > 0");
+  if (!gravity.allFinite()) check.Fail("gravity must be finite");
 }
 
 namespace {

@@ -5,6 +5,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "cairn/core/check.h"
+#include "cairn/core/enum_names.h"
+
 namespace cairn::backend {
 namespace {
 
@@ -14,9 +17,10 @@ std::string ObsName(KeyframeId k, int c, LandmarkId l) {
   return s.str();
 }
 
-[[noreturn]] void Fail(const std::string& what) { throw std::invalid_argument("Map: " + what); }
-[[noreturn]] void Broken(const std::string& what) {
-  throw std::logic_error("Map invariant broken: " + what);
+// Bad input names the Map; a broken invariant is a bug (core/check.h).
+template <typename... Parts>
+[[noreturn]] void Fail(const Parts&... parts) {
+  core::Fail("Map: ", parts...);
 }
 
 bool PoseIsFinite(const std::array<double, 7>& x) {
@@ -30,9 +34,11 @@ bool PoseIsFinite(const std::array<double, 7>& x) {
 
 }  // namespace
 
-const char* ToString(LandmarkParameterization p) {
-  return p == LandmarkParameterization::kWorldPoint ? "world_point" : "inverse_depth";
-}
+constexpr core::EnumNames<LandmarkParameterization, 2> kParameterizationNames(
+    "landmark parameterization", {{{LandmarkParameterization::kWorldPoint, "world_point"},
+                                   {LandmarkParameterization::kInverseDepth, "inverse_depth"}}});
+
+const char* ToString(LandmarkParameterization p) { return kParameterizationNames.ToString(p); }
 
 const Observation* Keyframe::FindObservation(int camera, LandmarkId landmark) const {
   for (const Observation& o : observations) {
@@ -447,34 +453,42 @@ void Map::Check() const {
   int count = 0;
   std::map<KeyframeId, std::map<KeyframeId, int>> covis;
   for (const auto& [id, kf] : keyframes_) {
-    if (kf.id != id) Broken("keyframe stored under id " + std::to_string(id));
+    if (kf.id != id)
+      core::RequireInvariant(false, "Map: ", "keyframe stored under id " + std::to_string(id));
     covis[id];
     std::set<std::pair<int, LandmarkId>> seen;
     for (const Observation& o : kf.observations) {
       const std::string name = ObsName(o.keyframe_id, o.camera_index, o.landmark_id);
-      if (o.keyframe_id != id) Broken(name + " listed in keyframe " + std::to_string(id));
-      if (!seen.insert({o.camera_index, o.landmark_id}).second) Broken(name + " duplicated");
+      if (o.keyframe_id != id)
+        core::RequireInvariant(false, "Map: ", name + " listed in keyframe " + std::to_string(id));
+      if (!seen.insert({o.camera_index, o.landmark_id}).second)
+        core::RequireInvariant(false, "Map: ", name + " duplicated");
       const auto l = landmarks_.find(o.landmark_id);
-      if (l == landmarks_.end()) Broken(name + ": landmark missing");
+      if (l == landmarks_.end())
+        core::RequireInvariant(false, "Map: ", name + ": landmark missing");
       const auto& refs = l->second.observations;
       if (std::count(refs.begin(), refs.end(), ObservationRef{id, o.camera_index}) != 1) {
-        Broken(name + ": not listed exactly once by its landmark");
+        core::RequireInvariant(false, "Map: ", name + ": not listed exactly once by its landmark");
       }
       ++count;
     }
   }
   int ref_count = 0;
   for (const auto& [lid, l] : landmarks_) {
-    if (l.id != lid) Broken("landmark stored under id " + std::to_string(lid));
+    if (l.id != lid)
+      core::RequireInvariant(false, "Map: ", "landmark stored under id " + std::to_string(lid));
     if (l.parameterization == LandmarkParameterization::kInverseDepth &&
         !HasKeyframe(l.host_keyframe_id)) {
-      Broken("landmark " + std::to_string(lid) + ": host keyframe missing");
+      core::RequireInvariant(
+          false, "Map: ", "landmark " + std::to_string(lid) + ": host keyframe missing");
     }
     std::set<KeyframeId> observers;
     for (const ObservationRef& r : l.observations) {
       const auto kf = keyframes_.find(r.keyframe_id);
       if (kf == keyframes_.end() || kf->second.FindObservation(r.camera_index, lid) == nullptr) {
-        Broken(ObsName(r.keyframe_id, r.camera_index, lid) + ": missing in its keyframe");
+        core::RequireInvariant(
+            false,
+            "Map: ", ObsName(r.keyframe_id, r.camera_index, lid) + ": missing in its keyframe");
       }
       observers.insert(r.keyframe_id);
       ++ref_count;
@@ -486,20 +500,28 @@ void Map::Check() const {
     }
   }
   if (count != num_observations_ || ref_count != num_observations_) {
-    Broken("observation count " + std::to_string(num_observations_) + " but keyframes hold " +
-           std::to_string(count) + " and landmarks " + std::to_string(ref_count));
+    core::RequireInvariant(false, "Map: ",
+                           "observation count " + std::to_string(num_observations_) +
+                               " but keyframes hold " + std::to_string(count) + " and landmarks " +
+                               std::to_string(ref_count));
   }
-  if (covis != covisibility_) Broken("covisibility differs from a recomputation");
-  if (parent_.size() != keyframes_.size()) Broken("spanning tree size");
+  if (covis != covisibility_)
+    core::RequireInvariant(false, "Map: ", "covisibility differs from a recomputation");
+  if (parent_.size() != keyframes_.size())
+    core::RequireInvariant(false, "Map: ", "spanning tree size");
   for (const auto& [k, p] : parent_) {
-    if (!HasKeyframe(k)) Broken("tree holds removed keyframe " + std::to_string(k));
+    if (!HasKeyframe(k))
+      core::RequireInvariant(false, "Map: ", "tree holds removed keyframe " + std::to_string(k));
     const bool is_first = k == keyframes_.begin()->first;
     if (is_first != (p < 0)) {
-      Broken("keyframe " + std::to_string(k) + ": only the first keyframe may be the root");
+      core::RequireInvariant(
+          false,
+          "Map: ", "keyframe " + std::to_string(k) + ": only the first keyframe may be the root");
     }
     if (p >= 0 && (!HasKeyframe(p) || p >= k)) {
-      Broken("keyframe " + std::to_string(k) + ": parent " + std::to_string(p) +
-             " missing or not earlier");
+      core::RequireInvariant(false, "Map: ",
+                             "keyframe " + std::to_string(k) + ": parent " + std::to_string(p) +
+                                 " missing or not earlier");
     }
   }
 }

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "cairn/core/check.h"
+#include "cairn/core/enum_names.h"
 #include "cairn/factors/imu_factor.h"
 #include "observation_factors.h"
 #include "smoother_impl.h"
@@ -17,10 +19,6 @@ double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
 }
 
-[[noreturn]] void Bad(const std::string& field, const std::string& why) {
-  throw std::invalid_argument("SmootherOptions." + field + " " + why);
-}
-
 ceres::Problem::Options WindowProblemOptions() {
   ceres::Problem::Options problem_options;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -31,32 +29,32 @@ ceres::Problem::Options WindowProblemOptions() {
 
 }  // namespace
 
-const char* ToString(LeavePolicy policy) {
-  return policy == LeavePolicy::kFix ? "fix" : "marginalize";
-}
+constexpr core::EnumNames<LeavePolicy, 2> kLeavePolicyNames(
+    "leave policy", {{{LeavePolicy::kFix, "fix"}, {LeavePolicy::kMarginalize, "marginalize"}}});
+
+const char* ToString(LeavePolicy policy) { return kLeavePolicyNames.ToString(policy); }
 LeavePolicy LeavePolicyFromString(const std::string& name) {
-  if (name == "fix") return LeavePolicy::kFix;
-  if (name == "marginalize") return LeavePolicy::kMarginalize;
-  throw std::invalid_argument("unknown leave policy '" + name + "' (known: fix, marginalize)");
+  return kLeavePolicyNames.FromString(name);
 }
 
 void SmootherOptions::Check() const {
-  if (window_size < 2) Bad("window_size", "must be >= 2");
-  if (num_covisible_keyframes < 0) Bad("num_covisible_keyframes", "must be >= 0");
+  const core::Checker check("SmootherOptions");
+  if (window_size < 2) check.Fail("window_size must be >= 2");
+  if (num_covisible_keyframes < 0) check.Fail("num_covisible_keyframes must be >= 0");
   if (num_covisible_keyframes > 0 && leave_policy == LeavePolicy::kMarginalize) {
-    Bad("num_covisible_keyframes", "must be 0 with leave_policy kMarginalize");
+    check.Fail("num_covisible_keyframes must be 0 with leave_policy kMarginalize");
   }
-  if (min_covisibility_weight < 1) Bad("min_covisibility_weight", "must be >= 1");
+  if (min_covisibility_weight < 1) check.Fail("min_covisibility_weight must be >= 1");
   if (leave_policy != LeavePolicy::kFix && leave_policy != LeavePolicy::kMarginalize) {
-    Bad("leave_policy", "is not a LeavePolicy value");
+    check.Fail("leave_policy is not a LeavePolicy value");
   }
   solver.Check("SmootherOptions.solver");
   solver.RequireLinearSolver("SmootherOptions.solver", {ceres::DENSE_SCHUR, ceres::SPARSE_SCHUR});
-  if (!(chi2_mono > 0.0)) Bad("chi2_mono", "must be > 0");
-  if (!(chi2_stereo > 0.0)) Bad("chi2_stereo", "must be > 0");
-  if (!(chi2_depth > 0.0)) Bad("chi2_depth", "must be > 0");
-  if (max_resolve_iterations < 1) Bad("max_resolve_iterations", "must be >= 1");
-  if (!gravity.allFinite()) Bad("gravity", "must be finite");
+  if (!(chi2_mono > 0.0)) check.Fail("chi2_mono must be > 0");
+  if (!(chi2_stereo > 0.0)) check.Fail("chi2_stereo must be > 0");
+  if (!(chi2_depth > 0.0)) check.Fail("chi2_depth must be > 0");
+  if (max_resolve_iterations < 1) check.Fail("max_resolve_iterations must be >= 1");
+  if (!gravity.allFinite()) check.Fail("gravity must be finite");
   marginalization.Check();
 }
 

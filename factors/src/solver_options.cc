@@ -2,44 +2,32 @@
 
 #include <stdexcept>
 
+#include "cairn/core/check.h"
+#include "cairn/core/enum_names.h"
+
 namespace cairn::factors {
-namespace {
 
-[[noreturn]] void Bad(const std::string& owner, const std::string& field, const std::string& why) {
-  throw std::invalid_argument(owner + "." + field + " " + why);
-}
+constexpr core::EnumNames<RobustLoss, 3> kRobustLossNames("robust loss",
+                                                          {{{RobustLoss::kNone, "none"},
+                                                            {RobustLoss::kHuber, "huber"},
+                                                            {RobustLoss::kCauchy, "cauchy"}}});
 
-}  // namespace
-
-const char* ToString(RobustLoss loss) {
-  switch (loss) {
-    case RobustLoss::kNone:
-      return "none";
-    case RobustLoss::kHuber:
-      return "huber";
-    case RobustLoss::kCauchy:
-      return "cauchy";
-  }
-  return "unknown";
-}
-
+const char* ToString(RobustLoss loss) { return kRobustLossNames.ToString(loss); }
 RobustLoss RobustLossFromString(const std::string& name) {
-  if (name == "none") return RobustLoss::kNone;
-  if (name == "huber") return RobustLoss::kHuber;
-  if (name == "cauchy") return RobustLoss::kCauchy;
-  throw std::invalid_argument("unknown robust loss '" + name + "' (known: none, huber, cauchy)");
+  return kRobustLossNames.FromString(name);
 }
 
 void SolverOptions::Check(const std::string& owner) const {
-  if (max_iterations < 1) Bad(owner, "max_iterations", "must be >= 1");
-  if (!(function_tolerance >= 0.0)) Bad(owner, "function_tolerance", "must be >= 0");
-  if (!(gradient_tolerance >= 0.0)) Bad(owner, "gradient_tolerance", "must be >= 0");
-  if (!(parameter_tolerance >= 0.0)) Bad(owner, "parameter_tolerance", "must be >= 0");
-  if (num_threads < 1) Bad(owner, "num_threads", "must be >= 1");
+  const core::Checker check(owner);
+  if (max_iterations < 1) check.Fail("max_iterations must be >= 1");
+  if (!(function_tolerance >= 0.0)) check.Fail("function_tolerance must be >= 0");
+  if (!(gradient_tolerance >= 0.0)) check.Fail("gradient_tolerance must be >= 0");
+  if (!(parameter_tolerance >= 0.0)) check.Fail("parameter_tolerance must be >= 0");
+  if (num_threads < 1) check.Fail("num_threads must be >= 1");
   if (loss != RobustLoss::kNone && loss != RobustLoss::kHuber && loss != RobustLoss::kCauchy) {
-    Bad(owner, "loss", "is not a RobustLoss value");
+    check.Fail("loss is not a RobustLoss value");
   }
-  if (!(loss_scale > 0.0)) Bad(owner, "loss_scale", "must be > 0");
+  if (!(loss_scale > 0.0)) check.Fail("loss_scale must be > 0");
 }
 
 void SolverOptions::RequireLinearSolver(
@@ -49,7 +37,7 @@ void SolverOptions::RequireLinearSolver(
     if (type == linear_solver) return;
     names += (names.empty() ? "" : ", ") + std::string(ceres::LinearSolverTypeToString(type));
   }
-  Bad(owner, "linear_solver", "must be one of " + names);
+  core::Checker(owner).Fail("linear_solver must be one of " + names);
 }
 
 ceres::Solver::Options ToCeresSolverOptions(const SolverOptions& options) {

@@ -4,38 +4,27 @@
 #include <stdexcept>
 #include <string>
 
+#include "cairn/core/enum_names.h"
+
 namespace cairn::frontend {
 
-const char* ToString(SensorMode mode) {
-  switch (mode) {
-    case SensorMode::kMono:
-      return "mono";
-    case SensorMode::kStereo:
-      return "stereo";
-    case SensorMode::kRgbd:
-      return "rgbd";
-  }
-  return "unknown";
-}
+namespace {
 
+constexpr core::EnumNames<SensorMode, 3> kSensorModeNames(
+    "sensor mode",
+    {{{SensorMode::kMono, "mono"}, {SensorMode::kStereo, "stereo"}, {SensorMode::kRgbd, "rgbd"}}});
+constexpr core::EnumNames<TrackingState, 3> kTrackingStateNames(
+    "tracking state", {{{TrackingState::kNotInitialized, "not_initialized"},
+                        {TrackingState::kOk, "ok"},
+                        {TrackingState::kLost, "lost"}}});
+
+}  // namespace
+
+const char* ToString(SensorMode mode) { return kSensorModeNames.ToString(mode); }
 SensorMode SensorModeFromString(const std::string& name) {
-  if (name == "mono") return SensorMode::kMono;
-  if (name == "stereo") return SensorMode::kStereo;
-  if (name == "rgbd") return SensorMode::kRgbd;
-  throw std::invalid_argument("unknown sensor mode '" + name + "' (known: mono, stereo, rgbd)");
+  return kSensorModeNames.FromString(name);
 }
-
-const char* ToString(TrackingState state) {
-  switch (state) {
-    case TrackingState::kNotInitialized:
-      return "not_initialized";
-    case TrackingState::kOk:
-      return "ok";
-    case TrackingState::kLost:
-      return "lost";
-  }
-  return "unknown";
-}
+const char* ToString(TrackingState state) { return kTrackingStateNames.ToString(state); }
 
 int Frame::NumTracked() const {
   int n = 0;

@@ -8,6 +8,9 @@
 #include <string>
 #include <utility>
 
+#include "cairn/core/check.h"
+#include "cairn/core/enum_names.h"
+
 namespace cairn::frontend {
 
 namespace {
@@ -24,55 +27,53 @@ constexpr int kMaxCloseUntracked = 70;
 
 }  // namespace
 
-const char* ToString(FrameMatching matching) {
-  return matching == FrameMatching::kMatcher ? "matcher" : "projection";
-}
+constexpr core::EnumNames<FrameMatching, 2> kFrameMatchingNames(
+    "frame_matching",
+    {{{FrameMatching::kProjection, "projection"}, {FrameMatching::kMatcher, "matcher"}}});
 
+const char* ToString(FrameMatching matching) { return kFrameMatchingNames.ToString(matching); }
 FrameMatching FrameMatchingFromString(const std::string& name) {
-  if (name == "projection") return FrameMatching::kProjection;
-  if (name == "matcher") return FrameMatching::kMatcher;
-  throw std::invalid_argument("unknown frame_matching '" + name + "' (known: projection, matcher)");
+  return kFrameMatchingNames.FromString(name);
 }
 
 void TrackerOptions::Check() const {
-  auto fail = [](const std::string& field, const std::string& what) {
-    throw std::invalid_argument("tracker." + field + " " + what);
-  };
-  if (features.empty()) fail("features", "must name a plugin");
-  if (!(pixel_sigma > 0)) fail("pixel_sigma", "must be > 0");
-  if (!(last_frame_radius > 0)) fail("last_frame_radius", "must be > 0");
-  if (!(local_map_radius > 0)) fail("local_map_radius", "must be > 0");
-  if (min_last_frame_matches < 3) fail("min_last_frame_matches", "must be >= 3");
-  if (min_inliers < 3) fail("min_inliers", "must be >= 3");
+  const core::Checker check("tracker");
+  if (features.empty()) check.Fail("features must name a plugin");
+  if (!(pixel_sigma > 0)) check.Fail("pixel_sigma must be > 0");
+  if (!(last_frame_radius > 0)) check.Fail("last_frame_radius must be > 0");
+  if (!(local_map_radius > 0)) check.Fail("local_map_radius must be > 0");
+  if (min_last_frame_matches < 3) check.Fail("min_last_frame_matches must be >= 3");
+  if (min_inliers < 3) check.Fail("min_inliers must be >= 3");
   pose.Check();
-  if (min_frames_between_keyframes < 0) fail("min_frames_between_keyframes", "must be >= 0");
+  if (min_frames_between_keyframes < 0) check.Fail("min_frames_between_keyframes must be >= 0");
   if (max_frames_between_keyframes < 1 ||
       max_frames_between_keyframes < min_frames_between_keyframes) {
-    fail("max_frames_between_keyframes", "must be >= max(1, min_frames_between_keyframes)");
+    check.Fail("max_frames_between_keyframes must be >= max(1, min_frames_between_keyframes)");
   }
-  if (!(max_keyframe_interval > 0)) fail("max_keyframe_interval", "must be > 0");
+  if (!(max_keyframe_interval > 0)) check.Fail("max_keyframe_interval must be > 0");
   if (!(keyframe_tracked_ratio > 0 && keyframe_tracked_ratio <= 1)) {
-    fail("keyframe_tracked_ratio", "must be in (0, 1]");
+    check.Fail("keyframe_tracked_ratio must be in (0, 1]");
   }
-  if (local_keyframes < 1) fail("local_keyframes", "must be >= 1");
-  if (triangulation_keyframes < 1) fail("triangulation_keyframes", "must be >= 1");
-  if (map_reuse_keyframes < 0) fail("map_reuse_keyframes", "must be >= 0");
+  if (local_keyframes < 1) check.Fail("local_keyframes must be >= 1");
+  if (triangulation_keyframes < 1) check.Fail("triangulation_keyframes must be >= 1");
+  if (map_reuse_keyframes < 0) check.Fail("map_reuse_keyframes must be >= 0");
   stereo.Check();
-  if (!(max_depth_baselines > 0)) fail("max_depth_baselines", "must be > 0");
-  if (!(min_depth >= 0)) fail("min_depth", "must be >= 0");
-  if (!(max_depth > min_depth)) fail("max_depth", "must be > min_depth");
-  if (!(depth_sigma_factor > 0)) fail("depth_sigma_factor", "must be > 0");
-  if (min_init_points < 3) fail("min_init_points", "must be >= 3");
-  if (max_new_landmarks < 1) fail("max_new_landmarks", "must be >= 1");
+  if (!(max_depth_baselines > 0)) check.Fail("max_depth_baselines must be > 0");
+  if (!(min_depth >= 0)) check.Fail("min_depth must be >= 0");
+  if (!(max_depth > min_depth)) check.Fail("max_depth must be > min_depth");
+  if (!(depth_sigma_factor > 0)) check.Fail("depth_sigma_factor must be > 0");
+  if (min_init_points < 3) check.Fail("min_init_points must be >= 3");
+  if (max_new_landmarks < 1) check.Fail("max_new_landmarks must be >= 1");
   initializer.Check();
-  if (!(min_parallax_degrees > 0)) fail("min_parallax_degrees", "must be > 0");
-  if (max_init_frames < 1) fail("max_init_frames", "must be >= 1");
-  if (!(min_found_ratio >= 0 && min_found_ratio <= 1)) fail("min_found_ratio", "must be in [0, 1]");
+  if (!(min_parallax_degrees > 0)) check.Fail("min_parallax_degrees must be > 0");
+  if (max_init_frames < 1) check.Fail("max_init_frames must be >= 1");
+  if (!(min_found_ratio >= 0 && min_found_ratio <= 1))
+    check.Fail("min_found_ratio must be in [0, 1]");
   if (!(redundant_keyframe_ratio > 0 && redundant_keyframe_ratio <= 1)) {
-    fail("redundant_keyframe_ratio", "must be in (0, 1]");
+    check.Fail("redundant_keyframe_ratio must be in (0, 1]");
   }
-  if (redundant_keyframe_observers < 1) fail("redundant_keyframe_observers", "must be >= 1");
-  if (max_lost_frames < 1) fail("max_lost_frames", "must be >= 1");
+  if (redundant_keyframe_observers < 1) check.Fail("redundant_keyframe_observers must be >= 1");
+  if (max_lost_frames < 1) check.Fail("max_lost_frames must be >= 1");
 }
 
 FrameBuilderOptions ToFrameBuilderOptions(const TrackerOptions& o) {
