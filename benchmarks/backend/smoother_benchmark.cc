@@ -73,178 +73,167 @@ double Ate(const std::vector<SE3d>& truth, const std::vector<SE3d>& estimate) {
       .rmse;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"Incremental smoother on a synthetic stereo stream"};
-  const cairn::backend::SmootherOptions defaults;
+struct Args {
   int num_keyframes = 300, window = 10, observations = 150, threads = 1;
-  int iterations = defaults.solver.max_iterations;
-  int resolve_iterations = defaults.max_resolve_iterations;
+  int iterations = backend::SmootherOptions().solver.max_iterations;
+  int resolve_iterations = backend::SmootherOptions().max_resolve_iterations;
   unsigned seed = 1;
   double sigma = 0.7;
   std::string solver = "dense";
   bool json = false, okvis = false;
-  app.add_option("--keyframes", num_keyframes, "keyframes in the stream")
+};
+
+void AddOptions(CLI::App* app, Args* args) {
+  app->add_option("--keyframes", args->num_keyframes, "keyframes in the stream")
       ->check(CLI::Range(3, 100000));
-  app.add_option("--window", window, "window size")->check(CLI::Range(2, 1000));
-  app.add_option("--observations", observations, "observations per keyframe")
+  app->add_option("--window", args->window, "window size")->check(CLI::Range(2, 1000));
+  app->add_option("--observations", args->observations, "observations per keyframe")
       ->check(CLI::Range(10, 100000));
-  app.add_option("--sigma", sigma, "pixel noise sigma")->check(CLI::Range(0.0, 10.0));
-  app.add_option("--solver", solver, "dense (DENSE_SCHUR) or sparse (SPARSE_SCHUR)")
+  app->add_option("--sigma", args->sigma, "pixel noise sigma")->check(CLI::Range(0.0, 10.0));
+  app->add_option("--solver", args->solver, "dense (DENSE_SCHUR) or sparse (SPARSE_SCHUR)")
       ->check(CLI::IsMember({"dense", "sparse"}));
-  app.add_option("--iterations", iterations, "max iterations of the first solve")
+  app->add_option("--iterations", args->iterations, "max iterations of the first solve")
       ->check(CLI::Range(1, 1000));
-  app.add_option("--resolve-iterations", resolve_iterations,
-                 "max iterations of the solve after outlier rejection")
+  app->add_option("--resolve-iterations", args->resolve_iterations,
+                  "max iterations of the solve after outlier rejection")
       ->check(CLI::Range(1, 1000));
-  app.add_option("--threads", threads, "Ceres threads")->check(CLI::Range(1, 64));
-  app.add_option("--seed", seed, "stream seed");
-  app.add_flag("--okvis", okvis,
-               "kMarginalize: drop the leaving keyframe's observations of still-tracked landmarks "
-               "instead of marginalising them (marginalize_tracked_landmarks = false)");
-  app.add_flag("--json", json, "print JSON instead of a table");
-  CLI11_PARSE(app, argc, argv);
+  app->add_option("--threads", args->threads, "Ceres threads")->check(CLI::Range(1, 64));
+  app->add_option("--seed", args->seed, "stream seed");
+  app->add_flag("--okvis", args->okvis,
+                "kMarginalize: drop the leaving keyframe's observations of still-tracked "
+                "landmarks instead of marginalising them (marginalize_tracked_landmarks = false)");
+  app->add_flag("--json", args->json, "print JSON instead of a table");
+}
 
-  test::StereoStreamOptions stream_options;
-  stream_options.num_keyframes = num_keyframes;
-  stream_options.target_observations = observations;
-  stream_options.pixel_sigma = sigma;
-  stream_options.seed = seed;
-  const test::SyntheticStereoStream stream = test::SyntheticStereoStream::Generate(stream_options);
-  const double sigma_model = std::max(sigma, 0.1);
-  std::vector<SE3d> truth;
-  for (const auto& kf : stream.keyframes) truth.push_back(kf.world_from_body_true);
-
-  std::vector<Row> rows;
-  for (const backend::LeavePolicy policy :
-       {backend::LeavePolicy::kFix, backend::LeavePolicy::kMarginalize}) {
-    backend::SmootherOptions options;
-    options.window_size = window;
-    options.leave_policy = policy;
-    options.solver.linear_solver = solver == "dense" ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
-    options.solver.max_iterations = iterations;
-    options.max_resolve_iterations = resolve_iterations;
-    options.marginalize_tracked_landmarks = !okvis;
-    options.solver.num_threads = threads;
-    backend::Smoother smoother(options, stream.rig);
-    std::vector<double> latency_ms, cpu_ms;
-    std::vector<SE3d> estimate;
-    Row row;
-    row.policy = backend::ToString(policy);
-    double sum_iterations = 0, sum_obs = 0;
-    for (size_t k = 0; k < stream.keyframes.size(); ++k) {
-      const auto& kf = stream.keyframes[k];
-      SE3d init = kf.world_from_body_true;
-      if (k == 1) {
-        init = estimate[0] * (truth[0].Inverse() * truth[1]);
-      } else if (k >= 2) {
-        init = test::PredictConstantVelocity(estimate[k - 2], estimate[k - 1]);
-      }
-      const auto t0 = std::chrono::steady_clock::now();
-      const double c0 = ThreadCpuMs();
-      const backend::SmootherSummary s =
-          smoother.InsertKeyframe(test::ToBackendKeyframe(kf, init, sigma_model, &smoother.map()),
-                                  test::ToBackendLandmarks(kf, init));
-      cpu_ms.push_back(ThreadCpuMs() - c0);
-      latency_ms.push_back(
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-      sum_iterations += s.iterations;
-      sum_obs += static_cast<double>(kf.observations.size());
-      row.outliers += s.outliers_removed;
-      row.mean_residuals += s.num_residuals;
-      row.mean_landmarks += s.num_landmarks;
-      row.mean_fixed += s.num_fixed_keyframes;
-      row.build_ms += 1e3 * s.build_seconds;
-      row.solve_ms += 1e3 * s.solve_seconds;
-      row.outlier_ms += 1e3 * s.outlier_seconds;
-      row.resolve_ms += 1e3 * s.resolve_seconds;
-      row.marg_ms += 1e3 * s.marginalization_seconds;
-      estimate.clear();
-      const auto lock = smoother.map().ReadLock();
-      for (size_t j = 0; j <= k; ++j) {
-        estimate.push_back(
-            smoother.map().keyframe(static_cast<backend::KeyframeId>(j)).WorldFromBody());
-      }
+// The stream through the smoother under `policy`: per-keyframe latency and problem sizes, the
+// final keyframe poses in *estimate.
+Row RunSmoother(const Args& args, const test::SyntheticStereoStream& stream,
+                const std::vector<SE3d>& truth, backend::LeavePolicy policy,
+                backend::Smoother* smoother_ptr, std::vector<SE3d>* estimate) {
+  backend::Smoother& smoother = *smoother_ptr;
+  const double sigma_model = std::max(args.sigma, 0.1);
+  std::vector<double> latency_ms, cpu_ms;
+  Row row;
+  row.policy = backend::ToString(policy);
+  double sum_iterations = 0, sum_obs = 0;
+  for (size_t k = 0; k < stream.keyframes.size(); ++k) {
+    const auto& kf = stream.keyframes[k];
+    SE3d init = kf.world_from_body_true;
+    if (k == 1) {
+      init = (*estimate)[0] * (truth[0].Inverse() * truth[1]);
+    } else if (k >= 2) {
+      init = test::PredictConstantVelocity((*estimate)[k - 2], (*estimate)[k - 1]);
     }
-    row.keyframes = static_cast<int>(latency_ms.size());
-    for (double* x : {&row.mean_residuals, &row.mean_landmarks, &row.mean_fixed, &row.build_ms,
-                      &row.solve_ms, &row.outlier_ms, &row.resolve_ms, &row.marg_ms}) {
-      *x /= row.keyframes;
-    }
-    row.median_ms = Percentile(latency_ms, 0.5);
-    row.p95_ms = Percentile(latency_ms, 0.95);
-    row.cpu_median_ms = Percentile(cpu_ms, 0.5);
-    row.cpu_p95_ms = Percentile(cpu_ms, 0.95);
-    row.max_ms = *std::max_element(latency_ms.begin(), latency_ms.end());
-    row.mean_iterations = sum_iterations / row.keyframes;
-    row.mean_observations = sum_obs / row.keyframes;
-    row.ate = Ate(truth, estimate);
-
-    // Full batch BA over the same data, started from the smoother's estimate.
-    backend::Map batch;
-    for (const auto& kf : stream.keyframes) {
-      for (backend::Landmark l : test::ToBackendLandmarks(kf, estimate[kf.id])) {
-        const auto lock = smoother.map().ReadLock();
-        if (smoother.map().HasLandmark(l.id)) {
-          l.point_in_world = smoother.map().landmark(l.id).point_in_world;
-        }
-        batch.AddLandmark(l);
-      }
-      batch.AddKeyframe(test::ToBackendKeyframe(kf, estimate[kf.id], sigma_model));
-    }
-    backend::GlobalBundleAdjustmentOptions ba_options;
-    ba_options.reject_outliers = true;
-    ba_options.solver.num_threads = threads;
     const auto t0 = std::chrono::steady_clock::now();
-    const backend::GlobalBundleAdjustmentSummary batch_summary =
-        backend::GlobalBundleAdjustment(stream.rig, &batch, ba_options);
-    row.batch_iterations = batch_summary.iterations;
-    row.batch_report = batch_summary.ceres_report;
-    row.batch_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::vector<SE3d> batch_estimate;
-    for (const auto& kf : stream.keyframes)
-      batch_estimate.push_back(batch.keyframe(kf.id).WorldFromBody());
-    row.batch_ate = Ate(truth, batch_estimate);
-    row.ratio = row.ate / row.batch_ate;
-    rows.push_back(row);
-  }
-
-  if (json) {
-    nlohmann::json out = nlohmann::json::array();
-    for (const Row& r : rows) {
-      out.push_back({{"policy", r.policy},
-                     {"keyframes", r.keyframes},
-                     {"window", window},
-                     {"solver", solver},
-                     {"observations_per_keyframe", r.mean_observations},
-                     {"latency_median_ms", r.median_ms},
-                     {"latency_p95_ms", r.p95_ms},
-                     {"latency_max_ms", r.max_ms},
-                     {"mean_iterations", r.mean_iterations},
-                     {"outliers_removed", r.outliers},
-                     {"ate_rmse_m", r.ate},
-                     {"batch_ate_rmse_m", r.batch_ate},
-                     {"ate_ratio", r.ratio},
-                     {"batch_seconds", r.batch_seconds}});
-      nlohmann::json stages;
-      stages["build"] = r.build_ms;
-      stages["solve"] = r.solve_ms;
-      stages["outlier_rejection"] = r.outlier_ms;
-      stages["resolve"] = r.resolve_ms;
-      stages["marginalization"] = r.marg_ms;
-      out.back()["mean_stage_ms"] = stages;
-      out.back()["cpu_latency_median_ms"] = r.cpu_median_ms;
-      out.back()["cpu_latency_p95_ms"] = r.cpu_p95_ms;
-      out.back()["mean_residual_blocks"] = r.mean_residuals;
-      out.back()["mean_landmarks"] = r.mean_landmarks;
-      out.back()["mean_fixed_keyframes"] = r.mean_fixed;
-      out.back()["batch_iterations"] = r.batch_iterations;
+    const double c0 = ThreadCpuMs();
+    const backend::SmootherSummary s =
+        smoother.InsertKeyframe(test::ToBackendKeyframe(kf, init, sigma_model, &smoother.map()),
+                                test::ToBackendLandmarks(kf, init));
+    cpu_ms.push_back(ThreadCpuMs() - c0);
+    latency_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    sum_iterations += s.iterations;
+    sum_obs += static_cast<double>(kf.observations.size());
+    row.outliers += s.outliers_removed;
+    row.mean_residuals += s.num_residuals;
+    row.mean_landmarks += s.num_landmarks;
+    row.mean_fixed += s.num_fixed_keyframes;
+    row.build_ms += 1e3 * s.build_seconds;
+    row.solve_ms += 1e3 * s.solve_seconds;
+    row.outlier_ms += 1e3 * s.outlier_seconds;
+    row.resolve_ms += 1e3 * s.resolve_seconds;
+    row.marg_ms += 1e3 * s.marginalization_seconds;
+    estimate->clear();
+    const auto lock = smoother.map().ReadLock();
+    for (size_t j = 0; j <= k; ++j) {
+      estimate->push_back(
+          smoother.map().keyframe(static_cast<backend::KeyframeId>(j)).WorldFromBody());
     }
-    std::printf("%s\n", out.dump(2).c_str());
-    return 0;
   }
+  row.keyframes = static_cast<int>(latency_ms.size());
+  for (double* x : {&row.mean_residuals, &row.mean_landmarks, &row.mean_fixed, &row.build_ms,
+                    &row.solve_ms, &row.outlier_ms, &row.resolve_ms, &row.marg_ms}) {
+    *x /= row.keyframes;
+  }
+  row.median_ms = Percentile(latency_ms, 0.5);
+  row.p95_ms = Percentile(latency_ms, 0.95);
+  row.cpu_median_ms = Percentile(cpu_ms, 0.5);
+  row.cpu_p95_ms = Percentile(cpu_ms, 0.95);
+  row.max_ms = *std::max_element(latency_ms.begin(), latency_ms.end());
+  row.mean_iterations = sum_iterations / row.keyframes;
+  row.mean_observations = sum_obs / row.keyframes;
+  row.ate = Ate(truth, *estimate);
+  return row;
+}
+
+// Full batch BA over the same data, started from the smoother's estimate.
+void RunBatch(const Args& args, const test::SyntheticStereoStream& stream,
+              const std::vector<SE3d>& truth, const backend::Smoother& smoother,
+              const std::vector<SE3d>& estimate, Row* row) {
+  const double sigma_model = std::max(args.sigma, 0.1);
+  backend::Map batch;
+  for (const auto& kf : stream.keyframes) {
+    for (backend::Landmark l : test::ToBackendLandmarks(kf, estimate[kf.id])) {
+      const auto lock = smoother.map().ReadLock();
+      if (smoother.map().HasLandmark(l.id)) {
+        l.point_in_world = smoother.map().landmark(l.id).point_in_world;
+      }
+      batch.AddLandmark(l);
+    }
+    batch.AddKeyframe(test::ToBackendKeyframe(kf, estimate[kf.id], sigma_model));
+  }
+  backend::GlobalBundleAdjustmentOptions ba_options;
+  ba_options.reject_outliers = true;
+  ba_options.solver.num_threads = args.threads;
+  const auto t0 = std::chrono::steady_clock::now();
+  const backend::GlobalBundleAdjustmentSummary batch_summary =
+      backend::GlobalBundleAdjustment(stream.rig, &batch, ba_options);
+  row->batch_iterations = batch_summary.iterations;
+  row->batch_report = batch_summary.ceres_report;
+  row->batch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::vector<SE3d> batch_estimate;
+  for (const auto& kf : stream.keyframes) {
+    batch_estimate.push_back(batch.keyframe(kf.id).WorldFromBody());
+  }
+  row->batch_ate = Ate(truth, batch_estimate);
+  row->ratio = row->ate / row->batch_ate;
+}
+
+void PrintJson(const std::vector<Row>& rows, const Args& args) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const Row& r : rows) {
+    out.push_back({{"policy", r.policy},
+                   {"keyframes", r.keyframes},
+                   {"window", args.window},
+                   {"solver", args.solver},
+                   {"observations_per_keyframe", r.mean_observations},
+                   {"latency_median_ms", r.median_ms},
+                   {"latency_p95_ms", r.p95_ms},
+                   {"latency_max_ms", r.max_ms},
+                   {"mean_iterations", r.mean_iterations},
+                   {"outliers_removed", r.outliers},
+                   {"ate_rmse_m", r.ate},
+                   {"batch_ate_rmse_m", r.batch_ate},
+                   {"ate_ratio", r.ratio},
+                   {"batch_seconds", r.batch_seconds}});
+    nlohmann::json stages;
+    stages["build"] = r.build_ms;
+    stages["solve"] = r.solve_ms;
+    stages["outlier_rejection"] = r.outlier_ms;
+    stages["resolve"] = r.resolve_ms;
+    stages["marginalization"] = r.marg_ms;
+    out.back()["mean_stage_ms"] = stages;
+    out.back()["cpu_latency_median_ms"] = r.cpu_median_ms;
+    out.back()["cpu_latency_p95_ms"] = r.cpu_p95_ms;
+    out.back()["mean_residual_blocks"] = r.mean_residuals;
+    out.back()["mean_landmarks"] = r.mean_landmarks;
+    out.back()["mean_fixed_keyframes"] = r.mean_fixed;
+    out.back()["batch_iterations"] = r.batch_iterations;
+  }
+  std::printf("%s\n", out.dump(2).c_str());
+}
+
+void PrintTable(const std::vector<Row>& rows) {
   std::printf("%-12s %5s %6s %9s %9s %9s %6s %8s %11s %11s %7s %8s\n", "policy", "kfs", "obs/kf",
               "median ms", "p95 ms", "max ms", "iters", "outliers", "ATE m", "batch ATE m", "ratio",
               "batch s");
@@ -273,6 +262,48 @@ int main(int argc, char** argv) {
   for (const Row& r : rows) {
     std::printf("%-12s %7.2f %7.2f %7.2f %7.2f %7.2f\n", r.policy.c_str(), r.build_ms, r.solve_ms,
                 r.outlier_ms, r.resolve_ms, r.marg_ms);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Incremental smoother on a synthetic stereo stream"};
+  Args args;
+  AddOptions(&app, &args);
+  CLI11_PARSE(app, argc, argv);
+
+  test::StereoStreamOptions stream_options;
+  stream_options.num_keyframes = args.num_keyframes;
+  stream_options.target_observations = args.observations;
+  stream_options.pixel_sigma = args.sigma;
+  stream_options.seed = args.seed;
+  const test::SyntheticStereoStream stream = test::SyntheticStereoStream::Generate(stream_options);
+  std::vector<SE3d> truth;
+  for (const auto& kf : stream.keyframes) truth.push_back(kf.world_from_body_true);
+
+  std::vector<Row> rows;
+  for (const backend::LeavePolicy policy :
+       {backend::LeavePolicy::kFix, backend::LeavePolicy::kMarginalize}) {
+    backend::SmootherOptions options;
+    options.window_size = args.window;
+    options.leave_policy = policy;
+    options.solver.linear_solver =
+        args.solver == "dense" ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
+    options.solver.max_iterations = args.iterations;
+    options.max_resolve_iterations = args.resolve_iterations;
+    options.marginalize_tracked_landmarks = !args.okvis;
+    options.solver.num_threads = args.threads;
+    backend::Smoother smoother(options, stream.rig);
+    std::vector<SE3d> estimate;
+    Row row = RunSmoother(args, stream, truth, policy, &smoother, &estimate);
+    RunBatch(args, stream, truth, smoother, estimate, &row);
+    rows.push_back(row);
+  }
+  if (args.json) {
+    PrintJson(rows, args);
+  } else {
+    PrintTable(rows);
   }
   return 0;
 }

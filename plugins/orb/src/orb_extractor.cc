@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <functional>
 #include <future>
 #include <queue>
 #include <stdexcept>
@@ -200,92 +201,88 @@ void OrbExtractor::SetMaxThreads(int threads) {
   threads_ = std::min(options_.num_threads, threads);
 }
 
-void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask, bool settle,
-                                LevelScratch* scratch, LevelResult* result) const {
-  result->keypoints.clear();
-  result->descriptors.release();
-  std::vector<cv::KeyPoint>& corners = scratch->corners;
-  std::vector<cv::KeyPoint>& cell_corners = scratch->cell_corners;
-  std::vector<cv::KeyPoint> selected;
-  const cv::Mat& image = pyramid_[l];
-  if (image.empty()) return;
-  // FAST-9 inside [kEdgeThreshold, size - kEdgeThreshold): the ROIs are 3 pixels larger on
-  // each side because FAST never reports its outermost 3 pixels.
-  const int b = kEdgeThreshold - 3;
-  if (image.cols - 2 * b < 7 || image.rows - 2 * b < 7) return;
-  // Full-resolution mapping with pixel centres aligned (cv::resize's convention; exact for
-  // the composition of resizes since the ratios multiply).
-  const float sx = static_cast<float>(gray.cols) / image.cols;
-  const float sy = static_cast<float>(gray.rows) / image.rows;
-  const auto masked_out = [&](const cv::KeyPoint& kp) {
-    if (mask.empty()) return false;
-    const int x =
-        std::clamp(static_cast<int>(std::lround((kp.pt.x + 0.5f) * sx - 0.5f)), 0, gray.cols - 1);
-    const int y =
-        std::clamp(static_cast<int>(std::lround((kp.pt.y + 0.5f) * sy - 0.5f)), 0, gray.rows - 1);
-    return mask.at<uint8_t>(y, x) == 0;
-  };
-  const float min_x = kEdgeThreshold;
-  const float min_y = kEdgeThreshold;
-  const float max_x = image.cols - kEdgeThreshold;
-  const float max_y = image.rows - kEdgeThreshold;
-  const int cells_x =
-      std::max(1, static_cast<int>(std::lround((max_x - min_x) / options_.cell_size)));
-  const int cells_y =
-      std::max(1, static_cast<int>(std::lround((max_y - min_y) / options_.cell_size)));
-  const float cell_w = (max_x - min_x) / cells_x;
-  const float cell_h = (max_y - min_y) / cells_y;
-  const auto cell_of = [&](const cv::KeyPoint& kp) {
+// The cells of a level's interior [kEdgeThreshold, size - kEdgeThreshold): about cell_size
+// pixels square, at least one per axis.
+struct OrbExtractor::LevelGrid {
+  float min_x = 0, min_y = 0, max_x = 0, max_y = 0;
+  int cells_x = 1, cells_y = 1;
+  float cell_w = 0, cell_h = 0;
+
+  LevelGrid(const cv::Mat& image, int cell_size)
+      : min_x(kEdgeThreshold),
+        min_y(kEdgeThreshold),
+        max_x(image.cols - kEdgeThreshold),
+        max_y(image.rows - kEdgeThreshold),
+        cells_x(std::max(1, static_cast<int>(std::lround((max_x - min_x) / cell_size)))),
+        cells_y(std::max(1, static_cast<int>(std::lround((max_y - min_y) / cell_size)))),
+        cell_w((max_x - min_x) / cells_x),
+        cell_h((max_y - min_y) / cells_y) {}
+
+  int CellOf(const cv::KeyPoint& kp) const {
     const int cx = std::clamp(static_cast<int>((kp.pt.x - min_x) / cell_w), 0, cells_x - 1);
     const int cy = std::clamp(static_cast<int>((kp.pt.y - min_y) / cell_h), 0, cells_y - 1);
     return cy * cells_x + cx;
-  };
+  }
+  // The cell (cx, cy) as [x0, x1) x [y0, y1) in whole pixels.
+  cv::Rect Cell(int cx, int cy) const {
+    const int x0 = static_cast<int>(std::floor(min_x + cx * cell_w));
+    const int y0 = static_cast<int>(std::floor(min_y + cy * cell_h));
+    const int x1 = cx + 1 == cells_x ? static_cast<int>(max_x)
+                                     : static_cast<int>(std::floor(min_x + (cx + 1) * cell_w));
+    const int y1 = cy + 1 == cells_y ? static_cast<int>(max_y)
+                                     : static_cast<int>(std::floor(min_y + (cy + 1) * cell_h));
+    return cv::Rect(x0, y0, x1 - x0, y1 - y0);
+  }
+};
 
-  // Per-cell adaptive threshold: the whole level at the level's first-pass threshold, then the
-  // cells that got no corner again at lower thresholds (ORB-SLAM runs both per cell; one pass
-  // over the level finds the same strong corners faster). The first call settles the
-  // threshold on its own image (steps of 4), so that the first frames see the same threshold as
-  // the following ones (a mono initialisation pairs them).
+int OrbExtractor::FirstPassCorners(int l, const cv::Mat& image, const MaskTest& masked_out,
+                                   bool settle, std::vector<cv::KeyPoint>* corners) const {
+  // FAST-9 inside [kEdgeThreshold, size - kEdgeThreshold): the ROI is 3 pixels larger on each
+  // side because FAST never reports its outermost 3 pixels. The first call settles the threshold
+  // on its own image (steps of 4), so that the first frames see the same threshold as the
+  // following ones (a mono initialisation pairs them).
+  const int b = kEdgeThreshold - 3;
   const double target = CornerAim(l);
   int threshold = fast_thresholds_[l];
   while (true) {
-    corners.clear();
-    cv::FAST(image(cv::Rect(b, b, image.cols - 2 * b, image.rows - 2 * b)), corners, threshold,
+    corners->clear();
+    cv::FAST(image(cv::Rect(b, b, image.cols - 2 * b, image.rows - 2 * b)), *corners, threshold,
              true, cv::FastFeatureDetector::TYPE_9_16);
-    for (cv::KeyPoint& kp : corners) kp.pt += cv::Point2f(b, b);
-    corners.erase(std::remove_if(corners.begin(), corners.end(), masked_out), corners.end());
-    if (!settle || corners.size() <= 1.5 * target || threshold >= options_.max_fast_threshold) {
-      break;
+    for (cv::KeyPoint& kp : *corners) kp.pt += cv::Point2f(b, b);
+    corners->erase(std::remove_if(corners->begin(), corners->end(), masked_out), corners->end());
+    if (!settle || corners->size() <= 1.5 * target || threshold >= options_.max_fast_threshold) {
+      return threshold;
     }
     threshold = std::min(threshold + 4, options_.max_fast_threshold);
   }
-  result->threshold = threshold;
-  result->first_pass_corners = static_cast<int>(corners.size());
-  std::vector<char> has_corner(cells_x * cells_y, 0);
-  for (const cv::KeyPoint& kp : corners) has_corner[cell_of(kp)] = 1;
-  for (int cy = 0; cy < cells_y; ++cy) {
-    for (int cx = 0; cx < cells_x; ++cx) {
-      if (has_corner[cy * cells_x + cx]) continue;
-      // The cell [x0, x1) x [y0, y1) and 3 pixels around it.
-      const int x0 = static_cast<int>(std::floor(min_x + cx * cell_w));
-      const int y0 = static_cast<int>(std::floor(min_y + cy * cell_h));
-      const int x1 = cx + 1 == cells_x ? static_cast<int>(max_x)
-                                       : static_cast<int>(std::floor(min_x + (cx + 1) * cell_w));
-      const int y1 = cy + 1 == cells_y ? static_cast<int>(max_y)
-                                       : static_cast<int>(std::floor(min_y + (cy + 1) * cell_h));
-      if (x1 <= x0 || y1 <= y0) continue;
+}
+
+void OrbExtractor::FillEmptyCells(const cv::Mat& image, const LevelGrid& grid, int threshold,
+                                  const MaskTest& masked_out, LevelScratch* scratch) const {
+  std::vector<cv::KeyPoint>& corners = scratch->corners;
+  std::vector<char> has_corner(grid.cells_x * grid.cells_y, 0);
+  for (const cv::KeyPoint& kp : corners) has_corner[grid.CellOf(kp)] = 1;
+  for (int cy = 0; cy < grid.cells_y; ++cy) {
+    for (int cx = 0; cx < grid.cells_x; ++cx) {
+      if (has_corner[cy * grid.cells_x + cx]) continue;
+      const cv::Rect cell = grid.Cell(cx, cy);
+      if (cell.width <= 0 || cell.height <= 0) continue;
       // An adapted (raised) threshold falls back to initial_fast_threshold first: a weakly
       // textured cell keeps its texture corners rather than jumping to noise-level ones.
       const int fallbacks[2] = {options_.initial_fast_threshold, options_.min_fast_threshold};
       for (int f = threshold > options_.initial_fast_threshold ? 0 : 1; f < 2; ++f) {
-        const int fallback = fallbacks[f];
+        std::vector<cv::KeyPoint>& cell_corners = scratch->cell_corners;
         cell_corners.clear();
-        cv::FAST(image(cv::Rect(x0 - 3, y0 - 3, x1 - x0 + 6, y1 - y0 + 6)), cell_corners, fallback,
-                 true, cv::FastFeatureDetector::TYPE_9_16);
+        // The cell and 3 pixels around it (FAST's border).
+        cv::FAST(image(cv::Rect(cell.x - 3, cell.y - 3, cell.width + 6, cell.height + 6)),
+                 cell_corners, fallbacks[f], true, cv::FastFeatureDetector::TYPE_9_16);
         bool found = false;
         for (cv::KeyPoint& kp : cell_corners) {
-          kp.pt += cv::Point2f(x0 - 3, y0 - 3);
-          if (kp.pt.x < x0 || kp.pt.x >= x1 || kp.pt.y < y0 || kp.pt.y >= y1) continue;
+          kp.pt += cv::Point2f(cell.x - 3, cell.y - 3);
+          if (kp.pt.x < cell.x || kp.pt.x >= cell.x + cell.width || kp.pt.y < cell.y ||
+              kp.pt.y >= cell.y + cell.height) {
+            continue;
+          }
           if (masked_out(kp)) continue;
           corners.push_back(kp);
           found = true;
@@ -294,13 +291,12 @@ void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask,
       }
     }
   }
+}
 
-  selected = DistributeQuadTree(corners, min_x, max_x, min_y, max_y, features_per_level_[l]);
-  if (selected.empty()) return;
-
-  // Orientation by intensity centroid.
+void OrbExtractor::Orient(const cv::Mat& image, std::vector<cv::KeyPoint>* keypoints) const {
+  // Orientation by intensity centroid over the circular patch.
   const int step = static_cast<int>(image.step1());
-  for (cv::KeyPoint& kp : selected) {
+  for (cv::KeyPoint& kp : *keypoints) {
     const uint8_t* center =
         image.ptr<uint8_t>(static_cast<int>(kp.pt.y)) + static_cast<int>(kp.pt.x);
     int m10 = 0;
@@ -324,7 +320,10 @@ void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask,
     kp.octave = 0;                                         // the single level given to orb_
     kp.size = static_cast<float>(kPatchSize);
   }
+}
 
+void OrbExtractor::Describe(int l, const cv::Mat& image, const std::vector<cv::KeyPoint>& selected,
+                            cv::Point2f to_full, LevelScratch* scratch, LevelResult* result) const {
   // Rotated BRIEF on this level (OpenCV smooths it and keeps the provided angles).
   std::vector<cv::KeyPoint> described = selected;
   cv::Mat descriptors;
@@ -336,8 +335,8 @@ void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask,
   result->descriptors = descriptors;
   for (const cv::KeyPoint& kp : described) {
     frontend::Keypoint out;
-    out.x = (kp.pt.x + 0.5f) * sx - 0.5f;
-    out.y = (kp.pt.y + 0.5f) * sy - 0.5f;
+    out.x = (kp.pt.x + 0.5f) * to_full.x - 0.5f;
+    out.y = (kp.pt.y + 0.5f) * to_full.y - 0.5f;
     out.octave = l;
     out.scale = level_scales_[l];
     double angle = kp.angle * CV_PI / 180.0;
@@ -347,6 +346,40 @@ void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask,
     out.size = kPatchSize * level_scales_[l];
     result->keypoints.push_back(out);
   }
+}
+
+void OrbExtractor::ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask, bool settle,
+                                LevelScratch* scratch, LevelResult* result) const {
+  result->keypoints.clear();
+  result->descriptors.release();
+  const cv::Mat& image = pyramid_[l];
+  if (image.empty()) return;
+  const int b = kEdgeThreshold - 3;
+  if (image.cols - 2 * b < 7 || image.rows - 2 * b < 7) return;
+  // Full-resolution mapping with pixel centres aligned (cv::resize's convention; exact for
+  // the composition of resizes since the ratios multiply).
+  const cv::Point2f to_full(static_cast<float>(gray.cols) / image.cols,
+                            static_cast<float>(gray.rows) / image.rows);
+  const MaskTest masked_out = [&](const cv::KeyPoint& kp) {
+    if (mask.empty()) return false;
+    const int x = std::clamp(static_cast<int>(std::lround((kp.pt.x + 0.5f) * to_full.x - 0.5f)), 0,
+                             gray.cols - 1);
+    const int y = std::clamp(static_cast<int>(std::lround((kp.pt.y + 0.5f) * to_full.y - 0.5f)), 0,
+                             gray.rows - 1);
+    return mask.at<uint8_t>(y, x) == 0;
+  };
+  // Per-cell adaptive threshold: the whole level at the level's first-pass threshold, then the
+  // cells that got no corner again at lower thresholds (ORB-SLAM runs both per cell; one pass
+  // over the level finds the same strong corners faster).
+  const LevelGrid grid(image, options_.cell_size);
+  result->threshold = FirstPassCorners(l, image, masked_out, settle, &scratch->corners);
+  result->first_pass_corners = static_cast<int>(scratch->corners.size());
+  FillEmptyCells(image, grid, result->threshold, masked_out, scratch);
+  std::vector<cv::KeyPoint> selected = DistributeQuadTree(
+      scratch->corners, grid.min_x, grid.max_x, grid.min_y, grid.max_y, features_per_level_[l]);
+  if (selected.empty()) return;
+  Orient(image, &selected);
+  Describe(l, image, selected, to_full, scratch, result);
 }
 
 frontend::FeatureSet OrbExtractor::Extract(const cv::Mat& gray, const cv::Mat& mask) {

@@ -30,6 +30,7 @@
 // level by level; Keypoint::size = 31 * scale.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -102,6 +103,20 @@ class OrbExtractor final : public frontend::FeatureExtractor {
   // settle: the first call, which raises the level's threshold until its count is in the band.
   void ExtractLevel(int l, const cv::Mat& gray, const cv::Mat& mask, bool settle,
                     LevelScratch* scratch, LevelResult* result) const;
+  // The steps of ExtractLevel (orb_extractor.cc).
+  struct LevelGrid;
+  using MaskTest = std::function<bool(const cv::KeyPoint&)>;  // true: masked out
+  // FAST over the level at its threshold (settle: raised until the count is in the band);
+  // returns the threshold used.
+  int FirstPassCorners(int l, const cv::Mat& image, const MaskTest& masked_out, bool settle,
+                       std::vector<cv::KeyPoint>* corners) const;
+  // FAST again at the fallback thresholds in the cells that got no corner.
+  void FillEmptyCells(const cv::Mat& image, const LevelGrid& grid, int threshold,
+                      const MaskTest& masked_out, LevelScratch* scratch) const;
+  void Orient(const cv::Mat& image, std::vector<cv::KeyPoint>* keypoints) const;
+  // Descriptors and the keypoints in full-resolution pixels (to_full: the level's scale).
+  void Describe(int l, const cv::Mat& image, const std::vector<cv::KeyPoint>& selected,
+                cv::Point2f to_full, LevelScratch* scratch, LevelResult* result) const;
 
   OrbExtractorOptions options_;
   std::vector<float> level_scales_;
