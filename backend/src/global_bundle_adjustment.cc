@@ -44,14 +44,6 @@ void GlobalBundleAdjustmentOptions::Check() const {
 
 namespace {
 
-ceres::Problem::Options GlobalProblemOptions() {
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.enable_fast_removal = true;
-  return problem_options;
-}
-
 // The whole-map problem and the steps of GlobalBundleAdjustment (header: build from a read-locked
 // copy, solve, reject outliers, re-solve, write back).
 class GlobalProblem {
@@ -68,7 +60,7 @@ class GlobalProblem {
       : rig_(rig),
         options_(options),
         loss_owner_(factors::MakeLossFunction(options.solver.loss, options.solver.loss_scale)),
-        problem_(GlobalProblemOptions()),
+        problem_(internal::NonOwningProblemOptions()),
         fixed_(options.fixed_keyframe_ids.begin(), options.fixed_keyframe_ids.end()) {}
 
   // Copies the map's state and adds the residuals; false for an empty map.

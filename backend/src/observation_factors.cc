@@ -78,4 +78,12 @@ std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRi
       });
 }
 
+ceres::Problem::Options NonOwningProblemOptions() {
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.enable_fast_removal = true;
+  return problem_options;
+}
+
 }  // namespace cairn::backend::internal

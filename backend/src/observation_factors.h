@@ -5,6 +5,7 @@
 #include <memory>
 
 #include <ceres/cost_function.h>
+#include <ceres/problem.h>
 
 #include "cairn/backend/map.h"
 #include "cairn/factors/camera_rig.h"
@@ -18,6 +19,10 @@ std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRi
                                                          const Observation& observation, int* dof);
 
 // Throws std::invalid_argument naming the observation when its camera indices are not in the rig.
+// Problem options of the smoother's window and global BA: the cost functions own nothing shared
+// (manifolds and losses are owned by the caller), fast removal for outlier rejection.
+ceres::Problem::Options NonOwningProblemOptions();
+
 void CheckObservationCameras(const factors::CameraRig& rig, const Observation& observation);
 
 }  // namespace cairn::backend::internal

@@ -19,14 +19,6 @@ double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
 }
 
-ceres::Problem::Options WindowProblemOptions() {
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.enable_fast_removal = true;
-  return problem_options;
-}
-
 }  // namespace
 
 constexpr core::EnumNames<LeavePolicy, 2> kLeavePolicyNames(
@@ -95,7 +87,7 @@ SmootherSummary Smoother::Impl::InsertKeyframe(Keyframe keyframe,
   AddToMap(keyframe, new_landmarks);
   RecordInsertion(new_id);
 
-  WindowProblem p(WindowProblemOptions(),
+  WindowProblem p(internal::NonOwningProblemOptions(),
                   factors::MakeLossFunction(options.solver.loss, options.solver.loss_scale));
   BuildFromMap(new_id, &p);
   AddPriors(&p);

@@ -137,12 +137,7 @@ Tracker::~Tracker() = default;
 
 FrameResult Tracker::Track(double timestamp, const std::vector<cv::Mat>& images,
                            const cv::Mat& depth) {
-  const int needed = options_.mode == SensorMode::kStereo ? 2 : 1;
-  if (static_cast<int>(images.size()) != needed) {
-    throw std::invalid_argument(std::string("Tracker: ") + ToString(options_.mode) + " takes " +
-                                std::to_string(needed) + " image(s), got " +
-                                std::to_string(images.size()));
-  }
+  // The image count and sizes are checked by FrameBuilder::Build.
   if (!std::isfinite(timestamp)) throw std::invalid_argument("Tracker: non-finite timestamp");
   const Clock::time_point t0 = Clock::now();
   frame_builder_->SetLastMatchCount(last_match_count_);
