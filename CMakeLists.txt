@@ -6,6 +6,7 @@ option(CAIRN_BUILD_TESTS "Build the GoogleTest suite and register it with CTest"
 option(CAIRN_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks and benchmark drivers" ON)
 option(CAIRN_BUILD_EXAMPLES "Build the command-line tool and API examples" ON)
 option(CAIRN_ENABLE_ASAN "Instrument everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(CAIRN_ENABLE_TSAN "Instrument everything with ThreadSanitizer (not with CAIRN_ENABLE_ASAN)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

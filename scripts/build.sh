@@ -1,22 +1,32 @@
 #!/usr/bin/env bash
 # Configures and builds Cairn with Ninja (and ccache when present).
-#   scripts/build.sh [--asan] [--build-dir DIR] [extra cmake args...]
+#   scripts/build.sh [--asan | --tsan] [--build-dir DIR] [--target T]... [extra cmake args...]
+# --asan: AddressSanitizer + UBSan in build-asan/; --tsan: ThreadSanitizer in build-tsan/ (both
+# RelWithDebInfo). --target (repeatable) builds only those targets (default: all).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="$root/build"
 asan=OFF
+tsan=OFF
 cmake_args=()
+targets=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --asan) asan=ON; build_dir="$root/build-asan"; shift ;;
+    --tsan) tsan=ON; build_dir="$root/build-tsan"; shift ;;
     --build-dir) build_dir="$2"; shift 2 ;;
+    --target) targets+=(--target "$2"); shift 2 ;;
     *) cmake_args+=("$1"); shift ;;
   esac
 done
+if [ "$asan" = ON ] && [ "$tsan" = ON ]; then
+  echo "build.sh: --asan and --tsan are mutually exclusive" >&2
+  exit 2
+fi
 # ccache hits across clones in different folders.
 export CCACHE_BASEDIR="$root" CCACHE_NOHASHDIR=1
 build_type=Release
-[ "$asan" = ON ] && build_type=RelWithDebInfo
+if [ "$asan" = ON ] || [ "$tsan" = ON ]; then build_type=RelWithDebInfo; fi
 cmake -S "$root" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE="$build_type" \
-  -DCAIRN_ENABLE_ASAN="$asan" "${cmake_args[@]}"
-cmake --build "$build_dir" -j "$(nproc)"
+  -DCAIRN_ENABLE_ASAN="$asan" -DCAIRN_ENABLE_TSAN="$tsan" "${cmake_args[@]}"
+cmake --build "$build_dir" -j "$(nproc)" "${targets[@]}"

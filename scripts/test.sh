@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The project's test command (README): installs dependencies, builds, runs the whole test suite.
-#   scripts/test.sh [--asan]
+#   scripts/test.sh [--asan | --tsan] [build.sh arguments...]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/install_deps.sh"
@@ -12,10 +12,15 @@ if [ "${CAIRN_SKIP_ONNXRUNTIME:-0}" != 1 ]; then
 fi
 "$root/scripts/build.sh" "$@"
 build_dir="$root/build"
-for a in "$@"; do [ "$a" = --asan ] && build_dir="$root/build-asan"; done
-if [ "${1:-}" = --asan ]; then
-  # Any sanitizer report fails the test that produced it.
-  export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=1"
-  export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
-fi
+for a in "$@"; do
+  case "$a" in
+    --asan) build_dir="$root/build-asan" ;;
+    --tsan) build_dir="$root/build-tsan" ;;
+  esac
+done
+# Any sanitizer report fails the test that produced it.
+export ASAN_OPTIONS="${ASAN_OPTIONS:-halt_on_error=1:detect_leaks=1:abort_on_error=1}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}"
+export TSAN_OPTIONS="${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$root/tests/tsan.supp}"
+
 ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)" --timeout 900

@@ -11,3 +11,10 @@ add_library(cairn_synthetic STATIC synthetic_scene.cc synthetic_stereo_stream.cc
 target_include_directories(cairn_synthetic PUBLIC ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(cairn_synthetic PUBLIC cairn::factors)
 cairn_set_compile_options(cairn_synthetic)
+
+# main() of the test executables: a private temporary folder per test process under the build
+# tree ($TMPDIR, $TEST_TMPDIR; see test_main.cc).
+add_library(cairn_test_main STATIC test_main.cc)
+target_link_libraries(cairn_test_main PUBLIC GTest::gtest)
+target_compile_definitions(cairn_test_main PRIVATE CAIRN_TEST_TMP_ROOT="${PROJECT_BINARY_DIR}/test_tmp")
+cairn_set_compile_options(cairn_test_main)

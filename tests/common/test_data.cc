@@ -36,4 +36,14 @@ std::optional<std::string> DataPath(const std::string& relative) {
   return p.string();
 }
 
+bool TestDataRequired() {
+  const char* env = std::getenv("CAIRN_REQUIRE_TEST_DATA");
+  return env != nullptr && std::string(env) == "1";
+}
+
+std::string MissingDataMessage(const std::string& relative) {
+  return "test data '" + relative +
+         "' not found: set CAIRN_DATA_DIR or place ../shared/data beside the source tree";
+}
+
 }  // namespace cairn::test

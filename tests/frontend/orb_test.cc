@@ -74,7 +74,7 @@ class OrbRealImageTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto folder = test::DataPath(kImages);
-    if (!folder) GTEST_SKIP() << "test data '" << kImages << "' not found";
+    if (!folder) CAIRN_SKIP_OR_FAIL() << test::MissingDataMessage(kImages);
     files_ = SortedImages(*folder);
     ASSERT_GE(files_.size(), 2u);
     image0_ = Load(files_[0]);

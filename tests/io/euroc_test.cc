@@ -161,7 +161,7 @@ class EurocCopyTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto data = cairn::test::DataPath(kEuroc);
-    if (!data) GTEST_SKIP() << "test data '" << kEuroc << "' not found";
+    if (!data) CAIRN_SKIP_OR_FAIL() << cairn::test::MissingDataMessage(kEuroc);
     MakeEurocCopy(*data, dir_.path(), 5, 50);
     root_ = dir_.path().string();
   }

@@ -92,7 +92,7 @@ class KittiLayoutTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto data = cairn::test::DataPath(kKitti);
-    if (!data) GTEST_SKIP() << "test data '" << kKitti << "' not found";
+    if (!data) CAIRN_SKIP_OR_FAIL() << cairn::test::MissingDataMessage(kKitti);
     sequence_ = dir_ / "dataset/sequences/00";
     for (const std::string cam : {"image_0", "image_1"}) {
       fs::create_directories(sequence_ + "/" + cam);

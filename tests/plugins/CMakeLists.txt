@@ -5,6 +5,11 @@
 # Debian's python3-onnx and python3-numpy (/usr/bin/python3: a pyenv `python3` may lack them).
 # Without them the model tests skip with the reason.
 find_package(nlohmann_json 3 CONFIG REQUIRED)
+# ONNX Runtime's one-time allocations show as leaks under ASan: the same suppressions for all.
+set(_ort_env "")
+if(CAIRN_ENABLE_ASAN)
+  set(_ort_env ENV_SET "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
+endif()
 set(_sl_models "${CMAKE_CURRENT_BINARY_DIR}/superpoint_lightglue_models")
 set(_sl_reason "")
 set(_sl_python /usr/bin/python3)
@@ -19,7 +24,8 @@ else()
 endif()
 cairn_add_test(plugins superpoint_lightglue SOURCES superpoint_lightglue_test.cc
                DEPS cairn::plugin_superpoint_lightglue cairn::plugins nlohmann_json::nlohmann_json
-                    opencv_imgproc)
+                    opencv_imgproc
+               ${_ort_env})
 target_compile_definitions(test_plugins_superpoint_lightglue PRIVATE
   CAIRN_SL_TEST_MODELS_DIR="${_sl_models}" CAIRN_SL_TEST_MODELS_REASON="${_sl_reason}")
 if(_sl_reason STREQUAL "")
@@ -48,23 +54,16 @@ if(_sl_reason STREQUAL "")
 else()
   message(STATUS "superpoint_lightglue tests: no test models (${_sl_reason})")
 endif()
-if(CAIRN_ENABLE_ASAN)
-  set_property(TEST plugins/superpoint_lightglue APPEND PROPERTY ENVIRONMENT
-    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
-endif()
 
 # The int8 test models (above) through the real plugin against fp32, and the quantiser's errors.
 cairn_add_test(plugins superpoint_lightglue_int8 SOURCES superpoint_lightglue_int8_test.cc
-               DEPS cairn::plugin_superpoint_lightglue cairn::plugins nlohmann_json::nlohmann_json)
+               DEPS cairn::plugin_superpoint_lightglue cairn::plugins nlohmann_json::nlohmann_json
+               ${_ort_env})
 target_compile_definitions(test_plugins_superpoint_lightglue_int8 PRIVATE
   CAIRN_SL_TEST_MODELS_DIR="${_sl_models}" CAIRN_SL_TEST_MODELS_REASON="${_sl_reason}"
   CAIRN_SL_PYTHON="${_sl_python}" CAIRN_QUANTIZE_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/quantize_onnx.py")
 if(TARGET cairn_superpoint_lightglue_test_models)
   add_dependencies(test_plugins_superpoint_lightglue_int8 cairn_superpoint_lightglue_test_models)
-endif()
-if(CAIRN_ENABLE_ASAN)
-  set_property(TEST plugins/superpoint_lightglue_int8 APPEND PROPERTY ENVIRONMENT
-    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
 endif()
 
 # alike: the ONNX export of the published ALIKE weights and its golden output, written into the
@@ -89,7 +88,8 @@ foreach(_f feature_weights_aliked_alike/alike/alike-t.pth kitti_odometry_00_firs
 endforeach()
 cairn_add_test(plugins alike SOURCES alike_test.cc
                DEPS cairn::plugin_alike cairn::plugins nlohmann_json::nlohmann_json
-                    opencv_imgproc opencv_imgcodecs opencv_calib3d)
+                    opencv_imgproc opencv_imgcodecs opencv_calib3d
+               ${_ort_env})
 target_compile_definitions(test_plugins_alike PRIVATE
   CAIRN_ALIKE_MODELS_DIR="${_alike_models}" CAIRN_ALIKE_MODELS_REASON="${_alike_reason}")
 if(_alike_reason STREQUAL "")
@@ -105,13 +105,10 @@ if(_alike_reason STREQUAL "")
 else()
   message(STATUS "alike tests: no ALIKE model (${_alike_reason})")
 endif()
-if(CAIRN_ENABLE_ASAN)
-  set_property(TEST plugins/alike APPEND PROPERTY ENVIRONMENT
-    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
-endif()
 
 # The whole pipeline with each plugin, chosen only by configuration (needs both models above).
-cairn_add_test(plugins feature_switch SOURCES feature_switch_test.cc DEPS cairn::system)
+cairn_add_test(plugins feature_switch SOURCES feature_switch_test.cc DEPS cairn::system
+               ${_ort_env})
 target_compile_definitions(test_plugins_feature_switch PRIVATE
   CAIRN_SL_TEST_MODELS_DIR="${_sl_models}" CAIRN_SL_TEST_MODELS_REASON="${_sl_reason}"
   CAIRN_ALIKE_MODELS_DIR="${_alike_models}" CAIRN_ALIKE_MODELS_REASON="${_alike_reason}")
@@ -120,7 +117,3 @@ foreach(_models cairn_superpoint_lightglue_test_models cairn_alike_models)
     add_dependencies(test_plugins_feature_switch ${_models})
   endif()
 endforeach()
-if(CAIRN_ENABLE_ASAN)
-  set_property(TEST plugins/feature_switch APPEND PROPERTY ENVIRONMENT
-    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/superpoint_lightglue_lsan.supp")
-endif()

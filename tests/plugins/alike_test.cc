@@ -29,11 +29,11 @@ const std::string kModelsDir = CAIRN_ALIKE_MODELS_DIR;
 const std::string kModelsReason = CAIRN_ALIKE_MODELS_REASON;
 const std::string kModel = kModelsDir + "/alike-t.onnx";
 
-#define REQUIRE_ALIKE_MODEL()                                                      \
-  if (!onnx_runtime::OnnxRuntimeAvailable()) {                                     \
-    GTEST_SKIP() << onnx_runtime::OnnxRuntimeUnavailableMessage();                 \
-  }                                                                                \
-  if (!kModelsReason.empty()) GTEST_SKIP() << "no ALIKE model: " << kModelsReason; \
+#define REQUIRE_ALIKE_MODEL()                                                              \
+  if (!onnx_runtime::OnnxRuntimeAvailable()) {                                             \
+    CAIRN_SKIP_OR_FAIL() << onnx_runtime::OnnxRuntimeUnavailableMessage();                 \
+  }                                                                                        \
+  if (!kModelsReason.empty()) CAIRN_SKIP_OR_FAIL() << "no ALIKE model: " << kModelsReason; \
   ASSERT_TRUE(std::ifstream(kModel).good()) << kModel << " missing"
 
 AlikeOptions DefaultOptions() {

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "cairn/system/system.h"
+#include "common/test_data.h"
 #include "system/rendered_sequence.h"
 
 namespace cairn::system {
@@ -63,7 +64,7 @@ TEST(FeatureSwitch, OrbTracksEveryFrame) {
 TEST(FeatureSwitch, SuperPointLightGlueRunsThePipeline) {
   const std::string dir = CAIRN_SL_TEST_MODELS_DIR;
   if (!std::ifstream(dir + "/superpoint_end2end.onnx")) {
-    GTEST_SKIP() << "no superpoint_lightglue test models: " << CAIRN_SL_TEST_MODELS_REASON;
+    CAIRN_SKIP_OR_FAIL() << "no superpoint_lightglue test models: " << CAIRN_SL_TEST_MODELS_REASON;
   }
   const SystemOptions options = LoadConfig(
       "superpoint_lightglue",
@@ -77,7 +78,8 @@ TEST(FeatureSwitch, SuperPointLightGlueRunsThePipeline) {
 
 TEST(FeatureSwitch, AlikeTracksEveryFrame) {
   const std::string model = std::string(CAIRN_ALIKE_MODELS_DIR) + "/alike-t.onnx";
-  if (!std::ifstream(model)) GTEST_SKIP() << "no ALIKE model: " << CAIRN_ALIKE_MODELS_REASON;
+  if (!std::ifstream(model))
+    CAIRN_SKIP_OR_FAIL() << "no ALIKE model: " << CAIRN_ALIKE_MODELS_REASON;
   const SystemOptions options =
       LoadConfig("alike", Config("alike", "model: " + model + ", max_keypoints: 500", ""));
   ASSERT_EQ(options.tracker.features, "alike");
@@ -90,7 +92,8 @@ TEST(FeatureSwitch, AlikeTracksEveryFrame) {
 // neighbours) instead of the projection search, also chosen only by configuration.
 TEST(FeatureSwitch, AlikeFrameToFrameMatcherTracksEveryFrame) {
   const std::string model = std::string(CAIRN_ALIKE_MODELS_DIR) + "/alike-t.onnx";
-  if (!std::ifstream(model)) GTEST_SKIP() << "no ALIKE model: " << CAIRN_ALIKE_MODELS_REASON;
+  if (!std::ifstream(model))
+    CAIRN_SKIP_OR_FAIL() << "no ALIKE model: " << CAIRN_ALIKE_MODELS_REASON;
   std::string yaml = Config("alike", "model: " + model + ", max_keypoints: 500", "");
   yaml.insert(yaml.find("smoother:"), "  frame_matching: matcher\n");
   const SystemOptions options = LoadConfig("alike_matcher", yaml);

@@ -29,6 +29,7 @@
 #include "cairn/plugins/superpoint_lightglue/lightglue.h"
 #include "cairn/plugins/superpoint_lightglue/onnx_model.h"
 #include "cairn/plugins/superpoint_lightglue/superpoint.h"
+#include "common/test_data.h"
 #include "plugins/permuted_copy.h"
 
 namespace cairn::plugins::superpoint_lightglue {
@@ -56,13 +57,13 @@ bool Int8ModelsPresent() {
   return std::filesystem::exists(kDir + "/manifest.json");
 }
 
-#define REQUIRE_INT8_MODELS()                                                         \
-  if (!Int8ModelsPresent()) {                                                         \
-    GTEST_SKIP() << "int8 test models not generated (" << CAIRN_SL_TEST_MODELS_REASON \
-                 << "): " << kDir << "/*_int8.onnx missing";                          \
-  }                                                                                   \
-  if (!OnnxRuntimeAvailable()) {                                                      \
-    GTEST_SKIP() << OnnxRuntimeUnavailableMessage();                                  \
+#define REQUIRE_INT8_MODELS()                                                                 \
+  if (!Int8ModelsPresent()) {                                                                 \
+    CAIRN_SKIP_OR_FAIL() << "int8 test models not generated (" << CAIRN_SL_TEST_MODELS_REASON \
+                         << "): " << kDir << "/*_int8.onnx missing";                          \
+  }                                                                                           \
+  if (!OnnxRuntimeAvailable()) {                                                              \
+    CAIRN_SKIP_OR_FAIL() << OnnxRuntimeUnavailableMessage();                                  \
   }
 
 template <typename T>
@@ -266,7 +267,7 @@ RunResult RunQuantizer(const std::string& args) {
 
 TEST(QuantizeScript, RefusesBadInputWithAClearMessage) {
   if (std::string(CAIRN_SL_TEST_MODELS_REASON) != "") {
-    GTEST_SKIP() << "no python with onnx/numpy: " << CAIRN_SL_TEST_MODELS_REASON;
+    CAIRN_SKIP_OR_FAIL() << "no python with onnx/numpy: " << CAIRN_SL_TEST_MODELS_REASON;
   }
   const std::filesystem::path dir =
       std::filesystem::path(::testing::TempDir()) / "cairn_quantize_errors";

@@ -28,6 +28,7 @@
 #include "cairn/plugins/superpoint_lightglue/onnx_model.h"
 #include "cairn/plugins/superpoint_lightglue/superpoint.h"
 #include "cairn/plugins/superpoint_lightglue/superpoint_postprocess.h"
+#include "common/test_data.h"
 #include "plugins/permuted_copy.h"
 
 namespace cairn::plugins::superpoint_lightglue {
@@ -87,16 +88,16 @@ const TestModels& Models() {
   return models;
 }
 
-#define REQUIRE_TEST_MODELS()                                                         \
-  if (!Models().ok()) {                                                               \
-    GTEST_SKIP() << "test models not generated (" << CAIRN_SL_TEST_MODELS_REASON      \
-                 << "): " << CAIRN_SL_TEST_MODELS_DIR << "/manifest.json is missing"; \
+#define REQUIRE_TEST_MODELS()                                                                 \
+  if (!Models().ok()) {                                                                       \
+    CAIRN_SKIP_OR_FAIL() << "test models not generated (" << CAIRN_SL_TEST_MODELS_REASON      \
+                         << "): " << CAIRN_SL_TEST_MODELS_DIR << "/manifest.json is missing"; \
   }
 
-#define REQUIRE_ORT()                                \
-  REQUIRE_TEST_MODELS();                             \
-  if (!OnnxRuntimeAvailable()) {                     \
-    GTEST_SKIP() << OnnxRuntimeUnavailableMessage(); \
+#define REQUIRE_ORT()                                        \
+  REQUIRE_TEST_MODELS();                                     \
+  if (!OnnxRuntimeAvailable()) {                             \
+    CAIRN_SKIP_OR_FAIL() << OnnxRuntimeUnavailableMessage(); \
   }
 
 cv::Mat GoldenImage() {

@@ -1,0 +1,102 @@
+# The example configurations through the real plugins, and the `cairn` command-line tool.
+
+# examples/config/*.yaml: each one builds a System with the builtin plugins and tracks two rendered
+# frames; model paths point at the models generated for the plugin tests (tests/plugins).
+set(_ort_env "")
+if(CAIRN_ENABLE_ASAN)
+  set(_ort_env ENV_SET "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/plugins/superpoint_lightglue_lsan.supp")
+endif()
+cairn_add_test(examples configs SOURCES example_configs_test.cc DEPS cairn::system
+               ${_ort_env})
+target_compile_definitions(test_examples_configs PRIVATE
+  CAIRN_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CAIRN_SL_TEST_MODELS_DIR="${PROJECT_BINARY_DIR}/tests/plugins/superpoint_lightglue_models"
+  CAIRN_ALIKE_MODELS_DIR="${PROJECT_BINARY_DIR}/tests/plugins/alike_models")
+foreach(_models cairn_superpoint_lightglue_test_models cairn_alike_models)
+  if(TARGET ${_models})
+    add_dependencies(test_examples_configs ${_models})
+  endif()
+endforeach()
+
+if(NOT CAIRN_BUILD_EXAMPLES)
+  return()
+endif()
+
+# cairn_add_cli_test(<name> EXIT <status> [OUTPUT <regex>] [SEED_FILE f] [UNCHANGED f]
+#                    [EXPECT_FILE f] COMMAND <args of cairn...>)
+# Registers examples/<name>: `cairn <args>` run in its own folder of the build tree
+# (${CMAKE_CURRENT_BINARY_DIR}/cli/<name>, passed to the arguments as @WORK@), checked for its
+# exit status and its printed line (tests/examples/run_cli.cmake).
+function(cairn_add_cli_test name)
+  cmake_parse_arguments(ARG "" "EXIT;OUTPUT;SEED_FILE;UNCHANGED;EXPECT_FILE" "COMMAND" ${ARGN})
+  set(work "${CMAKE_CURRENT_BINARY_DIR}/cli/${name}")
+  string(REPLACE "@WORK@" "${work}" args "${ARG_COMMAND}")
+  set(defines -DWORK_DIR=${work} -DEXPECT_EXIT=${ARG_EXIT})
+  foreach(key OUTPUT SEED_FILE UNCHANGED EXPECT_FILE)
+    if(DEFINED ARG_${key})
+      string(REPLACE "@WORK@" "${work}" value "${ARG_${key}}")
+      set(var ${key})
+      if(key STREQUAL OUTPUT)
+        set(var EXPECT_OUTPUT)
+      endif()
+      list(APPEND defines "-D${var}=${value}")
+    endif()
+  endforeach()
+  add_test(NAME examples/${name}
+           COMMAND ${CMAKE_COMMAND} ${defines} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli.cmake
+                   -- $<TARGET_FILE:cairn> ${args})
+  set_tests_properties(examples/${name} PROPERTIES ENVIRONMENT "CAIRN_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+set(_data "${PROJECT_SOURCE_DIR}/../shared/data")
+set(_evo "${_data}/evo_test_trajectories")
+set(_graphs "${_data}/pose_graph_benchmarks_sesync")
+set(_micro "${_data}/euroc_v1_01_easy_micro")
+
+# Errors: a message naming the input and exit status 1 (bad arguments: CLI11's status).
+cairn_add_cli_test(cairn_missing_file EXIT 1 OUTPUT "cairn: does_not_exist.txt: cannot open"
+                   COMMAND eval ate --gt does_not_exist.txt --est does_not_exist.txt)
+cairn_add_cli_test(cairn_run_missing_path EXIT 1 OUTPUT "cairn: .*does_not_exist"
+                   COMMAND run --dataset euroc --path does_not_exist --quiet --out @WORK@/out)
+cairn_add_cli_test(cairn_missing_required_option EXIT 106 OUTPUT "--est is required"
+                   COMMAND eval ate --gt does_not_exist.txt)
+cairn_add_cli_test(cairn_sim_small EXIT 0
+                   OUTPUT "wrote .*sim_small: 11 frames x 2 cameras, 101 IMU samples"
+                   EXPECT_FILE @WORK@/sim_small/mav0/cam0/data.csv
+                   COMMAND sim --out @WORK@/sim_small --duration 0.5 --image-scale 0.125
+                           --moving-objects 1 --depth --force)
+if(EXISTS "${_graphs}/tinyGrid3D.g2o")
+  cairn_add_cli_test(cairn_posegraph_tiny EXIT 0 OUTPUT "9 vertices, 11 edges.*converged"
+                     EXPECT_FILE @WORK@/tinyGrid3D_optimised.g2o
+                     COMMAND posegraph --input ${_graphs}/tinyGrid3D.g2o
+                             --output @WORK@/tinyGrid3D_optimised.g2o --force)
+  # A copy in the test's folder, named as both input and output: refused, left as it was.
+  cairn_add_cli_test(cairn_posegraph_keeps_existing_output EXIT 1
+                     OUTPUT "the output is the input file"
+                     SEED_FILE ${_graphs}/tinyGrid3D.g2o UNCHANGED @WORK@/tinyGrid3D.g2o
+                     COMMAND posegraph --input @WORK@/tinyGrid3D.g2o --output @WORK@/tinyGrid3D.g2o)
+endif()
+if(EXISTS "${_micro}/mav0")
+  cairn_add_cli_test(cairn_run_euroc_micro_stereo EXIT 0
+                     OUTPUT "frames 40, tracked 40 .*ATE \\(se3 aligned\\): rmse 0\\.00"
+                     COMMAND run --dataset euroc --path ${_micro} --mode stereo --deterministic
+                             --quiet --frames 40 --force --out @WORK@/run_micro
+                             --ground-truth ${_micro}/groundtruth/V1_01_easy_vicon2gt.csv)
+  # An output folder that holds a file: refused without --force, the file untouched.
+  cairn_add_cli_test(cairn_run_keeps_nonempty_output EXIT 1 OUTPUT "output folder is not empty"
+                     SEED_FILE ${PROJECT_SOURCE_DIR}/examples/config/euroc.yaml
+                     UNCHANGED @WORK@/euroc.yaml
+                     COMMAND run --dataset euroc --path ${_micro} --quiet --out @WORK@)
+endif()
+if(EXISTS "${_evo}/KITTI_00_gt.txt")
+  cairn_add_cli_test(cairn_eval_ate_kitti EXIT 0
+                     OUTPUT "\"rmse\": 1\\.30344[0-9]*.*\"matched_poses\": 4541"
+                     COMMAND eval ate --gt ${_evo}/KITTI_00_gt.txt --est ${_evo}/KITTI_00_ORB.txt
+                             --format kitti --align se3 --json)
+  cairn_add_cli_test(cairn_eval_ate_plot EXIT 0 EXPECT_FILE @WORK@/KITTI_00_ORB_ape.png
+                     COMMAND eval ate --gt ${_evo}/KITTI_00_gt.txt --est ${_evo}/KITTI_00_ORB.txt
+                             --format kitti --align se3 --plot @WORK@/KITTI_00_ORB_ape.png)
+  cairn_add_cli_test(cairn_eval_rpe_kitti EXIT 0 OUTPUT "\"rmse\": 0\\.27607"
+                     COMMAND eval rpe --gt ${_evo}/KITTI_00_gt.txt --est ${_evo}/KITTI_00_SPTAM.txt
+                             --format kitti --delta 10 --delta-unit m --json)
+endif()
