@@ -196,32 +196,34 @@ TEST(PoseGraphOptimizerRealData, SeSyncGridsReachTheSameOptimumFromAnyStart) {
 // SE-Sync's certified global optima (SOURCE.md: Rosen et al., IJRR 2019, Tables 1-2, given to 4
 // significant digits) of the two 3D benchmark graphs small enough for a unit test, on SE-Sync's
 // own objective (SeSyncObjective). From the chordal initialisation the local solver must land on
-// that optimum: within half a unit of the last published digit. (kGeodesic has another
-// objective and another optimum, so only kChordal is compared.)
-TEST(PoseGraphOptimizerRealData, ReachesSeSyncPublishedOptima) {
-  CAIRN_REQUIRE_DATA(dir, "pose_graph_benchmarks_sesync");
-  struct Benchmark {
-    const char* file;
-    double published_optimum;
-    double half_last_digit;  // the rounding of the published figure
-  };
-  for (const Benchmark& b :
-       {Benchmark{"parking-garage.g2o", 1.263, 5e-4}, Benchmark{"sphere2500.g2o", 1.687e3, 0.5}}) {
-    SCOPED_TRACE(b.file);
-    PoseGraph g = ReadG2o(dir + "/" + b.file);
-    PoseGraphOptimizerOptions o;
-    o.cost = PoseGraphCost::kChordal;
-    o.initialization = PoseGraphInitialization::kChordal;
-    const PoseGraphSummary s = OptimizePoseGraph(o, &g);
-    const double objective = SeSyncObjective(g, g.poses);
-    std::printf(
-        "%s: %zu vertices, %zu edges, SE-Sync objective %.6g (published %.4g), %d "
-        "iterations, %.2f s\n",
-        b.file, g.poses.size(), g.edges.size(), objective, b.published_optimum, s.iterations,
-        s.initialization_seconds + s.solve_seconds);
-    EXPECT_TRUE(s.converged);
-    EXPECT_NEAR(objective, b.published_optimum, b.half_last_digit);
-  }
+// that optimum: within half a unit of the last published digit (parking-garage reaches 1.26252,
+// sphere2500 1687.01). kGeodesic has another objective and optimum: only kChordal is compared.
+void ExpectPublishedOptimum(const std::string& file, double published, double half_last_digit) {
+  CAIRN_REQUIRE_DATA(path, "pose_graph_benchmarks_sesync/" + file);
+  PoseGraph g = ReadG2o(path);
+  PoseGraphOptimizerOptions o;
+  o.cost = PoseGraphCost::kChordal;
+  o.initialization = PoseGraphInitialization::kChordal;
+  // Stopping at a relative decrease of 1e-8 leaves the objective ~1e-8 relative above the
+  // optimum, far inside the published rounding, at half the default's iterations.
+  o.function_tolerance = 1e-8;
+  o.gradient_tolerance = 1e-8;
+  o.parameter_tolerance = 1e-8;
+  const PoseGraphSummary s = OptimizePoseGraph(o, &g);
+  const double objective = SeSyncObjective(g, g.poses);
+  std::printf(
+      "%s: %zu vertices, %zu edges, SE-Sync objective %.6g (published %.4g), %d iterations\n",
+      file.c_str(), g.poses.size(), g.edges.size(), objective, published, s.iterations);
+  EXPECT_TRUE(s.converged);
+  EXPECT_NEAR(objective, published, half_last_digit);
+}
+
+TEST(PoseGraphOptimizerRealData, ParkingGarageReachesThePublishedOptimum) {
+  ExpectPublishedOptimum("parking-garage.g2o", 1.263, 5e-4);
+}
+
+TEST(PoseGraphOptimizerRealData, Sphere2500ReachesThePublishedOptimum) {
+  ExpectPublishedOptimum("sphere2500.g2o", 1.687e3, 0.5);
 }
 
 }  // namespace

@@ -5,9 +5,9 @@
 // biases and compared with the ground-truth deltas (gravity included):
 //   DeltaR_gt = R_i^T R_j,  DeltaV_gt = R_i^T (v_j - v_i - g dt),
 //   DeltaP_gt = R_i^T (p_j - p_i - v_i dt - g dt^2 / 2).
-// Two ground truths: the ASL estimate of V1_02 (errors asserted against bounds derived from its
-// accuracy, below) and open_vins' vicon2gt re-estimate of V1_01 (a batch fit of Vicon and this
-// IMU, consistent with the IMU model: the NEES itself is asserted).
+// Two ground truths: the ASL estimate of V1_02 and open_vins' vicon2gt re-estimate of V1_01. On
+// neither is the datasheet covariance consistent (NEES ~450-700 for 9 dof: see the tests), so the
+// error figures are asserted, with bounds derived from the data as written at each test.
 // A small local CSV/yaml reader is used (factors/ does not depend on io/).
 #include <algorithm>
 #include <cmath>
@@ -297,7 +297,7 @@ TEST(ImuRealData, EurocV102PreintegrationMatchesGroundTruth) {
 
 // V1_01_easy, the whole 145 s of IMU against open_vins' vicon2gt ground truth (20 Hz, with
 // velocity and biases).
-TEST(ImuRealData, EurocV101CovarianceIsConsistentWithVicon2gt) {
+TEST(ImuRealData, EurocV101PreintegrationMatchesVicon2gt) {
   CAIRN_REQUIRE_DATA(imu_csv, "euroc_v1_01_easy_micro/mav0/imu0/data.csv");
   CAIRN_REQUIRE_DATA(gt_csv, "euroc_v1_01_easy_micro/groundtruth/V1_01_easy_vicon2gt.csv");
   CAIRN_REQUIRE_DATA(imu_yaml, "euroc_v1_01_easy_micro/mav0/imu0/sensor.yaml");
@@ -319,7 +319,23 @@ TEST(ImuRealData, EurocV101CovarianceIsConsistentWithVicon2gt) {
       "  NEES (9 dof): mean %.2f, median %.2f, %.1f %% below the chi2 95 %% point 16.92\n",
       s.windows, s.rms_rot_deg, s.rms_vel, s.rms_pos, s.max_rot_deg, s.max_vel, s.max_pos,
       s.mean_nees, median, 100.0 * within_95);
-  EXPECT_GE(s.windows, 280);
+  EXPECT_GE(s.windows, 280);  // 145 s of IMU, vicon2gt rows from its first sample: 289 windows
+  // The covariance is not consistent with these errors either: the datasheet densities give
+  // sigma_v = 1.4 mm/s and sigma_phi = 0.007 deg per window, the errors are 15-20x that (rotor
+  // vibration, acc std 0.2-0.6 m/s^2 per SOURCE.md, aliased at 200 Hz, and the GT's own error),
+  // so the NEES is ~440, not 9. What is asserted instead are the figures this data gives
+  // (measured 2026-12: RMS 0.068 deg, 2.55 cm/s, 6.5 mm; max 0.176 deg, 5.2 cm/s, 1.2 cm;
+  // median NEES 438) with ~40 % margin. Dropping the GT biases multiplies the rotation error by
+  // ~30 (V1_02 above); a covariance wrong by a factor of 2 or more (dt vs dt^2, a missing noise
+  // term) moves the median NEES (438) out of [230, 830].
+  EXPECT_LT(s.rms_rot_deg, 0.095);
+  EXPECT_LT(s.max_rot_deg, 0.25);
+  EXPECT_LT(s.rms_vel, 0.036);
+  EXPECT_LT(s.max_vel, 0.073);
+  EXPECT_LT(s.rms_pos, 0.0091);
+  EXPECT_LT(s.max_pos, 0.017);
+  EXPECT_GT(median, 230.0);
+  EXPECT_LT(median, 830.0);
 }
 
 }  // namespace
