@@ -22,6 +22,11 @@ if(CAIRN_ENABLE_ASAN AND CAIRN_ENABLE_TSAN)
   message(FATAL_ERROR "CAIRN_ENABLE_ASAN and CAIRN_ENABLE_TSAN are mutually exclusive")
 endif()
 
+# CAIRN_ENABLE_TSAN instruments the targets whose names match CAIRN_TSAN_TARGETS (default: all).
+# CI instruments the threaded modules and the tests only and leaves the rest (pure maths, readers)
+# at the plain Release flags, so that they come from the ccache of the normal build.
+set(CAIRN_TSAN_TARGETS ".*" CACHE STRING "Regular expression of the targets that TSan instruments")
+
 # The sanitizer flags of every Cairn target, and what its users must link.
 function(cairn_set_sanitizer_options target)
   if(CAIRN_ENABLE_ASAN)
@@ -32,7 +37,10 @@ function(cairn_set_sanitizer_options target)
     # plain malloc, and Eigen objects cross that boundary. glibc's malloc is 16-byte aligned.
     target_compile_definitions(${target} PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
   elseif(CAIRN_ENABLE_TSAN)
-    target_compile_options(${target} PRIVATE -fsanitize=thread -fno-omit-frame-pointer)
+    if(target MATCHES "${CAIRN_TSAN_TARGETS}")
+      # -O1 -g1 (after the build type's flags): the usual TSan set-up, line numbers in reports.
+      target_compile_options(${target} PRIVATE -fsanitize=thread -fno-omit-frame-pointer -O1 -g1)
+    endif()
     target_link_options(${target} PRIVATE -fsanitize=thread)
   endif()
 endfunction()

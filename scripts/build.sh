@@ -2,7 +2,7 @@
 # Configures and builds Cairn with Ninja (and ccache when present).
 #   scripts/build.sh [--asan | --tsan] [--build-dir DIR] [--target T]... [extra cmake args...]
 # --asan: AddressSanitizer + UBSan in build-asan/; --tsan: ThreadSanitizer in build-tsan/ (both
-# RelWithDebInfo). --target (repeatable) builds only those targets (default: all).
+# RelWithDebInfo for ASan; TSan instruments CAIRN_TSAN_TARGETS at -O1 -g1). --target (repeatable) builds only those targets (default: all).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="$root/build"
@@ -26,7 +26,8 @@ fi
 # ccache hits across clones in different folders.
 export CCACHE_BASEDIR="$root" CCACHE_NOHASHDIR=1
 build_type=Release
-if [ "$asan" = ON ] || [ "$tsan" = ON ]; then build_type=RelWithDebInfo; fi
+# TSan: Release, the instrumented targets add -O1 -g1 (cmake/CairnHelpers.cmake).
+if [ "$asan" = ON ]; then build_type=RelWithDebInfo; fi
 cmake -S "$root" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE="$build_type" \
   -DCAIRN_ENABLE_ASAN="$asan" -DCAIRN_ENABLE_TSAN="$tsan" "${cmake_args[@]}"
 cmake --build "$build_dir" -j "$(nproc)" "${targets[@]}"

@@ -3,7 +3,8 @@
 // that std::filesystem::temp_directory_path() and ::testing::TempDir() never collide between
 // cases run in parallel (CTest runs each case as a process) or between build trees, and nothing
 // is written into the source tree or a shared /tmp. The folder is removed when every test
-// passed and kept (for inspection) otherwise.
+// passed and kept (for inspection) otherwise. $CAIRN_TEST_CACHE_DIR (<build>/test_tmp/cache,
+// unless set) holds what several processes of one executable may share.
 #include <unistd.h>
 
 #include <cstdlib>
@@ -23,6 +24,9 @@ int main(int argc, char** argv) {
     ::setenv("TMPDIR", dir.c_str(), 1);
     ::setenv("TEST_TMPDIR", (dir.string() + "/").c_str(), 1);
   }
+  // Results that the cases of one executable share (tests/system/rendered_sequence.h).
+  const fs::path cache = fs::path(CAIRN_TEST_TMP_ROOT) / "cache";
+  if (fs::create_directories(cache, ec); !ec) ::setenv("CAIRN_TEST_CACHE_DIR", cache.c_str(), 0);
   ::testing::InitGoogleTest(&argc, argv);
   const int status = RUN_ALL_TESTS();
   if (status == 0) fs::remove_all(dir, ec);

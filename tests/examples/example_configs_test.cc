@@ -29,10 +29,13 @@ std::string SourceDir() {
   return source != nullptr && *source != '\0' ? source : CAIRN_TEST_SOURCE_DIR;
 }
 
-std::vector<fs::path> ExampleConfigs() {
-  std::vector<fs::path> configs;
-  for (const auto& entry : fs::directory_iterator(fs::path(SourceDir()) / "examples/config")) {
-    if (entry.path().extension() == ".yaml") configs.push_back(entry.path());
+fs::path ConfigDir() { return fs::path(SourceDir()) / "examples/config"; }
+
+// The names (file stems) of examples/config/*.yaml.
+std::vector<std::string> ExampleConfigs() {
+  std::vector<std::string> configs;
+  for (const auto& entry : fs::directory_iterator(ConfigDir())) {
+    if (entry.path().extension() == ".yaml") configs.push_back(entry.path().stem().string());
   }
   std::sort(configs.begin(), configs.end());
   return configs;
@@ -71,11 +74,12 @@ factors::CameraRig RigFor(frontend::SensorMode mode, const factors::CameraRig& s
   return mono;
 }
 
-class ExampleConfigTest : public ::testing::TestWithParam<fs::path> {};
+class ExampleConfigTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ExampleConfigTest, BuildsASystemThatTracks) {
-  std::ifstream in(GetParam());
-  ASSERT_TRUE(in.good()) << GetParam();
+  const fs::path path = ConfigDir() / (GetParam() + ".yaml");
+  std::ifstream in(path);
+  ASSERT_TRUE(in.good()) << path;
   std::stringstream text;
   text << in.rdbuf();
   std::vector<std::string> models;
@@ -83,8 +87,7 @@ TEST_P(ExampleConfigTest, BuildsASystemThatTracks) {
   for (const std::string& model : models) {
     if (!fs::exists(model)) CAIRN_SKIP_OR_FAIL() << "test model " << model << " not generated";
   }
-  const fs::path copy =
-      fs::path(::testing::TempDir()) / ("cairn_" + GetParam().filename().string());
+  const fs::path copy = fs::path(::testing::TempDir()) / ("cairn_" + GetParam() + ".yaml");
   std::ofstream(copy) << config;
   const SystemOptions options = LoadSystemOptions(copy.string());
   fs::remove(copy);
@@ -113,17 +116,14 @@ TEST_P(ExampleConfigTest, BuildsASystemThatTracks) {
   for (const frontend::FrameResult& f : results) EXPECT_GT(f.num_features, 0) << f.frame_id;
 }
 
-std::string ConfigName(const ::testing::TestParamInfo<fs::path>& info) {
-  return info.param.stem().string();
-}
+std::string ConfigName(const ::testing::TestParamInfo<std::string>& info) { return info.param; }
 
 INSTANTIATE_TEST_SUITE_P(Examples, ExampleConfigTest, ::testing::ValuesIn(ExampleConfigs()),
                          ConfigName);
 
 TEST(ExampleConfigs, AllArePresent) {
   // The suite above is generated from the folder: make sure it found the known configs.
-  std::vector<std::string> names;
-  for (const fs::path& p : ExampleConfigs()) names.push_back(p.stem().string());
+  const std::vector<std::string> names = ExampleConfigs();
   for (const char* name : {"euroc", "euroc_alike", "euroc_superpoint_lightglue", "kitti", "sim",
                            "tum_rgbd", "tumvi"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << name;
