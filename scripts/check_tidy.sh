@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # clang-tidy with the repository's .clang-tidy over every Cairn source file of a build's
 # compile_commands.json (headers through its HeaderFilterRegex); fails on any finding.
-#   scripts/check_tidy.sh [BUILD_DIR] [-j JOBS] [--no-cache]      (default: build, -j nproc)
+#   scripts/check_tidy.sh [BUILD_DIR] [-j JOBS] [--no-cache] [--files REGEX]
+# (default: build, -j nproc, every file; --files: only sources whose path matches REGEX)
 # Incremental: a file's result is cached under ${CAIRN_TIDY_CACHE:-~/.cache/cairn-clang-tidy},
 # keyed by the SHA-256 of the file, of every project header it includes (ninja's dependency log
 # of the build), its compile command, .clang-tidy and the clang-tidy version. A fresh machine
@@ -12,10 +13,12 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="$root/build"
 jobs="$(nproc)"
 use_cache=1
+files_regex=""
 while [ $# -gt 0 ]; do
   case "$1" in
     -j) jobs="$2"; shift 2 ;;
     --no-cache) use_cache=0; shift ;;
+    --files) files_regex="$2"; shift 2 ;;
     *) build_dir="$(cd "$1" && pwd)"; shift ;;
   esac
 done
@@ -28,13 +31,15 @@ work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
 # One line per source file: "<file>\t<object>\t<sha256 of its compile command>".
-python3 - "$root" "$build_dir/compile_commands.json" >"$work/files" <<'PY'
-import hashlib, json, os, sys
-root, db = sys.argv[1], sys.argv[2]
+python3 - "$root" "$build_dir/compile_commands.json" "$files_regex" >"$work/files" <<'PY'
+import hashlib, json, os, re, sys
+root, db, pattern = sys.argv[1], sys.argv[2], sys.argv[3]
 for e in json.load(open(db)):
     f = os.path.realpath(os.path.join(e["directory"], e["file"]))
     if not f.startswith(root + "/") or "/third_party/" in f or "/build" in f[len(root):]:
         continue  # generated or vendored code
+    if pattern and not re.search(pattern, f):
+        continue
     cmd = e.get("command") or " ".join(e["arguments"])
     out = e.get("output") or cmd.split(" -o ")[1].split()[0]
     print(f"{f}\t{out}\t{hashlib.sha256(cmd.encode()).hexdigest()}")

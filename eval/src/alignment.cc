@@ -82,8 +82,8 @@ Similarity UmeyamaAlignment(const Eigen::Matrix3Xd& source, const Eigen::Matrix3
   const Eigen::Matrix3Xd x = source.colwise() - mean_x;
   const Eigen::Matrix3Xd y = target.colwise() - mean_y;
   const double sigma_x = x.squaredNorm() / n;
-  const Eigen::Matrix3d Sigma = y * x.transpose() / n;
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(Sigma, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d cov_yx = y * x.transpose() / n;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov_yx, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d W = Eigen::Matrix3d::Identity();
   if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) W(2, 2) = -1.0;
 

@@ -42,4 +42,4 @@ std::string MissingDataMessage(const std::string& relative);
 #define CAIRN_REQUIRE_DATA(var, relative)                                                   \
   const auto var##_optional = ::cairn::test::DataPath(relative);                            \
   if (!var##_optional) CAIRN_SKIP_OR_FAIL() << ::cairn::test::MissingDataMessage(relative); \
-  const std::string var = *var##_optional
+  const std::string& var = *var##_optional

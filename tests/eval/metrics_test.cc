@@ -163,6 +163,7 @@ TEST(Rpe, PairsByPathLikeEvoFilterPairsByPath) {
   // Positions along x: 0, 1, 2, ..., 9 (1 m steps). delta = 2.5 m: the path reaches 3 at index
   // 3 (emit, reset), then 3 more metres at 6, then 9. Index 0 is never emitted.
   std::vector<SE3d> poses;
+  poses.reserve(10);
   for (int i = 0; i < 10; ++i) poses.emplace_back(SO3d(), Eigen::Vector3d(i, 0, 0));
   EXPECT_THAT(RelativePosePairs(poses, 2.5, DeltaUnit::kMeters, false),
               ::testing::ElementsAre(std::make_pair(3u, 6u), std::make_pair(6u, 9u)));
