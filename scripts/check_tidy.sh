@@ -28,7 +28,7 @@ command -v "$tidy" >/dev/null || { echo "check_tidy: $tidy not found (apt-get in
 cache="${CAIRN_TIDY_CACHE:-$HOME/.cache/cairn-clang-tidy}"
 mkdir -p "$cache"
 work="$(mktemp -d)"
-trap 'rm -rf "$work"' EXIT
+trap '[ -n "${CAIRN_TIDY_KEEP:-}" ] || rm -rf "$work"' EXIT
 
 # One line per source file: "<file>\t<object>\t<sha256 of its compile command>".
 python3 - "$root" "$build_dir/compile_commands.json" "$files_regex" >"$work/files" <<'PY'
@@ -42,7 +42,9 @@ for e in json.load(open(db)):
         continue
     cmd = e.get("command") or " ".join(e["arguments"])
     out = e.get("output") or cmd.split(" -o ")[1].split()[0]
-    print(f"{f}\t{out}\t{hashlib.sha256(cmd.encode()).hexdigest()}")
+    # Keyed without the checkout's path, so that clones in other folders share the cache.
+    key = cmd.replace(root, "@ROOT@")
+    print(f"{f}\t{out}\t{hashlib.sha256(key.encode()).hexdigest()}")
 PY
 # The project headers each object depends on, from ninja's log (empty when not yet built: such a
 # file is checked, not cached).
@@ -68,31 +70,33 @@ def sha(path):
     return digest[path]
 for line in open(files):
     f, obj, cmd = line.rstrip("\n").split("\t")
-    h = hashlib.sha256((version + cmd + sha(f)).encode())
+    h = hashlib.sha256((version + cmd + os.path.relpath(f, root) + sha(f)).encode())
     if obj not in headers:
         print(f"{f}\t-")  # unknown dependencies: always checked
         continue
     for p in sorted(set(headers[obj])):
         if os.path.exists(p):
-            h.update((p + sha(p)).encode())
+            h.update((os.path.relpath(p, root) + sha(p)).encode())
     print(f"{f}\t{h.hexdigest()}")
 PY
 
 tidy_one() {
   local file="$1" key="$2" out
   if [ "$use_cache" = 1 ] && [ "$key" != - ] && [ -f "$cache/$key" ]; then
-    cat "$cache/$key"
+    sed "s|@ROOT@|$root|g" "$cache/$key"
     echo hit >>"$work/hits"
     return
   fi
   out="$("$tidy" -p "$build_dir" --quiet "$file" 2>&1 | grep -v "warnings\? generated\|^Suppressed \|-header-filter\|-system-headers" || true)"
   [ -n "$out" ] && printf '%s\n' "$out"
-  if [ "$key" != - ]; then printf '%s' "${out:+$out
-}" >"$cache/$key.$$" && mv "$cache/$key.$$" "$cache/$key"; fi
+  if [ "$key" != - ]; then
+    printf '%s' "${out:+$out
+}" | sed "s|$root|@ROOT@|g" >"$cache/$key.$$" && mv "$cache/$key.$$" "$cache/$key"
+  fi
   echo run >>"$work/runs"
 }
 export -f tidy_one
-export tidy build_dir cache work use_cache
+export tidy build_dir cache work use_cache root
 start=$SECONDS
 n="$(wc -l <"$work/keys")"
 tr '\t' '\n' <"$work/keys" | xargs -d '\n' -n 2 -P "$jobs" bash -c 'tidy_one "$1" "$2"' _ >"$work/log"

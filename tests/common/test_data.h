@@ -37,9 +37,9 @@ std::string MissingDataMessage(const std::string& relative);
                             : ::testing::TestPartResult::kSkip)
 
 // Skips (or, under CAIRN_REQUIRE_TEST_DATA=1, fails) the current test with a clear message when
-// `relative` is not in the data folder; otherwise declares `const std::string var` holding its
-// full path.
+// `relative` is not in the data folder; otherwise declares `const std::string& var` holding its
+// full path. (`var` is a name being declared: it cannot be parenthesised.)
 #define CAIRN_REQUIRE_DATA(var, relative)                                                   \
   const auto var##_optional = ::cairn::test::DataPath(relative);                            \
   if (!var##_optional) CAIRN_SKIP_OR_FAIL() << ::cairn::test::MissingDataMessage(relative); \
-  const std::string& var = *var##_optional
+  const std::string& var = *var##_optional  // NOLINT(bugprone-macro-parentheses)
