@@ -8,16 +8,16 @@ work="$(mktemp -d "${TMPDIR:-/tmp}/cairn_interrupt.XXXXXX")"
 trap 'rm -rf "$work"' EXIT
 fail() { echo "cairn_run_interrupt: $*" >&2; exit 1; }
 
-"$cairn" sim --out "$work/seq" --duration 8 --image-scale 0.3 > /dev/null
+"$cairn" sim --out "$work/seq" --duration 12 --image-scale 0.3 > /dev/null
 for sig in INT TERM; do
   out="$work/out_$sig"
   log="$work/log_$sig"
-  # Fed at camera rate, the run lasts the 8 s of the sequence.
+  # Fed at camera rate, the run lasts the 12 s of the sequence (sanitizer builds drop frames).
   "$cairn" run --dataset euroc --path "$work/seq" --out "$out" --realtime-rate 1 --quiet \
     > "$log" 2>&1 &
   pid=$!
   for _ in $(seq 100); do grep -q "^cairn run:" "$log" && break; sleep 0.1; done
-  sleep 1.5
+  sleep 3
   kill -s "$sig" "$pid"
   status=0
   wait "$pid" || status=$?
@@ -28,7 +28,7 @@ for sig in INT TERM; do
 import json, sys
 s = json.load(open(sys.argv[1]))
 assert s["status"] == "interrupted", s["status"]
-assert 0 < s["frames"] < 161, s["frames"]
+assert 0 < s["frames"] < 241, s["frames"]
 PY
   awk '!/^#/ && NF != 8 { bad = 1 } END { exit bad }' "$out/trajectory.txt" ||
     fail "SIG$sig: trajectory.txt has a partial line"
