@@ -206,7 +206,12 @@ void System::Shutdown() { impl_->Shutdown(); }
 io::Trajectory System::Trajectory() const {
   io::Trajectory trajectory;
   const backend::Map& m = impl_->smoother->map();
-  std::lock_guard<std::mutex> records_lock(impl_->records_mutex);
+  // The removals copied first: the records lock is never held together with the Map's lock.
+  std::map<backend::KeyframeId, frontend::RemovedKeyframe> removed_by_id;
+  {
+    std::lock_guard<std::mutex> records_lock(impl_->records_mutex);
+    removed_by_id = impl_->removed_by_id;
+  }
   auto lock = m.ReadLock();
   for (const FrameRecord& f : impl_->frames) {
     if (!f.has_pose) continue;
@@ -217,8 +222,8 @@ io::Trajectory System::Trajectory() const {
     backend::KeyframeId reference = f.result.reference_keyframe;
     factors::SE3d reference_from_body = f.result.reference_from_body;
     while (reference >= 0 && !m.HasKeyframe(reference)) {
-      auto it = impl_->removed_by_id.find(reference);
-      if (it == impl_->removed_by_id.end()) break;
+      auto it = removed_by_id.find(reference);
+      if (it == removed_by_id.end()) break;
       reference_from_body = it->second.parent_from_removed * reference_from_body;
       reference = it->second.parent;
     }
