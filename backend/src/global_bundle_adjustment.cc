@@ -11,6 +11,7 @@
 #include <ceres/ceres.h>
 
 #include "cairn/core/check.h"
+#include "cairn/core/stopwatch.h"
 #include "cairn/factors/imu_factor.h"
 #include "cairn/factors/pose_manifold.h"
 #include "observation_factors.h"
@@ -18,10 +19,7 @@
 namespace cairn::backend {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point since) {
-  return std::chrono::duration<double>(Clock::now() - since).count();
-}
+using Clock = core::SteadyClock;
 
 struct State {
   std::array<double, 7> pose;
@@ -258,21 +256,21 @@ GlobalBundleAdjustmentSummary GlobalBundleAdjustment(const factors::CameraRig& r
     if (!problem.Build(*map)) return summary;
   }
   problem.SetBlocks(&summary);
-  summary.build_seconds = Seconds(start);
+  summary.build_seconds = core::SecondsSince(start);
   if (problem.empty()) return summary;
 
   Clock::time_point t = Clock::now();
   problem.Solve(/*first=*/true, &summary);
-  summary.solve_seconds = Seconds(t);
+  summary.solve_seconds = core::SecondsSince(t);
 
   t = Clock::now();
   std::vector<const GlobalProblem::Visual*> outliers;
   if (options.reject_outliers) outliers = problem.RejectOutliers();
   summary.outliers_removed = static_cast<int>(outliers.size());
-  summary.outlier_seconds = Seconds(t);
+  summary.outlier_seconds = core::SecondsSince(t);
   t = Clock::now();
   if (!outliers.empty() && !problem.empty()) problem.Solve(/*first=*/false, &summary);
-  summary.resolve_seconds = Seconds(t);
+  summary.resolve_seconds = core::SecondsSince(t);
 
   const auto lock = map->WriteLock();
   problem.WriteBack(outliers, map);

@@ -10,17 +10,14 @@
 #include <ceres/solver.h>
 
 #include "cairn/core/enum_names.h"
+#include "cairn/core/stopwatch.h"
 #include "cairn/factors/pose_manifold.h"
 #include "cairn/factors/relative_pose_factors.h"
 
 namespace cairn::backend {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double Seconds(Clock::time_point since) {
-  return std::chrono::duration<double>(Clock::now() - since).count();
-}
+using Clock = core::SteadyClock;
 
 // SE-Sync's chordal edge cost: r = [sqrt(tau) (t_j - t_i - R_i t_ij); sqrt(kappa) vec(R_j - R_i
 // R_ij)], so that |r|^2 is the edge's term of SeSyncObjective.
@@ -96,7 +93,7 @@ void SolveAnchored(const PoseGraphOptimizerOptions& options, ceres::Manifold* ma
   const auto t_solve = Clock::now();
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(SolverOptions(options), problem, &ceres_summary);
-  summary->solve_seconds = Seconds(t_solve);
+  summary->solve_seconds = core::SecondsSince(t_solve);
   FillSummary(ceres_summary, summary);
 }
 
@@ -176,7 +173,7 @@ PoseGraphSummary OptimizePoseGraph(const PoseGraphOptimizerOptions& options, Pos
     for (const auto& [id, T] : poses) graph->poses[id] = world_from_anchor * T;
   }
   summary.initialization = use_chordal ? "chordal" : "given";
-  summary.initialization_seconds = Seconds(t_init);
+  summary.initialization_seconds = core::SecondsSince(t_init);
 
   std::map<int, std::array<double, 7>> params;
   for (const auto& [id, T] : graph->poses) T.ToData(params[id].data());

@@ -7,6 +7,7 @@
 
 #include "cairn/core/check.h"
 #include "cairn/core/enum_names.h"
+#include "cairn/core/stopwatch.h"
 #include "cairn/factors/imu_factor.h"
 #include "observation_factors.h"
 #include "smoother_impl.h"
@@ -14,10 +15,7 @@
 namespace cairn::backend {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point since) {
-  return std::chrono::duration<double>(Clock::now() - since).count();
-}
+using Clock = core::SteadyClock;
 
 }  // namespace
 
@@ -92,28 +90,28 @@ SmootherSummary Smoother::Impl::InsertKeyframe(Keyframe keyframe,
   BuildFromMap(new_id, &p);
   AddPriors(&p);
   FixGauge(&p, &summary);
-  summary.build_seconds = Seconds(start);
+  summary.build_seconds = core::SecondsSince(start);
 
   Clock::time_point t = Clock::now();
   Solve(options.solver.max_iterations, /*first=*/true, &p, &summary);
-  summary.solve_seconds = Seconds(t);
+  summary.solve_seconds = core::SecondsSince(t);
 
   t = Clock::now();
   const std::vector<WindowProblem::VisualResidual*> outliers = RejectOutliers(&p);
   summary.outliers_removed = static_cast<int>(outliers.size());
-  summary.outlier_seconds = Seconds(t);
+  summary.outlier_seconds = core::SecondsSince(t);
   t = Clock::now();
   if (!outliers.empty()) Solve(options.max_resolve_iterations, /*first=*/false, &p, &summary);
-  summary.resolve_seconds = Seconds(t);
+  summary.resolve_seconds = core::SecondsSince(t);
 
   t = Clock::now();
   WriteBack(outliers, &p);
-  summary.write_back_seconds = Seconds(t);
+  summary.write_back_seconds = core::SecondsSince(t);
 
   t = Clock::now();
   LeaveWindow(new_id, &p, &summary);
-  summary.marginalization_seconds = Seconds(t);
-  summary.total_seconds = Seconds(start);
+  summary.marginalization_seconds = core::SecondsSince(t);
+  summary.total_seconds = core::SecondsSince(start);
   return summary;
 }
 

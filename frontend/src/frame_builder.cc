@@ -12,14 +12,13 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "cairn/core/stopwatch.h"
+
 namespace cairn::frontend {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
+using Clock = core::SteadyClock;
 
 cv::Mat ToGray(const cv::Mat& image, const std::string& what) {
   if (image.empty()) throw std::invalid_argument("Tracker: " + what + " is empty");
@@ -277,7 +276,7 @@ void FrameBuilder::CompleteStereo(Frame* frame, double* extraction_ms) {
   cv::Mat right_rect;
   rectifier_->RectifyOne(1, frame->pending_right, &right_rect);
   MatchStereo(right_rect, right_extractor_->Extract(right_rect), frame);
-  if (extraction_ms) *extraction_ms += Ms(t, Clock::now());
+  if (extraction_ms) *extraction_ms += core::MillisecondsBetween(t, Clock::now());
 }
 
 }  // namespace cairn::frontend

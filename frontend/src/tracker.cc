@@ -10,15 +10,13 @@
 
 #include "cairn/core/check.h"
 #include "cairn/core/enum_names.h"
+#include "cairn/core/stopwatch.h"
 
 namespace cairn::frontend {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
+using Clock = core::SteadyClock;
 
 // Close points for the keyframe decision: fewer tracked than this ...
 constexpr int kMinCloseTracked = 100;
@@ -146,7 +144,7 @@ FrameResult Tracker::Track(double timestamp, const std::vector<cv::Mat>& images,
   result.frame_id = frame.id;
   result.timestamp = timestamp;
   result.num_features = frame.num_features();
-  result.timing.extraction = Ms(t0, Clock::now());
+  result.timing.extraction = core::MillisecondsBetween(t0, Clock::now());
   if (state_ == TrackingState::kNotInitialized) {
     Initialize(&frame, &result);
   } else {
@@ -155,7 +153,7 @@ FrameResult Tracker::Track(double timestamp, const std::vector<cv::Mat>& images,
   UpdateMotionModel(frame);
   FinishResult(&frame, &result);
   last_match_count_ = result.state == TrackingState::kOk ? result.num_inliers : 0;
-  result.timing.total = Ms(t0, Clock::now());
+  result.timing.total = core::MillisecondsBetween(t0, Clock::now());
   return result;
 }
 
@@ -164,7 +162,7 @@ void Tracker::Initialize(Frame* frame, FrameResult* result) {
   const Clock::time_point tm = Clock::now();
   const bool ok =
       options_.mode == SensorMode::kMono ? InitializeMono(frame) : InitializeStereoRgbd(frame);
-  result->timing.mapping = Ms(tm, Clock::now());
+  result->timing.mapping = core::MillisecondsBetween(tm, Clock::now());
   if (ok) {
     state_ = TrackingState::kOk;
     result->is_keyframe = true;
@@ -199,7 +197,7 @@ void Tracker::TrackInitialized(Frame* frame, FrameResult* result) {
     const Clock::time_point tm = Clock::now();
     MakeKeyframe(frame);
     result->is_keyframe = true;
-    result->timing.mapping = Ms(tm, Clock::now());
+    result->timing.mapping = core::MillisecondsBetween(tm, Clock::now());
   }
 }
 
@@ -217,7 +215,7 @@ void Tracker::HandleLost(Frame* frame, FrameResult* result) {
     consecutive_lost_ = 0;
     result->is_keyframe = true;
   }
-  result->timing.mapping = Ms(tm, Clock::now());
+  result->timing.mapping = core::MillisecondsBetween(tm, Clock::now());
 }
 
 void Tracker::UpdateMotionModel(const Frame& frame) {

@@ -8,16 +8,14 @@
 
 #include <opencv2/core.hpp>
 
+#include "cairn/core/stopwatch.h"
 #include "cairn/frontend/tracker.h"
 
 namespace cairn::frontend {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
+using Clock = core::SteadyClock;
 
 // Map reuse: keyframes looking at the same place are within this fraction of the frame's median
 // scene depth and their optical axes within kNearbyAxisAngle.
@@ -52,11 +50,11 @@ bool Tracker::TrackFrame(Frame* frame, FrameTiming* timing, int* num_matches) {
     frame->ClearLandmarks();
     frame->world_from_body = prior;
     const int matched = MatchLastKeyframe(frame);
-    timing->matching += Ms(t, Clock::now());
+    timing->matching += core::MillisecondsBetween(t, Clock::now());
     if (matched < 3) return false;
     t = Clock::now();
     inliers = OptimizeFramePose(frame);
-    timing->pose_optimization += Ms(t, Clock::now());
+    timing->pose_optimization += core::MillisecondsBetween(t, Clock::now());
     if (inliers < 3) return false;
   }
   // 3. Local map.
@@ -65,10 +63,10 @@ bool Tracker::TrackFrame(Frame* frame, FrameTiming* timing, int* num_matches) {
   MatchByProjection(local, frame->world_from_body, options_.local_map_radius, false, frame);
   *num_matches = 0;
   for (backend::LandmarkId id : frame->landmarks) *num_matches += id >= 0 ? 1 : 0;
-  timing->matching += Ms(t, Clock::now());
+  timing->matching += core::MillisecondsBetween(t, Clock::now());
   t = Clock::now();
   inliers = OptimizeFramePose(frame);
-  timing->pose_optimization += Ms(t, Clock::now());
+  timing->pose_optimization += core::MillisecondsBetween(t, Clock::now());
   return inliers >= options_.min_inliers;
 }
 
@@ -90,11 +88,11 @@ int Tracker::TrackLastFrame(const factors::SE3d& prior, Frame* frame, FrameTimin
       matched = MatchByProjection(last_ids, prior, 2.0f * options_.last_frame_radius, true, frame);
     }
   }
-  timing->matching += Ms(t, Clock::now());
+  timing->matching += core::MillisecondsBetween(t, Clock::now());
   if (matched < options_.min_last_frame_matches) return 0;
   t = Clock::now();
   const int inliers = OptimizeFramePose(frame);
-  timing->pose_optimization += Ms(t, Clock::now());
+  timing->pose_optimization += core::MillisecondsBetween(t, Clock::now());
   return inliers;
 }
 

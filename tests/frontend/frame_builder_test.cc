@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cairn/frontend/registry.h"
+#include "recording_plugins.h"
 
 namespace cairn::frontend {
 namespace {
@@ -152,39 +153,7 @@ TEST(FrameBuilderTest, RgbdDepthIsReadAtTheKeypointsWithinRange) {
   EXPECT_GT(inside, 10);
 }
 
-// An ORB extractor that records the match counts it was given, one per Extract call.
-struct RecordingPlugins {
-  std::shared_ptr<std::vector<int>> counts = std::make_shared<std::vector<int>>();
-  PluginRegistry registry;
-
-  class Extractor final : public FeatureExtractor {
-   public:
-    Extractor(std::unique_ptr<FeatureExtractor> inner, std::shared_ptr<std::vector<int>> counts)
-        : inner_(std::move(inner)), counts_(std::move(counts)) {}
-    FeatureSet Extract(const cv::Mat& gray, const cv::Mat& mask) override {
-      counts_->push_back(last_);
-      return inner_->Extract(gray, mask);
-    }
-    void SetLastMatchCount(int matches) override { last_ = matches; }
-    std::string name() const override { return "recording_orb"; }
-
-   private:
-    std::unique_ptr<FeatureExtractor> inner_;
-    std::shared_ptr<std::vector<int>> counts_;
-    int last_ = -1;
-  };
-
-  RecordingPlugins() {
-    auto c = counts;
-    registry.RegisterFeatureExtractor("recording_orb", [c](const PluginOptions& o) {
-      return std::unique_ptr<FeatureExtractor>(
-          new Extractor(BuiltinPlugins().CreateFeatureExtractor("orb", o), c));
-    });
-    registry.RegisterMatcher("recording_orb", [](const PluginOptions& o) {
-      return BuiltinPlugins().CreateMatcher("orb", o);
-    });
-  }
-};
+using test_support::RecordingPlugins;  // recording_plugins.h
 
 TEST(FrameBuilderTest, MatchCountFeedbackReachesTheExtractor) {
   RecordingPlugins plugins;

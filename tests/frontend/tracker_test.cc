@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "recording_plugins.h"
 #include "system/rendered_sequence.h"
 
 namespace cairn::frontend {
@@ -104,41 +105,7 @@ TEST(TrackerTest, KeyframesFollowTheFrameInterval) {
   EXPECT_LE(tracker.num_keyframes(), o.local_keyframes);
 }
 
-// The ORB extractor recording, per Extract, the match count it was last given.
-struct RecordingPlugins {
-  std::shared_ptr<std::vector<int>> counts = std::make_shared<std::vector<int>>();
-  PluginRegistry registry;
-  class Extractor final : public FeatureExtractor {
-   public:
-    Extractor(std::unique_ptr<FeatureExtractor> inner, std::shared_ptr<std::vector<int>> counts)
-        : inner_(std::move(inner)), counts_(std::move(counts)) {}
-    FeatureSet Extract(const cv::Mat& gray, const cv::Mat& mask) override {
-      if (counts_) counts_->push_back(last_);
-      return inner_->Extract(gray, mask);
-    }
-    void SetLastMatchCount(int matches) override { last_ = matches; }
-    std::string name() const override { return "recording_orb"; }
-
-   private:
-    std::unique_ptr<FeatureExtractor> inner_;
-    std::shared_ptr<std::vector<int>> counts_;
-    int last_ = -1;
-  };
-  RecordingPlugins() {
-    auto c = counts;
-    auto first = std::make_shared<bool>(true);
-    registry.RegisterFeatureExtractor("recording_orb", [c, first](const PluginOptions& o) {
-      // Only the first instance (the left image's extractor) records.
-      auto recorder = *first ? c : nullptr;
-      *first = false;
-      return std::unique_ptr<FeatureExtractor>(
-          new Extractor(BuiltinPlugins().CreateFeatureExtractor("orb", o), recorder));
-    });
-    registry.RegisterMatcher("recording_orb", [](const PluginOptions& o) {
-      return BuiltinPlugins().CreateMatcher("orb", o);
-    });
-  }
-};
+using test_support::RecordingPlugins;  // recording_plugins.h
 
 TEST(TrackerTest, FeedsTheLastInlierCountToTheExtractor) {
   const test::RenderedSequence& seq = Sequence();
