@@ -15,4 +15,5 @@ cairn_add_library(factors
     src/solver_options.cc
     src/marginalization_prior_factor.cc
     src/sqrt_information.cc
+    src/visual_measurement.cc
   PUBLIC_DEPS cairn::core Eigen3::Eigen Ceres::ceres)

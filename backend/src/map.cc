@@ -100,23 +100,9 @@ void Map::RefreshHostedLandmarks(KeyframeId host) {
 
 void Map::ValidateObservation(const Observation& o) const {
   const std::string name = ObsName(o.keyframe_id, o.camera_index, o.landmark_id);
-  if (o.camera_index < 0) Fail(name + ": camera_index < 0");
+  o.CheckValues(name);
   if (!HasLandmark(o.landmark_id))
     Fail(name + ": unknown landmark id " + std::to_string(o.landmark_id));
-  if (!o.uv.allFinite()) Fail(name + ": uv is not finite");
-  if (!(o.sigma > 0.0) || !std::isfinite(o.sigma)) Fail(name + ": sigma must be > 0");
-  if (o.uv_right.has_value()) {
-    if (!o.uv_right->allFinite()) Fail(name + ": uv_right is not finite");
-    if (o.right_camera_index < 0 || o.right_camera_index == o.camera_index) {
-      Fail(name + ": stereo right_camera_index must be >= 0 and differ from camera_index");
-    }
-  }
-  if (o.depth.has_value()) {
-    if (!(*o.depth > 0.0) || !std::isfinite(*o.depth)) Fail(name + ": depth must be > 0");
-    if (!(o.depth_sigma > 0.0) || !std::isfinite(o.depth_sigma)) {
-      Fail(name + ": depth_sigma must be > 0");
-    }
-  }
 }
 
 // ---- Covisibility bookkeeping ----------------------------------------------------------------

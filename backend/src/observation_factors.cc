@@ -16,37 +16,18 @@ namespace {
 template <typename Cost, int kRows>
 using Whitened = factors::DiagonalSqrtInformationWeighted<Cost, kRows, 7, 3>;
 
-void CheckSigma(double sigma, const char* field) {
-  if (!(sigma > 0.0) || !std::isfinite(sigma)) {
-    throw std::invalid_argument(std::string("Observation.") + field + " must be finite and > 0");
-  }
-}
-
 }  // namespace
 
 void CheckObservationCameras(const factors::CameraRig& rig, const Observation& o) {
   const std::string name = "observation (keyframe " + std::to_string(o.keyframe_id) + ", camera " +
                            std::to_string(o.camera_index) + ", landmark " +
                            std::to_string(o.landmark_id) + ")";
-  if (o.camera_index < 0 || o.camera_index >= rig.num_cameras()) {
-    throw std::invalid_argument(name + ": camera_index not in the rig (" +
-                                std::to_string(rig.num_cameras()) + " cameras)");
-  }
-  if (o.uv_right.has_value()) {
-    if (o.right_camera_index < 0 || o.right_camera_index >= rig.num_cameras() ||
-        o.right_camera_index == o.camera_index) {
-      throw std::invalid_argument(name + ": right_camera_index not a second camera of the rig");
-    }
-    if (rig.camera(o.right_camera_index).model_type() != rig.camera(o.camera_index).model_type()) {
-      throw std::invalid_argument(name + ": stereo cameras must share a camera model");
-    }
-  }
+  o.CheckCameras(rig, name);
 }
 
 std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRig& rig,
                                                          const Observation& o, int* dof) {
   CheckObservationCameras(rig, o);
-  CheckSigma(o.sigma, "sigma");
   const factors::Camera& camera = rig.camera(o.camera_index);
   return factors::VisitCameraModel(
       camera.model_type(), [&](auto model) -> std::unique_ptr<ceres::CostFunction> {
@@ -65,7 +46,6 @@ std::unique_ptr<ceres::CostFunction> MakeObservationCost(const factors::CameraRi
         }
         if (o.depth.has_value()) {
           *dof = 3;
-          CheckSigma(o.depth_sigma, "depth_sigma");
           using Cost = factors::DepthReprojectionCostFunction<Model>;
           return std::make_unique<Whitened<Cost, 3>>(
               Eigen::Vector3d(1.0 / o.sigma, 1.0 / o.sigma, 1.0 / o.depth_sigma), k,

@@ -70,4 +70,20 @@ float LevelScale(const FeatureSet& set, int octave) {
   return set.level_scales[octave];
 }
 
+factors::VisualMeasurement FeatureMeasurement(const Frame& frame, int i, SensorMode mode,
+                                              double pixel_sigma, double depth_sigma_factor) {
+  const Keypoint& kp = frame.features[0].keypoints[i];
+  factors::VisualMeasurement m;
+  m.camera_index = 0;
+  m.uv = Eigen::Vector2d(kp.x, kp.y);
+  m.sigma = pixel_sigma * kp.scale;
+  if (mode == SensorMode::kStereo && frame.right_u[i] >= 0) {
+    m.SetStereo(Eigen::Vector2d(frame.right_u[i], kp.y), 1);
+  } else if (mode == SensorMode::kRgbd && frame.depth[i] > 0) {
+    m.depth = frame.depth[i];
+    m.depth_sigma = depth_sigma_factor * frame.depth[i] * frame.depth[i];
+  }
+  return m;
+}
+
 }  // namespace cairn::frontend

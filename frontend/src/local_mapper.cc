@@ -113,21 +113,9 @@ InsertedKeyframe LocalMapper::InsertKeyframe(Frame* frame, LocalMap* local_map) 
 
 backend::Observation LocalMapper::MakeObservation(const KeyframeContext& c, const Frame& frame,
                                                   int i, backend::LandmarkId lid) const {
-  const Keypoint& kp = c.features->keypoints[i];
-  backend::Observation o;
-  o.keyframe_id = c.id;
-  o.camera_index = 0;
-  o.landmark_id = lid;
-  o.uv = Eigen::Vector2d(kp.x, kp.y);
-  o.sigma = options_.pixel_sigma * kp.scale;
-  if (options_.mode == SensorMode::kStereo && frame.right_u[i] >= 0) {
-    o.uv_right = Eigen::Vector2d(frame.right_u[i], kp.y);
-    o.right_camera_index = 1;
-  } else if (options_.mode == SensorMode::kRgbd && frame.depth[i] > 0) {
-    o.depth = frame.depth[i];
-    o.depth_sigma = options_.depth_sigma_factor * frame.depth[i] * frame.depth[i];
-  }
-  return o;
+  return {FeatureMeasurement(frame, i, options_.mode, options_.pixel_sigma,
+                             options_.depth_sigma_factor),
+          c.id, lid};
 }
 
 void LocalMapper::AddTrackedObservations(const KeyframeContext& c, Frame* frame,

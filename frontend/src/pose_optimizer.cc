@@ -223,15 +223,10 @@ class PoseSolver {
   Vector6 new_g_;
 };
 
-void CheckCameraIndices(const factors::CameraRig& rig,
-                        const std::vector<PoseObservation>& observations) {
+void CheckObservations(const factors::CameraRig& rig,
+                       const std::vector<PoseObservation>& observations) {
   for (size_t i = 0; i < observations.size(); ++i) {
-    const PoseObservation& o = observations[i];
-    if (o.camera_index < 0 || o.camera_index >= rig.num_cameras() ||
-        (o.uv_right && (o.right_camera_index < 0 || o.right_camera_index >= rig.num_cameras()))) {
-      throw std::invalid_argument("OptimizePose: observation " + std::to_string(i) +
-                                  " has a camera index outside the rig");
-    }
+    observations[i].CheckCameras(rig, "OptimizePose: observation " + std::to_string(i));
   }
 }
 
@@ -247,7 +242,7 @@ PoseOptimizerSummary OptimizePose(const factors::CameraRig& rig,
   summary.num_observations = n;
   inliers->assign(n, true);
   if (n == 0) return summary;
-  CheckCameraIndices(rig, observations);
+  CheckObservations(rig, observations);
 
   std::array<double, 7> pose;
   world_from_body->ToData(pose.data());

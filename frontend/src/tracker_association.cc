@@ -185,7 +185,6 @@ int Tracker::MatchTrackedLandmarks(const Frame& reference, Frame* frame) {
 int Tracker::OptimizeFramePose(Frame* frame) {
   std::vector<PoseObservation> observations;
   std::vector<int> feature_of;
-  const FeatureSet& features = frame->features[0];
   for (int i = 0; i < frame->num_features(); ++i) {
     if (frame->landmarks[i] < 0) continue;
     const LocalLandmark* l = local_map_.FindLandmark(frame->landmarks[i]);
@@ -193,20 +192,9 @@ int Tracker::OptimizeFramePose(Frame* frame) {
       frame->landmarks[i] = -1;
       continue;
     }
-    const Keypoint& kp = features.keypoints[i];
-    PoseObservation o;
-    o.camera_index = 0;
-    o.uv = Eigen::Vector2d(kp.x, kp.y);
-    o.sigma = options_.pixel_sigma * kp.scale;
-    if (options_.mode == SensorMode::kStereo && frame->right_u[i] >= 0) {
-      o.uv_right = Eigen::Vector2d(frame->right_u[i], kp.y);
-      o.right_camera_index = 1;
-    } else if (options_.mode == SensorMode::kRgbd && frame->depth[i] > 0) {
-      o.depth = frame->depth[i];
-      o.depth_sigma = options_.depth_sigma_factor * frame->depth[i] * frame->depth[i];
-    }
-    o.point_in_world = l->point;
-    observations.push_back(o);
+    observations.push_back({FeatureMeasurement(*frame, i, options_.mode, options_.pixel_sigma,
+                                               options_.depth_sigma_factor),
+                            l->point});
     feature_of.push_back(i);
   }
   if (static_cast<int>(observations.size()) < 3) return 0;

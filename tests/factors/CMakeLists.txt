@@ -12,3 +12,4 @@ cairn_add_test(factors imu_preintegration SOURCES imu_preintegration_test.cc DEP
 cairn_add_test(factors imu_factor SOURCES imu_factor_test.cc DEPS cairn::factors)
 cairn_add_test(factors imu_real_data SOURCES imu_real_data_test.cc DEPS cairn::factors)
 cairn_add_test(factors solver_options SOURCES solver_options_test.cc DEPS cairn::factors)
+cairn_add_test(factors visual_measurement SOURCES visual_measurement_test.cc DEPS cairn::factors)

@@ -60,7 +60,7 @@ Problem MakeProblem(const factors::CameraRig& rig, Kind kind, std::uint32_t seed
     PoseObservation o;
     o.point_in_world = point;
     o.uv = uv + Eigen::Vector2d(pixel(rng), pixel(rng));
-    if (kind == Kind::kStereo) o.uv_right = uv_right + Eigen::Vector2d(pixel(rng), pixel(rng));
+    if (kind == Kind::kStereo) o.SetStereo(uv_right + Eigen::Vector2d(pixel(rng), pixel(rng)), 1);
     if (kind == Kind::kDepth) o.depth = point_in_left.z() + metre(rng);
     const bool outlier = p.observations.size() % 5 == 0;
     if (outlier) o.uv = Eigen::Vector2d(u(rng), v(rng));

@@ -63,27 +63,18 @@
 
 #include "cairn/factors/imu_preintegration.h"
 #include "cairn/factors/se3.h"
+#include "cairn/factors/visual_measurement.h"
 
 namespace cairn::backend {
 
 using KeyframeId = std::int64_t;
 using LandmarkId = std::int64_t;
 
-struct Observation {
+// One visual measurement (factors/visual_measurement.h) of landmark landmark_id by a camera of
+// keyframe keyframe_id.
+struct Observation : factors::VisualMeasurement {
   KeyframeId keyframe_id = -1;
-  int camera_index = 0;  // index into the CameraRig
   LandmarkId landmark_id = -1;
-  Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // pixels
-  // Stereo: the pixel of the same landmark in camera right_camera_index at the same time.
-  std::optional<Eigen::Vector2d> uv_right;
-  int right_camera_index = -1;
-  // RGB-D: depth along the optical axis of camera_index (m), with its sigma (m).
-  std::optional<double> depth;
-  double depth_sigma = 0.01;
-  double sigma = 1.0;  // pixel noise sigma, both axes and both images (pixels, > 0)
-
-  bool IsStereo() const { return uv_right.has_value(); }
-  bool HasDepth() const { return depth.has_value(); }
 };
 
 struct Keyframe {

@@ -13,6 +13,7 @@
 
 #include "cairn/backend/map.h"
 #include "cairn/factors/se3.h"
+#include "cairn/factors/visual_measurement.h"
 #include "cairn/frontend/features.h"
 
 namespace cairn::frontend {
@@ -58,6 +59,13 @@ struct Frame {
   // Drops every landmark association (landmarks -1, no outliers); stereo/depth data stay.
   void ClearLandmarks();
 };
+
+// The measurement of camera-0 feature i of `frame` (factors/visual_measurement.h): its pixel with
+// sigma = pixel_sigma * keypoint scale; stereo (mode kStereo, right_u[i] >= 0): the right pixel in
+// camera 1 on the same row; RGB-D (mode kRgbd, depth[i] > 0): the depth with
+// depth_sigma = depth_sigma_factor * depth^2 (m).
+factors::VisualMeasurement FeatureMeasurement(const Frame& frame, int i, SensorMode mode,
+                                              double pixel_sigma, double depth_sigma_factor);
 
 // The features `indices` of `set` as a new set (same metric, type, levels, image size).
 FeatureSet FeatureSubset(const FeatureSet& set, const std::vector<int>& indices);

@@ -29,18 +29,13 @@
 #include "cairn/factors/camera_rig.h"
 #include "cairn/factors/se3.h"
 #include "cairn/factors/solver_options.h"
+#include "cairn/factors/visual_measurement.h"
 
 namespace cairn::frontend {
 
-// One 2D-3D correspondence of a frame.
-struct PoseObservation {
-  int camera_index = 0;                          // rig camera of uv
-  Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // pixels
-  std::optional<Eigen::Vector2d> uv_right;       // stereo: pixel in right_camera_index
-  int right_camera_index = 1;
-  std::optional<double> depth;  // RGB-D: depth along camera z (m)
-  double depth_sigma = 0.01;    // m, > 0
-  double sigma = 1.0;           // pixels, > 0
+// One 2D-3D correspondence of a frame: a visual measurement (factors/visual_measurement.h) of
+// the point point_in_world (m, world frame).
+struct PoseObservation : factors::VisualMeasurement {
   Eigen::Vector3d point_in_world = Eigen::Vector3d::Zero();
 };
 
