@@ -15,6 +15,7 @@ cairn_add_library(backend
     src/bundle_adjuster.cc
     src/chordal_initialization.cc
     src/g2o_io.cc
+    src/loop_correction.cc
     src/global_bundle_adjustment.cc
     src/marginalization.cc
     src/observation_factors.cc

@@ -88,12 +88,25 @@ Eigen::Vector3d Map::InverseDepthPoint(const Landmark& l) const {
 }
 
 void Map::RefreshHostedLandmarks(KeyframeId host) {
-  for (auto& [id, l] : landmarks_) {
-    if (l.parameterization == LandmarkParameterization::kInverseDepth &&
-        l.host_keyframe_id == host) {
-      l.point_in_world = InverseDepthPoint(l);
-    }
+  const auto it = hosted_.find(host);
+  if (it == hosted_.end()) return;
+  for (LandmarkId id : it->second) {
+    Landmark& l = landmarks_.at(id);
+    l.point_in_world = InverseDepthPoint(l);
   }
+}
+
+void Map::Unhost(const Landmark& l) {
+  if (l.parameterization != LandmarkParameterization::kInverseDepth) return;
+  const auto it = hosted_.find(l.host_keyframe_id);
+  if (it == hosted_.end()) return;
+  it->second.erase(l.id);
+  if (it->second.empty()) hosted_.erase(it);
+}
+
+void Map::EraseLandmark(LandmarkId id) {
+  Unhost(landmarks_.at(id));
+  landmarks_.erase(id);
 }
 
 // ---- Validation ------------------------------------------------------------------------------
@@ -206,11 +219,13 @@ void Map::AddKeyframe(Keyframe keyframe) {
 void Map::RemoveKeyframe(KeyframeId id) {
   const Keyframe& kf = keyframe(id);  // throws when unknown
   // Hosted inverse-depth landmarks become world points.
-  for (auto& [lid, l] : landmarks_) {
-    if (l.parameterization == LandmarkParameterization::kInverseDepth && l.host_keyframe_id == id) {
+  if (const auto hosted = hosted_.find(id); hosted != hosted_.end()) {
+    for (LandmarkId lid : hosted->second) {
+      Landmark& l = landmarks_.at(lid);
       l.parameterization = LandmarkParameterization::kWorldPoint;
       l.host_keyframe_id = -1;
     }
+    hosted_.erase(hosted);
   }
   const std::vector<Observation> observations = kf.observations;
   std::set<LandmarkId> touched;
@@ -219,7 +234,7 @@ void Map::RemoveKeyframe(KeyframeId id) {
     touched.insert(o.landmark_id);
   }
   for (LandmarkId l : touched) {
-    if (landmarks_.at(l).observations.empty()) landmarks_.erase(l);
+    if (landmarks_.at(l).observations.empty()) EraseLandmark(l);
   }
   const std::vector<KeyframeId> children = Children(id);
   keyframes_.erase(id);
@@ -272,13 +287,16 @@ void Map::AddLandmark(Landmark landmark) {
   } else if (!landmark.point_in_world.allFinite()) {
     Fail(name + ": point_in_world is not finite");
   }
+  if (landmark.parameterization == LandmarkParameterization::kInverseDepth) {
+    hosted_[landmark.host_keyframe_id].insert(landmark.id);
+  }
   landmarks_.emplace(landmark.id, std::move(landmark));
 }
 
 void Map::RemoveLandmark(LandmarkId id) {
   const std::vector<ObservationRef> refs = landmark(id).observations;
   for (const ObservationRef& r : refs) EraseObservation(r.keyframe_id, r.camera_index, id);
-  landmarks_.erase(id);
+  EraseLandmark(id);
 }
 
 void Map::SetLandmarkPoint(LandmarkId id, const Eigen::Vector3d& point_in_world) {
@@ -293,6 +311,7 @@ void Map::SetLandmarkPoint(LandmarkId id, const Eigen::Vector3d& point_in_world)
     const double d = p_c.norm();
     if (!(p_c.dot(l.bearing_in_host_cam) > 0.0) || d == 0.0) {
       // The point left the host ray's half-space: keep it as a world point.
+      Unhost(l);
       l.parameterization = LandmarkParameterization::kWorldPoint;
       l.host_keyframe_id = -1;
     } else {
@@ -351,7 +370,7 @@ void Map::MergeLandmarks(LandmarkId keep, LandmarkId remove) {
       InsertObservation(o);
     }
   }
-  landmarks_.erase(remove);
+  EraseLandmark(remove);
 }
 
 // ---- Covisibility queries --------------------------------------------------------------------
@@ -425,6 +444,9 @@ Map Map::Snapshot(const std::vector<KeyframeId>& keyframe_ids) const {
       l.parameterization = LandmarkParameterization::kWorldPoint;
       l.host_keyframe_id = -1;
     }
+    if (l.parameterization == LandmarkParameterization::kInverseDepth) {
+      out.hosted_[l.host_keyframe_id].insert(lid);
+    }
     out.landmarks_.emplace(lid, std::move(l));
   }
   for (KeyframeId k : ids) {
@@ -459,6 +481,15 @@ void Map::Check() const {
       ++count;
     }
   }
+  std::size_t hosted = 0;
+  for (const auto& [host, ids] : hosted_) hosted += ids.size();
+  if (hosted != static_cast<std::size_t>(
+                    std::count_if(landmarks_.begin(), landmarks_.end(), [](const auto& entry) {
+                      return entry.second.parameterization ==
+                             LandmarkParameterization::kInverseDepth;
+                    }))) {
+    core::RequireInvariant(false, "Map: ", "host index lists removed landmarks");
+  }
   int ref_count = 0;
   for (const auto& [lid, l] : landmarks_) {
     if (l.id != lid)
@@ -467,6 +498,12 @@ void Map::Check() const {
         !HasKeyframe(l.host_keyframe_id)) {
       core::RequireInvariant(
           false, "Map: ", "landmark " + std::to_string(lid) + ": host keyframe missing");
+    }
+    const bool indexed =
+        hosted_.count(l.host_keyframe_id) > 0 && hosted_.at(l.host_keyframe_id).count(lid) > 0;
+    if (indexed != (l.parameterization == LandmarkParameterization::kInverseDepth)) {
+      core::RequireInvariant(
+          false, "Map: ", "landmark " + std::to_string(lid) + ": host index out of date");
     }
     std::set<KeyframeId> observers;
     for (const ObservationRef& r : l.observations) {

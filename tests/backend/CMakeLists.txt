@@ -6,3 +6,4 @@ cairn_add_test(backend bal_problem SOURCES bal_problem_test.cc DEPS cairn::backe
 cairn_add_test(backend bundle_adjuster SOURCES bundle_adjuster_test.cc DEPS cairn::backend cairn_synthetic)
 cairn_add_test(backend smoother SOURCES smoother_test.cc DEPS cairn::backend cairn_synthetic)
 cairn_add_test(backend global_bundle_adjustment SOURCES global_bundle_adjustment_test.cc DEPS cairn::backend cairn_synthetic)
+cairn_add_test(backend loop_correction SOURCES loop_correction_test.cc DEPS cairn::backend)

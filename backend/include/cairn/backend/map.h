@@ -227,12 +227,16 @@ class Map {
   void EraseObservation(KeyframeId keyframe, int camera, LandmarkId landmark);
   KeyframeId ChooseParent(KeyframeId id, KeyframeId excluded) const;
   void RefreshHostedLandmarks(KeyframeId host);
+  void Unhost(const Landmark& landmark);  // drops an inverse-depth landmark from hosted_
+  void EraseLandmark(LandmarkId id);      // from landmarks_ and hosted_ (observations gone)
   Eigen::Vector3d InverseDepthPoint(const Landmark& l) const;
 
   std::map<KeyframeId, Keyframe> keyframes_;
   std::map<LandmarkId, Landmark> landmarks_;
   std::map<KeyframeId, std::map<KeyframeId, int>> covisibility_;
   std::map<KeyframeId, KeyframeId> parent_;  // root maps to -1
+  // Host keyframe -> its inverse-depth landmarks (so that a pose change refreshes only those).
+  std::map<KeyframeId, std::set<LandmarkId>> hosted_;
   int num_observations_ = 0;
   MutexHolder mutex_;
 };
