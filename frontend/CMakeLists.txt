@@ -4,6 +4,7 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc features2d)
 cairn_add_library(frontend
   SOURCES
     src/features.cc
+    src/keyframe_features.cc
     src/matcher.cc
     src/plugin_options.cc
     src/registry.cc

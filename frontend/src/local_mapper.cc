@@ -85,6 +85,7 @@ InsertedKeyframe LocalMapper::InsertKeyframe(Frame* frame, LocalMap* local_map) 
   kf.id = c.id;
   kf.timestamp = frame->timestamp;
   kf.SetWorldFromBody(frame->world_from_body);
+  update.features.push_back(std::make_shared<const FeatureSet>(frame->features[0]));
 
   int tracked = 0;
   AddTrackedObservations(c, frame, local_map, &kf, &tracked);
@@ -115,7 +116,7 @@ backend::Observation LocalMapper::MakeObservation(const KeyframeContext& c, cons
                                                   int i, backend::LandmarkId lid) const {
   return {FeatureMeasurement(frame, i, options_.mode, options_.pixel_sigma,
                              options_.depth_sigma_factor),
-          c.id, lid};
+          c.id, lid, i};
 }
 
 void LocalMapper::AddTrackedObservations(const KeyframeContext& c, Frame* frame,
@@ -259,6 +260,7 @@ int LocalMapper::TriangulateWith(const KeyframeContext& c, LocalKeyframe* partne
     o.landmark_id = lid;
     o.uv = Eigen::Vector2d(kp1.x, kp1.y);
     o.sigma = s1;
+    o.feature_index = ip;
     update->earlier_observations.push_back(o);
     partner->frame.landmarks[ip] = lid;
     ++created;

@@ -107,6 +107,8 @@ Bootstrap MapBootstrapper::MakeMonoMap(const std::vector<FeatureMatch>& matches,
   kf1.id = id1;
   kf1.timestamp = frame->timestamp;
   kf1.SetWorldFromBody(world_from_body1);
+  update.features = {std::make_shared<const FeatureSet>(ref.features[0]),
+                     std::make_shared<const FeatureSet>(frame->features[0])};
   for (std::size_t k = 0; k < matches.size(); ++k) {
     if (!two_view.points_in_cam1[k]) continue;
     AddTwoViewLandmark(matches[k], world_from_cam1 * *two_view.points_in_cam1[k],
@@ -148,11 +150,13 @@ void MapBootstrapper::AddTwoViewLandmark(const FeatureMatch& match, const Eigen:
   o0.landmark_id = lid;
   o0.uv = Eigen::Vector2d(ka.x, ka.y);
   o0.sigma = options_.pixel_sigma * ka.scale;
+  o0.feature_index = ia;
   kf0.observations.push_back(o0);
   backend::Observation o1 = o0;
   o1.keyframe_id = kf1.id;
   o1.uv = Eigen::Vector2d(kb.x, kb.y);
   o1.sigma = options_.pixel_sigma * kb.scale;
+  o1.feature_index = ib;
   kf1.observations.push_back(o1);
   ref.landmarks[ia] = lid;
   frame->landmarks[ib] = lid;

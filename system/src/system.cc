@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "cairn/frontend/keyframe_consumer.h"
+#include "cairn/frontend/keyframe_features.h"
 #include "cairn/frontend/local_mapper.h"
 #include "stage_worker.h"
 
@@ -36,7 +37,8 @@ struct System::Impl final : frontend::KeyframeOptimizer {
   SystemOptions options;
   std::unique_ptr<frontend::Tracker> tracker;
   std::unique_ptr<backend::Smoother> smoother;
-  frontend::KeyframeRecorder loop_closer;  // the loop-closer stage (records ids only)
+  frontend::KeyframeRecorder loop_closer;            // the loop-closer stage (records ids only)
+  frontend::KeyframeFeatureStore keyframe_features;  // of the keyframes in the Map
   std::vector<FrameRecord> frames;
   std::atomic<std::uint64_t> map_version{0};
   std::uint64_t synced_version = 0;
@@ -92,7 +94,16 @@ frontend::KeyframeOptimizerSummary System::Impl::InsertAndOptimize(backend::Keyf
 }
 
 void System::Impl::RunMapper(frontend::KeyframeUpdate update) {
+  std::vector<backend::KeyframeId> ids;
+  for (const backend::Keyframe& kf : update.keyframes) ids.push_back(kf.id);
+  const std::vector<std::shared_ptr<const frontend::FeatureSet>> features = update.features;
   const frontend::LocalMapperSummary summary = tracker->local_mapper().Process(std::move(update));
+  for (std::size_t k = 0; k < ids.size() && k < features.size(); ++k) {
+    keyframe_features.Add(ids[k], features[k]);
+  }
+  for (const frontend::RemovedKeyframe& r : summary.removed_keyframes) {
+    keyframe_features.Erase(r.id);
+  }
   if (!summary.removed_keyframes.empty()) {
     {
       std::lock_guard<std::mutex> lock(records_mutex);
@@ -256,6 +267,10 @@ std::vector<KeyframeRecord> System::KeyframeRecords() const {
 std::vector<frontend::RemovedKeyframe> System::RemovedKeyframes() const {
   std::lock_guard<std::mutex> lock(impl_->records_mutex);
   return impl_->removed_keyframes;
+}
+
+const frontend::KeyframeFeatureStore& System::keyframe_features() const {
+  return impl_->keyframe_features;
 }
 
 std::vector<backend::KeyframeId> System::LoopCloserKeyframes() const {

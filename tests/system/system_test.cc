@@ -375,6 +375,45 @@ TEST(SystemTest, LoopCloserStageReceivesEveryFinishedKeyframe) {
   }
 }
 
+// Every keyframe of the Map has its features stored, and every observation names the feature
+// that made it (same pixel), for loop closure and relocalisation.
+TEST(SystemTest, KeyframeFeaturesBackEveryObservation) {
+  for (frontend::SensorMode mode : {frontend::SensorMode::kStereo, frontend::SensorMode::kMono}) {
+    const test::RenderedSequence& seq = StereoSequence();
+    System slam(FastOptions(mode, true), seq.rig);
+    for (std::size_t k = 0; k < seq.times.size(); ++k) {
+      if (mode == frontend::SensorMode::kMono) {
+        slam.TrackMono(seq.times[k], seq.images[k][0]);
+      } else {
+        slam.TrackStereo(seq.times[k], seq.images[k][0], seq.images[k][1]);
+      }
+    }
+    slam.Shutdown();
+    const backend::Map& map = slam.map();
+    auto lock = map.ReadLock();
+    ASSERT_GE(map.num_keyframes(), 2) << frontend::ToString(mode);
+    EXPECT_EQ(slam.keyframe_features().size(), map.num_keyframes());
+    int checked = 0;
+    for (backend::KeyframeId id : map.KeyframeIds()) {
+      const std::shared_ptr<const frontend::FeatureSet> f = slam.keyframe_features().Find(id);
+      ASSERT_NE(f, nullptr) << "keyframe " << id;
+      for (const backend::Observation& o : map.keyframe(id).observations) {
+        ASSERT_GE(o.feature_index, 0) << "keyframe " << id << " landmark " << o.landmark_id;
+        ASSERT_LT(o.feature_index, f->size());
+        const frontend::Keypoint& kp = f->keypoints[o.feature_index];
+        ASSERT_EQ(o.uv, Eigen::Vector2d(kp.x, kp.y)) << "keyframe " << id;
+        ++checked;
+      }
+      const std::vector<backend::LandmarkId> landmarks =
+          frontend::FeatureLandmarks(map, id, f->size());
+      EXPECT_EQ(static_cast<int>(std::count_if(landmarks.begin(), landmarks.end(),
+                                               [](backend::LandmarkId l) { return l >= 0; })),
+                static_cast<int>(map.keyframe(id).observations.size()));
+    }
+    EXPECT_GT(checked, 100) << frontend::ToString(mode);
+  }
+}
+
 // The ORB plugin under the name "feedback_orb", whose (left) extractor records the match count it
 // was given before each Extract.
 struct FeedbackOrb {

@@ -75,6 +75,9 @@ using LandmarkId = std::int64_t;
 struct Observation : factors::VisualMeasurement {
   KeyframeId keyframe_id = -1;
   LandmarkId landmark_id = -1;
+  // The feature of the keyframe's camera_index feature set that made it (the front-end's
+  // keyframe features: loop closure and relocalisation match through it); -1 when unknown.
+  int feature_index = -1;
 };
 
 struct Keyframe {

@@ -91,6 +91,9 @@ struct KeyframeUpdate {
   // Observations of new landmarks by EARLIER keyframes (mono triangulation), added before the
   // last keyframe is inserted.
   std::vector<backend::Observation> earlier_observations;
+  // The camera-0 features of each keyframe (parallel to `keyframes`), for the
+  // KeyframeFeatureStore (keyframe_features.h) of the later stages.
+  std::vector<std::shared_ptr<const FeatureSet>> features;
 };
 
 // The result of one keyframe insertion into the back-end window.

@@ -47,6 +47,7 @@
 #include "cairn/backend/map.h"
 #include "cairn/backend/smoother.h"
 #include "cairn/factors/camera_rig.h"
+#include "cairn/frontend/keyframe_features.h"
 #include "cairn/frontend/registry.h"
 #include "cairn/frontend/tracker.h"
 #include "cairn/io/config.h"
@@ -115,6 +116,9 @@ class System {
   std::vector<frontend::RemovedKeyframe> RemovedKeyframes() const;
   // The keyframe ids the loop-closer stage has received so far, in order.
   std::vector<backend::KeyframeId> LoopCloserKeyframes() const;
+  // The features of every keyframe in the Map (filled by the mapping stage before the loop
+  // closer receives the keyframe; thread-safe).
+  const frontend::KeyframeFeatureStore& keyframe_features() const;
   // The back-end map (threading contract of map.h: hold map().ReadLock() while reading).
   const backend::Map& map() const;
   const frontend::Tracker& tracker() const;
