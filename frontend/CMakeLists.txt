@@ -5,6 +5,7 @@ cairn_add_library(frontend
   SOURCES
     src/features.cc
     src/matcher.cc
+    src/place_recognizer.cc
     src/plugin_options.cc
     src/registry.cc
   PUBLIC_DEPS cairn::core cairn::factors opencv_core opencv_imgproc opencv_features2d)

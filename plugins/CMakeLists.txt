@@ -8,6 +8,7 @@ add_subdirectory(onnx_runtime)
 add_subdirectory(orb)
 add_subdirectory(superpoint_lightglue)
 add_subdirectory(alike)
+add_subdirectory(bow)
 
 # Keep last: the registry of every plugin added above.
 cairn_add_plugin_registry(cairn_plugins BUILTIN)
