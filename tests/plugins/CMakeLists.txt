@@ -117,3 +117,8 @@ foreach(_models cairn_superpoint_lightglue_test_models cairn_alike_models)
     add_dependencies(test_plugins_feature_switch ${_models})
   endif()
 endforeach()
+
+# bow: bag-of-words place recognition (vocabulary, files, database; docs/place_recognition.md).
+cairn_add_test(plugins bow_vocabulary SOURCES bow_vocabulary_test.cc DEPS cairn::plugin_bow)
+cairn_add_test(plugins bow_files SOURCES bow_files_test.cc DEPS cairn::plugin_bow)
+cairn_add_test(plugins bow_database SOURCES bow_database_test.cc DEPS cairn::plugin_bow cairn::plugins)

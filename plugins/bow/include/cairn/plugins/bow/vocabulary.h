@@ -5,9 +5,9 @@
 // and a parent; a node has at most `branching` children, the tree at most `levels` levels below
 // the root. The leaves, and only they, are the words, numbered 0 .. num_words - 1.
 // Quantising a descriptor descends from the root, at each node to the child whose centroid is
-// nearest (Hamming bits for binary descriptors, Euclidean distance for float ones), down to a
-// leaf: its word. The node passed at depth `level` is the direct-index node of that level (the
-// leaf itself when the branch ends above that level).
+// nearest (Hamming bits for binary descriptors, Euclidean distance for float ones; ties: the
+// first child), down to a leaf: its word. The node passed at depth `level` is the direct-index
+// node of that level (the leaf itself when the branch ends above that level).
 //
 // Word weights (`WordWeighting`, DBoW2's weighting types): kTfIdf and kIdf weigh word w by
 // idf_w = log(N / n_w) over the N training images, n_w of which contain w (0 when n_w = 0 or
