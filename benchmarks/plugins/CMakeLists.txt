@@ -47,3 +47,11 @@ if(_bench_torch_rc EQUAL 0 AND EXISTS "${_bench_weights}")
 else()
   message(STATUS "cairn_plugins_benchmark: no models (needs /usr/bin/python3 with torch and ${_bench_weights})")
 endif()
+
+# cairn_bow_benchmark: bag-of-words place recognition (Describe, Query, vocabulary load; issue 12
+# goals, docs/place_recognition.md).
+cairn_add_benchmark(cairn_bow_benchmark
+  SOURCES bow_benchmark.cc
+  DEPS cairn::plugins cairn::plugin_bow opencv_imgcodecs benchmark::benchmark)
+target_compile_definitions(cairn_bow_benchmark PRIVATE
+  CAIRN_CONFIGURED_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -5,4 +5,5 @@ void RegisterExtraCommands(CLI::App* app) {
   RegisterSimCommand(app);
   RegisterRunCommand(app);
   RegisterDemoCommand(app);
+  RegisterVocabCommand(app);
 }

@@ -46,3 +46,6 @@ void RegisterRunCommand(CLI::App* app);
 
 // `cairn demo`: render a built-in stereo sequence and run stereo SLAM on it (demo_command.cc).
 void RegisterDemoCommand(CLI::App* app);
+
+// `cairn vocab train|info`: bag-of-words vocabularies (vocab_command.cc).
+void RegisterVocabCommand(CLI::App* app);

@@ -100,3 +100,21 @@ if(EXISTS "${_evo}/KITTI_00_gt.txt")
                      COMMAND eval rpe --gt ${_evo}/KITTI_00_gt.txt --est ${_evo}/KITTI_00_SPTAM.txt
                              --format kitti --delta 10 --delta-unit m --json)
 endif()
+
+# `cairn vocab`: training from images (EuRoC micro frames, small k and L), the existing-output
+# refusal, info on a DBoW2 file, errors naming the file.
+set(_voc "${_data}/dbow_vocabularies_small")
+cairn_add_cli_test(cairn_vocab_train EXIT 0 OUTPUT "wrote .*voc.cvoc \\(cairn\\)"
+                   EXPECT_FILE @WORK@/voc.cvoc
+                   COMMAND vocab train --images ${_micro}/mav0/cam0/data --features orb
+                           --max-images 6 --max-descriptors 300 --k 4 --levels 3 --out @WORK@/voc.cvoc)
+cairn_add_cli_test(cairn_vocab_train_refuses_overwrite EXIT 1 OUTPUT "exists; pass --force"
+                   SEED_FILE ${_voc}/SOURCE.md UNCHANGED @WORK@/SOURCE.md
+                   COMMAND vocab train --images ${_micro}/mav0/cam0/data --out @WORK@/SOURCE.md)
+cairn_add_cli_test(cairn_vocab_train_no_images EXIT 1 OUTPUT "no images \\(--images\\)"
+                   COMMAND vocab train --images ${_voc} --out @WORK@/voc.cvoc)
+cairn_add_cli_test(cairn_vocab_info_dbow2 EXIT 0
+                   OUTPUT "dbow_yaml vocabulary.*k=9 L=3, 782 nodes, 692 words"
+                   COMMAND vocab info ${_voc}/kimera_small_voc.yml.gz)
+cairn_add_cli_test(cairn_vocab_info_missing EXIT 1 OUTPUT "cairn: .*missing.cvoc: cannot open"
+                   COMMAND vocab info @WORK@/missing.cvoc)
