@@ -162,6 +162,11 @@ TEST_F(BowDatabaseTest, DescribeRejectsFeaturesTheVocabularyWasNotTrainedFor) {
   EXPECT_THAT([&] { recognizer.Describe(narrow); },
               testing::ThrowsMessage<std::invalid_argument>(HasSubstr("16 bytes")));
   EXPECT_TRUE(recognizer.Describe(frontend::FeatureSet()).empty());
+  EXPECT_NO_THROW(recognizer.CheckDescriptor("orb", frontend::DescriptorMetric::kHamming, 32));
+  EXPECT_THAT(
+      [&] { recognizer.CheckDescriptor("superpoint", frontend::DescriptorMetric::kL2, 256); },
+      testing::ThrowsMessage<std::invalid_argument>(
+          HasSubstr("features of superpoint (l2, 256 floats) do not fit")));
 }
 
 TEST_F(BowDatabaseTest, ConcurrentAddEraseAndQueryAreSafe) {

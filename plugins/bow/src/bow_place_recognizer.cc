@@ -53,20 +53,22 @@ BowPlaceRecognizer::BowPlaceRecognizer(std::shared_ptr<const Vocabulary> vocabul
   }
 }
 
+void BowPlaceRecognizer::CheckDescriptor(const std::string& type, frontend::DescriptorMetric metric,
+                                         int width) const {
+  const DescriptorSpec& spec = vocabulary_->descriptor();
+  const bool type_ok = spec.type.empty() || type.empty() || spec.type == type;
+  core::Require(metric == spec.metric && width == spec.width && type_ok,
+                "bow place recognizer: features of ", type.empty() ? "untyped" : type, " (",
+                frontend::ToString(metric), ", ", width,
+                metric == frontend::DescriptorMetric::kHamming ? " bytes" : " floats",
+                ") do not fit the vocabulary ", source_, " (", spec.ToString(), ")");
+}
+
 frontend::PlaceDescription BowPlaceRecognizer::Describe(
     const frontend::FeatureSet& features) const {
   features.Check();
   if (features.empty()) return {};
-  const DescriptorSpec& spec = vocabulary_->descriptor();
-  const bool type_ok = spec.type.empty() || features.descriptor_type.empty() ||
-                       spec.type == features.descriptor_type;
-  const int width = features.descriptors.cols;
-  core::Require(features.metric == spec.metric && width == spec.width && type_ok,
-                "bow place recognizer: features of ",
-                features.descriptor_type.empty() ? "untyped" : features.descriptor_type, " (",
-                frontend::ToString(features.metric), ", ", width,
-                features.metric == frontend::DescriptorMetric::kHamming ? " bytes" : " floats",
-                ") do not fit the vocabulary ", source_, " (", spec.ToString(), ")");
+  CheckDescriptor(features.descriptor_type, features.metric, features.descriptors.cols);
   return vocabulary_->Describe(features.descriptors, direct_index_level_);
 }
 

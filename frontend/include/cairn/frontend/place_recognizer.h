@@ -111,6 +111,12 @@ class PlaceRecognizer {
   // an empty description.
   virtual PlaceDescription Describe(const FeatureSet& features) const = 0;
 
+  // Throws std::invalid_argument (naming the recognizer's vocabulary) unless Describe accepts
+  // features of descriptor `type` (FeatureSet::descriptor_type; empty: any), `metric` and
+  // `width` (descriptor columns): for a check at start-up, before the first keyframe.
+  virtual void CheckDescriptor(const std::string& type, DescriptorMetric metric,
+                               int width) const = 0;
+
   // Similarity of two descriptions of this recognizer, in [0, 1], larger = more similar.
   virtual double Score(const PlaceDescription& a, const PlaceDescription& b) const = 0;
 

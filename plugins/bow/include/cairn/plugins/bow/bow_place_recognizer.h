@@ -39,6 +39,8 @@ class BowPlaceRecognizer final : public frontend::PlaceRecognizer {
                      std::string source = "vocabulary in memory");
 
   frontend::PlaceDescription Describe(const frontend::FeatureSet& features) const override;
+  void CheckDescriptor(const std::string& type, frontend::DescriptorMetric metric,
+                       int width) const override;
   double Score(const frontend::PlaceDescription& a,
                const frontend::PlaceDescription& b) const override;
   void Add(backend::KeyframeId id, frontend::PlaceDescription description) override;
