@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Trains Cairn's default ORB vocabulary (k = 10, L = 6) from images the project renders itself:
 # `cairn sim` over four textured default worlds (seeds 1..4, the built-in procedural trajectory,
-# 20 s at 4 Hz: 80 left images each, 320 in all), ORB with 1000 features, the 500 strongest per
+# 20 s at 4 Hz: 81 left images each, 324 in all), ORB with 1000 features, the 500 strongest per
 # image. The training set is documented in docs/place_recognition.md.
 #   scripts/train_default_vocabulary.sh [--cairn BIN] [--out FILE] [--work DIR] [--force]
 # Defaults: BIN = build/examples/cairn/cairn, FILE = build/share/cairn/orb_vocabulary.cvoc, DIR a
