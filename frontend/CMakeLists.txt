@@ -12,19 +12,24 @@ target_include_directories(cairn_frontend SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 # Tracking and mapping, in rooms: frames and the frame builder (stereo, depth), the local map, the
 # map bootstrapper (two-view initialisation), the tracker (association, pose-only optimisation,
-# keyframe decision) and the local mapper. Only the Map's types of the back-end are used.
+# keyframe decision), the local mapper, and geometric verification (OpenGV minimal solvers in
+# RANSAC, Sim(3)/SE(3) refinement). Only the Map's types of the back-end are used.
 find_package(OpenCV 4.6 REQUIRED COMPONENTS calib3d)
 find_package(opengv REQUIRED)
 target_sources(cairn_frontend PRIVATE
+  src/absolute_pose_ransac.cc
   src/frame.cc
   src/frame_builder.cc
+  src/geometric_common.cc
   src/local_map.cc
   src/local_mapper.cc
   src/map_bootstrapper.cc
   src/map_initializer.cc
+  src/point_cloud_ransac.cc
   src/pose_optimizer.cc
   src/stereo.cc
   src/tracker.cc
   src/tracker_association.cc
-  src/triangulation.cc)
+  src/triangulation.cc
+  src/two_view_refinement.cc)
 target_link_libraries(cairn_frontend PUBLIC cairn::map opencv_calib3d PRIVATE opengv)
