@@ -18,3 +18,10 @@ add_library(cairn_test_main STATIC test_main.cc)
 target_link_libraries(cairn_test_main PUBLIC GTest::gtest)
 target_compile_definitions(cairn_test_main PRIVATE CAIRN_TEST_TMP_ROOT="${PROJECT_BINARY_DIR}/test_tmp")
 cairn_set_compile_options(cairn_test_main)
+
+# Synthetic correspondences with known answers for frontend/geometric_solvers.h (tests and
+# benchmarks; no GoogleTest dependency).
+add_library(cairn_synthetic_geometry STATIC synthetic_geometry.cc)
+target_include_directories(cairn_synthetic_geometry PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(cairn_synthetic_geometry PUBLIC cairn::frontend)
+cairn_set_compile_options(cairn_synthetic_geometry)

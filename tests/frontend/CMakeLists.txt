@@ -22,3 +22,9 @@ cairn_add_test(frontend local_mapper SOURCES local_mapper_test.cc
                DEPS cairn::frontend cairn_test_plugin_registry)
 cairn_add_test(frontend tracker SOURCES tracker_test.cc
                DEPS cairn::frontend cairn::plugins cairn::sim cairn::io)
+
+# Geometric verification (OpenGV minimal solvers in RANSAC, Sim(3)/SE(3) refinement) on synthetic
+# correspondences with known answers.
+cairn_add_test(frontend geometric_solvers
+               SOURCES absolute_pose_ransac_test.cc
+               DEPS cairn::frontend cairn_synthetic_geometry)
