@@ -46,7 +46,7 @@ class SimilaritySacProblem final : public opengv::sac::SampleConsensusProblem<fa
     const Eigen::Matrix4d T = Eigen::umeyama(in_cam2, in_cam1, !fix_scale_);
     if (!T.allFinite()) return false;
     const Eigen::Matrix3d sR = T.topLeftCorner<3, 3>();
-    const double s = std::cbrt(sR.determinant());
+    const double s = fix_scale_ ? 1.0 : std::cbrt(sR.determinant());
     if (!(s > 0.0) || !std::isfinite(s)) return false;
     model = factors::Sim3d(factors::SO3d::FromMatrix(sR / s), T.topRightCorner<3, 1>(), s);
     return true;

@@ -119,10 +119,11 @@ Eigen::Vector3d PointInBothViews(std::mt19937& rng, const factors::Camera& camer
   }
 }
 
+// p moved along its ray by N(0, (ratio * |p|)^2): triangulation's error is mostly in depth.
 Eigen::Vector3d AddPointNoise(std::mt19937& rng, const Eigen::Vector3d& p, double ratio) {
   if (ratio <= 0.0) return p;
-  std::normal_distribution<double> noise(0.0, ratio * p.z());
-  return p + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+  std::normal_distribution<double> noise(0.0, ratio);
+  return p * (1.0 + noise(rng));
 }
 
 Eigen::Vector2d Pixel(const factors::Camera& camera, const Eigen::Vector3d& p) {

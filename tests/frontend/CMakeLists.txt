@@ -26,5 +26,5 @@ cairn_add_test(frontend tracker SOURCES tracker_test.cc
 # Geometric verification (OpenGV minimal solvers in RANSAC, Sim(3)/SE(3) refinement) on synthetic
 # correspondences with known answers.
 cairn_add_test(frontend geometric_solvers
-               SOURCES absolute_pose_ransac_test.cc
+               SOURCES absolute_pose_ransac_test.cc point_cloud_ransac_test.cc
                DEPS cairn::frontend cairn_synthetic_geometry)
