@@ -11,6 +11,7 @@
 #include <ceres/problem.h>
 
 #include "cairn/core/check.h"
+#include "cairn/core/strings.h"
 #include "cairn/factors/camera.h"
 #include "cairn/factors/pose_manifold.h"
 #include "cairn/factors/reprojection_factors.h"
@@ -129,8 +130,12 @@ class TwoViewRefiner {
     std::vector<int> active = Classify(AsSim3(initial), kInfinity);
     Transform transform = initial;
     int iterations = 0;
-    if (static_cast<int>(active.size()) < 3 ||
-        !Solve<Group>(active, options_.first_iterations, &transform, &iterations)) {
+    if (static_cast<int>(active.size()) < 3) {
+      return internal::Failed<Transform>(
+          GeometricFailure::kTooFewInliers,
+          core::StrCat(active.size(), " matches project into both images at the start"));
+    }
+    if (!Solve<Group>(active, options_.first_iterations, &transform, &iterations)) {
       return internal::Failed<Transform>(GeometricFailure::kRefinementFailed,
                                          "the first refinement stage failed");
     }

@@ -27,4 +27,5 @@ cairn_add_test(frontend tracker SOURCES tracker_test.cc
 # correspondences with known answers.
 cairn_add_test(frontend geometric_solvers
                SOURCES absolute_pose_ransac_test.cc point_cloud_ransac_test.cc
+                       two_view_refinement_test.cc
                DEPS cairn::frontend cairn_synthetic_geometry)
