@@ -6,3 +6,9 @@ cairn_add_benchmark(cairn_frontend_benchmark
   DEPS cairn::plugins cairn::plugin_orb opencv_imgcodecs opencv_imgproc benchmark::benchmark_main)
 target_compile_definitions(cairn_frontend_benchmark PRIVATE
   CAIRN_CONFIGURED_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# cairn_geometric_benchmark: one relocalisation attempt (P3P / GP3P RANSAC + refinement) and one
+# loop verification (Sim(3) / SE(3) RANSAC + two-way refinement) on synthetic data.
+cairn_add_benchmark(cairn_geometric_benchmark
+  SOURCES geometric_solvers_benchmark.cc
+  DEPS cairn::frontend cairn_synthetic_geometry benchmark::benchmark_main)

@@ -13,8 +13,9 @@
 // relative to keyframe 1's: point_in_cam1 = cam1_from_cam2 * point_in_cam2). Points in view of
 // both pinhole cameras (640 x 480, f = 500); per-match octave 0..3 with sigma = 1.2^octave;
 // pixel noise pixel_sigma * sigma; point noise along the ray, N(0, (point_sigma_ratio * |p|)^2)
-// (triangulation's error is mostly in depth), each keyframe's own. Outliers: keyframe 2's landmark (and its keypoint) replaced by another point
-// in its view whose image in keyframe 1 is at least 30 px from uv1.
+// (triangulation's error is mostly in depth), each keyframe's own. Outliers: keyframe 2's landmark
+// (and its keypoint) replaced by another point in its view whose image in keyframe 1 is at least 30
+// px from uv1.
 //
 // collinear = true puts every point on one line (in front of camera 0 / keyframe 1).
 #pragma once
