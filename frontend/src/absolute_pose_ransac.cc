@@ -179,13 +179,13 @@ PoseEstimate Estimate(const AbsoluteInput& in, Problem::algorithm_t algorithm,
                                            "no sample gave a pose (near-collinear points)");
   }
   factors::SE3d pose = ToSE3(outcome.model);
-  std::vector<int> inliers = std::move(outcome.inliers);
+  std::vector<int> inliers = outcome.inliers;
   if (options.refine && static_cast<int>(inliers.size()) >= options.ransac.min_inliers &&
       !Refine(in, problem, threshold, options, &pose, &inliers)) {
     return internal::Failed<factors::SE3d>(GeometricFailure::kRefinementFailed,
                                            "the Ceres refinement of the pose failed");
   }
-  return internal::Finish(pose, std::move(inliers), outcome.iterations, options.ransac.min_inliers,
+  return internal::Finish(pose, inliers, outcome.iterations, options.ransac.min_inliers,
                           in.points_vector);
 }
 

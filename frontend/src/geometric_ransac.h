@@ -54,10 +54,10 @@ void RequireSameSize(std::string_view function, std::string_view name_a, std::si
 
 // A failed estimate with `failure` and `reason`.
 template <typename Transform>
-GeometricEstimate<Transform> Failed(GeometricFailure failure, std::string reason) {
+GeometricEstimate<Transform> Failed(GeometricFailure failure, const std::string& reason) {
   GeometricEstimate<Transform> estimate;
   estimate.failure = failure;
-  estimate.reason = std::move(reason);
+  estimate.reason = reason;
   return estimate;
 }
 
@@ -81,7 +81,7 @@ std::string TooFewInliersReason(std::size_t n, int min_inliers);
 // inliers' `points` are collinear, else success. The transform, inliers and iterations are kept
 // in failures too (for reports).
 template <typename Transform>
-GeometricEstimate<Transform> Finish(const Transform& transform, std::vector<int> inliers,
+GeometricEstimate<Transform> Finish(const Transform& transform, const std::vector<int>& inliers,
                                     int iterations, int min_inliers,
                                     const std::vector<Eigen::Vector3d>& points) {
   GeometricEstimate<Transform> estimate;
@@ -96,7 +96,7 @@ GeometricEstimate<Transform> Finish(const Transform& transform, std::vector<int>
     estimate.failure = GeometricFailure::kNone;
   }
   estimate.transform = transform;
-  estimate.inliers = std::move(inliers);
+  estimate.inliers = inliers;
   estimate.iterations = iterations;
   return estimate;
 }

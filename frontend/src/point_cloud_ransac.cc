@@ -124,7 +124,7 @@ PoseEstimate EstimateRigidAlignment(const std::vector<Eigen::Vector3d>& points_i
     problem.getSelectedDistancesToModel(outcome.model, all, distances);
     outcome.inliers = internal::Inliers(distances, options.max_point_error);
   }
-  return internal::Finish(ToSE3(outcome.model), std::move(outcome.inliers), outcome.iterations,
+  return internal::Finish(ToSE3(outcome.model), outcome.inliers, outcome.iterations,
                           options.ransac.min_inliers, points_in_b);
 }
 
@@ -192,7 +192,7 @@ SimilarityEstimate EstimateSimilarity(const std::vector<KeyframeMatch>& matches,
     return internal::Failed<factors::Sim3d>(GeometricFailure::kDegenerate,
                                             "no sample of non-collinear points");
   }
-  return internal::Finish(outcome.model, std::move(outcome.inliers), outcome.iterations,
+  return internal::Finish(outcome.model, outcome.inliers, outcome.iterations,
                           options.ransac.min_inliers, in_cam2);
 }
 

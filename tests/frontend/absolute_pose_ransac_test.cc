@@ -4,6 +4,7 @@
 // of 50 % gross outliers rejected with >= 95 % of the inliers kept, clear failures for too few,
 // collinear and all-outlier input, bit-identical results for one seed, and argument errors.
 #include <cmath>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,8 @@ struct SolverCase {
   bool rig;
   P3PSolver solver;
 };
+// The case's name in test listings (instead of its bytes).
+void PrintTo(const SolverCase& c, std::ostream* os) { *os << c.name; }
 
 class AbsolutePoseTest : public ::testing::TestWithParam<SolverCase> {
  protected:

@@ -4,6 +4,7 @@
 // with >= 95 % of the inliers kept after RANSAC + refinement, clear failures for too few,
 // collinear and hopeless input.
 #include <cmath>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,8 @@ struct RefinementCase {
   bool rigid;    // RefineRigid (scale 1) instead of RefineSimilarity
   double scale;  // of the synthetic pair
 };
+// The case's name in test listings (instead of its bytes).
+void PrintTo(const RefinementCase& c, std::ostream* os) { *os << c.name; }
 
 // Either refinement, as a Sim(3) result.
 struct Refined {
