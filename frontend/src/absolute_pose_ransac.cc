@@ -1,6 +1,5 @@
 // Absolute pose: OpenGV's P3P (Kneip, Gao) and GP3P inside RunRansac, then a Ceres refinement of
 // the bearing errors (geometric_solvers.h, section 1).
-#include <memory>
 #include <string>
 #include <vector>
 
@@ -150,23 +149,11 @@ bool Refine(const AbsoluteInput& in, const Problem& problem, double threshold,
   return true;
 }
 
-PoseEstimate Estimate(const AbsoluteInput& in, Problem::algorithm_t algorithm,
-                      const AbsolutePoseOptions& options) {
-  PoseEstimate result;
-  if (!internal::CheckPointCount(in.size(), 4, options.ransac.min_inliers, &result)) return result;
-  if (internal::IsCollinear(in.points_vector, {})) {
-    return internal::Failed<factors::SE3d>(GeometricFailure::kDegenerate,
-                                           "the world points are collinear");
-  }
-  std::unique_ptr<opengv::absolute_pose::AbsoluteAdapterBase> adapter;
-  if (algorithm == Problem::GP3P) {
-    adapter = std::make_unique<opengv::absolute_pose::NoncentralAbsoluteAdapter>(
-        in.bearings, in.cameras, in.points, in.cam_offsets, in.cam_rotations);
-  } else {
-    adapter =
-        std::make_unique<opengv::absolute_pose::CentralAbsoluteAdapter>(in.bearings, in.points);
-  }
-  const Problem problem(*adapter, algorithm, /*randomSeed=*/false);
+// RANSAC over `adapter` (which views `in`), then the refinement and the final checks.
+PoseEstimate RansacAndRefine(const AbsoluteInput& in,
+                             opengv::absolute_pose::AbsoluteAdapterBase& adapter,
+                             Problem::algorithm_t algorithm, const AbsolutePoseOptions& options) {
+  const Problem problem(adapter, algorithm, /*randomSeed=*/false);
   const double threshold = 1.0 - std::cos(options.max_angle_error);
   // The minimal solvers use the first 3 of the 4 sampled points (the 4th picks a solution).
   auto sample_ok = [&](const std::vector<int>& sample) {
@@ -187,6 +174,25 @@ PoseEstimate Estimate(const AbsoluteInput& in, Problem::algorithm_t algorithm,
   }
   return internal::Finish(pose, inliers, outcome.iterations, options.ransac.min_inliers,
                           in.points_vector);
+}
+
+PoseEstimate Estimate(const AbsoluteInput& in, Problem::algorithm_t algorithm,
+                      const AbsolutePoseOptions& options) {
+  PoseEstimate result;
+  if (!internal::CheckPointCount(in.size(), 4, options.ransac.min_inliers, &result)) return result;
+  if (internal::IsCollinear(in.points_vector, {})) {
+    return internal::Failed<factors::SE3d>(GeometricFailure::kDegenerate,
+                                           "the world points are collinear");
+  }
+  // The adapters live on the stack: OpenGV's library deletes them with Eigen's aligned delete,
+  // which does not match a C++17 new (AddressSanitizer: alloc-dealloc-mismatch).
+  if (algorithm == Problem::GP3P) {
+    opengv::absolute_pose::NoncentralAbsoluteAdapter adapter(in.bearings, in.cameras, in.points,
+                                                             in.cam_offsets, in.cam_rotations);
+    return RansacAndRefine(in, adapter, algorithm, options);
+  }
+  opengv::absolute_pose::CentralAbsoluteAdapter adapter(in.bearings, in.points);
+  return RansacAndRefine(in, adapter, algorithm, options);
 }
 
 }  // namespace

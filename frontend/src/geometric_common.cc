@@ -120,6 +120,27 @@ void RequireSameSize(std::string_view function, std::string_view name_a, std::si
                 n_b);
 }
 
+void RequireValidMatches(std::string_view function, const std::vector<KeyframeMatch>& matches) {
+  for (std::size_t i = 0; i < matches.size(); ++i) {
+    const KeyframeMatch& m = matches[i];
+    core::Require(m.point_in_cam1.allFinite() && m.point_in_cam2.allFinite() && m.uv1.allFinite() &&
+                      m.uv2.allFinite(),
+                  function, ": matches[", i, "] has a non-finite point or pixel");
+    core::Require(
+        std::isfinite(m.sigma1) && m.sigma1 > 0 && std::isfinite(m.sigma2) && m.sigma2 > 0,
+        function, ": matches[", i, "].sigma1 and sigma2 must be finite and > 0, got ", m.sigma1,
+        " and ", m.sigma2);
+  }
+}
+
+void SplitPoints(const std::vector<KeyframeMatch>& matches, std::vector<Eigen::Vector3d>* in_cam1,
+                 std::vector<Eigen::Vector3d>* in_cam2) {
+  for (const KeyframeMatch& m : matches) {
+    in_cam1->push_back(m.point_in_cam1);
+    in_cam2->push_back(m.point_in_cam2);
+  }
+}
+
 std::string TooFewPointsReason(int n, int needed, int sample_size, int min_inliers) {
   return core::StrCat(n, " correspondences, ", needed, " needed (sample size ", sample_size,
                       ", min_inliers ", min_inliers, ")");

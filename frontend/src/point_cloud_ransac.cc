@@ -2,6 +2,7 @@
 // problem of our own (Umeyama, ORB-SLAM's two-way reprojection test); geometric_solvers.h,
 // sections 2 and 3.
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <vector>
 
@@ -11,7 +12,6 @@
 #include <opengv/sac/SampleConsensusProblem.hpp>
 #include <opengv/sac_problems/point_cloud/PointCloudSacProblem.hpp>
 
-#include "cairn/core/check.h"
 #include "cairn/frontend/geometric_solvers.h"
 #include "geometric_ransac.h"
 
@@ -142,31 +142,6 @@ TwoWayChi2 EvaluateTwoWayChi2(const KeyframeMatch& match, const factors::Camera&
   }
   return chi2;
 }
-
-namespace internal {
-
-void RequireValidMatches(std::string_view function, const std::vector<KeyframeMatch>& matches) {
-  for (std::size_t i = 0; i < matches.size(); ++i) {
-    const KeyframeMatch& m = matches[i];
-    core::Require(m.point_in_cam1.allFinite() && m.point_in_cam2.allFinite() && m.uv1.allFinite() &&
-                      m.uv2.allFinite(),
-                  function, ": matches[", i, "] has a non-finite point or pixel");
-    core::Require(
-        std::isfinite(m.sigma1) && m.sigma1 > 0 && std::isfinite(m.sigma2) && m.sigma2 > 0,
-        function, ": matches[", i, "].sigma1 and sigma2 must be finite and > 0, got ", m.sigma1,
-        " and ", m.sigma2);
-  }
-}
-
-void SplitPoints(const std::vector<KeyframeMatch>& matches, std::vector<Eigen::Vector3d>* in_cam1,
-                 std::vector<Eigen::Vector3d>* in_cam2) {
-  for (const KeyframeMatch& m : matches) {
-    in_cam1->push_back(m.point_in_cam1);
-    in_cam2->push_back(m.point_in_cam2);
-  }
-}
-
-}  // namespace internal
 
 SimilarityEstimate EstimateSimilarity(const std::vector<KeyframeMatch>& matches,
                                       const factors::Camera& camera1,
