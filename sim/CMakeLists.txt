@@ -13,5 +13,6 @@ cairn_add_library(sim
     src/imu_synthesis.cc
     src/default_rig.cc
     src/sequence_writer.cc
+    src/blackout.cc
   PUBLIC_DEPS cairn::factors opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS yaml-cpp Threads::Threads)

@@ -12,6 +12,7 @@
 
 #include "cairn/io/calibration.h"
 #include "cairn/io/trajectory_io.h"
+#include "cairn/sim/blackout.h"
 #include "cairn/sim/default_rig.h"
 #include "cairn/sim/imu_synthesis.h"
 #include "cairn/sim/se3_spline.h"
@@ -43,6 +44,7 @@ struct SimArgs {
   double image_scale = 1.0;
   bool imu_noise_free = false;
   int threads = 0;
+  std::vector<std::string> blackouts;  // START:DURATION lists, one per --blackout
 };
 
 // The rig of --rig: a Cairn rig YAML (with a "cameras:" list) or a EuRoC camN/sensor.yaml; for the
@@ -200,6 +202,11 @@ void RunSim(const SimArgs& a) {
   options.render.low_light = a.low_light;
   options.render.motion_blur = a.motion_blur;
   options.render.num_threads = a.threads;
+  for (const std::string& list : a.blackouts) {
+    for (const cairn::sim::BlackoutInterval& b : cairn::sim::ParseBlackoutIntervals(list)) {
+      options.blackouts.push_back(b);
+    }
+  }
 
   std::vector<cairn::sim::ImuSample> imu_log;
   if (!a.imu_from.empty()) imu_log = cairn::sim::ReadAslImuCsv(a.imu_from);
@@ -270,5 +277,9 @@ void RegisterSimCommand(CLI::App* app) {
   sim->add_option("--threads", args->threads, "render threads (0: all cores)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  sim->add_option("--blackout", args->blackouts,
+                  "all-black frames (depth 0) over START:DURATION seconds from the sequence "
+                  "start; repeatable or a comma-separated list (e.g. 10:2,30:1.5)")
+      ->take_all();
   sim->callback([args] { RunSim(*args); });
 }

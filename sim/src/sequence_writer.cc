@@ -227,6 +227,7 @@ void SequenceWriterOptions::Check() const {
   }
   imu.Check();
   render.Check();
+  CheckBlackoutIntervals(blackouts);
 }
 
 std::string SequenceSummary::ToString() const {
@@ -234,6 +235,7 @@ std::string SequenceSummary::ToString() const {
   s << output_dir << ": " << num_frames << " frames x " << num_cameras << " cameras, "
     << num_imu_samples << " IMU samples" << (imu_from_log ? " (real log)" : " (synthesised)")
     << ", " << duration << " s";
+  if (num_dark_frames > 0) s << ", " << num_dark_frames << " dark frames";
   return s.str();
 }
 
@@ -268,7 +270,7 @@ void ClearOutputFolder(const fs::path& root, bool force) {
   if (!fs::is_directory(root, error)) {
     throw std::runtime_error(root.string() + ": exists and is not a folder");
   }
-  for (const char* entry : {"mav0", "rgbd", "groundtruth.txt", "rig.yaml"}) {
+  for (const char* entry : {"mav0", "rgbd", "groundtruth.txt", "rig.yaml", "blackouts.csv"}) {
     fs::remove_all(root / entry, error);
     if (error) {
       throw std::runtime_error((root / entry).string() + ": cannot remove (" + error.message() +
@@ -408,6 +410,42 @@ class RgbdWriter {
   TextFile rgb_txt_, depth_txt_, gt_;
 };
 
+// Seconds since the sequence start of a frame time (exact in integer nanoseconds).
+double SequenceTime(std::int64_t ns, const SE3Spline& trajectory) {
+  return static_cast<double>(ns - trajectory.start_ns()) * 1e-9;
+}
+
+// An all-black frame of `camera`: grey 0, depth 0 (invalid, when rendered), mask 0.
+RenderedFrame DarkFrame(const factors::Camera& camera, bool depth) {
+  RenderedFrame frame;
+  frame.image = cv::Mat::zeros(camera.height(), camera.width(), CV_8UC1);
+  frame.dynamic_mask = cv::Mat::zeros(camera.height(), camera.width(), CV_8UC1);
+  if (depth) frame.depth = cv::Mat::zeros(camera.height(), camera.width(), CV_32FC1);
+  return frame;
+}
+
+// blackouts.csv: per interval its dark frames (the first and last timestamps and the count).
+int WriteBlackoutsCsv(const fs::path& path, const std::vector<BlackoutInterval>& blackouts,
+                      const std::vector<std::int64_t>& frame_ns, const SE3Spline& trajectory) {
+  TextFile csv(path.string());
+  csv << "#start [s],duration [s],first dark frame [ns],last dark frame [ns],dark frames\n";
+  int total = 0;
+  for (const BlackoutInterval& b : blackouts) {
+    std::int64_t first = -1, last = -1;
+    int count = 0;
+    for (const std::int64_t ns : frame_ns) {
+      if (!InBlackout({b}, SequenceTime(ns, trajectory))) continue;
+      if (count++ == 0) first = ns;
+      last = ns;
+    }
+    csv << Num(b.start) << "," << Num(b.duration) << "," << std::to_string(first) << ","
+        << std::to_string(last) << "," << std::to_string(count) << "\n";
+    total += count;
+  }
+  csv.Write();
+  return total;
+}
+
 // Renders every camera at every frame time into the camera folders (and rgbd/ for camera 0).
 void RenderFrames(const World& world, const factors::CameraRig& rig, const SE3Spline& trajectory,
                   const std::vector<std::int64_t>& frame_ns, const SequenceWriterOptions& options,
@@ -423,6 +461,7 @@ void RenderFrames(const World& world, const factors::CameraRig& rig, const SE3Sp
   for (int k = 0; k < num_frames; ++k) {
     const std::int64_t ns = frame_ns[k];
     const double t = trajectory.TimeFromNs(ns);
+    const bool dark = InBlackout(options.blackouts, SequenceTime(ns, trajectory));
     const std::string name = std::to_string(ns) + ".png";
     for (int i = 0; i < rig.num_cameras(); ++i) {
       const SE3d body_from_cam = rig.body_from_cam(i);
@@ -430,7 +469,8 @@ void RenderFrames(const World& world, const factors::CameraRig& rig, const SE3Sp
         const double time = std::clamp(t0 + tau, trajectory.start_time(), trajectory.end_time());
         return trajectory.Pose(time) * body_from_cam;
       };
-      const RenderedFrame frame = renderer.Render(rig.camera(i), world_from_cam_at, t - t0);
+      const RenderedFrame frame = dark ? DarkFrame(rig.camera(i), render_options.depth)
+                                       : renderer.Render(rig.camera(i), world_from_cam_at, t - t0);
       WritePng(cameras->dirs[i] / "data" / name, frame.image);
       if (options.write_masks) WritePng(cameras->dirs[i] / "mask" / name, frame.dynamic_mask);
       cameras->csv[i] << std::to_string(ns) << "," << name << "\n";
@@ -457,6 +497,7 @@ SequenceSummary WriteSequence(const std::string& output_dir, const World& world,
     throw std::invalid_argument("WriteSequence: the trajectory (" + Num(trajectory.duration()) +
                                 " s) is shorter than one camera period");
   }
+  CheckBlackoutIntervals(options.blackouts, trajectory.duration());
   // The IMU before anything is written (a bad log leaves the folder untouched).
   SequenceSummary summary;
   const std::vector<ImuSample> imu =
@@ -489,6 +530,10 @@ SequenceSummary WriteSequence(const std::string& output_dir, const World& world,
                progress);
   for (const TextFile& csv : cameras.csv) csv.Write();
   if (rgbd) rgbd->Write();
+  if (!options.blackouts.empty()) {
+    summary.num_dark_frames =
+        WriteBlackoutsCsv(root / "blackouts.csv", options.blackouts, frame_ns, trajectory);
+  }
 
   summary.output_dir = output_dir;
   summary.num_cameras = rig.num_cameras();

@@ -4,3 +4,4 @@ cairn_add_test(sim renderer SOURCES renderer_test.cc DEPS cairn::sim opencv_feat
 cairn_add_test(sim spline SOURCES spline_test.cc DEPS cairn::sim cairn::io)
 cairn_add_test(sim imu_synthesis SOURCES imu_synthesis_test.cc DEPS cairn::sim cairn::io)
 cairn_add_test(sim sequence_writer SOURCES sequence_writer_test.cc DEPS cairn::sim cairn::io)
+cairn_add_test(sim blackout SOURCES blackout_test.cc DEPS cairn::sim)

@@ -27,7 +27,12 @@
 //   groundtruth.txt                   TUM format "t tx ty tz qx qy qz qw" of world_from_body
 //                                     (IMU) at the IMU times
 //   rig.yaml                          Cairn rig YAML (io/calibration.h) of the cameras and the IMU
-// and with write_depth (TUM RGB-D layout of camera 0, whose pose is the "body" there):
+//   blackouts.csv                     with blackouts (blackout.h) only: "#start [s],duration [s],
+//                                     first dark frame [ns],last dark frame [ns],dark frames"
+//                                     per interval (sequence seconds; ns on the file clock)
+// Frames inside a blackout interval (SequenceWriterOptions::blackouts) are written all black, with
+// zero depth and mask, and are not rendered.
+// With write_depth (TUM RGB-D layout of camera 0, whose pose is the "body" there):
 //   rgbd/rgb/<s>.png, rgbd/depth/<s>.png  grey image and 16-bit depth (metres * 5000, 0 = none;
 //                                     depths beyond 13.1 m saturate at 65535), <s> = seconds with
 //                                     9 decimals
@@ -48,6 +53,7 @@
 #include <vector>
 
 #include "cairn/factors/camera_rig.h"
+#include "cairn/sim/blackout.h"
 #include "cairn/sim/imu_synthesis.h"
 #include "cairn/sim/renderer.h"
 #include "cairn/sim/se3_spline.h"
@@ -70,6 +76,8 @@ struct SequenceWriterOptions {
   bool write_depth = false;
   // Write the dynamic masks.
   bool write_masks = true;
+  // Intervals of all-black frames (blackout.h), sequence seconds; must end within the trajectory.
+  std::vector<BlackoutInterval> blackouts;
   // An existing non-empty output folder is an error unless force is set; with force the entries
   // this writer creates (mav0/, rgbd/, groundtruth.txt, rig.yaml) are removed first, other files
   // are left alone.
@@ -90,7 +98,8 @@ struct SequenceSummary {
   int num_cameras = 0;
   int num_frames = 0;  // Per camera.
   int num_imu_samples = 0;
-  double duration = 0.0;  // [s]
+  int num_dark_frames = 0;  // Per camera, inside the blackouts.
+  double duration = 0.0;    // [s]
   bool imu_from_log = false;
   std::int64_t imu_log_offset_ns = 0;  // Shift applied to the real IMU log's timestamps.
   std::string ToString() const;        // One line.
