@@ -8,6 +8,7 @@ cairn_add_library(eval
     src/association.cc
     src/metrics.cc
     src/plot.cc
+    src/revisits.cc
   PUBLIC_DEPS cairn::factors opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs)
 target_include_directories(cairn_eval SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

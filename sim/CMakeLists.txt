@@ -14,5 +14,7 @@ cairn_add_library(sim
     src/default_rig.cc
     src/sequence_writer.cc
     src/blackout.cc
+    src/scenario_builder.cc
+    src/scenarios.cc
   PUBLIC_DEPS cairn::factors opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS yaml-cpp Threads::Threads)

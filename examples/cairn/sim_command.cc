@@ -2,19 +2,23 @@
 // --depth). See docs/sim.md.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "cairn/core/stopwatch.h"
 #include "cairn/io/calibration.h"
 #include "cairn/io/trajectory_io.h"
 #include "cairn/sim/blackout.h"
 #include "cairn/sim/default_rig.h"
 #include "cairn/sim/imu_synthesis.h"
+#include "cairn/sim/scenarios.h"
 #include "cairn/sim/se3_spline.h"
 #include "cairn/sim/sequence_writer.h"
 #include "cairn/sim/world.h"
@@ -45,6 +49,7 @@ struct SimArgs {
   bool imu_noise_free = false;
   int threads = 0;
   std::vector<std::string> blackouts;  // START:DURATION lists, one per --blackout
+  std::string scenario = "default";
 };
 
 // The rig of --rig: a Cairn rig YAML (with a "cameras:" list) or a EuRoC camN/sensor.yaml; for the
@@ -118,81 +123,95 @@ class ProgressBar {
   int last_decile_ = 0;
 };
 
-void RunSim(const SimArgs& a) {
-  using cairn::sim::SE3Spline;
-  // The poses of --trajectory (empty for the procedural trajectory).
+// The poses of --trajectory (empty without one), cut to --duration.
+std::vector<cairn::sim::TimedPose> ReadTimedPoses(const SimArgs& a) {
   std::vector<cairn::sim::TimedPose> timed;
-  if (!a.trajectory.empty()) {
-    const cairn::io::TrajectoryFormat format =
-        !a.trajectory_format.empty()
-            ? cairn::io::TrajectoryFormatFromString(a.trajectory_format)
-            : (fs::path(a.trajectory).extension() == ".csv" ? cairn::io::TrajectoryFormat::kEuroc
-                                                            : cairn::io::TrajectoryFormat::kTum);
-    cairn::io::ReadOptions read_options;
-    const cairn::io::Trajectory poses =
-        cairn::io::ReadTrajectory(a.trajectory, format, "", read_options);
-    for (const cairn::io::StampedPose& p : poses) {
-      if (a.duration > 0.0 && !timed.empty() && p.timestamp > timed.front().time + a.duration)
-        break;
-      timed.push_back({p.timestamp, p.world_from_body});
-    }
-    if (timed.size() < 2) {
-      throw std::invalid_argument(a.trajectory + ": fewer than 2 poses (--trajectory)");
+  if (a.trajectory.empty()) return timed;
+  const cairn::io::TrajectoryFormat format =
+      !a.trajectory_format.empty()
+          ? cairn::io::TrajectoryFormatFromString(a.trajectory_format)
+          : (fs::path(a.trajectory).extension() == ".csv" ? cairn::io::TrajectoryFormat::kEuroc
+                                                          : cairn::io::TrajectoryFormat::kTum);
+  cairn::io::ReadOptions read_options;
+  const cairn::io::Trajectory poses =
+      cairn::io::ReadTrajectory(a.trajectory, format, "", read_options);
+  for (const cairn::io::StampedPose& p : poses) {
+    if (a.duration > 0.0 && !timed.empty() && p.timestamp > timed.front().time + a.duration) break;
+    timed.push_back({p.timestamp, p.world_from_body});
+  }
+  if (timed.size() < 2) {
+    throw std::invalid_argument(a.trajectory + ": fewer than 2 poses (--trajectory)");
+  }
+  return timed;
+}
+
+// The world: --world, a scenario's, or the default room grown to hold a given trajectory.
+cairn::sim::World MakeWorld(const SimArgs& a, cairn::sim::ScenarioType scenario,
+                            const std::vector<cairn::sim::TimedPose>& timed) {
+  if (!a.world.empty()) return cairn::sim::LoadWorldYaml(a.world);
+  if (scenario == cairn::sim::ScenarioType::kLongLoop) {
+    cairn::sim::LongLoopOptions options;
+    options.seed = a.seed;
+    return cairn::sim::LongLoopWorld(options);
+  }
+  if (scenario == cairn::sim::ScenarioType::kAliasing) {
+    cairn::sim::AliasingOptions options;
+    options.seed = a.seed;
+    return cairn::sim::AliasingWorld(options);
+  }
+  if (timed.empty()) return cairn::sim::DefaultWorld(a.seed);
+  Eigen::AlignedBox3d flight_volume;
+  for (const cairn::sim::TimedPose& p : timed)
+    flight_volume.extend(p.world_from_body.translation());
+  return cairn::sim::DefaultWorldAround(flight_volume, a.seed);
+}
+
+// The procedural trajectory in the world's largest axis-aligned box (DefaultWorld's room).
+cairn::sim::SE3Spline ProceduralTrajectory(const SimArgs& a, const cairn::sim::World& world) {
+  cairn::sim::ProceduralTrajectoryOptions procedural;
+  procedural.duration = a.duration > 0.0 ? a.duration : 40.0;
+  procedural.phase = 0.37 * static_cast<double>(a.seed % 17);
+  double largest = 0.0;
+  for (const cairn::sim::Box& box : world.boxes) {
+    const double volume = box.size.prod();
+    const bool axis_aligned = box.world_from_object.rotation().Log().norm() < 1e-9;
+    if (axis_aligned && volume > largest) {
+      largest = volume;
+      procedural.room_min = box.world_from_object.translation() - 0.5 * box.size;
+      procedural.room_max = box.world_from_object.translation() + 0.5 * box.size;
     }
   }
+  return cairn::sim::MakeProceduralTrajectory(procedural);
+}
 
-  // World: the default room grows to hold a given trajectory.
-  cairn::sim::World world = [&] {
-    if (!a.world.empty()) return cairn::sim::LoadWorldYaml(a.world);
-    if (timed.empty()) return cairn::sim::DefaultWorld(a.seed);
-    Eigen::AlignedBox3d flight_volume;
-    for (const cairn::sim::TimedPose& p : timed)
-      flight_volume.extend(p.world_from_body.translation());
-    return cairn::sim::DefaultWorldAround(flight_volume, a.seed);
-  }();
-  if (a.moving_objects > 0) cairn::sim::AddRandomMovingObjects(a.moving_objects, a.seed, &world);
+// The trajectory: a scenario's walk, a spline fitted to --trajectory, or the procedural one.
+cairn::sim::SE3Spline MakeTrajectory(const SimArgs& a, cairn::sim::ScenarioType scenario,
+                                     const cairn::sim::World& world,
+                                     const std::vector<cairn::sim::TimedPose>& timed) {
+  if (scenario == cairn::sim::ScenarioType::kLongLoop) {
+    cairn::sim::LongLoopOptions options;
+    options.walk.duration = a.duration;
+    return cairn::sim::LongLoopTrajectory(options);
+  }
+  if (scenario == cairn::sim::ScenarioType::kAliasing) {
+    cairn::sim::AliasingOptions options;
+    options.walk.duration = a.duration;
+    return cairn::sim::AliasingTrajectory(options);
+  }
+  if (timed.empty()) return ProceduralTrajectory(a, world);
+  cairn::sim::SplineFitOptions fit;
+  fit.knot_spacing = a.knot_spacing;
+  cairn::sim::SplineFitSummary summary;
+  cairn::sim::SE3Spline spline = cairn::sim::SE3Spline::Fit(timed, fit, &summary);
+  std::printf("%s: %s\n", a.trajectory.c_str(), summary.ToString().c_str());
+  return spline;
+}
 
-  // Rig and IMU noise.
-  cairn::factors::CameraRig rig = cairn::sim::EurocStereoRig();
+// The writer's options from the arguments (rig noise from --rig, blackouts, sensors).
+cairn::sim::SequenceWriterOptions WriterOptions(const SimArgs& a,
+                                                const cairn::io::RigCalibration* calibration) {
   cairn::sim::SequenceWriterOptions options;
-  if (!a.rig.empty()) {
-    const cairn::io::RigCalibration calibration = LoadRig(a.rig);
-    if (calibration.rig.num_cameras() == 0) {
-      throw std::invalid_argument(a.rig + ": no camera in the rig (--rig)");
-    }
-    rig = calibration.rig;
-    if (calibration.imu) options.imu.noise = calibration.imu->noise;
-  }
-  if (a.image_scale != 1.0) rig = cairn::sim::ScaleRigImages(rig, a.image_scale);
-
-  // Trajectory: a fitted spline or the procedural one.
-  SE3Spline trajectory = [&] {
-    if (timed.empty()) {
-      cairn::sim::ProceduralTrajectoryOptions procedural;
-      procedural.duration = a.duration > 0.0 ? a.duration : 40.0;
-      procedural.phase = 0.37 * static_cast<double>(a.seed % 17);
-      // The room: the world's largest axis-aligned box (DefaultWorld's room by default).
-      double largest = 0.0;
-      for (const cairn::sim::Box& box : world.boxes) {
-        const double volume = box.size.prod();
-        const bool axis_aligned = box.world_from_object.rotation().Log().norm() < 1e-9;
-        if (axis_aligned && volume > largest) {
-          largest = volume;
-          procedural.room_min = box.world_from_object.translation() - 0.5 * box.size;
-          procedural.room_max = box.world_from_object.translation() + 0.5 * box.size;
-        }
-      }
-      return cairn::sim::MakeProceduralTrajectory(procedural);
-    }
-    cairn::sim::SplineFitOptions fit;
-    fit.knot_spacing = a.knot_spacing;
-    cairn::sim::SplineFitSummary summary;
-    SE3Spline spline = SE3Spline::Fit(timed, fit, &summary);
-    std::printf("%s: %s\n", a.trajectory.c_str(), summary.ToString().c_str());
-    return spline;
-  }();
-
-  // Sensors and noise.
+  if (calibration != nullptr && calibration->imu) options.imu.noise = calibration->imu->noise;
   options.camera_rate_hz = a.camera_rate;
   options.imu.rate_hz = a.imu_rate;
   options.imu.add_noise = !a.imu_noise_free;
@@ -207,16 +226,46 @@ void RunSim(const SimArgs& a) {
       options.blackouts.push_back(b);
     }
   }
+  cairn::sim::CheckBlackoutIntervals(options.blackouts);
+  return options;
+}
+
+void RunSim(const SimArgs& a) {
+  const cairn::sim::ScenarioType scenario = cairn::sim::ScenarioTypeFromString(a.scenario);
+  if (scenario != cairn::sim::ScenarioType::kDefault && !a.trajectory.empty()) {
+    throw std::invalid_argument("--scenario " + a.scenario +
+                                " brings its own trajectory: leave out --trajectory");
+  }
+  std::optional<cairn::io::RigCalibration> calibration;
+  if (!a.rig.empty()) {
+    calibration = LoadRig(a.rig);
+    if (calibration->rig.num_cameras() == 0) {
+      throw std::invalid_argument(a.rig + ": no camera in the rig (--rig)");
+    }
+  }
+  cairn::sim::SequenceWriterOptions options =
+      WriterOptions(a, calibration ? &*calibration : nullptr);
+  cairn::factors::CameraRig rig = calibration ? calibration->rig : cairn::sim::EurocStereoRig();
+  if (a.image_scale != 1.0) rig = cairn::sim::ScaleRigImages(rig, a.image_scale);
+
+  const std::vector<cairn::sim::TimedPose> timed = ReadTimedPoses(a);
+  cairn::sim::World world = MakeWorld(a, scenario, timed);
+  if (a.moving_objects > 0) cairn::sim::AddRandomMovingObjects(a.moving_objects, a.seed, &world);
+  const cairn::sim::SE3Spline trajectory = MakeTrajectory(a, scenario, world, timed);
 
   std::vector<cairn::sim::ImuSample> imu_log;
   if (!a.imu_from.empty()) imu_log = cairn::sim::ReadAslImuCsv(a.imu_from);
 
   ProgressBar bar;
+  const auto start = cairn::core::SteadyClock::now();
   const cairn::sim::SequenceSummary summary = cairn::sim::WriteSequence(
       a.out, world, rig, trajectory, options, a.imu_from.empty() ? nullptr : &imu_log,
       cairn::sim::ImuLogAlignment::kAuto,
       [&bar](const cairn::sim::SequenceProgress& p) { bar(p); });
   std::printf("wrote %s\n", summary.ToString().c_str());
+  const double seconds = cairn::core::SecondsSince(start);
+  std::printf("render and write: %.1f s (%.1f ms per frame)\n", seconds,
+              1e3 * seconds / std::max(1, summary.num_frames));
   if (summary.imu_from_log) {
     std::printf("IMU log %s shifted by %.9f s onto the trajectory's clock\n", a.imu_from.c_str(),
                 static_cast<double>(summary.imu_log_offset_ns) * 1e-9);
@@ -238,6 +287,11 @@ void RegisterSimCommand(CLI::App* app) {
   sim->add_option("--trajectory-format", args->trajectory_format,
                   "format of --trajectory (default: euroc for .csv, else tum)")
       ->check(CLI::IsMember({"tum", "euroc", "kitti"}));
+  sim->add_option("--scenario", args->scenario,
+                  "built-in world and trajectory (" + cairn::sim::ScenarioHelp() +
+                      "); --duration cuts a scenario's walk short")
+      ->check(CLI::IsMember({"default", "long_loop", "aliasing"}))
+      ->capture_default_str();
   sim->add_option("--world", args->world, "world YAML (default: the built-in EuRoC-like room)");
   sim->add_option("--rig", args->rig,
                   "camera rig: a EuRoC camN/sensor.yaml (its sibling cameras and imu0 are read "
