@@ -3,6 +3,7 @@
 //   cairn eval ate --gt F --est F [--format tum|kitti|euroc] [--align se3|sim3|posyaw|none]
 //   [--json] cairn eval rpe --gt F --est F --delta D --delta-unit frames|m [...] [--json]
 //   (both: [--plot out.png] writes a top view of the aligned estimate and the error over time)
+//   cairn eval drift --gt F --est F [--align se3|sim3] [--window S] [--json]   (eval/drift.h)
 //
 // Prints rmse, mean, median, std, min, max and matched_poses (with --json: one JSON object with
 // exactly those keys).
@@ -23,6 +24,7 @@
 
 #include "cairn/backend/g2o_io.h"
 #include "cairn/backend/pose_graph_optimizer.h"
+#include "cairn/eval/drift.h"
 #include "cairn/eval/metrics.h"
 #include "cairn/eval/plot.h"
 #include "cairn/io/trajectory_io.h"
@@ -144,6 +146,54 @@ void Print(const cairn::eval::MetricResult& r, bool json) {
               s.max, "matched_poses", r.matched_poses);
 }
 
+struct DriftArgs {
+  TrajectoryArgs files;
+  std::string align = "se3";
+  double window = 10.0;
+  double t_max_diff = 0.01;
+  bool json = false;
+};
+
+void AddDriftOptions(CLI::App* app, DriftArgs* args) {
+  app->add_option("--gt,--ref", args->files.gt, "reference trajectory file")->required();
+  app->add_option("--est", args->files.est, "estimated trajectory file")->required();
+  app->add_option("--format", args->files.format, "file format of both files")
+      ->check(CLI::IsMember({"tum", "kitti", "euroc"}))
+      ->capture_default_str();
+  app->add_option("--align", args->align, "se3 (metric estimates) or sim3 (monocular)")
+      ->check(CLI::IsMember({"se3", "sim3"}))
+      ->capture_default_str();
+  app->add_option("--window", args->window, "start and end windows of the scale estimates [s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app->add_option("--t-max-diff", args->t_max_diff, "max. timestamp difference [s]")
+      ->capture_default_str();
+  app->add_flag("--json", args->json, "print one JSON object");
+}
+
+void RunDrift(const DriftArgs& args) {
+  cairn::io::Trajectory ref, est;
+  ReadBoth(args.files, &ref, &est);
+  cairn::eval::DriftOptions options;
+  options.alignment = cairn::eval::AlignmentTypeFromString(args.align);
+  options.window = args.window;
+  options.association.max_diff = args.t_max_diff;
+  const cairn::eval::DriftReport r = cairn::eval::ComputeDrift(ref, est, options);
+  if (!args.json) {
+    std::printf("%s\n", r.ToString().c_str());
+    return;
+  }
+  const nlohmann::ordered_json j = {{"final_error", r.final_error},
+                                    {"end_point_error", r.end_point_error},
+                                    {"end_point_error_percent", r.end_point_error_percent},
+                                    {"path_length", r.path_length},
+                                    {"scale_start", r.scale_start},
+                                    {"scale_end", r.scale_end},
+                                    {"scale_drift_percent", r.scale_drift_percent},
+                                    {"matched_poses", r.matched_poses}};
+  std::cout << j.dump(2) << std::endl;
+}
+
 struct PoseGraphArgs {
   std::string input, output;
   std::string cost = "geodesic";
@@ -223,6 +273,11 @@ int main(int argc, char** argv) {
   rpe->add_flag("--pairs-from-reference", pairs_from_reference,
                 "choose the pairs on the reference's path instead of the estimate's");
 
+  DriftArgs drift_args;
+  CLI::App* drift = eval->add_subcommand(
+      "drift", "final-position, end-point and scale drift of an odometry estimate");
+  AddDriftOptions(drift, &drift_args);
+
   PoseGraphArgs pose_graph_args;
   CLI::App* posegraph = app.add_subcommand("posegraph", "optimise an SE(3) g2o pose graph");
   AddPoseGraphOptions(posegraph, &pose_graph_args);
@@ -261,6 +316,8 @@ int main(int argc, char** argv) {
       return 0;  // A command from commands.h already ran in its callback.
     } else if (posegraph->parsed()) {
       RunPoseGraph(pose_graph_args);
+    } else if (drift->parsed()) {
+      RunDrift(drift_args);
     } else if (ate->parsed()) {
       cairn::eval::ApeOptions options;
       Configure(ate_args, &options.association, &options.alignment, &options.relation);

@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "cairn/core/stopwatch.h"
+#include "cairn/eval/revisits.h"
 #include "cairn/io/calibration.h"
 #include "cairn/io/trajectory_io.h"
 #include "cairn/sim/blackout.h"
@@ -230,6 +233,28 @@ cairn::sim::SequenceWriterOptions WriterOptions(const SimArgs& a,
   return options;
 }
 
+// revisits.csv: the true revisits (eval/revisits.h) of camera 0 at the frame times.
+std::vector<cairn::eval::Revisit> WriteRevisits(const std::string& out,
+                                                const cairn::sim::SE3Spline& trajectory,
+                                                const cairn::factors::CameraRig& rig,
+                                                const cairn::sim::SequenceWriterOptions& options) {
+  cairn::factors::Trajectory world_from_cam;
+  const double period_ns = 1e9 / options.camera_rate_hz;
+  for (std::int64_t k = 0;; ++k) {
+    const std::int64_t ns = trajectory.start_ns() + std::llround(k * period_ns);
+    if (ns > trajectory.end_ns()) break;
+    world_from_cam.push_back({static_cast<double>(ns) * 1e-9,
+                              trajectory.Pose(trajectory.TimeFromNs(ns)) * rig.body_from_cam(0)});
+  }
+  std::vector<cairn::eval::Revisit> revisits = cairn::eval::FindRevisits(world_from_cam);
+  const std::string path = (fs::path(out) / "revisits.csv").string();
+  std::ofstream file(path, std::ios::binary | std::ios::trunc);
+  file << cairn::eval::RevisitsToCsv(revisits);
+  file.close();
+  if (!file) throw std::runtime_error(path + ": cannot write");
+  return revisits;
+}
+
 void RunSim(const SimArgs& a) {
   const cairn::sim::ScenarioType scenario = cairn::sim::ScenarioTypeFromString(a.scenario);
   if (scenario != cairn::sim::ScenarioType::kDefault && !a.trajectory.empty()) {
@@ -264,6 +289,8 @@ void RunSim(const SimArgs& a) {
       [&bar](const cairn::sim::SequenceProgress& p) { bar(p); });
   std::printf("wrote %s\n", summary.ToString().c_str());
   const double seconds = cairn::core::SecondsSince(start);
+  const std::vector<cairn::eval::Revisit> revisits = WriteRevisits(a.out, trajectory, rig, options);
+  std::printf("%zu true revisits (revisits.csv)\n", revisits.size());
   std::printf("render and write: %.1f s (%.1f ms per frame)\n", seconds,
               1e3 * seconds / std::max(1, summary.num_frames));
   if (summary.imu_from_log) {

@@ -28,6 +28,14 @@ double ArcLength(double t, double length, double speed, double ramp) {
   return ramp_up(ramp) + speed * (t - ramp);
 }
 
+// Amplitude envelope of the sway, bob and wobble: 0 at both ends of the walk, rising smoothly
+// (smoothstep) to 1 over kEnvelopeLength metres, so that a closed walk ends where it started.
+constexpr double kEnvelopeLength = 5.0;
+double Envelope(double s, double length) {
+  const double x = std::clamp(std::min(s, length - s) / kEnvelopeLength, 0.0, 1.0);
+  return x * x * (3.0 - 2.0 * x);
+}
+
 }  // namespace
 
 PlanarPath::PlanarPath(const Eigen::Vector2d& start, double start_heading, bool closed)
@@ -122,12 +130,13 @@ SE3Spline WalkAlong(const PlanarPath& path, double distance, const WalkOptions& 
     Eigen::Vector2d c;
     double heading;
     path.Evaluate(s, &c, &heading);
+    const double e = Envelope(s, length);
     const Eigen::Vector2d left(-std::sin(heading), std::cos(heading));
     const Eigen::Vector2d p =
-        c + walk.lateral * std::sin(2.0 * kPi * s / walk.lateral_wavelength) * left;
-    const double z = walk.height + walk.bob * std::sin(2.0 * kPi * s / walk.bob_wavelength);
-    const double yaw =
-        heading + walk.yaw_wobble_deg * kDegToRad * std::sin(2.0 * kPi * s / walk.yaw_wavelength);
+        c + e * walk.lateral * std::sin(2.0 * kPi * s / walk.lateral_wavelength) * left;
+    const double z = walk.height + e * walk.bob * std::sin(2.0 * kPi * s / walk.bob_wavelength);
+    const double yaw = heading + e * walk.yaw_wobble_deg * kDegToRad *
+                                     std::sin(2.0 * kPi * s / walk.yaw_wavelength);
     const Eigen::Matrix3d R =
         Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * pitch * base;
     rotations.push_back(factors::SO3d::FromMatrix(R));

@@ -19,7 +19,9 @@
 //   c(s) + lateral(s) n(s) + (height + bob(s)) z,    n the left normal of the centreline,
 // with heading psi(s) + yaw_wobble(s), pitch `pitch` (negative: looking down) and no roll;
 // lateral, bob and yaw_wobble are sinusoids of the arc length (their amplitudes and wavelengths
-// are the options). The spline's control points sample this walk every knot_spacing seconds.
+// are the options) whose amplitudes rise smoothly from 0 over the first 5 m and fall back to 0
+// over the last 5 m (a closed walk ends exactly where and as it started). The spline's control
+// points sample this walk every knot_spacing seconds.
 #pragma once
 
 #include <cstdint>
