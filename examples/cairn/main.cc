@@ -160,6 +160,8 @@ void AddDriftOptions(CLI::App* app, DriftArgs* args) {
   app->add_option("--format", args->files.format, "file format of both files")
       ->check(CLI::IsMember({"tum", "kitti", "euroc"}))
       ->capture_default_str();
+  app->add_flag("--allow-duplicate-timestamps", args->files.allow_duplicates,
+                "accept equal consecutive timestamps (as evo does)");
   app->add_option("--align", args->align, "se3 (metric estimates) or sim3 (monocular)")
       ->check(CLI::IsMember({"se3", "sim3"}))
       ->capture_default_str();

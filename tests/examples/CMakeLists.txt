@@ -65,6 +65,24 @@ cairn_add_cli_test(cairn_sim_small EXIT 0
                    EXPECT_FILE @WORK@/sim_small/mav0/cam0/data.csv
                    COMMAND sim --out @WORK@/sim_small --duration 0.5 --image-scale 0.125
                            --moving-objects 1 --depth --force)
+cairn_add_cli_test(cairn_sim_long_loop_blackout EXIT 0
+                   OUTPUT "wrote .*: 11 frames x 2 cameras.*, 2 dark frames"
+                   EXPECT_FILE @WORK@/long_loop/revisits.csv
+                   COMMAND sim --scenario long_loop --out @WORK@/long_loop --duration 0.5
+                           --image-scale 0.125 --blackout 0.1:0.1 --force)
+cairn_add_cli_test(cairn_sim_aliasing EXIT 0 OUTPUT "0 true revisits"
+                   EXPECT_FILE @WORK@/aliasing/blackouts.csv
+                   COMMAND sim --scenario aliasing --out @WORK@/aliasing --duration 0.3
+                           --image-scale 0.125 --blackout 0:0.05 --blackout 0.2:0.1 --force)
+cairn_add_cli_test(cairn_sim_bad_blackout EXIT 1
+                   OUTPUT "cairn: blackout '2': expected START:DURATION"
+                   COMMAND sim --out @WORK@/bad --duration 0.5 --blackout 2)
+cairn_add_cli_test(cairn_sim_blackout_past_the_end EXIT 1
+                   OUTPUT "cairn: blackout 0 \\(0.4:0.2\\): ends at 0.6 s, after the end"
+                   COMMAND sim --out @WORK@/late --duration 0.5 --image-scale 0.125
+                           --blackout 0.4:0.2)
+cairn_add_cli_test(cairn_sim_unknown_scenario EXIT 105 OUTPUT "--scenario: figure_eight not in"
+                   COMMAND sim --out @WORK@/unknown --scenario figure_eight)
 if(EXISTS "${_graphs}/tinyGrid3D.g2o")
   cairn_add_cli_test(cairn_posegraph_tiny EXIT 0 OUTPUT "9 vertices, 11 edges.*converged"
                      EXPECT_FILE @WORK@/tinyGrid3D_optimised.g2o
@@ -96,6 +114,10 @@ if(EXISTS "${_evo}/KITTI_00_gt.txt")
   cairn_add_cli_test(cairn_eval_ate_plot EXIT 0 EXPECT_FILE @WORK@/KITTI_00_ORB_ape.png
                      COMMAND eval ate --gt ${_evo}/KITTI_00_gt.txt --est ${_evo}/KITTI_00_ORB.txt
                              --format kitti --align se3 --plot @WORK@/KITTI_00_ORB_ape.png)
+  cairn_add_cli_test(cairn_eval_drift_tum EXIT 0
+                     OUTPUT "final 0\\.[0-9]+ m, end point [0-9.]+ m \\([0-9.]+ % of [0-9.]+ m\\)"
+                     COMMAND eval drift --gt ${_evo}/fr2_desk_groundtruth.txt
+                             --est ${_evo}/fr2_desk_ORB.txt --allow-duplicate-timestamps)
   cairn_add_cli_test(cairn_eval_rpe_kitti EXIT 0 OUTPUT "\"rmse\": 0\\.27607"
                      COMMAND eval rpe --gt ${_evo}/KITTI_00_gt.txt --est ${_evo}/KITTI_00_SPTAM.txt
                              --format kitti --delta 10 --delta-unit m --json)

@@ -125,8 +125,8 @@ TEST(LongLoop, KeepsClearOfEveryWallAndPillar) {
   const LongLoopOptions options;
   const World world = LongLoopWorld(options);
   EXPECT_NO_THROW(world.Check());
-  EXPECT_GT(world.planes.size(), 100u);
-  EXPECT_GT(world.boxes.size(), 15u);
+  EXPECT_EQ(world.planes.size(), 56u + 84u);  // Wall panels, floor and ceiling tiles.
+  EXPECT_EQ(world.boxes.size(), 10u + 6u);    // Pillars and crates.
   EXPECT_GE(Clearance(world, CameraPoses(LongLoopTrajectory(options), 0.1)), 0.5);
   LongLoopOptions narrow = options;
   narrow.corridor_width = 2.5;
