@@ -6,6 +6,7 @@
 #include <ceres/types.h>
 
 #include "cairn/core/enum_names.h"
+#include "cairn/frontend/place_recognizer.h"
 #include "cairn/frontend/registry.h"
 #include "cairn/system/system.h"
 
@@ -63,13 +64,14 @@ void BindPluginOption(const io::ConfigNode& map, const frontend::OptionDoc& doc,
 // known ones.
 template <typename Interface>
 void BindPluginOptions(const io::ConfigNode& node, const std::string& key,
-                       const std::string& plugin, frontend::PluginOptions* options) {
+                       const std::string& plugin, frontend::PluginOptions* options,
+                       const std::string& name_key = "features") {
   const frontend::PluginRegistry& registry = frontend::BuiltinPlugins();
   const frontend::PluginOptionsInfo* info = nullptr;
   try {
     info = &registry.OptionsOf<Interface>(plugin);
   } catch (const std::invalid_argument& e) {
-    node.Child("features").value_or(node).Fail(e.what());
+    node.Child(name_key).value_or(node).Fail(e.what());
   }
   const std::optional<io::ConfigNode> child = node.Child(key);
   if (child) {
@@ -195,12 +197,24 @@ void BindSmoother(const io::ConfigNode& node, backend::SmootherOptions* o) {
 
 }  // namespace
 
+void BindPlaceRecognition(const io::ConfigNode& node, PlaceRecognitionOptions* o) {
+  node.Get("plugin", &o->plugin);
+  if (o->plugin.empty()) {
+    if (node.Child("options")) node.Fail("options given without a plugin");
+    return;
+  }
+  BindPluginOptions<frontend::PlaceRecognizer>(node, "options", o->plugin, &o->options, "plugin");
+}
+
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
   node.Get("deterministic", &options->deterministic);
   node.Get("queue_capacity", &options->queue_capacity);
   node.Get("loop_queue_capacity", &options->loop_queue_capacity);
   if (auto c = node.Child("tracker")) BindTracker(*c, &options->tracker);
   if (auto c = node.Child("smoother")) BindSmoother(*c, &options->smoother);
+  if (auto c = node.Child("place_recognition")) {
+    BindPlaceRecognition(*c, &options->place_recognition);
+  }
 }
 
 SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults) {

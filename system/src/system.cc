@@ -39,6 +39,7 @@ struct System::Impl final : frontend::KeyframeOptimizer {
   std::unique_ptr<backend::Smoother> smoother;
   frontend::KeyframeRecorder loop_closer;            // the loop-closer stage (records ids only)
   frontend::KeyframeFeatureStore keyframe_features;  // of the keyframes in the Map
+  std::unique_ptr<frontend::PlaceRecognizer> place_recognizer;  // null: none configured
   std::vector<FrameRecord> frames;
   std::atomic<std::uint64_t> map_version{0};
   std::uint64_t synced_version = 0;
@@ -59,6 +60,10 @@ System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
     : options(std::move(o)) {
   options.Check();
   tracker = std::make_unique<frontend::Tracker>(options.tracker, rig, plugins);
+  if (!options.place_recognition.plugin.empty()) {
+    place_recognizer = plugins.Create<frontend::PlaceRecognizer>(options.place_recognition.plugin,
+                                                                 options.place_recognition.options);
+  }
   smoother = std::make_unique<backend::Smoother>(options.smoother, tracker->tracking_rig());
   tracker->SetMap(&smoother->map());
   tracker->local_mapper().SetBackend(smoother->mutable_map(), this);
@@ -267,6 +272,10 @@ std::vector<KeyframeRecord> System::KeyframeRecords() const {
 std::vector<frontend::RemovedKeyframe> System::RemovedKeyframes() const {
   std::lock_guard<std::mutex> lock(impl_->records_mutex);
   return impl_->removed_keyframes;
+}
+
+const frontend::PlaceRecognizer* System::place_recognizer() const {
+  return impl_->place_recognizer.get();
 }
 
 const frontend::KeyframeFeatureStore& System::keyframe_features() const {

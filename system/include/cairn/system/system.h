@@ -48,6 +48,7 @@
 #include "cairn/backend/smoother.h"
 #include "cairn/factors/camera_rig.h"
 #include "cairn/frontend/keyframe_features.h"
+#include "cairn/frontend/place_recognizer.h"
 #include "cairn/frontend/registry.h"
 #include "cairn/frontend/tracker.h"
 #include "cairn/io/config.h"
@@ -55,9 +56,18 @@
 
 namespace cairn::system {
 
+// Place recognition, shared by loop closing and relocalisation (config `place_recognition:
+// {plugin: bow, options: {vocabulary: FILE, ...}}`, docs/place_recognition.md). No plugin: no
+// loop closing and no relocalisation.
+struct PlaceRecognitionOptions {
+  std::string plugin;               // registry name of a PlaceRecognizer ("bow"); "" = none
+  frontend::PluginOptions options;  // the plugin's options (bow: vocabulary, ...)
+};
+
 struct SystemOptions {
   frontend::TrackerOptions tracker;  // tracker.mode selects TrackMono / TrackStereo / TrackRgbd
   backend::SmootherOptions smoother;
+  PlaceRecognitionOptions place_recognition;
   bool deterministic = false;    // all stages inline (see the header comment)
   int queue_capacity = 4;        // real-time: keyframe updates waiting for the mapper (>= 1)
   int loop_queue_capacity = 16;  // real-time: keyframes waiting for the loop closer (>= 1)
@@ -119,6 +129,9 @@ class System {
   // The features of every keyframe in the Map (filled by the mapping stage before the loop
   // closer receives the keyframe; thread-safe).
   const frontend::KeyframeFeatureStore& keyframe_features() const;
+  // The place recognizer (null without place_recognition.plugin); its database holds the
+  // keyframes the loop closer has seen.
+  const frontend::PlaceRecognizer* place_recognizer() const;
   // The back-end map (threading contract of map.h: hold map().ReadLock() while reading).
   const backend::Map& map() const;
   const frontend::Tracker& tracker() const;
