@@ -5,6 +5,8 @@ cairn_add_library(frontend
   SOURCES
     src/features.cc
     src/keyframe_features.cc
+    src/loop_closer.cc
+    src/loop_verification.cc
     src/matcher.cc
     src/place_recognizer.cc
     src/plugin_options.cc

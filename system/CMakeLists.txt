@@ -6,6 +6,7 @@ cairn_add_library(system
     src/config.cc
     src/dataset_runner.cc
     src/system.cc
+    src/system_loops.cc
   PUBLIC_DEPS cairn::frontend cairn::backend cairn::io cairn::eval cairn::sim cairn::plugins
               Threads::Threads)
 # summary.json (header-only; not part of the installed link interface).

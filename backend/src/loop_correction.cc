@@ -220,6 +220,7 @@ LoopCorrectionSummary CorrectLoop(const LoopConstraint& loop,
     auto lock = map->WriteLock();
     summary.landmarks_moved = WriteBack(g, solved, map);
   }
+  for (const auto& [id, S] : solved) summary.corrections[id] = S * Sim3d(g.before.at(id)).Inverse();
   summary.seconds = core::SecondsSince(start);
   return summary;
 }

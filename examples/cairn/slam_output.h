@@ -39,6 +39,10 @@ inline void PrintRunSummary(const cairn::system::RunSummary& s) {
                 s.dropped_frames);
   }
   std::printf("keyframes %d, landmarks %d\n", s.keyframes, s.landmarks);
+  if (s.loops_detected > 0) {
+    std::printf("loops: %d detected, %d accepted, %d rejected (loops.csv)\n", s.loops_detected,
+                s.loops_accepted, s.loops_rejected);
+  }
   std::printf(
       "tracking per frame: median %.2f ms, p95 %.2f ms (extraction median %.2f ms); "
       "smoother per keyframe: median %.2f ms, p95 %.2f ms; wall %.1f s\n",

@@ -206,6 +206,41 @@ void BindPlaceRecognition(const io::ConfigNode& node, PlaceRecognitionOptions* o
   BindPluginOptions<frontend::PlaceRecognizer>(node, "options", o->plugin, &o->options, "plugin");
 }
 
+void BindLoopClosing(const io::ConfigNode& node, frontend::LoopClosingOptions* o) {
+  node.Get("enabled", &o->enabled);
+  node.Get("min_keyframe_gap", &o->min_keyframe_gap);
+  node.Get("min_map_keyframes", &o->min_map_keyframes);
+  node.Get("covisibility_weight", &o->covisibility_weight);
+  node.Get("min_shared_words_fraction", &o->min_shared_words_fraction);
+  node.Get("group_size", &o->group_size);
+  node.Get("group_score_ratio", &o->group_score_ratio);
+  node.Get("consistent_keyframes", &o->consistent_keyframes);
+  node.Get("max_candidates", &o->max_candidates);
+  node.Get("min_matches", &o->min_matches);
+  BindFloat(node, "projection_radius", &o->projection_radius);
+  node.Get("projection_keyframes", &o->projection_keyframes);
+  node.Get("min_loop_matches", &o->min_loop_matches);
+  node.Get("pixel_sigma", &o->pixel_sigma);
+  if (auto r = node.Child("ransac")) {
+    r->Get("chi2_threshold", &o->ransac.chi2_threshold);
+    r->Get("max_iterations", &o->ransac.ransac.max_iterations);
+    r->Get("probability", &o->ransac.ransac.probability);
+    r->Get("min_inliers", &o->ransac.ransac.min_inliers);
+  }
+  if (auto r = node.Child("refinement")) {
+    r->Get("chi2_threshold", &o->refinement.chi2_threshold);
+    r->Get("first_iterations", &o->refinement.first_iterations);
+    r->Get("second_iterations", &o->refinement.second_iterations);
+    r->Get("min_inliers", &o->refinement.min_inliers);
+  }
+}
+
+void BindLoopCorrection(const io::ConfigNode& node, backend::LoopCorrectionOptions* o) {
+  node.Get("min_covisibility_weight", &o->min_covisibility_weight);
+  node.Get("min_loop_link_weight", &o->min_loop_link_weight);
+  node.Get("max_iterations", &o->solver.max_iterations);
+}
+
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
   node.Get("deterministic", &options->deterministic);
   node.Get("queue_capacity", &options->queue_capacity);
@@ -215,6 +250,8 @@ void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
   if (auto c = node.Child("place_recognition")) {
     BindPlaceRecognition(*c, &options->place_recognition);
   }
+  if (auto c = node.Child("loop_closing")) BindLoopClosing(*c, &options->loop_closing);
+  if (auto c = node.Child("loop_correction")) BindLoopCorrection(*c, &options->loop_correction);
 }
 
 SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults) {

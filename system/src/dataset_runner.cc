@@ -52,6 +52,31 @@ void PrepareOutput(const RunOptions& options) {
   }
 }
 
+// loops.csv: one row per verified loop candidate, accepted or rejected; an accepted loop with the
+// correction it made (translation and rotation of the query keyframe).
+std::string LoopsCsv(const System& slam) {
+  std::ostringstream out;
+  out << "timestamp,query_keyframe,match_keyframe,accepted,stage,matches,ransac_inliers,"
+         "loop_matches,scale,correction_m,correction_deg,reason\n";
+  out << std::setprecision(17);
+  const std::vector<LoopRecord> applied = slam.Loops();
+  for (const frontend::LoopEvent& e : slam.LoopEvents()) {
+    double moved_m = 0.0, moved_deg = 0.0;
+    for (const LoopRecord& r : applied) {
+      if (r.event.query == e.query && r.event.match == e.match) {
+        moved_m = r.query_translation_correction;
+        moved_deg = r.query_rotation_correction_deg;
+      }
+    }
+    std::string reason = e.reason;
+    std::replace(reason.begin(), reason.end(), ',', ';');
+    out << e.timestamp << ',' << e.query << ',' << e.match << ',' << (e.accepted ? 1 : 0) << ','
+        << e.stage << ',' << e.matches << ',' << e.ransac_inliers << ',' << e.loop_matches << ','
+        << e.match_S_query.scale() << ',' << moved_m << ',' << moved_deg << ',' << reason << '\n';
+  }
+  return out.str();
+}
+
 // timing.csv: one row per frame, one per smoother update.
 std::string TimingCsv(const System& slam) {
   std::ostringstream out;
@@ -153,6 +178,7 @@ void WriteOutputs(const RunOptions& options, const System& slam, const RunSummar
   io::WriteTumTrajectory((dir / "trajectory.txt").string(), summary.trajectory);
   io::WriteTumTrajectory((dir / "keyframes.txt").string(), slam.KeyframeTrajectory());
   io::WriteFileAtomically((dir / "timing.csv").string(), TimingCsv(slam));
+  io::WriteFileAtomically((dir / "loops.csv").string(), LoopsCsv(slam));
   io::WriteFileAtomically((dir / "summary.json").string(), summary.ToJson());
 }
 
@@ -175,6 +201,8 @@ std::string RunSummary::ToJson() const {
   j["realtime_rate"] = realtime_rate;
   j["keyframes"] = keyframes;
   j["landmarks"] = landmarks;
+  j["loops"] = {
+      {"detected", loops_detected}, {"accepted", loops_accepted}, {"rejected", loops_rejected}};
   j["median_tracking_ms"] = median_tracking_ms;
   j["p95_tracking_ms"] = p95_tracking_ms;
   j["median_extraction_ms"] = median_extraction_ms;
@@ -330,6 +358,10 @@ void SummariseFrames(const System& slam, RunSummary* summary) {
   summary->median_extraction_ms = Quantile(extraction, 0.5);
   summary->median_smoother_ms = Quantile(smoother, 0.5);
   summary->p95_smoother_ms = Quantile(smoother, 0.95);
+  const frontend::LoopCloserSummary loops = slam.LoopSummary();
+  summary->loops_detected = loops.detected;
+  summary->loops_accepted = loops.accepted;
+  summary->loops_rejected = loops.rejected;
   auto lock = slam.map().ReadLock();
   summary->keyframes = slam.map().num_keyframes();
   summary->landmarks = slam.map().num_landmarks();

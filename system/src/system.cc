@@ -7,53 +7,19 @@
 #include <stdexcept>
 #include <utility>
 
-#include "cairn/frontend/keyframe_consumer.h"
-#include "cairn/frontend/keyframe_features.h"
 #include "cairn/frontend/local_mapper.h"
-#include "stage_worker.h"
+#include "system_impl.h"
 
 namespace cairn::system {
 
 void SystemOptions::Check() const {
   tracker.Check();
   smoother.Check();
+  loop_closing.Check();
+  loop_correction.Check();
   if (queue_capacity < 1) throw std::invalid_argument("queue_capacity must be >= 1");
   if (loop_queue_capacity < 1) throw std::invalid_argument("loop_queue_capacity must be >= 1");
 }
-
-// The stages and their wiring. Impl is the LocalMapper's KeyframeOptimizer (backend::Smoother).
-struct System::Impl final : frontend::KeyframeOptimizer {
-  Impl(SystemOptions o, const factors::CameraRig& rig, const frontend::PluginRegistry& plugins);
-
-  frontend::KeyframeOptimizerSummary InsertAndOptimize(backend::Keyframe keyframe) override;
-  // The mapping stage: LocalMapper::Process, then the finished keyframes to the loop closer.
-  void RunMapper(frontend::KeyframeUpdate update);
-  // The tracker's KeyframeSink: inline (deterministic) or into the mapping queue.
-  void OnKeyframe(frontend::KeyframeUpdate update);
-  void SyncIfChanged();
-  void RethrowWorkerError() const;
-  void Shutdown();
-
-  SystemOptions options;
-  std::unique_ptr<frontend::Tracker> tracker;
-  std::unique_ptr<backend::Smoother> smoother;
-  frontend::KeyframeRecorder loop_closer;            // the loop-closer stage (records ids only)
-  frontend::KeyframeFeatureStore keyframe_features;  // of the keyframes in the Map
-  std::unique_ptr<frontend::PlaceRecognizer> place_recognizer;  // null: none configured
-  std::vector<FrameRecord> frames;
-  std::atomic<std::uint64_t> map_version{0};
-  std::uint64_t synced_version = 0;
-  bool shut_down = false;
-
-  mutable std::mutex records_mutex;
-  std::vector<KeyframeRecord> keyframe_records;
-  std::vector<frontend::RemovedKeyframe> removed_keyframes;
-  std::map<backend::KeyframeId, frontend::RemovedKeyframe> removed_by_id;
-
-  // Real-time mode only. Declared last, mapper after loop: destroyed (drained, joined) first.
-  std::unique_ptr<StageWorker<backend::KeyframeId>> loop_worker;
-  std::unique_ptr<StageWorker<frontend::KeyframeUpdate>> mapper_worker;
-};
 
 System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
                    const frontend::PluginRegistry& plugins)
@@ -68,13 +34,14 @@ System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
   tracker->SetMap(&smoother->map());
   tracker->local_mapper().SetBackend(smoother->mutable_map(), this);
   tracker->SetKeyframeSink([this](frontend::KeyframeUpdate u) { OnKeyframe(std::move(u)); });
+  MakeLoopCloser(tracker->tracking_rig(), plugins);
   if (!options.deterministic) {
     loop_worker = std::make_unique<StageWorker<backend::KeyframeId>>(
         "loop closer worker", options.loop_queue_capacity,
-        [this](backend::KeyframeId id) { loop_closer.Consume(id); });
-    mapper_worker = std::make_unique<StageWorker<frontend::KeyframeUpdate>>(
+        [this](backend::KeyframeId id) { ConsumeKeyframe(id); });
+    mapper_worker = std::make_unique<StageWorker<MapperJob>>(
         "smoother worker", options.queue_capacity,
-        [this](frontend::KeyframeUpdate u) { RunMapper(std::move(u)); });
+        [this](MapperJob job) { RunMapper(std::move(job)); });
   }
 }
 
@@ -98,7 +65,10 @@ frontend::KeyframeOptimizerSummary System::Impl::InsertAndOptimize(backend::Keyf
   return out;
 }
 
-void System::Impl::RunMapper(frontend::KeyframeUpdate update) {
+void System::Impl::RunMapper(MapperJob job) {
+  ApplyPendingLoop();
+  CorrectQueuedUpdate(&job);
+  frontend::KeyframeUpdate& update = job.update;
   std::vector<backend::KeyframeId> ids;
   for (const backend::Keyframe& kf : update.keyframes) ids.push_back(kf.id);
   const std::vector<std::shared_ptr<const frontend::FeatureSet>> features = update.features;
@@ -123,17 +93,18 @@ void System::Impl::RunMapper(frontend::KeyframeUpdate update) {
     if (loop_worker) {
       if (!loop_worker->Push(id)) return;  // its error is rethrown by the next Track call
     } else {
-      loop_closer.Consume(id);
+      ConsumeKeyframe(id);
     }
   }
 }
 
 void System::Impl::OnKeyframe(frontend::KeyframeUpdate update) {
+  MapperJob job{std::move(update), synced_version.load()};
   if (!mapper_worker) {
-    RunMapper(std::move(update));
+    RunMapper(std::move(job));
     return;
   }
-  mapper_worker->Push(std::move(update));  // false: rethrown by the next Track call
+  mapper_worker->Push(std::move(job));  // false: rethrown by the next Track call
 }
 
 void System::Impl::SyncIfChanged() {
@@ -153,6 +124,7 @@ void System::Impl::Shutdown() {
   shut_down = true;
   if (mapper_worker) mapper_worker->Stop();  // drains the mapping queue (feeding the loop one)
   if (loop_worker) loop_worker->Stop();
+  ApplyPendingLoop();  // found by the last keyframes: no mapping thread left to apply it
   SyncIfChanged();
   RethrowWorkerError();
 }

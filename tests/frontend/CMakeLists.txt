@@ -29,3 +29,7 @@ cairn_add_test(frontend geometric_solvers
                SOURCES absolute_pose_ransac_test.cc point_cloud_ransac_test.cc
                        two_view_refinement_test.cc
                DEPS cairn::frontend cairn_synthetic_geometry)
+
+# Loop closing: detection with hand-made descriptions, verification of a known loop.
+cairn_add_test(frontend loop_closer SOURCES loop_closer_test.cc
+               DEPS cairn::frontend cairn::plugin_bow cairn::plugins)

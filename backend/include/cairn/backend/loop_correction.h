@@ -29,26 +29,18 @@
 //     landmarks keep their bearing; their inverse depth is divided by the reference's scale.
 #pragma once
 
+#include <map>
 #include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "cairn/backend/loop_constraint.h"
 #include "cairn/backend/map.h"
 #include "cairn/backend/pose_graph_optimizer.h"
 #include "cairn/factors/sim3.h"
 
 namespace cairn::backend {
-
-// A verified loop between two keyframes.
-struct LoopConstraint {
-  KeyframeId query = -1;         // the newer keyframe
-  KeyframeId match = -1;         // the older keyframe it was recognised in
-  factors::Sim3d match_S_query;  // body frames; scale 1 for metric maps
-  // On the residual [t; Log(R); log s] of factors::RelativeSim3 (metric maps use the top-left
-  // 6x6 block). Identity by default (ORB-SLAM weighs every essential-graph edge alike).
-  Eigen::Matrix<double, 7, 7> information = Eigen::Matrix<double, 7, 7>::Identity();
-};
 
 struct LoopCorrectionOptions {
   bool fix_scale = true;              // metric map: SE(3); false: Sim(3) (monocular)
@@ -77,6 +69,9 @@ struct LoopCorrectionSummary {
   int loop_edges = 0;  // this loop, previous loops and the links fusion created
   int keyframes = 0;   // vertices
   int landmarks_moved = 0;
+  // The correction of every keyframe, world_S_i' * world_T_i^-1 (its points move by it; scale 1
+  // for metric maps): what moves anything expressed in the old map near keyframe i.
+  std::map<KeyframeId, factors::Sim3d> corrections;
   PoseGraphSummary pose_graph;
   double seconds = 0.0;
 };

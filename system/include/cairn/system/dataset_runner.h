@@ -60,6 +60,10 @@ struct RunSummary {
   double realtime_rate = 0.0;  // RunOptions::realtime_rate (0: as fast as possible)
   int keyframes = 0;
   int landmarks = 0;
+  // Loop closing (zero without it): candidates verified, accepted and rejected (loops.csv).
+  int loops_detected = 0;
+  int loops_accepted = 0;
+  int loops_rejected = 0;
   double tracked_ratio = 0.0;
   double median_tracking_ms = 0.0;
   double p95_tracking_ms = 0.0;

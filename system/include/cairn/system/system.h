@@ -44,10 +44,12 @@
 
 #include <opencv2/core.hpp>
 
+#include "cairn/backend/loop_correction.h"
 #include "cairn/backend/map.h"
 #include "cairn/backend/smoother.h"
 #include "cairn/factors/camera_rig.h"
 #include "cairn/frontend/keyframe_features.h"
+#include "cairn/frontend/loop_closer.h"
 #include "cairn/frontend/place_recognizer.h"
 #include "cairn/frontend/registry.h"
 #include "cairn/frontend/tracker.h"
@@ -68,6 +70,12 @@ struct SystemOptions {
   frontend::TrackerOptions tracker;  // tracker.mode selects TrackMono / TrackStereo / TrackRgbd
   backend::SmootherOptions smoother;
   PlaceRecognitionOptions place_recognition;
+  // Loop detection and verification (frontend/loop_closer.h; `loop_closing: {...}`) and the
+  // correction of the map (backend/loop_correction.h; `loop_correction: {...}`). Active when a
+  // place recognizer is configured and loop_closing.enabled. The scale is fixed (SE(3)) except
+  // in mono mode (Sim(3)).
+  frontend::LoopClosingOptions loop_closing;
+  backend::LoopCorrectionOptions loop_correction;
   bool deterministic = false;    // all stages inline (see the header comment)
   int queue_capacity = 4;        // real-time: keyframe updates waiting for the mapper (>= 1)
   int loop_queue_capacity = 16;  // real-time: keyframes waiting for the loop closer (>= 1)
@@ -81,6 +89,15 @@ struct SystemOptions {
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options);
 // Loads and Check()s a configuration file; throws io::ParseError naming the file, line and key.
 SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults = SystemOptions());
+
+// One loop the System applied: the loop closer's verification and the correction's figures.
+struct LoopRecord {
+  frontend::LoopEvent event;
+  backend::LoopCorrectionSummary correction;
+  // How far the correction moved the query keyframe (m, degrees).
+  double query_translation_correction = 0.0;
+  double query_rotation_correction_deg = 0.0;
+};
 
 // One frame of the run.
 struct FrameRecord {
@@ -132,6 +149,11 @@ class System {
   // The place recognizer (null without place_recognition.plugin); its database holds the
   // keyframes the loop closer has seen.
   const frontend::PlaceRecognizer* place_recognizer() const;
+  // Loops applied so far (thread-safe), every verified loop candidate, accepted or rejected,
+  // and the loop closer's counts (zero without loop closing).
+  std::vector<LoopRecord> Loops() const;
+  std::vector<frontend::LoopEvent> LoopEvents() const;
+  frontend::LoopCloserSummary LoopSummary() const;
   // The back-end map (threading contract of map.h: hold map().ReadLock() while reading).
   const backend::Map& map() const;
   const frontend::Tracker& tracker() const;
