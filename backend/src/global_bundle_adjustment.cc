@@ -42,6 +42,18 @@ void GlobalBundleAdjustmentOptions::Check() const {
 
 namespace {
 
+// Aborts the solve once should_stop() says so (GlobalBundleAdjustmentOptions::should_stop).
+class StopCallback final : public ceres::IterationCallback {
+ public:
+  explicit StopCallback(const std::function<bool()>& should_stop) : should_stop_(should_stop) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    return should_stop_ && should_stop_() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const std::function<bool()>& should_stop_;
+};
+
 // The whole-map problem and the steps of GlobalBundleAdjustment (header: build from a read-locked
 // copy, solve, reject outliers, re-solve, write back).
 class GlobalProblem {
@@ -115,8 +127,11 @@ class GlobalProblem {
   void Solve(bool first, GlobalBundleAdjustmentSummary* summary) {
     ceres::Solver::Options solver_options = factors::ToCeresSolverOptions(options_.solver);
     solver_options.linear_solver_ordering = first ? ordering_ : RemainingOrdering();
+    StopCallback stop(options_.should_stop);
+    if (options_.should_stop) solver_options.callbacks.push_back(&stop);
     ceres::Solver::Summary s;
     ceres::Solve(solver_options, &problem_, &s);
+    if (s.termination_type == ceres::USER_FAILURE) summary->interrupted = true;
     if (first) {
       summary->iterations = static_cast<int>(s.iterations.size()) - 1;
       summary->initial_cost = s.initial_cost;
@@ -262,6 +277,7 @@ GlobalBundleAdjustmentSummary GlobalBundleAdjustment(const factors::CameraRig& r
   Clock::time_point t = Clock::now();
   problem.Solve(/*first=*/true, &summary);
   summary.solve_seconds = core::SecondsSince(t);
+  if (summary.interrupted) return summary;
 
   t = Clock::now();
   std::vector<const GlobalProblem::Visual*> outliers;
@@ -271,6 +287,7 @@ GlobalBundleAdjustmentSummary GlobalBundleAdjustment(const factors::CameraRig& r
   t = Clock::now();
   if (!outliers.empty() && !problem.empty()) problem.Solve(/*first=*/false, &summary);
   summary.resolve_seconds = core::SecondsSince(t);
+  if (summary.interrupted) return summary;
 
   const auto lock = map->WriteLock();
   problem.WriteBack(outliers, map);

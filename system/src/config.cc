@@ -241,6 +241,11 @@ void BindLoopCorrection(const io::ConfigNode& node, backend::LoopCorrectionOptio
   node.Get("max_iterations", &o->solver.max_iterations);
 }
 
+void BindGlobalBA(const io::ConfigNode& node, SystemOptions* o) {
+  node.Get("global_ba", &o->global_ba_after_loop);
+  node.Get("global_ba_iterations", &o->global_ba.solver.max_iterations);
+}
+
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
   node.Get("deterministic", &options->deterministic);
   node.Get("queue_capacity", &options->queue_capacity);
@@ -251,7 +256,10 @@ void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
     BindPlaceRecognition(*c, &options->place_recognition);
   }
   if (auto c = node.Child("loop_closing")) BindLoopClosing(*c, &options->loop_closing);
-  if (auto c = node.Child("loop_correction")) BindLoopCorrection(*c, &options->loop_correction);
+  if (auto c = node.Child("loop_correction")) {
+    BindLoopCorrection(*c, &options->loop_correction);
+    BindGlobalBA(*c, options);
+  }
 }
 
 SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults) {

@@ -17,6 +17,7 @@ void SystemOptions::Check() const {
   smoother.Check();
   loop_closing.Check();
   loop_correction.Check();
+  global_ba.Check();
   if (queue_capacity < 1) throw std::invalid_argument("queue_capacity must be >= 1");
   if (loop_queue_capacity < 1) throw std::invalid_argument("loop_queue_capacity must be >= 1");
 }
@@ -67,6 +68,7 @@ frontend::KeyframeOptimizerSummary System::Impl::InsertAndOptimize(backend::Keyf
 
 void System::Impl::RunMapper(MapperJob job) {
   ApplyPendingLoop();
+  ApplyFinishedGlobalBA();
   CorrectQueuedUpdate(&job);
   frontend::KeyframeUpdate& update = job.update;
   std::vector<backend::KeyframeId> ids;
@@ -125,6 +127,8 @@ void System::Impl::Shutdown() {
   if (mapper_worker) mapper_worker->Stop();  // drains the mapping queue (feeding the loop one)
   if (loop_worker) loop_worker->Stop();
   ApplyPendingLoop();  // found by the last keyframes: no mapping thread left to apply it
+  StopGlobalBA(/*abort=*/false);
+  ApplyFinishedGlobalBA();
   SyncIfChanged();
   RethrowWorkerError();
 }

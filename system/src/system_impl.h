@@ -8,6 +8,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <thread>
 #include <vector>
 
 #include "cairn/backend/loop_correction.h"
@@ -30,6 +31,9 @@ struct MapperJob {
 // The stages and their wiring. Impl is the LocalMapper's KeyframeOptimizer (backend::Smoother).
 struct System::Impl final : frontend::KeyframeOptimizer {
   Impl(SystemOptions o, const factors::CameraRig& rig, const frontend::PluginRegistry& plugins);
+  ~Impl() override { StopGlobalBA(/*abort=*/true); }
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
 
   frontend::KeyframeOptimizerSummary InsertAndOptimize(backend::Keyframe keyframe) override;
   // The mapping stage: a pending loop correction, LocalMapper::Process, then the finished
@@ -54,6 +58,12 @@ struct System::Impl final : frontend::KeyframeOptimizer {
   void ApplyLoop(const frontend::LoopClosure& closure);
   // Moves an update made before the tracker saw the last loop correction onto the corrected map.
   void CorrectQueuedUpdate(MapperJob* job) const;
+  // Global BA after a loop: inline (deterministic) or started on a copy of the Map.
+  void StartGlobalBA();
+  // Abandons (abort = true) or waits for the running global BA; joins its thread.
+  void StopGlobalBA(bool abort);
+  // Merges a finished global BA into the Map (mapping thread, or the caller once stopped).
+  void ApplyFinishedGlobalBA();
 
   SystemOptions options;
   std::unique_ptr<frontend::Tracker> tracker;
@@ -80,6 +90,14 @@ struct System::Impl final : frontend::KeyframeOptimizer {
   std::vector<backend::LoopConstraint> loop_constraints;  // every applied loop
   factors::Sim3d last_loop_delta;                         // new * old of the newest keyframe
   std::uint64_t last_loop_version = 0;                    // map_version after the last loop
+
+  // Global BA in real-time mode: the thread, its abort flag, its finished result.
+  std::thread gba_thread;
+  std::atomic<bool> gba_abort{false};
+  std::mutex gba_mutex;
+  std::optional<backend::Map> gba_result;
+  backend::GlobalBundleAdjustmentSummary gba_summary;
+  double gba_seconds = 0.0;
 
   // Real-time mode only. Declared last, mapper after loop: destroyed (drained, joined) first.
   std::unique_ptr<StageWorker<backend::KeyframeId>> loop_worker;

@@ -7,7 +7,10 @@
 // by the correction of the newest keyframe (CorrectQueuedUpdate). Deterministic mode applies the
 // loop at once, inline, where no update can be in flight.
 #include <cmath>
+#include <map>
 #include <utility>
+
+#include "cairn/core/stopwatch.h"
 
 #include "system_impl.h"
 
@@ -18,6 +21,42 @@ namespace {
 factors::SE3d Moved(const factors::Sim3d& delta, const factors::SE3d& world_from_body) {
   const factors::Sim3d S = delta * factors::Sim3d(world_from_body);
   return factors::SE3d(S.rotation(), S.translation());
+}
+
+// Merges `optimized` (a global BA of an earlier copy of `map`) into `map`, under its write lock:
+// keyframes and landmarks it holds take its values; keyframes added since move with their
+// spanning-tree parent's correction (ORB-SLAM's RunGlobalBundleAdjustment), landmarks added since
+// with their smallest-id observer's.
+void MergeGlobalBA(const backend::Map& optimized, backend::Map* map) {
+  auto lock = map->WriteLock();
+  std::map<backend::KeyframeId, factors::SE3d> correction;  // new * old
+  for (backend::KeyframeId id : map->KeyframeIds()) {
+    const factors::SE3d before = map->keyframe(id).WorldFromBody();
+    if (optimized.HasKeyframe(id)) {
+      const backend::Keyframe& kf = optimized.keyframe(id);
+      map->SetKeyframePose(id, kf.WorldFromBody());
+      map->SetKeyframeVelocityAndBias(id, kf.velocity, kf.bias);
+      correction[id] = kf.WorldFromBody() * before.Inverse();
+    } else {
+      const backend::KeyframeId parent = map->Parent(id);
+      const auto it = correction.find(parent);
+      correction[id] = it == correction.end() ? factors::SE3d() : it->second;
+      map->SetKeyframePose(id, correction[id] * before);
+    }
+  }
+  for (backend::LandmarkId id : map->LandmarkIds()) {
+    if (optimized.HasLandmark(id)) {
+      map->SetLandmarkPoint(id, optimized.landmark(id).point_in_world);
+      continue;
+    }
+    const backend::Landmark& l = map->landmark(id);
+    if (l.parameterization == backend::LandmarkParameterization::kInverseDepth) continue;
+    backend::KeyframeId ref = -1;
+    for (const backend::ObservationRef& o : l.observations) {
+      if (ref < 0 || o.keyframe_id < ref) ref = o.keyframe_id;
+    }
+    if (ref >= 0) map->SetLandmarkPoint(id, correction.at(ref) * l.point_in_world);
+  }
 }
 
 }  // namespace
@@ -94,6 +133,69 @@ void System::Impl::ApplyLoop(const frontend::LoopClosure& closure) {
     loops.push_back(record);
   }
   last_loop_version = ++map_version;
+  if (options.global_ba_after_loop) StartGlobalBA();
+}
+
+void System::Impl::StartGlobalBA() {
+  StopGlobalBA(/*abort=*/true);  // a newer loop makes a running one stale
+  const core::SteadyClock::time_point start = core::SteadyClock::now();
+  if (!mapper_worker) {  // deterministic: inline, on the Map itself
+    const backend::GlobalBundleAdjustmentSummary s = backend::GlobalBundleAdjustment(
+        smoother->rig(), smoother->mutable_map(), options.global_ba);
+    smoother->ResetMarginalization();
+    std::lock_guard<std::mutex> lock(records_mutex);
+    loops.back().global_ba_run = true;
+    loops.back().global_ba = s;
+    loops.back().global_ba_seconds = core::SecondsSince(start);
+    ++map_version;
+    return;
+  }
+  backend::Map copy;
+  {
+    auto lock = smoother->map().ReadLock();
+    copy = smoother->map();
+  }
+  gba_abort = false;
+  gba_thread = std::thread([this, copy = std::move(copy), start]() mutable {
+    backend::GlobalBundleAdjustmentOptions o = options.global_ba;
+    o.should_stop = [this] { return gba_abort.load(); };
+    const backend::GlobalBundleAdjustmentSummary s =
+        backend::GlobalBundleAdjustment(smoother->rig(), &copy, o);
+    if (s.interrupted) return;
+    std::lock_guard<std::mutex> lock(gba_mutex);
+    gba_result = std::move(copy);
+    gba_summary = s;
+    gba_seconds = core::SecondsSince(start);
+  });
+}
+
+void System::Impl::StopGlobalBA(bool abort) {
+  if (!gba_thread.joinable()) return;
+  if (abort) gba_abort = true;
+  gba_thread.join();
+  if (abort) {
+    std::lock_guard<std::mutex> lock(gba_mutex);
+    gba_result.reset();
+  }
+}
+
+void System::Impl::ApplyFinishedGlobalBA() {
+  std::optional<backend::Map> result;
+  {
+    std::lock_guard<std::mutex> lock(gba_mutex);
+    result.swap(gba_result);
+  }
+  if (!result) return;
+  if (gba_thread.joinable()) gba_thread.join();  // it has finished: the result is set last
+  MergeGlobalBA(*result, smoother->mutable_map());
+  smoother->ResetMarginalization();
+  {
+    std::lock_guard<std::mutex> lock(records_mutex);
+    loops.back().global_ba_run = true;
+    loops.back().global_ba = gba_summary;
+    loops.back().global_ba_seconds = gba_seconds;
+  }
+  ++map_version;
 }
 
 void System::Impl::CorrectQueuedUpdate(MapperJob* job) const {

@@ -12,6 +12,7 @@
 // removed from the Map).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,9 @@ struct GlobalBundleAdjustmentOptions {
   bool use_imu = true;                         // IMU factors from the keyframes' preintegrations
   std::vector<KeyframeId> fixed_keyframe_ids;  // empty: the first keyframe
   Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);
+  // Polled after every solver iteration; returning true aborts the solve and nothing is written
+  // back (summary.interrupted), e.g. when a new loop makes the result stale. Empty: never.
+  std::function<bool()> should_stop;
   // Throws std::invalid_argument naming the bad field ("GlobalBundleAdjustmentOptions.solver.*").
   void Check() const;
 };
@@ -58,6 +62,7 @@ struct GlobalBundleAdjustmentSummary {
   int num_landmarks = 0;
   int num_residuals = 0;
   bool converged = false;
+  bool interrupted = false;  // should_stop() ended the solve; the Map is unchanged
   double build_seconds = 0.0;
   double solve_seconds = 0.0;
   double outlier_seconds = 0.0;

@@ -44,6 +44,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "cairn/backend/global_bundle_adjustment.h"
 #include "cairn/backend/loop_correction.h"
 #include "cairn/backend/map.h"
 #include "cairn/backend/smoother.h"
@@ -66,6 +67,14 @@ struct PlaceRecognitionOptions {
   frontend::PluginOptions options;  // the plugin's options (bow: vocabulary, ...)
 };
 
+// Global BA after a loop: 10 iterations (ORB-SLAM), chi-square outlier rejection.
+inline backend::GlobalBundleAdjustmentOptions LoopGlobalBundleAdjustmentDefaults() {
+  backend::GlobalBundleAdjustmentOptions o;
+  o.solver.max_iterations = 10;
+  o.reject_outliers = true;
+  return o;
+}
+
 struct SystemOptions {
   frontend::TrackerOptions tracker;  // tracker.mode selects TrackMono / TrackStereo / TrackRgbd
   backend::SmootherOptions smoother;
@@ -76,6 +85,12 @@ struct SystemOptions {
   // in mono mode (Sim(3)).
   frontend::LoopClosingOptions loop_closing;
   backend::LoopCorrectionOptions loop_correction;
+  // Global bundle adjustment after each loop (`loop_correction: {global_ba: ...,
+  // global_ba_iterations: ...}`): inline in deterministic mode; in real-time mode on a copy of the
+  // Map in a thread of its own, merged by the mapping thread when done (keyframes added meanwhile
+  // corrected through the spanning tree), abandoned when a newer loop arrives.
+  bool global_ba_after_loop = true;
+  backend::GlobalBundleAdjustmentOptions global_ba = LoopGlobalBundleAdjustmentDefaults();
   bool deterministic = false;    // all stages inline (see the header comment)
   int queue_capacity = 4;        // real-time: keyframe updates waiting for the mapper (>= 1)
   int loop_queue_capacity = 16;  // real-time: keyframes waiting for the loop closer (>= 1)
@@ -97,6 +112,10 @@ struct LoopRecord {
   // How far the correction moved the query keyframe (m, degrees).
   double query_translation_correction = 0.0;
   double query_rotation_correction_deg = 0.0;
+  // The global BA that followed (run = false: none, or abandoned for a newer loop).
+  bool global_ba_run = false;
+  backend::GlobalBundleAdjustmentSummary global_ba;
+  double global_ba_seconds = 0.0;
 };
 
 // One frame of the run.
