@@ -8,19 +8,20 @@ target_link_libraries(cairn PRIVATE cairn::backend cairn::eval cairn::io cairn::
 cairn_set_compile_options(cairn)
 install(TARGETS cairn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-# The default ORB vocabulary, trained from rendered images by scripts/train_default_vocabulary.sh
-# (docs/place_recognition.md; a few minutes on 2 cores, so not part of ALL):
-#   cmake --build build --target cairn_default_vocabulary
-# installs into share/cairn/ when it has been built.
+# The default ORB vocabulary (the bow plugin's `vocabulary: default`), trained from rendered
+# images by scripts/train_default_vocabulary.sh (docs/place_recognition.md); installed into
+# share/cairn/.
 set(CAIRN_DEFAULT_VOCABULARY "${PROJECT_BINARY_DIR}/share/cairn/orb_vocabulary.cvoc")
-add_custom_command(
-  OUTPUT "${CAIRN_DEFAULT_VOCABULARY}"
-  COMMAND "${PROJECT_SOURCE_DIR}/scripts/train_default_vocabulary.sh" --cairn $<TARGET_FILE:cairn>
-          --out "${CAIRN_DEFAULT_VOCABULARY}" --force
-  DEPENDS cairn "${PROJECT_SOURCE_DIR}/scripts/train_default_vocabulary.sh"
-  COMMENT "Training the default ORB vocabulary (rendered worlds, k = 10, L = 6)"
+# Part of the default build, trained once: only when the file is missing (delete it to retrain;
+# about 2 minutes on 2 cores, most of it rendering). Not a rule on the cairn binary, which would
+# retrain on every relink.
+add_custom_target(cairn_default_vocabulary ALL
+  COMMAND sh -c "[ -f \"$1\" ] || \"$2\" --cairn \"$3\" --out \"$1\"" sh
+          "${CAIRN_DEFAULT_VOCABULARY}" "${PROJECT_SOURCE_DIR}/scripts/train_default_vocabulary.sh"
+          $<TARGET_FILE:cairn>
+  DEPENDS cairn
+  COMMENT "Default ORB vocabulary (trained when missing: rendered worlds, k = 10, L = 6)"
   VERBATIM)
-add_custom_target(cairn_default_vocabulary DEPENDS "${CAIRN_DEFAULT_VOCABULARY}")
 install(FILES "${CAIRN_DEFAULT_VOCABULARY}" DESTINATION ${CMAKE_INSTALL_DATADIR}/cairn OPTIONAL)
 
 # Its command-line tests (exit status and printed line) are in tests/examples/CMakeLists.txt.

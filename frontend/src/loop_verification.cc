@@ -114,6 +114,7 @@ std::optional<LoopClosure> LoopCloser::Verify(backend::KeyframeId query,
       return reject("matching", "keyframe or its features no longer stored");
     }
     event->timestamp = map_->keyframe(query).timestamp;
+    event->match_timestamp = map_->keyframe(candidate).timestamp;
     s.query = ViewOf(*map_, query, std::move(fq), body_from_cam);
     s.candidate = ViewOf(*map_, candidate, std::move(fc), body_from_cam);
     for (const KeyframeView* v : {&s.query, &s.candidate}) {

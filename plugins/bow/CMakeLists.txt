@@ -14,3 +14,10 @@ cairn_add_plugin(bow
     src/vocabulary_io.cc
     src/vocabulary_training.cc
   DEPS opencv_core ZLIB::ZLIB)
+
+# The default ORB vocabulary (vocabulary: default): trained by the default build when missing
+# (examples/cairn/CMakeLists.txt, target cairn_default_vocabulary), installed into share/cairn/.
+include(GNUInstallDirs)
+target_compile_definitions(cairn_plugin_bow PRIVATE
+  CAIRN_BUILD_VOCABULARY="${PROJECT_BINARY_DIR}/share/cairn/orb_vocabulary.cvoc"
+  CAIRN_INSTALL_VOCABULARY="${CMAKE_INSTALL_FULL_DATADIR}/cairn/orb_vocabulary.cvoc")

@@ -52,12 +52,14 @@ void PrepareOutput(const RunOptions& options) {
   }
 }
 
-// loops.csv: one row per verified loop candidate, accepted or rejected; an accepted loop with the
-// correction it made (translation and rotation of the query keyframe).
+// loops.csv: one row per verified loop candidate, accepted or rejected: the keyframes and their
+// times, the counts of each verification step, the measured match_S_query (body frames; tx..qw,
+// scale) and, for an accepted loop, the correction it made to the query keyframe (m, degrees).
 std::string LoopsCsv(const System& slam) {
   std::ostringstream out;
-  out << "timestamp,query_keyframe,match_keyframe,accepted,stage,matches,ransac_inliers,"
-         "loop_matches,scale,correction_m,correction_deg,reason\n";
+  out << "timestamp,match_timestamp,query_keyframe,match_keyframe,accepted,stage,matches,"
+         "ransac_inliers,loop_matches,tx,ty,tz,qx,qy,qz,qw,scale,correction_m,correction_deg,"
+         "verify_ms,reason\n";
   out << std::setprecision(17);
   const std::vector<LoopRecord> applied = slam.Loops();
   for (const frontend::LoopEvent& e : slam.LoopEvents()) {
@@ -70,9 +72,14 @@ std::string LoopsCsv(const System& slam) {
     }
     std::string reason = e.reason;
     std::replace(reason.begin(), reason.end(), ',', ';');
-    out << e.timestamp << ',' << e.query << ',' << e.match << ',' << (e.accepted ? 1 : 0) << ','
-        << e.stage << ',' << e.matches << ',' << e.ransac_inliers << ',' << e.loop_matches << ','
-        << e.match_S_query.scale() << ',' << moved_m << ',' << moved_deg << ',' << reason << '\n';
+    const factors::Sim3d& S = e.match_S_query;  // match body from query body
+    const Eigen::Quaterniond& q = S.rotation().quaternion();
+    out << e.timestamp << ',' << e.match_timestamp << ',' << e.query << ',' << e.match << ','
+        << (e.accepted ? 1 : 0) << ',' << e.stage << ',' << e.matches << ',' << e.ransac_inliers
+        << ',' << e.loop_matches << ',' << S.translation().x() << ',' << S.translation().y() << ','
+        << S.translation().z() << ',' << q.x() << ',' << q.y() << ',' << q.z() << ',' << q.w()
+        << ',' << S.scale() << ',' << moved_m << ',' << moved_deg << ',' << 1e3 * e.seconds << ','
+        << reason << '\n';
   }
   return out.str();
 }

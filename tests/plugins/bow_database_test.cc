@@ -2,6 +2,7 @@
 // Add/Erase/Find, concurrent Add/Erase/Query, creation through the registry and its errors.
 #include <algorithm>
 #include <atomic>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <random>
@@ -231,9 +232,18 @@ TEST_F(BowDatabaseTest, CreatedByNameThroughTheRegistry) {
   recognizer->Add(1, d);
   EXPECT_EQ(recognizer->Query(d).at(0).keyframe_id, 1);
 
-  EXPECT_THAT([&] { frontend::CreatePlugin<frontend::PlaceRecognizer>("bow"); },
-              testing::ThrowsMessage<std::invalid_argument>(
-                  HasSubstr("BowOptions.vocabulary is required")));
+  EXPECT_THAT(
+      [&] {
+        frontend::CreatePlugin<frontend::PlaceRecognizer>("bow", {{"vocabulary", ""}});
+      },
+      testing::ThrowsMessage<std::invalid_argument>(
+          HasSubstr("BowOptions.vocabulary is required")));
+  // The default, "default", is $CAIRN_VOCABULARY when it is set (else the built vocabulary).
+  ASSERT_EQ(setenv("CAIRN_VOCABULARY", path.c_str(), 1), 0);
+  EXPECT_EQ(
+      frontend::CreatePlugin<frontend::PlaceRecognizer>("bow")->Describe(View(1, 3, 50, 3)).words,
+      d.words);
+  ASSERT_EQ(unsetenv("CAIRN_VOCABULARY"), 0);
   EXPECT_THAT(
       [&] {
         frontend::CreatePlugin<frontend::PlaceRecognizer>("bow", {{"vocabulary", path + ".x"}});

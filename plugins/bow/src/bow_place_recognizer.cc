@@ -1,5 +1,9 @@
 #include "cairn/plugins/bow/bow_place_recognizer.h"
 
+#include <cstdlib>
+#include <filesystem>
+#include <stdexcept>
+#include <system_error>
 #include <utility>
 
 #include "cairn/core/check.h"
@@ -13,7 +17,8 @@ const frontend::OptionSchema<BowOptions>& BowOptions::Schema() {
   static const frontend::OptionSchema<O> schema = [] {
     frontend::OptionSchema<O> s("BowOptions");
     s.Add("vocabulary", &O::vocabulary,
-          "vocabulary file (Cairn .cvoc, DBoW2/DBoW3 .yml[.gz], ORBvoc.txt)",
+          "vocabulary file (Cairn .cvoc, DBoW2/DBoW3 .yml[.gz], ORBvoc.txt), or \"default\" "
+          "(Cairn's ORB vocabulary, built with the project)",
           frontend::NotEmpty("is required (train one with `cairn vocab train`)"));
     s.AddEnum("format", &O::format, VocabularyFormatNames(), "format of the vocabulary file");
     s.Add("descriptor_type", &O::descriptor_type,
@@ -29,14 +34,30 @@ const frontend::OptionSchema<BowOptions>& BowOptions::Schema() {
 
 void BowOptions::Check() const { Schema().Check(*this); }
 
+std::string DefaultVocabularyPath() {
+  if (const char* env = std::getenv("CAIRN_VOCABULARY"); env != nullptr && *env != '\0') {
+    return env;
+  }
+  for (const char* path : {CAIRN_BUILD_VOCABULARY, CAIRN_INSTALL_VOCABULARY}) {
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(path, ec)) return path;
+  }
+  throw std::invalid_argument(core::StrCat(
+      "the default ORB vocabulary is not built (", CAIRN_BUILD_VOCABULARY,
+      "): build the target cairn_default_vocabulary, set CAIRN_VOCABULARY, or name a vocabulary "
+      "file in place_recognition.options.vocabulary"));
+}
+
 BowPlaceRecognizer::BowPlaceRecognizer(const BowOptions& options)
     : BowPlaceRecognizer(
           [&options] {
             options.Check();
-            return std::make_shared<const Vocabulary>(
-                ReadVocabulary(options.vocabulary, options.format, options.descriptor_type));
+            return std::make_shared<const Vocabulary>(ReadVocabulary(
+                options.vocabulary == "default" ? DefaultVocabularyPath() : options.vocabulary,
+                options.format, options.descriptor_type));
           }(),
-          options.direct_index_level, options.vocabulary) {}
+          options.direct_index_level,
+          options.vocabulary == "default" ? DefaultVocabularyPath() : options.vocabulary) {}
 
 BowPlaceRecognizer::BowPlaceRecognizer(std::shared_ptr<const Vocabulary> vocabulary,
                                        int direct_index_level, std::string source)

@@ -2,9 +2,8 @@
 // real-time mode the System runs it on its own thread behind a bounded queue; it receives the id
 // of every keyframe the LocalMapper has finished (inserted and optimised), in order.
 //
-// The loop-closure issue fills this stage (place recognition, geometric verification, the Sim(3)
-// pose graph). Today the only implementation is KeyframeRecorder, which records the ids and
-// detects nothing.
+// Implementations: LoopCloser (loop_closer.h: place recognition, geometric verification) and
+// KeyframeRecorder (records the ids; the System keeps one to report what the stage received).
 #pragma once
 
 #include <mutex>

@@ -81,7 +81,8 @@ struct LoopClosingOptions {
 
 // One verified candidate, accepted or rejected (loops.csv).
 struct LoopEvent {
-  double timestamp = 0.0;  // of the query keyframe (s)
+  double timestamp = 0.0;        // of the query keyframe (s)
+  double match_timestamp = 0.0;  // of the match keyframe (s)
   backend::KeyframeId query = -1;
   backend::KeyframeId match = -1;
   bool accepted = false;

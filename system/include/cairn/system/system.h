@@ -2,8 +2,9 @@
 // flow"): the Tracker (frontend/tracker.h; with its FrameBuilder, LocalMap and the
 // LocalMapper's InsertKeyframe half), the LocalMapper's Process half (map upkeep, the window
 // optimisation by backend::Smoother behind frontend::KeyframeOptimizer, redundant keyframe
-// culling) and the loop-closer stage (frontend::KeyframeConsumer; today a KeyframeRecorder that
-// only records the ids of finished keyframes, no loop detection).
+// culling) and the loop-closer stage (frontend::LoopCloser when place recognition is configured:
+// detection and verification; the correction and the global BA it triggers are applied by the
+// mapping thread, docs/loop_closing.md).
 //
 //   system::SystemOptions options = system::LoadSystemOptions("examples/config/euroc.yaml");
 //   system::System slam(options, dataset->rig());

@@ -15,7 +15,8 @@
 namespace cairn::plugins::bow {
 
 struct BowOptions {
-  std::string vocabulary;                             // vocabulary file (required)
+  // Vocabulary file, or "default": Cairn's own ORB vocabulary (DefaultVocabularyPath()).
+  std::string vocabulary = "default";
   VocabularyFormat format = VocabularyFormat::kAuto;  // its format
   // Descriptor type of vocabularies whose files do not name one (DBoW2/DBoW3, ORBvoc.txt).
   std::string descriptor_type = "orb";
@@ -28,6 +29,12 @@ struct BowOptions {
   // Throws std::invalid_argument naming the bad field.
   void Check() const;
 };
+
+// Where the default ORB vocabulary is: $CAIRN_VOCABULARY when set, else the build tree's
+// share/cairn/orb_vocabulary.cvoc (target cairn_default_vocabulary, part of the default build),
+// else the installed share/cairn/orb_vocabulary.cvoc. Throws std::invalid_argument saying how
+// to build it when none exists.
+std::string DefaultVocabularyPath();
 
 class BowPlaceRecognizer final : public frontend::PlaceRecognizer {
  public:
