@@ -29,9 +29,11 @@ target_sources(cairn_frontend PRIVATE
   src/map_initializer.cc
   src/point_cloud_ransac.cc
   src/pose_optimizer.cc
+  src/relocalizer.cc
   src/stereo.cc
   src/tracker.cc
   src/tracker_association.cc
+  src/tracker_relocalization.cc
   src/triangulation.cc
   src/two_view_refinement.cc)
 target_link_libraries(cairn_frontend PUBLIC cairn::map opencv_calib3d PRIVATE opengv)

@@ -31,9 +31,11 @@ class ProgressBar {
 };
 
 inline void PrintRunSummary(const cairn::system::RunSummary& s) {
-  std::printf("frames %d, tracked %d (%.1f %%), lost %d, unreadable %d, not initialised %d\n",
-              s.frames, s.tracked_frames, 100.0 * s.tracked_ratio, s.lost_frames,
-              s.unreadable_frames, s.not_initialized_frames);
+  std::printf(
+      "frames %d, tracked %d (%.1f %%), lost %d, unreadable %d, not initialised %d, "
+      "relocalisations %d\n",
+      s.frames, s.tracked_frames, 100.0 * s.tracked_ratio, s.lost_frames, s.unreadable_frames,
+      s.not_initialized_frames, s.relocalizations);
   if (s.realtime_rate > 0.0) {
     std::printf("real-time feeding at %.2fx camera rate: %d frames dropped\n", s.realtime_rate,
                 s.dropped_frames);

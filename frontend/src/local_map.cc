@@ -88,6 +88,12 @@ std::vector<backend::LandmarkId> LocalMap::SyncFromMap(const backend::Map& map) 
   return removed;
 }
 
+void LocalMap::ForgetAll(bool archive) {
+  for (auto it = landmarks_.begin(); it != landmarks_.end();) it = Forget(it, archive);
+  keyframes_.clear();
+  keyframe_order_.clear();
+}
+
 void LocalMap::Clear() {
   landmarks_.clear();
   archived_.clear();

@@ -117,6 +117,14 @@ MapBootstrapperOptions ToMapBootstrapperOptions(const TrackerOptions& o) {
   return b;
 }
 
+RelocalizationOptions WithTrackerMeasurements(RelocalizationOptions r, const TrackerOptions& o) {
+  r.mode = o.mode;
+  r.pixel_sigma = o.pixel_sigma;
+  r.depth_sigma_factor = o.depth_sigma_factor;
+  r.pose = o.pose;
+  return r;
+}
+
 Tracker::Tracker(TrackerOptions options, const factors::CameraRig& rig,
                  const PluginRegistry& plugins)
     : options_(std::move(options)) {
@@ -151,6 +159,7 @@ FrameResult Tracker::Track(double timestamp, const std::vector<cv::Mat>& images,
     TrackInitialized(&frame, &result);
   }
   UpdateMotionModel(frame);
+  if (result.relocalized) velocity_.reset();  // no velocity across the jump
   FinishResult(&frame, &result);
   last_match_count_ = result.state == TrackingState::kOk ? result.num_inliers : 0;
   result.timing.total = core::MillisecondsBetween(t0, Clock::now());
@@ -171,8 +180,10 @@ void Tracker::Initialize(Frame* frame, FrameResult* result) {
 
 void Tracker::TrackInitialized(Frame* frame, FrameResult* result) {
   int num_matches = 0;
-  bool ok = TrackFrame(frame, &result->timing, &num_matches);
-  result->num_matches = num_matches;
+  // While lost, relocalisation comes first (ORB-SLAM); then the motion prior.
+  const bool was_lost = state_ == TrackingState::kLost;
+  bool ok = was_lost && TryRelocalize(frame, result, &num_matches);
+  if (!ok) ok = TrackFrame(frame, &result->timing, &num_matches);
   if (!ok) frame_builder_->CompleteStereo(frame, &result->timing.extraction);
   if (!ok && lost_hook_) {
     if (std::optional<factors::SE3d> pose = lost_hook_(*frame)) {
@@ -182,6 +193,8 @@ void Tracker::TrackInitialized(Frame* frame, FrameResult* result) {
       ok = TrackFrame(frame, &result->timing, &num_matches);
     }
   }
+  if (!ok && !was_lost) ok = TryRelocalize(frame, result, &num_matches);
+  result->num_matches = num_matches;
   if (!ok) {
     HandleLost(frame, result);
     return;
@@ -202,10 +215,12 @@ void Tracker::TrackInitialized(Frame* frame, FrameResult* result) {
 }
 
 void Tracker::HandleLost(Frame* frame, FrameResult* result) {
+  if (state_ != TrackingState::kLost) lost_since_ = frame->timestamp;
   state_ = TrackingState::kLost;
   ++num_lost_frames_;
   ++consecutive_lost_;
   if (consecutive_lost_ < options_.max_lost_frames) return;
+  if (WaitForRelocalization(frame->timestamp)) return;
   const Clock::time_point tm = Clock::now();
   if (options_.mode == SensorMode::kMono) {
     ResetMap();

@@ -1,4 +1,5 @@
 // YAML binding of SystemOptions (io/config.h mechanism). The key names are the field names.
+#include <cstdint>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -195,6 +196,30 @@ void BindSmoother(const io::ConfigNode& node, backend::SmootherOptions* o) {
   node.Get("max_resolve_iterations", &o->max_resolve_iterations);
 }
 
+// The configuration keys of RelocalizationOptions (its measurement model comes from the tracker).
+void BindRelocalization(const io::ConfigNode& node, frontend::RelocalizationOptions* o) {
+  node.Get("enabled", &o->enabled);
+  node.Get("query_results", &o->query_results);
+  node.Get("min_shared_words_fraction", &o->min_shared_words_fraction);
+  node.Get("group_keyframes", &o->group_keyframes);
+  node.Get("min_group_score_fraction", &o->min_group_score_fraction);
+  node.Get("max_candidates", &o->max_candidates);
+  node.Get("min_matches", &o->min_matches);
+  node.Get("ransac_pixel_error", &o->ransac_pixel_error);
+  node.Get("ransac_iterations", &o->ransac_iterations);
+  node.Get("min_ransac_inliers", &o->min_ransac_inliers);
+  std::int64_t seed = o->ransac_seed;
+  if (node.Get("ransac_seed", &seed)) {
+    if (seed < 0 || seed > UINT32_MAX)
+      node.Child("ransac_seed")->Fail("expected a seed in [0, 2^32)");
+    o->ransac_seed = static_cast<std::uint32_t>(seed);
+  }
+  node.Get("guided_keyframes", &o->guided_keyframes);
+  BindFloat(node, "search_radius", &o->search_radius);
+  node.Get("min_inliers", &o->min_inliers);
+  node.Get("reinitialize_after_seconds", &o->reinitialize_after_seconds);
+}
+
 }  // namespace
 
 void BindPlaceRecognition(const io::ConfigNode& node, PlaceRecognitionOptions* o) {
@@ -215,6 +240,7 @@ void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
   if (auto c = node.Child("place_recognition")) {
     BindPlaceRecognition(*c, &options->place_recognition);
   }
+  if (auto c = node.Child("relocalization")) BindRelocalization(*c, &options->relocalization);
 }
 
 SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults) {

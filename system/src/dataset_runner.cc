@@ -171,6 +171,7 @@ std::string RunSummary::ToJson() const {
   j["lost_frames"] = lost_frames;
   j["unreadable_frames"] = unreadable_frames;
   j["not_initialized_frames"] = not_initialized_frames;
+  j["relocalizations"] = relocalizations;
   j["dropped_frames"] = dropped_frames;
   j["realtime_rate"] = realtime_rate;
   j["keyframes"] = keyframes;
@@ -308,6 +309,7 @@ void SummariseFrames(const System& slam, RunSummary* summary) {
       tracking.push_back(f.result.timing.total);
       extraction.push_back(f.result.timing.extraction);
     }
+    if (f.result.relocalized) ++summary->relocalizations;
     switch (f.result.state) {
       case frontend::TrackingState::kOk:
         ++summary->tracked_frames;

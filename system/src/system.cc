@@ -17,6 +17,7 @@ namespace cairn::system {
 void SystemOptions::Check() const {
   tracker.Check();
   smoother.Check();
+  relocalization.Check();
   if (queue_capacity < 1) throw std::invalid_argument("queue_capacity must be >= 1");
   if (loop_queue_capacity < 1) throw std::invalid_argument("loop_queue_capacity must be >= 1");
 }
@@ -30,6 +31,11 @@ struct System::Impl final : frontend::KeyframeOptimizer {
   void RunMapper(frontend::KeyframeUpdate update);
   // The tracker's KeyframeSink: inline (deterministic) or into the mapping queue.
   void OnKeyframe(frontend::KeyframeUpdate update);
+  // The loop-closer stage's call site: the recorder, then the place database.
+  void RunLoopCloser(backend::KeyframeId id);
+  // Describes keyframe `id`'s stored features and adds them to the recognizer's database (until
+  // the loop closer does it); skipped without a recognizer or when the keyframe is gone.
+  void AddToPlaceDatabase(backend::KeyframeId id);
   void SyncIfChanged();
   void RethrowWorkerError() const;
   void Shutdown();
@@ -68,10 +74,14 @@ System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
   tracker->SetMap(&smoother->map());
   tracker->local_mapper().SetBackend(smoother->mutable_map(), this);
   tracker->SetKeyframeSink([this](frontend::KeyframeUpdate u) { OnKeyframe(std::move(u)); });
+  if (place_recognizer && options.relocalization.enabled) {
+    tracker->EnableRelocalization(options.relocalization, place_recognizer.get(),
+                                  &keyframe_features);
+  }
   if (!options.deterministic) {
     loop_worker = std::make_unique<StageWorker<backend::KeyframeId>>(
         "loop closer worker", options.loop_queue_capacity,
-        [this](backend::KeyframeId id) { loop_closer.Consume(id); });
+        [this](backend::KeyframeId id) { RunLoopCloser(id); });
     mapper_worker = std::make_unique<StageWorker<frontend::KeyframeUpdate>>(
         "smoother worker", options.queue_capacity,
         [this](frontend::KeyframeUpdate u) { RunMapper(std::move(u)); });
@@ -108,6 +118,7 @@ void System::Impl::RunMapper(frontend::KeyframeUpdate update) {
   }
   for (const frontend::RemovedKeyframe& r : summary.removed_keyframes) {
     keyframe_features.Erase(r.id);
+    if (place_recognizer) place_recognizer->Erase(r.id);
   }
   if (!summary.removed_keyframes.empty()) {
     {
@@ -123,9 +134,21 @@ void System::Impl::RunMapper(frontend::KeyframeUpdate update) {
     if (loop_worker) {
       if (!loop_worker->Push(id)) return;  // its error is rethrown by the next Track call
     } else {
-      loop_closer.Consume(id);
+      RunLoopCloser(id);
     }
   }
+}
+
+void System::Impl::RunLoopCloser(backend::KeyframeId id) {
+  loop_closer.Consume(id);
+  AddToPlaceDatabase(id);
+}
+
+void System::Impl::AddToPlaceDatabase(backend::KeyframeId id) {
+  if (!place_recognizer) return;
+  const std::shared_ptr<const frontend::FeatureSet> features = keyframe_features.Find(id);
+  if (!features || place_recognizer->Find(id)) return;  // culled meanwhile, or already there
+  place_recognizer->Add(id, place_recognizer->Describe(*features));
 }
 
 void System::Impl::OnKeyframe(frontend::KeyframeUpdate update) {

@@ -95,6 +95,9 @@ class LocalMap {
   std::vector<backend::LandmarkId> SyncFromMap(const backend::Map& map);
   // Forgets every landmark and keyframe (ids keep increasing).
   void Clear();
+  // Relocalisation: every landmark leaves for the archive (archive = true) or is dropped, and
+  // every keyframe is dropped (ids keep increasing); the archive stays.
+  void ForgetAll(bool archive);
 
  private:
   LandmarkTable landmarks_;

@@ -27,6 +27,15 @@
 //     level scale, predicted octave window +-1) and matched; pose optimisation again. Tracking is
 //     OK with >= min_inliers inliers, otherwise LOST (counted; the LostHook may give a pose; after
 //     max_lost_frames stereo / RGB-D re-initialise at the predicted pose, mono starts over).
+//     With a Relocalizer (EnableRelocalization, relocalizer.h; tracker_relocalization.cc): a
+//     frame whose tracking fails, and every frame while LOST (before the motion-prior attempt),
+//     is relocalised in the existing map; on success the local map is rebuilt around the
+//     candidate keyframe (its covisible keyframes and their landmarks; the old local landmarks go
+//     to the map-reuse archive), the candidate becomes the reference keyframe, the local map's
+//     landmarks are projected and the pose optimised again (OK with >= min_inliers), the velocity
+//     is dropped and FrameResult::relocalized is set. While relocalisation is on, mono never
+//     starts over (frames stay LOST until it succeeds) and stereo / RGB-D re-initialise only
+//     after RelocalizationOptions::reinitialize_after_seconds of loss (0: never).
 //  6. keyframe decision (ORB-SLAM's NeedNewKeyFrame, simplified): a keyframe is made when
 //     min_frames_between_keyframes have passed and any of: max_frames_between_keyframes or
 //     max_keyframe_interval seconds since the last one; tracked inliers < keyframe_tracked_ratio *
@@ -67,6 +76,7 @@
 #include "cairn/frontend/map_initializer.h"
 #include "cairn/frontend/pose_optimizer.h"
 #include "cairn/frontend/registry.h"
+#include "cairn/frontend/relocalizer.h"
 #include "cairn/frontend/stereo.h"
 
 namespace cairn::frontend {
@@ -150,6 +160,7 @@ struct FrameTiming {
   double matching = 0.0;           // projection and descriptor matching
   double pose_optimization = 0.0;  // pose-only solves
   double mapping = 0.0;            // keyframe creation, triangulation, culling (not the smoother)
+  double relocalization = 0.0;     // relocalisation attempts (Relocalizer::Relocalize)
   double total = 0.0;
 };
 
@@ -165,6 +176,9 @@ struct FrameResult {
   int num_features = 0;
   int num_matches = 0;  // associated before the last pose optimisation
   int num_inliers = 0;
+  // The pose comes from relocalisation in the existing map (at keyframe relocalized_keyframe).
+  bool relocalized = false;
+  backend::KeyframeId relocalized_keyframe = -1;
   FrameTiming timing;
 };
 
@@ -172,6 +186,10 @@ struct FrameResult {
 FrameBuilderOptions ToFrameBuilderOptions(const TrackerOptions& options);
 LocalMapperOptions ToLocalMapperOptions(const TrackerOptions& options);
 MapBootstrapperOptions ToMapBootstrapperOptions(const TrackerOptions& options);
+// `relocalization` with the tracker's measurement model (mode, pixel and depth sigmas, pose
+// optimiser).
+RelocalizationOptions WithTrackerMeasurements(RelocalizationOptions relocalization,
+                                              const TrackerOptions& options);
 
 class Tracker {
  public:
@@ -206,6 +224,13 @@ class Tracker {
   void SetMotionPriorHook(MotionPriorHook hook) { motion_prior_hook_ = std::move(hook); }
   void SetKeyframeCallback(KeyframeCallback callback) { keyframe_callback_ = std::move(callback); }
   void SetLostHook(LostHook hook) { lost_hook_ = std::move(hook); }
+  // Relocalisation in the Map set by SetMap (required first) through the tracker's matcher;
+  // `recognizer` (its database: the Map's keyframes) and `features` are not owned and must
+  // outlive the tracker. `options` get the tracker's measurement model
+  // (WithTrackerMeasurements). Throws std::invalid_argument for bad options or null pointers.
+  void EnableRelocalization(RelocalizationOptions options, const PlaceRecognizer* recognizer,
+                            const KeyframeFeatureStore* features);
+  const Relocalizer* relocalizer() const { return relocalizer_.get(); }
 
   // Tracks one frame. images: mono / RGB-D one image (CV_8UC1 or BGR CV_8UC3), stereo two.
   // depth: RGB-D CV_32FC1 metres (0 = none) registered to the image. Throws
@@ -223,6 +248,7 @@ class Tracker {
 
   TrackingState state() const { return state_; }
   int num_lost_frames() const { return num_lost_frames_; }
+  int num_relocalizations() const { return num_relocalizations_; }
   int num_keyframes() const { return local_map_.keyframe_count(); }
   int num_local_landmarks() const { return local_map_.num_landmarks(); }
   const Frame& last_frame() const { return last_frame_; }
@@ -256,6 +282,12 @@ class Tracker {
   bool NeedKeyframe(Frame* frame, double* extraction_ms);
   bool NeedCloseKeyframe(Frame* frame, double* extraction_ms);
   void MakeKeyframe(Frame* frame);
+  // Relocalisation (tracker_relocalization.cc). TryRelocalize: true when the frame is tracked
+  // again in the existing map.
+  bool TryRelocalize(Frame* frame, FrameResult* result, int* num_matches);
+  void RebuildLocalMap(const RelocalizationResult& relocalization, Frame* frame);
+  // Whether a lost tracker keeps waiting for relocalisation instead of re-initialising.
+  bool WaitForRelocalization(double timestamp) const;
   void PublishKeyframe(InsertedKeyframe inserted, const Frame& frame);
   bool InitializeStereoRgbd(Frame* frame);
   bool InitializeMono(Frame* frame);
@@ -272,10 +304,13 @@ class Tracker {
   MotionPriorHook motion_prior_hook_;
   KeyframeCallback keyframe_callback_;
   LostHook lost_hook_;
+  std::unique_ptr<Relocalizer> relocalizer_;
 
   TrackingState state_ = TrackingState::kNotInitialized;
   int num_lost_frames_ = 0;
   int consecutive_lost_ = 0;
+  double lost_since_ = 0.0;  // timestamp of the first frame of the current loss
+  int num_relocalizations_ = 0;
   int last_match_count_ = 0;  // fed to the extractor (FrameBuilder::SetLastMatchCount)
   Frame last_frame_;
   factors::SE3d last_reference_from_body_;          // last frame relative to its reference keyframe

@@ -14,11 +14,11 @@
 //                   mapping_ms,total_ms,smoother_ms   (kind = frame | keyframe; the columns that do
 //                   not apply are empty)
 //   summary.json    status (complete | interrupted | error) and error, frames, tracked_frames,
-//   tracked_ratio, lost_frames, unreadable_frames,
-//                   keyframes, landmarks, median/p95 tracking ms, median/p95 smoother ms,
-//                   wall_seconds, realtime_rate, dropped_frames, and "ate" {rmse, mean, median,
-//                   max, matched_poses, alignment} when the dataset has ground truth (SE(3)
-//                   alignment; Sim(3) for mono); written with nlohmann-json
+//   tracked_ratio, lost_frames, unreadable_frames, relocalizations (frames relocalised in the
+//                   existing map after a loss), keyframes, landmarks, median/p95 tracking ms,
+//                   median/p95 smoother ms, wall_seconds, realtime_rate, dropped_frames, and "ate"
+//                   {rmse, mean, median, max, matched_poses, alignment} when the dataset has ground
+//                   truth (SE(3) alignment; Sim(3) for mono); written with nlohmann-json
 // Real-time feeding (RunOptions::realtime_rate > 0): frame i arrives at wall time
 // start + (t_i - t_first) / realtime_rate, as from a camera driver that keeps only the newest
 // frame: the runner sleeps until the next frame arrives, and when tracking fell behind, the frames
@@ -56,6 +56,7 @@ struct RunSummary {
   int lost_frames = 0;     // lost or unreadable
   int unreadable_frames = 0;
   int not_initialized_frames = 0;
+  int relocalizations = 0;     // frames relocalised in the existing map (FrameResult::relocalized)
   int dropped_frames = 0;      // real-time feeding: superseded before tracking took them
   double realtime_rate = 0.0;  // RunOptions::realtime_rate (0: as fast as possible)
   int keyframes = 0;

@@ -68,6 +68,9 @@ struct SystemOptions {
   frontend::TrackerOptions tracker;  // tracker.mode selects TrackMono / TrackStereo / TrackRgbd
   backend::SmootherOptions smoother;
   PlaceRecognitionOptions place_recognition;
+  // Relocalisation when tracking is lost (config `relocalization: {...}`,
+  // docs/relocalization.md): on when a place recognizer is configured and enabled is true.
+  frontend::RelocalizationOptions relocalization;
   bool deterministic = false;    // all stages inline (see the header comment)
   int queue_capacity = 4;        // real-time: keyframe updates waiting for the mapper (>= 1)
   int loop_queue_capacity = 16;  // real-time: keyframes waiting for the loop closer (>= 1)
@@ -76,8 +79,8 @@ struct SystemOptions {
 };
 
 // Binds a YAML mapping (keys: deterministic, queue_capacity, loop_queue_capacity, tracker:
-// {...}, smoother: {...}; see docs/pipeline.md) into *options; unknown keys are errors
-// (io::LoadOptions).
+// {...}, smoother: {...}, place_recognition: {...}, relocalization: {...}; see docs/pipeline.md)
+// into *options; unknown keys are errors (io::LoadOptions).
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options);
 // Loads and Check()s a configuration file; throws io::ParseError naming the file, line and key.
 SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults = SystemOptions());
@@ -130,7 +133,8 @@ class System {
   // closer receives the keyframe; thread-safe).
   const frontend::KeyframeFeatureStore& keyframe_features() const;
   // The place recognizer (null without place_recognition.plugin); its database holds the
-  // keyframes the loop closer has seen.
+  // keyframes the loop-closer stage has seen (their camera-0 features described), less those
+  // culled since.
   const frontend::PlaceRecognizer* place_recognizer() const;
   // The back-end map (threading contract of map.h: hold map().ReadLock() while reading).
   const backend::Map& map() const;
