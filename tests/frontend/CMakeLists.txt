@@ -29,3 +29,8 @@ cairn_add_test(frontend geometric_solvers
                SOURCES absolute_pose_ransac_test.cc point_cloud_ransac_test.cc
                        two_view_refinement_test.cc
                DEPS cairn::frontend cairn_synthetic_geometry)
+
+# Relocalisation in a tracked map of a rendered sequence (relocalization_map.h), known poses.
+cairn_add_test(frontend relocalizer SOURCES relocalizer_test.cc
+               DEPS cairn::frontend cairn::backend cairn::plugins cairn::plugin_bow cairn::sim
+                    cairn::io)
