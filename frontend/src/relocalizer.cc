@@ -162,38 +162,51 @@ std::vector<backend::KeyframeId> Relocalizer::Candidates(const PlaceDescription&
   struct Group {
     double score = 0.0;
     backend::KeyframeId best = -1;
+    std::vector<backend::KeyframeId> members;  // answers, the candidate first
   };
   std::vector<Group> groups;
   {
     auto lock = map_->ReadLock();
     for (const PlaceCandidate& c : answers) {
       if (!map_->HasKeyframe(c.keyframe_id)) continue;  // culled since it was added
-      Group g{c.score, c.keyframe_id};
+      Group g{c.score, c.keyframe_id, {c.keyframe_id}};
       double best_score = c.score;
       for (backend::KeyframeId k : map_->BestCovisible(c.keyframe_id, options_.group_keyframes)) {
         const auto it = score.find(k);
         if (it == score.end()) continue;
         g.score += it->second;
+        g.members.push_back(k);
         if (it->second > best_score) {
           best_score = it->second;
           g.best = k;
         }
       }
-      groups.push_back(g);
+      groups.push_back(std::move(g));
     }
   }
   double best_group = 0.0;
   for (const Group& g : groups) best_group = std::max(best_group, g.score);
   std::stable_sort(groups.begin(), groups.end(),
                    [](const Group& a, const Group& b) { return a.score > b.score; });
+  while (!groups.empty() && groups.back().score < options_.min_group_score_fraction * best_group) {
+    groups.pop_back();
+  }
+  // The groups' best keyframes, then (a small map, where the groups overlap) their other
+  // members by score.
   std::vector<backend::KeyframeId> out;
   std::set<backend::KeyframeId> seen;
+  const auto take = [&](backend::KeyframeId k) {
+    if (static_cast<int>(out.size()) < options_.max_candidates && seen.insert(k).second) {
+      out.push_back(k);
+    }
+  };
+  for (const Group& g : groups) take(g.best);
+  std::vector<std::pair<double, backend::KeyframeId>> members;
   for (const Group& g : groups) {
-    if (g.score < options_.min_group_score_fraction * best_group) break;
-    if (!seen.insert(g.best).second) continue;
-    out.push_back(g.best);
-    if (static_cast<int>(out.size()) >= options_.max_candidates) break;
+    for (backend::KeyframeId k : g.members) members.emplace_back(-score[k], k);
   }
+  std::sort(members.begin(), members.end());
+  for (const auto& [negative_score, k] : members) take(k);
   summary->num_candidates = static_cast<int>(out.size());
   return out;
 }

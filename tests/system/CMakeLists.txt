@@ -10,3 +10,6 @@ if(CAIRN_BUILD_EXAMPLES)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cairn_run_interrupt_test.sh $<TARGET_FILE:cairn>)
 endif()
 cairn_add_test(system plugin_config SOURCES config_test.cc DEPS cairn::system)
+# Relocalisation after a blackout (stereo, RGB-D, mono) with a vocabulary trained in the test.
+cairn_add_test(system relocalization SOURCES relocalization_test.cc
+               DEPS cairn::system cairn::plugin_bow)
