@@ -12,3 +12,11 @@ target_compile_definitions(cairn_frontend_benchmark PRIVATE
 cairn_add_benchmark(cairn_geometric_benchmark
   SOURCES geometric_solvers_benchmark.cc
   DEPS cairn::frontend cairn_synthetic_geometry benchmark::benchmark_main)
+
+# cairn_relocalizer_benchmark: one relocalisation attempt in a tracked map of ~100 keyframes of a
+# rendered sequence (tests/frontend/relocalization_map.h).
+cairn_add_benchmark(cairn_relocalizer_benchmark
+  SOURCES relocalizer_benchmark.cc
+  DEPS cairn::frontend cairn::backend cairn::plugins cairn::plugin_bow cairn::sim cairn::io
+       benchmark::benchmark_main)
+target_include_directories(cairn_relocalizer_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
