@@ -137,5 +137,35 @@ TEST(PluginConfigTest, ValuesKeepTheirTypesAndOrigin) {
   }
 }
 
+// The `relocalization:` block (docs/relocalization.md): keys bound, unknown keys and bad values
+// are errors at their line.
+TEST(RelocalizationConfigTest, KeysAreBoundAndCheckedAtLoad) {
+  const ConfigFile good(
+      "relocalization:\n"
+      "  enabled: false\n"
+      "  min_inliers: 40\n"
+      "  max_candidates: 4\n"
+      "  search_radius: 8.5\n"
+      "  ransac_seed: 7\n"
+      "  reinitialize_after_seconds: 3\n");
+  const SystemOptions o = LoadSystemOptions(good.path());
+  EXPECT_FALSE(o.relocalization.enabled);
+  EXPECT_EQ(o.relocalization.min_inliers, 40);
+  EXPECT_EQ(o.relocalization.max_candidates, 4);
+  EXPECT_FLOAT_EQ(o.relocalization.search_radius, 8.5f);
+  EXPECT_EQ(o.relocalization.ransac_seed, 7u);
+  EXPECT_DOUBLE_EQ(o.relocalization.reinitialize_after_seconds, 3.0);
+
+  const ConfigFile unknown("relocalization:\n  min_inliers: 40\n  min_inlier: 30\n");
+  const core::ParseError e = unknown.Error();
+  EXPECT_EQ(e.line(), 3u);
+  EXPECT_THAT(e.what(), HasSubstr("relocalization.min_inlier"));
+
+  const ConfigFile bad("relocalization:\n  min_inliers: 5\n");
+  EXPECT_THAT(bad.Error().what(), HasSubstr("relocalization.min_inliers"));
+  const ConfigFile negative_seed("relocalization:\n  ransac_seed: -1\n");
+  EXPECT_EQ(negative_seed.Error().line(), 2u);
+}
+
 }  // namespace
 }  // namespace cairn::system
