@@ -65,9 +65,10 @@ TEST_F(RelocalizerTest, RelocalisesFramesBetweenKeyframesAtTheirTruePose) {
     const Frame frame = BuildFrame(seq.times[k], seq.images[k]);
     RelocalizationSummary summary;
     const std::optional<RelocalizationResult> r = relocalizer_.Relocalize(frame, &summary);
-    std::printf("frame %zu: %s\n", k, summary.BriefReport().c_str());
     ASSERT_TRUE(r.has_value()) << "frame " << k << ": " << summary.BriefReport();
     const factors::SE3d error = seq.ground_truth[k].world_from_body.Inverse() * r->world_from_body;
+    std::printf("frame %zu: %s; off by %.4f m, %.3f deg\n", k, summary.BriefReport().c_str(),
+                error.translation().norm(), error.rotation().Log().norm() * 180.0 / M_PI);
     EXPECT_LT(error.translation().norm(), 0.05) << "frame " << k;
     EXPECT_LT(error.rotation().Log().norm() * 180.0 / M_PI, 2.0) << "frame " << k;
     EXPECT_GE(static_cast<int>(r->associations.size()), 50);

@@ -10,7 +10,9 @@
 //     candidate's group is itself plus its group_keyframes best covisible keyframes; the group's
 //     score is the sum of the L1 scores of its members that are candidates too. The best keyframe
 //     (highest own score) of every group scoring >= min_group_score_fraction * the best group's
-//     score is kept, best group first, at most max_candidates.
+//     score is kept, best group first; then the other members of those groups by score (in a
+//     small map every group holds the same keyframes and has the same best one, which may not
+//     be the right one); at most max_candidates in all.
 //  3. Per candidate, until one is accepted:
 //     a. matching: the frame's features against the candidate's stored features
 //        (KeyframeFeatureStore) that carry a landmark (FeatureLandmarks, under the Map's read
