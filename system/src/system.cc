@@ -18,6 +18,7 @@ void SystemOptions::Check() const {
   loop_closing.Check();
   loop_correction.Check();
   global_ba.Check();
+  relocalization.Check();
   if (queue_capacity < 1) throw std::invalid_argument("queue_capacity must be >= 1");
   if (loop_queue_capacity < 1) throw std::invalid_argument("loop_queue_capacity must be >= 1");
 }
@@ -36,6 +37,10 @@ System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
   tracker->local_mapper().SetBackend(smoother->mutable_map(), this);
   tracker->SetKeyframeSink([this](frontend::KeyframeUpdate u) { OnKeyframe(std::move(u)); });
   MakeLoopCloser(tracker->tracking_rig(), plugins);
+  if (place_recognizer && options.relocalization.enabled) {
+    tracker->EnableRelocalization(options.relocalization, place_recognizer.get(),
+                                  &keyframe_features);
+  }
   if (!options.deterministic) {
     loop_worker = std::make_unique<StageWorker<backend::KeyframeId>>(
         "loop closer worker", options.loop_queue_capacity,
@@ -80,6 +85,7 @@ void System::Impl::RunMapper(MapperJob job) {
   }
   for (const frontend::RemovedKeyframe& r : summary.removed_keyframes) {
     keyframe_features.Erase(r.id);
+    if (place_recognizer) place_recognizer->Erase(r.id);
   }
   if (!summary.removed_keyframes.empty()) {
     {
@@ -98,6 +104,13 @@ void System::Impl::RunMapper(MapperJob job) {
       ConsumeKeyframe(id);
     }
   }
+}
+
+void System::Impl::AddToPlaceDatabase(backend::KeyframeId id) {
+  if (!place_recognizer) return;
+  const std::shared_ptr<const frontend::FeatureSet> features = keyframe_features.Find(id);
+  if (!features || place_recognizer->Find(id)) return;  // culled meanwhile, or already there
+  place_recognizer->Add(id, place_recognizer->Describe(*features));
 }
 
 void System::Impl::OnKeyframe(frontend::KeyframeUpdate update) {

@@ -51,6 +51,9 @@ struct System::Impl final : frontend::KeyframeOptimizer {
                       const frontend::PluginRegistry& plugins);
   // The loop-closer stage for one finished keyframe.
   void ConsumeKeyframe(backend::KeyframeId id);
+  // Without a loop closer (relocalisation only): describes keyframe `id`'s stored features and
+  // adds them to the recognizer's database; skipped when the keyframe is gone or already there.
+  void AddToPlaceDatabase(backend::KeyframeId id);
   // The LoopCloser's sink: applied at once (deterministic) or left for the mapping thread.
   void OnLoop(frontend::LoopClosure closure);
   // Applies the pending loop, if any (mapping thread, or the caller once the workers stopped).

@@ -74,7 +74,11 @@ void System::Impl::MakeLoopCloser(const factors::CameraRig& tracking_rig,
 
 void System::Impl::ConsumeKeyframe(backend::KeyframeId id) {
   loop_closer.Consume(id);
-  if (loop_detector) loop_detector->Consume(id);
+  if (loop_detector) {
+    loop_detector->Consume(id);  // adds the keyframe to the recognizer's database
+  } else {
+    AddToPlaceDatabase(id);
+  }
 }
 
 void System::Impl::OnLoop(frontend::LoopClosure closure) {

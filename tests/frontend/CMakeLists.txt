@@ -33,3 +33,7 @@ cairn_add_test(frontend geometric_solvers
 # Loop closing: detection with hand-made descriptions, verification of a known loop.
 cairn_add_test(frontend loop_closer SOURCES loop_closer_test.cc
                DEPS cairn::frontend cairn::plugin_bow cairn::plugins)
+# Relocalisation in a tracked map of a rendered sequence (relocalization_map.h), known poses.
+cairn_add_test(frontend relocalizer SOURCES relocalizer_test.cc
+               DEPS cairn::frontend cairn::backend cairn::plugins cairn::plugin_bow cairn::sim
+                    cairn::io)
