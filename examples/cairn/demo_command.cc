@@ -63,6 +63,7 @@ void Demo(const DemoArgs& args) {
   options.deterministic = true;
   options.tracker.mode = frontend::SensorMode::kStereo;
   options.tracker.extractor_options.Set("num_features", args.features);
+  options.place_recognition.plugin = "bow";  // loop closing and relocalisation, default vocabulary
   io::DatasetOptions dataset_options;
   dataset_options.use_imu = false;
   std::unique_ptr<io::Dataset> dataset =

@@ -13,3 +13,8 @@ tracker:
 smoother:
   window_size: 10
   leave_policy: fix
+# Place recognition for loop closing and relocalisation (docs/loop_closing.md): the bag-of-words
+# plugin with Cairn's default ORB vocabulary.
+place_recognition:
+  plugin: bow
+  options: {vocabulary: default}

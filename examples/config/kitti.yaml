@@ -10,3 +10,8 @@ tracker:
   max_frames_between_keyframes: 10
 smoother:
   window_size: 10
+# Place recognition for loop closing and relocalisation (docs/loop_closing.md): the bag-of-words
+# plugin with Cairn's default ORB vocabulary.
+place_recognition:
+  plugin: bow
+  options: {vocabulary: default}

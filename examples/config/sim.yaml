@@ -7,3 +7,8 @@ tracker:
   max_depth_baselines: 60
 smoother:
   window_size: 8
+# Place recognition for loop closing and relocalisation (docs/loop_closing.md): the bag-of-words
+# plugin with Cairn's default ORB vocabulary.
+place_recognition:
+  plugin: bow
+  options: {vocabulary: default}

@@ -9,3 +9,8 @@ tracker:
   depth_sigma_factor: 0.01
 smoother:
   window_size: 10
+# Place recognition for loop closing and relocalisation (docs/loop_closing.md): the bag-of-words
+# plugin with Cairn's default ORB vocabulary.
+place_recognition:
+  plugin: bow
+  options: {vocabulary: default}

@@ -8,3 +8,8 @@ tracker:
   stereo: {max_disparity: 100}
 smoother:
   window_size: 10
+# Place recognition for loop closing and relocalisation (docs/loop_closing.md): the bag-of-words
+# plugin with Cairn's default ORB vocabulary.
+place_recognition:
+  plugin: bow
+  options: {vocabulary: default}

@@ -107,6 +107,49 @@ TEST(GlobalBundleAdjustmentTest, NoisyStartReachesGroundTruthWithinTheNoise) {
   EXPECT_NO_THROW(map.Check());
 }
 
+// The map a loop correction leaves: keyframe k carries a drift D_k (a yaw of 0.2 deg and 1 cm per
+// keyframe, accumulated), its new points with it. Global BA removes it: position RMSE < 1 cm.
+// A should_stop() that says stop leaves the Map as it was (summary.interrupted).
+TEST(GlobalBundleAdjustmentTest, RemovesAnInjectedDriftAndCanBeInterrupted) {
+  test::StereoStreamOptions so;
+  so.num_keyframes = 40;
+  so.target_observations = 100;
+  so.seed = 5;
+  const test::SyntheticStereoStream stream = test::SyntheticStereoStream::Generate(so);
+  Map map;
+  SE3d drift;
+  const SE3d step(SO3d::Exp(Eigen::Vector3d(0, 0, 0.0035)), Eigen::Vector3d(0.01, 0, 0));
+  for (const auto& kf : stream.keyframes) {
+    if (kf.id > 0) drift = drift * step;
+    for (const test::StreamLandmark& sl : kf.new_landmarks) {
+      Landmark l;
+      l.id = sl.id;
+      l.point_in_world = drift * stream.points_in_world[sl.id];
+      map.AddLandmark(l);
+    }
+    map.AddKeyframe(
+        test::ToBackendKeyframe(kf, drift * kf.world_from_body_true, stream.options.pixel_sigma));
+  }
+  const Errors before = ComputeErrors(stream, map);
+  ASSERT_GT(before.position_rmse, 0.1);
+
+  GlobalBundleAdjustmentOptions stop;
+  stop.should_stop = [] { return true; };
+  const Map copy = map;
+  const GlobalBundleAdjustmentSummary interrupted = GlobalBundleAdjustment(stream.rig, &map, stop);
+  EXPECT_TRUE(interrupted.interrupted);
+  for (KeyframeId id : map.KeyframeIds()) {
+    EXPECT_EQ(map.keyframe(id).world_from_body, copy.keyframe(id).world_from_body);
+  }
+
+  const GlobalBundleAdjustmentSummary s =
+      GlobalBundleAdjustment(stream.rig, &map, GlobalBundleAdjustmentOptions());
+  EXPECT_FALSE(s.interrupted);
+  const Errors after = ComputeErrors(stream, map);
+  EXPECT_LT(after.position_rmse, 0.01) << "from " << before.position_rmse << " m";
+  EXPECT_LT(after.rotation_rmse, 2e-3);
+}
+
 TEST(GlobalBundleAdjustmentTest, FixedKeyframesAndOutlierRejection) {
   test::StereoStreamOptions so;
   so.num_keyframes = 15;
