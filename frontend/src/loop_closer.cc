@@ -24,6 +24,10 @@ void LoopClosingOptions::Check() const {
   check(projection_keyframes >= 0, "projection_keyframes must be >= 0");
   check(min_loop_matches >= 3, "min_loop_matches must be >= 3");
   check(pixel_sigma > 0.0, "pixel_sigma must be > 0");
+  check(max_drift_ratio >= 0.0, "max_drift_ratio must be >= 0");
+  check(max_drift_offset >= 0.0, "max_drift_offset must be >= 0");
+  check(max_drift_degrees_per_unit >= 0.0, "max_drift_degrees_per_unit must be >= 0");
+  check(max_drift_degrees >= 0.0, "max_drift_degrees must be >= 0");
   ransac.Check();
   refinement.Check();
 }

@@ -1,8 +1,10 @@
 // LoopCloser::Verify: matching, Sim(3)/SE(3) RANSAC, refinement, projection matching
 // (loop_closer.h, step 2).
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "cairn/core/stopwatch.h"
@@ -32,6 +34,8 @@ struct ProjectedLandmark {
 struct Snapshot {
   KeyframeView query;
   KeyframeView candidate;
+  SE3d world_from_query, world_from_match;                // body frames
+  double path_length = 0.0;                               // keyframe path from match to query
   std::map<backend::LandmarkId, Eigen::Vector3d> points;  // landmarks of both keyframes
   std::vector<ProjectedLandmark> neighbourhood;           // for projection matching
 };
@@ -87,6 +91,32 @@ std::vector<KeyframeMatch> ToKeyframeMatches(const Snapshot& s, const std::vecto
   return out;
 }
 
+// The length of the keyframe path between keyframes a and b (map units).
+double PathLength(const backend::Map& map, backend::KeyframeId a, backend::KeyframeId b) {
+  double length = 0.0;
+  std::optional<Eigen::Vector3d> previous;
+  for (backend::KeyframeId id : map.KeyframeIds()) {
+    if (id < std::min(a, b) || id > std::max(a, b)) continue;
+    const Eigen::Vector3d t = map.keyframe(id).WorldFromBody().translation();
+    if (previous) length += (t - *previous).norm();
+    previous = t;
+  }
+  return length;
+}
+
+// Drift plausibility (loop_closer.h): the jump the loop implies for the query keyframe, against
+// what odometry may have drifted over the path; fills the event's figures.
+bool PlausibleDrift(const LoopClosingOptions& o, const Snapshot& s, LoopEvent* event) {
+  const Sim3d implied = Sim3d(s.world_from_match) * event->match_S_query;
+  event->path_length = s.path_length;
+  event->implied_correction = (implied.translation() - s.world_from_query.translation()).norm();
+  event->implied_rotation_deg =
+      (s.world_from_query.rotation().Inverse() * implied.rotation()).Log().norm() * 180.0 / M_PI;
+  return event->implied_correction <= o.max_drift_ratio * s.path_length + o.max_drift_offset &&
+         event->implied_rotation_deg <=
+             o.max_drift_degrees_per_unit * s.path_length + o.max_drift_degrees;
+}
+
 Sim3d BodyFrames(const Sim3d& cam1_from_cam2, const SE3d& body_from_cam) {
   return Sim3d(body_from_cam) * cam1_from_cam2 * Sim3d(body_from_cam.Inverse());
 }
@@ -115,6 +145,9 @@ std::optional<LoopClosure> LoopCloser::Verify(backend::KeyframeId query,
     }
     event->timestamp = map_->keyframe(query).timestamp;
     event->match_timestamp = map_->keyframe(candidate).timestamp;
+    s.world_from_query = map_->keyframe(query).WorldFromBody();
+    s.world_from_match = map_->keyframe(candidate).WorldFromBody();
+    s.path_length = PathLength(*map_, candidate, query);
     s.query = ViewOf(*map_, query, std::move(fq), body_from_cam);
     s.candidate = ViewOf(*map_, candidate, std::move(fc), body_from_cam);
     for (const KeyframeView* v : {&s.query, &s.candidate}) {
@@ -164,6 +197,12 @@ std::optional<LoopClosure> LoopCloser::Verify(backend::KeyframeId query,
     inliers = r.inliers;
   }
   event->match_S_query = BodyFrames(cam1_from_cam2, body_from_cam);
+  if (!PlausibleDrift(options_, s, event)) {
+    return reject("drift",
+                  "the loop implies a jump of " + std::to_string(event->implied_correction) +
+                      " and " + std::to_string(event->implied_rotation_deg) +
+                      " deg, more than drift over a path of " + std::to_string(event->path_length));
+  }
 
   // 3. Projection matching of the candidate's neighbourhood into the query keyframe.
   const Sim3d cam2_from_cam1 = cam1_from_cam2.Inverse();

@@ -246,6 +246,10 @@ void BindLoopClosing(const io::ConfigNode& node, frontend::LoopClosingOptions* o
   node.Get("projection_keyframes", &o->projection_keyframes);
   node.Get("min_loop_matches", &o->min_loop_matches);
   node.Get("pixel_sigma", &o->pixel_sigma);
+  node.Get("max_drift_ratio", &o->max_drift_ratio);
+  node.Get("max_drift_offset", &o->max_drift_offset);
+  node.Get("max_drift_degrees_per_unit", &o->max_drift_degrees_per_unit);
+  node.Get("max_drift_degrees", &o->max_drift_degrees);
   if (auto r = node.Child("ransac")) {
     r->Get("chi2_threshold", &o->ransac.chi2_threshold);
     r->Get("max_iterations", &o->ransac.ransac.max_iterations);

@@ -148,7 +148,8 @@ TEST(LoopDetection, CovisibleAndRecentKeyframesAreNeverCandidates) {
 }
 
 // Two keyframes seeing the same 150 points, the second one's map drifted by D: verification must
-// measure the true relative pose and pair every landmark of the second with the first's.
+// measure the true relative pose and pair every landmark of the second with the first's, and
+// reject the loop when D is more than odometry can drift over the path between them.
 TEST(LoopVerification, MeasuresAKnownLoopAndPairsTheDuplicates) {
   const factors::CameraRig rig = PinholeRig();
   const factors::Camera& camera = rig.camera(0);
@@ -203,8 +204,21 @@ TEST(LoopVerification, MeasuresAKnownLoopAndPairsTheDuplicates) {
   store.Add(0, std::make_shared<const FeatureSet>(fc));
   store.Add(20, std::make_shared<const FeatureSet>(fq));
   HandMadeRecognizer recognizer;
-  LoopCloser closer(LoopClosingOptions(), true, rig, &recognizer, &store, &map, OrbMatcher(),
+  // The drift D (2.3 m, 17 deg) over a keyframe path of 2.6 m is no odometry drift: with the
+  // default drift-plausibility bounds the loop is rejected at that step, figures filled in.
+  LoopCloser strict(LoopClosingOptions(), true, rig, &recognizer, &store, &map, OrbMatcher(),
                     nullptr);
+  LoopEvent jump;
+  EXPECT_FALSE(strict.Verify(20, 0, &jump).has_value());
+  EXPECT_EQ(jump.stage, "drift");
+  EXPECT_NEAR(jump.path_length,
+              ((drift * world_from_q).translation() - world_from_c.translation()).norm(), 1e-9);
+  EXPECT_GT(jump.implied_correction, 1.0);
+  // Bounds a drift of this size fits in: accepted.
+  LoopClosingOptions generous;
+  generous.max_drift_ratio = 10.0;
+  generous.max_drift_degrees = 30.0;
+  LoopCloser closer(generous, true, rig, &recognizer, &store, &map, OrbMatcher(), nullptr);
   LoopEvent event;
   const std::optional<LoopClosure> closure = closer.Verify(20, 0, &event);
   ASSERT_TRUE(closure.has_value()) << event.stage << ": " << event.reason;

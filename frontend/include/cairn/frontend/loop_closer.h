@@ -25,6 +25,12 @@
 //       projection_radius (Matcher plugin, projection-guided), then refined again on all
 //       matches; accepted with >= min_loop_matches inliers, which also shows the loop is
 //       consistent with the candidate's covisible keyframes;
+//     - drift plausibility (before projection matching): the correction the loop implies for
+//       the keyframe (between its pose and match_pose * match_S_query) must be one odometry can
+//       have drifted over the keyframe path between the two: <= max_drift_ratio x path +
+//       max_drift_offset (map units), rotation <= max_drift_degrees_per_unit x path +
+//       max_drift_degrees. Places that look alike (perceptual aliasing: identical rooms) pass
+//       the geometric checks but imply a jump no drift explains;
 //  3. hands the accepted loop (backend::LoopConstraint in body frames, and the landmark pairs
 //     to fuse: each matched keyframe landmark replaced by the candidate side's) to the
 //     LoopSink, which corrects the map on the mapping thread (backend::CorrectLoop).
@@ -75,6 +81,12 @@ struct LoopClosingOptions {
   int projection_keyframes = 10;    // candidate + this many best covisible keyframes (>= 0)
   int min_loop_matches = 40;        // inliers after projection matching and refinement
   double pixel_sigma = 1.0;         // pixels at level 0 (times the level scale), > 0
+  // Drift plausibility (see above): translation <= ratio x path + offset, rotation <= degrees
+  // per map unit x path + degrees.
+  double max_drift_ratio = 0.1;             // >= 0
+  double max_drift_offset = 0.3;            // map units (m for metric maps), >= 0
+  double max_drift_degrees_per_unit = 0.2;  // >= 0
+  double max_drift_degrees = 5.0;           // >= 0
   // Throws std::invalid_argument naming the bad field ("LoopClosingOptions.<field>").
   void Check() const;
 };
@@ -91,7 +103,10 @@ struct LoopEvent {
   std::string reason;  // why a rejected candidate failed
   int matches = 0;     // feature matches with landmarks
   int ransac_inliers = 0;
-  int loop_matches = 0;          // inliers after projection matching and refinement
+  int loop_matches = 0;             // inliers after projection matching and refinement
+  double path_length = 0.0;         // keyframe path from match to query (map units)
+  double implied_correction = 0.0;  // translation the loop implies for the query (map units)
+  double implied_rotation_deg = 0.0;
   factors::Sim3d match_S_query;  // body frames (accepted and refined candidates)
   double seconds = 0.0;          // verification time
 };
