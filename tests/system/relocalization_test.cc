@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -212,6 +213,60 @@ TEST(RelocalizationSystemTest, MonoRelocalisesAfterABlackoutAndKeepsItsScale) {
   EXPECT_LT(error.translation().norm(), 0.05);
   EXPECT_LT(error.rotation().Log().norm() * 180.0 / M_PI, 2.0);
   EXPECT_LT(ate, 0.03);
+}
+
+// Loop closing through the System, in both modes (real-time: the loop-closer thread, the
+// correction on the mapping thread, the global BA in its own thread): the sequence forward, then
+// backward over the same path (the frames in reverse order, timestamps going on), without map
+// reuse and with a short local map, so the way back builds landmarks of its own and meets the
+// way out again only through place recognition. Every accepted loop must agree with the ground
+// truth (relative pose within 0.2 m and 5 degrees), and the global BA must have run.
+TEST(LoopClosingTest, OutAndBackIsClosedInBothModes) {
+  const test::RenderedSequence& seq = Sequence();
+  const std::size_t n = seq.times.size();
+  const double dt = seq.times[1] - seq.times[0];
+  for (bool deterministic : {true, false}) {
+    SystemOptions o = BlackoutOptions(frontend::SensorMode::kStereo);
+    o.deterministic = deterministic;
+    o.tracker.map_reuse_keyframes = 0;
+    o.tracker.local_keyframes = 3;
+    o.loop_closing.min_map_keyframes = 5;
+    o.loop_closing.min_keyframe_gap = 5;
+    System slam(o, seq.rig);
+    std::vector<std::pair<double, factors::SE3d>> truth;  // time -> world_from_body
+    for (std::size_t k = 0; k < 2 * n; ++k) {
+      const std::size_t frame = k < n ? k : 2 * n - 1 - k;
+      const double t = seq.times[0] + static_cast<double>(k) * dt;
+      truth.emplace_back(t, seq.ground_truth[frame].world_from_body);
+      slam.TrackStereo(t, seq.images[frame][0], seq.images[frame][1]);
+    }
+    slam.Shutdown();
+    auto truth_at = [&](double t) {
+      return std::min_element(truth.begin(), truth.end(),
+                              [t](const auto& a, const auto& b) {
+                                return std::abs(a.first - t) < std::abs(b.first - t);
+                              })
+          ->second;
+    };
+    const std::vector<LoopRecord> loops = slam.Loops();
+    ASSERT_GE(loops.size(), 1u) << "deterministic " << deterministic;
+    for (const LoopRecord& r : loops) {
+      const factors::SE3d gt =
+          truth_at(r.event.match_timestamp).Inverse() * truth_at(r.event.timestamp);
+      const factors::Sim3d& m = r.event.match_S_query;
+      std::printf("%s: loop %lld -> %lld, %d projection matches, off by %.3f m, %.2f deg\n",
+                  deterministic ? "deterministic" : "real-time",
+                  static_cast<long long>(r.event.query), static_cast<long long>(r.event.match),
+                  r.event.loop_matches, (m.translation() - gt.translation()).norm(),
+                  (gt.rotation().Inverse() * m.rotation()).Log().norm() * 180.0 / M_PI);
+      EXPECT_LT((m.translation() - gt.translation()).norm(), 0.2);
+      EXPECT_LT((gt.rotation().Inverse() * m.rotation()).Log().norm() * 180.0 / M_PI, 5.0);
+    }
+    EXPECT_TRUE(loops.back().global_ba_run) << "deterministic " << deterministic;
+    EXPECT_EQ(slam.LoopSummary().accepted, static_cast<int>(loops.size()));
+    auto lock = slam.map().ReadLock();
+    EXPECT_NO_THROW(slam.map().Check());
+  }
 }
 
 }  // namespace
