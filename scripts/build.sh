@@ -28,6 +28,10 @@ export CCACHE_BASEDIR="$root" CCACHE_NOHASHDIR=1
 build_type=Release
 # TSan: Release, the instrumented targets add -O1 -g1 (cmake/CairnHelpers.cmake).
 if [ "$asan" = ON ]; then build_type=RelWithDebInfo; fi
+# Sanitizer builds copy the Release build's default vocabulary instead of training their own.
+if [ "$build_dir" != "$root/build" ] && [ -f "$root/build/share/cairn/orb_vocabulary.cvoc" ]; then
+  cmake_args+=("-DCAIRN_VOCABULARY_SOURCE=$root/build/share/cairn/orb_vocabulary.cvoc")
+fi
 cmake -S "$root" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE="$build_type" \
   -DCAIRN_ENABLE_ASAN="$asan" -DCAIRN_ENABLE_TSAN="$tsan" "${cmake_args[@]}"
 cmake --build "$build_dir" -j "$(nproc)" "${targets[@]}"

@@ -15,10 +15,13 @@ set(CAIRN_DEFAULT_VOCABULARY "${PROJECT_BINARY_DIR}/share/cairn/orb_vocabulary.c
 # Part of the default build, trained once: only when the file is missing (delete it to retrain;
 # about 2 minutes on 2 cores, most of it rendering). Not a rule on the cairn binary, which would
 # retrain on every relink.
+# CAIRN_VOCABULARY_SOURCE: a vocabulary file copied instead of training (the sanitizer builds take
+# the Release build's, scripts/test.sh).
+set(CAIRN_VOCABULARY_SOURCE "" CACHE FILEPATH "default ORB vocabulary to copy instead of training")
 add_custom_target(cairn_default_vocabulary ALL
-  COMMAND sh -c "[ -f \"$1\" ] || \"$2\" --cairn \"$3\" --out \"$1\"" sh
+  COMMAND sh -c "[ -f \"$1\" ] || { [ -f \"$4\" ] && mkdir -p \"$(dirname \"$1\")\" && cp \"$4\" \"$1\"; } || \"$2\" --cairn \"$3\" --out \"$1\"" sh
           "${CAIRN_DEFAULT_VOCABULARY}" "${PROJECT_SOURCE_DIR}/scripts/train_default_vocabulary.sh"
-          $<TARGET_FILE:cairn>
+          $<TARGET_FILE:cairn> "${CAIRN_VOCABULARY_SOURCE}"
   DEPENDS cairn
   COMMENT "Default ORB vocabulary (trained when missing: rendered worlds, k = 10, L = 6)"
   VERBATIM)
