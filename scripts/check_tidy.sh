@@ -31,13 +31,17 @@ work="$(mktemp -d)"
 trap '[ -n "${CAIRN_TIDY_KEEP:-}" ] || rm -rf "$work"' EXIT
 
 # One line per source file: "<file>\t<object>\t<sha256 of its compile command>".
-python3 - "$root" "$build_dir/compile_commands.json" "$files_regex" >"$work/files" <<'PY'
+python3 - "$root" "$build_dir" "$files_regex" >"$work/files" <<'PY'
 import hashlib, json, os, re, sys
-root, db, pattern = sys.argv[1], sys.argv[2], sys.argv[3]
-for e in json.load(open(db)):
+root, build, pattern = sys.argv[1], sys.argv[2], sys.argv[3]
+for e in json.load(open(os.path.join(build, "compile_commands.json"))):
     f = os.path.realpath(os.path.join(e["directory"], e["file"]))
-    if not f.startswith(root + "/") or "/third_party/" in f or "/build" in f[len(root):]:
-        continue  # generated or vendored code
+    rel = f[len(root) + 1:]
+    # Generated (in a build folder: build/, build-asan/, ...) or vendored code.
+    if not f.startswith(root + "/") or f.startswith(build + "/") or rel.startswith("build"):
+        continue
+    if rel.startswith("third_party/") or "/third_party/" in rel:
+        continue
     if pattern and not re.search(pattern, f):
         continue
     cmd = e.get("command") or " ".join(e["arguments"])
@@ -81,19 +85,26 @@ for line in open(files):
 PY
 
 tidy_one() {
-  local file="$1" key="$2" out
+  local file="$1" key="$2" out status=0
   if [ "$use_cache" = 1 ] && [ "$key" != - ] && [ -f "$cache/$key" ]; then
     sed "s|@ROOT@|$root|g" "$cache/$key"
     echo hit >>"$work/hits"
     return
   fi
-  out="$("$tidy" -p "$build_dir" --quiet "$file" 2>&1 | grep -v "warnings\? generated\|^Suppressed \|-header-filter\|-system-headers" || true)"
+  out="$("$tidy" -p "$build_dir" --quiet "$file" 2>&1)" || status=$?
+  out="$(printf '%s\n' "$out" | grep -v "warnings\? generated\|^Suppressed \|-header-filter\|-system-headers" || true)"
   [ -n "$out" ] && printf '%s\n' "$out"
+  echo run >>"$work/runs"
+  # clang-tidy fails on a compile error (reported as a finding) or a crash (no finding): neither
+  # is cached, and a failure without findings fails the check by itself.
+  if [ "$status" != 0 ]; then
+    printf '%s\t%s\n' "$file" "$status" >>"$work/failed"
+    return
+  fi
   if [ "$key" != - ]; then
     printf '%s' "${out:+$out
 }" | sed "s|$root|@ROOT@|g" >"$cache/$key.$$" && mv "$cache/$key.$$" "$cache/$key"
   fi
-  echo run >>"$work/runs"
 }
 export -f tidy_one
 export tidy build_dir cache work use_cache root
@@ -105,6 +116,12 @@ findings="$(grep -E '^/.*: (warning|error):' "$work/log" | sort -u || true)"
 hits="$( [ -f "$work/hits" ] && wc -l <"$work/hits" || echo 0)"
 runs="$( [ -f "$work/runs" ] && wc -l <"$work/runs" || echo 0)"
 echo "check_tidy: $n files ($runs checked, $hits cached) in $((SECONDS - start)) s"
+if [ -z "$findings" ] && [ -f "$work/failed" ]; then
+  cat "$work/log"
+  echo "check_tidy: clang-tidy failed without a finding (exit status) on:" >&2
+  sed "s|^$root/||" "$work/failed" >&2
+  exit 1
+fi
 if [ -n "$findings" ]; then
   cat "$work/log"
   echo "check_tidy: $(printf '%s\n' "$findings" | wc -l) findings:" >&2

@@ -149,16 +149,14 @@ BalProblem ReadBal(const std::string& path) {
   static const char* const kCameraFields[kBalCameraSize] = {"w0", "w1", "w2", "t0", "t1",
                                                             "t2", "f",  "k1", "k2"};
   for (int i = 0; i < num_cameras; ++i) {
-    for (int c = 0; c < kBalCameraSize; ++c) {
-      problem.cameras.push_back(
-          in.Number(std::string(kCameraFields[c]) + " of camera " + std::to_string(i)));
+    for (const char* field : kCameraFields) {
+      problem.cameras.push_back(in.Number(std::string(field) + " of camera " + std::to_string(i)));
     }
   }
   static const char* const kPointFields[kBalPointSize] = {"x", "y", "z"};
   for (int j = 0; j < num_points; ++j) {
-    for (int c = 0; c < kBalPointSize; ++c) {
-      problem.points.push_back(
-          in.Number(std::string(kPointFields[c]) + " of point " + std::to_string(j)));
+    for (const char* field : kPointFields) {
+      problem.points.push_back(in.Number(std::string(field) + " of point " + std::to_string(j)));
     }
   }
   if (in.Next()) {

@@ -82,7 +82,7 @@ SmootherSummary Smoother::Impl::InsertKeyframe(Keyframe keyframe,
   summary.keyframe_id = keyframe.id;
   const KeyframeId new_id = keyframe.id;
   CheckInput(keyframe);
-  AddToMap(keyframe, new_landmarks);
+  AddToMap(std::move(keyframe), std::move(new_landmarks));
   RecordInsertion(new_id);
 
   WindowProblem p(internal::NonOwningProblemOptions(),
@@ -125,22 +125,22 @@ void Smoother::Impl::CheckInput(const Keyframe& keyframe) const {
 }
 
 // All-or-nothing: a failure removes the landmarks added so far and rethrows.
-void Smoother::Impl::AddToMap(const Keyframe& keyframe,
-                              const std::vector<Landmark>& new_landmarks) {
+void Smoother::Impl::AddToMap(Keyframe keyframe, std::vector<Landmark> new_landmarks) {
   const auto lock = map.WriteLock();
   std::vector<LandmarkId> added;
   try {
-    for (const Landmark& l : new_landmarks) {
+    for (Landmark& l : new_landmarks) {
       if (l.parameterization == LandmarkParameterization::kInverseDepth &&
           l.host_keyframe_id == keyframe.id) {
         throw std::invalid_argument("Smoother: landmark " + std::to_string(l.id) +
                                     " hosted by the keyframe being inserted: give its "
                                     "world point instead");
       }
-      map.AddLandmark(l);
-      added.push_back(l.id);
+      const LandmarkId id = l.id;
+      map.AddLandmark(std::move(l));
+      added.push_back(id);
     }
-    map.AddKeyframe(keyframe);
+    map.AddKeyframe(std::move(keyframe));
   } catch (...) {
     for (LandmarkId id : added) map.RemoveLandmark(id);
     throw;
@@ -280,7 +280,7 @@ void Smoother::Impl::AddPriors(WindowProblem* p) const {
     for (const auto& [k, kind] : priors[i].blocks) blocks.push_back(p->Block(k, kind));
     const ceres::ResidualBlockId id = p->problem.AddResidualBlock(
         new factors::MarginalizationPriorCostFunction(priors[i].prior), nullptr, blocks);
-    p->priors.push_back({id, i});
+    p->priors.emplace_back(id, i);
   }
 }
 

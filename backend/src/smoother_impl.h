@@ -77,7 +77,7 @@ class Smoother::Impl {
 
   // Step 1 (smoother.cc): input checks, then the landmarks and the keyframe into the Map.
   void CheckInput(const Keyframe& keyframe) const;
-  void AddToMap(const Keyframe& keyframe, const std::vector<Landmark>& new_landmarks);
+  void AddToMap(Keyframe keyframe, std::vector<Landmark> new_landmarks);
   void RecordInsertion(KeyframeId id);
   // Build (under the Map's read lock): the keyframes to optimise, their active landmarks and
   // observations, the IMU factors.

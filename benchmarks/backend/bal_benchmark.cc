@@ -28,6 +28,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <string>
 
 #include <ceres/ceres.h>
@@ -110,9 +111,7 @@ Result Best(int repeats, F&& solve) {
   return best;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   CLI::App app{"BAL bundle adjustment: Cairn vs a plain Ceres solve"};
   std::string path, solver = "dense_schur";
   bool json = false, autodiff = false, report = false, explicit_schur = false;
@@ -205,4 +204,16 @@ int main(int argc, char** argv) {
               relative_cost_difference);
   std::printf("speed ratio (plain time / cairn time): %.2fx\n", speed_ratio);
   return 0;
+}
+
+}  // namespace
+
+// An exception that escapes the run (a bad option, unreadable input) ends it with its message.
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", argv[0], e.what());
+    return 1;
+  }
 }

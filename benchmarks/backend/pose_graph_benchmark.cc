@@ -5,6 +5,7 @@
 //                          [--json]
 #include <algorithm>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -35,9 +36,7 @@ struct Row {
   bool has_optimum = false;
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   CLI::App app{"Pose-graph benchmark over a folder of g2o files"};
   std::string data, cost_name = "chordal", strategy_name = "lm";
   bool json = false;
@@ -144,4 +143,16 @@ int main(int argc, char** argv) {
                 optimum, gap, r.iterations, r.seconds, r.status.c_str());
   }
   return 0;
+}
+
+}  // namespace
+
+// An exception that escapes the run (a bad option, unreadable input) ends it with its message.
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", argv[0], e.what());
+    return 1;
+  }
 }

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdio>
 #include <ctime>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -67,6 +68,7 @@ double Ate(const std::vector<SE3d>& truth, const std::vector<SE3d>& estimate) {
   }
   const eval::Similarity S = eval::UmeyamaAlignment(est, ref, /*with_scale=*/false);
   std::vector<SE3d> aligned;
+  aligned.reserve(estimate.size());
   for (const SE3d& T : estimate) aligned.push_back(S.Apply(T));
   return eval::ComputeStatistics(
              eval::AbsolutePoseErrors(truth, aligned, eval::PoseRelation::kTranslationPart))
@@ -265,9 +267,7 @@ void PrintTable(const std::vector<Row>& rows) {
   }
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   CLI::App app{"Incremental smoother on a synthetic stereo stream"};
   Args args;
   AddOptions(&app, &args);
@@ -306,4 +306,16 @@ int main(int argc, char** argv) {
     PrintTable(rows);
   }
   return 0;
+}
+
+}  // namespace
+
+// An exception that escapes the run (a bad option, unreadable input) ends it with its message.
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", argv[0], e.what());
+    return 1;
+  }
 }

@@ -41,11 +41,14 @@ void RunEvaluate(benchmark::State& state, const ceres::CostFunction& cost,
                  const std::vector<std::vector<double>>& blocks) {
   std::vector<const double*> params;
   std::vector<std::vector<double>> jacobian_storage;
-  for (size_t k = 0; k < blocks.size(); ++k) {
-    params.push_back(blocks[k].data());
-    jacobian_storage.emplace_back(cost.num_residuals() * blocks[k].size());
+  params.reserve(blocks.size());
+  jacobian_storage.reserve(blocks.size());
+  for (const std::vector<double>& block : blocks) {
+    params.push_back(block.data());
+    jacobian_storage.emplace_back(cost.num_residuals() * block.size());
   }
   std::vector<double*> jacobians;
+  jacobians.reserve(jacobian_storage.size());
   for (auto& j : jacobian_storage) jacobians.push_back(j.data());
   std::vector<double> residuals(cost.num_residuals());
   for (auto _ : state) {

@@ -58,6 +58,7 @@ void RunEvaluate(benchmark::State& state, const ceres::CostFunction& cost,
                  std::vector<const double*> params) {
   std::vector<std::vector<double>> storage = {std::vector<double>(kResiduals * kSizes)...};
   std::vector<double*> jacobians;
+  jacobians.reserve(storage.size());
   for (auto& s : storage) jacobians.push_back(s.data());
   double residuals[kResiduals];
   for (auto _ : state) {

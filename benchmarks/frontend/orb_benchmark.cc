@@ -24,7 +24,7 @@ namespace {
 
 std::vector<cv::Mat> LoadFrames() {
   std::vector<std::string> dirs;
-  if (const char* env = std::getenv("CAIRN_DATA_DIR")) dirs.push_back(env);
+  if (const char* env = std::getenv("CAIRN_DATA_DIR")) dirs.emplace_back(env);
   dirs.push_back(std::string(CAIRN_CONFIGURED_SOURCE_DIR) + "/../shared/data");
   for (const std::string& dir : dirs) {
     const std::filesystem::path folder =

@@ -116,7 +116,7 @@ void LightGlueSizes(benchmark::internal::Benchmark* b) { b->Arg(512)->Arg(1024);
 
 cv::Mat EurocFrame() {
   std::vector<std::string> dirs;
-  if (const char* env = std::getenv("CAIRN_DATA_DIR")) dirs.push_back(env);
+  if (const char* env = std::getenv("CAIRN_DATA_DIR")) dirs.emplace_back(env);
   dirs.push_back(std::string(CAIRN_CONFIGURED_SOURCE_DIR) + "/../shared/data");
   for (const std::string& dir : dirs) {
     const std::string file = dir + "/euroc_v1_01_easy_micro/mav0/cam0/data/1403715273262142976.png";
@@ -356,6 +356,7 @@ void BM_LightGlueInt8VsFp32(benchmark::State& state) {
   const std::vector<frontend::FeatureMatch> m32 = fp32.Match(a, b, frontend::MatchOptions());
   const std::vector<frontend::FeatureMatch> m8 = int8.Match(a, b, frontend::MatchOptions());
   std::vector<std::pair<int, int>> pairs8;
+  pairs8.reserve(m8.size());
   for (const frontend::FeatureMatch& m : m8) pairs8.emplace_back(m.index_a, m.index_b);
   std::sort(pairs8.begin(), pairs8.end());
   int reproduced = 0;

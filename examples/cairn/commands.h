@@ -20,14 +20,14 @@ class CommandExit : public std::runtime_error {
 };
 
 // Rejects an empty path argument (`--out ""` would write nothing and exit 0).
-inline const CLI::Validator NonEmptyPath(
+inline const CLI::Validator kNonEmptyPath(
     [](std::string& value) {
       return value.empty() ? std::string("must not be empty") : std::string();
     },
     "PATH", "NonEmptyPath");
 
 // A count or index: digits only ("-1" would wrap round an unsigned option).
-inline const CLI::Validator NonNegativeInteger(
+inline const CLI::Validator kNonNegativeInteger(
     [](std::string& value) {
       const bool digits =
           !value.empty() && value.find_first_not_of("0123456789") == std::string::npos;

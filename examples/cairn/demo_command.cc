@@ -112,7 +112,9 @@ void RegisterDemoCommand(CLI::App* app) {
   demo->add_option("--scale", args->scale, "image scale of the 752x480 EuRoC rig")
       ->capture_default_str();
   demo->add_option("--features", args->features, "ORB features per image")->capture_default_str();
-  demo->add_option("--out", args->out, "output folder")->check(NonEmptyPath)->capture_default_str();
+  demo->add_option("--out", args->out, "output folder")
+      ->check(kNonEmptyPath)
+      ->capture_default_str();
   demo->add_flag("--force", args->force, "write into a non-empty output folder");
   demo->add_flag("--keep", args->keep, "keep the rendered sequence");
   demo->callback([args] { Demo(*args); });

@@ -196,9 +196,7 @@ void RunPoseGraph(const PoseGraphArgs& a) {
               s.solve_seconds, a.output.c_str());
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   CLI::App app{"Cairn: smoother-centric SLAM tools"};
   app.require_subcommand(1);
   CLI::App* eval = app.add_subcommand("eval", "trajectory evaluation with evo's definitions");
@@ -287,4 +285,16 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+// An exception that escapes the run (a bad option, unreadable input) ends it with its message.
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "cairn: " << e.what() << std::endl;
+    return 1;
+  }
 }

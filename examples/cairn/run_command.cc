@@ -145,16 +145,16 @@ void RegisterRunCommand(CLI::App* app) {
   run->add_option("--config", args->config, "YAML configuration (examples/config/*.yaml)");
   run->add_option("--features", args->features, "feature plugin (default orb)");
   run->add_option("--out", args->out, "output folder (must be empty unless --force)")
-      ->check(NonEmptyPath)
+      ->check(kNonEmptyPath)
       ->capture_default_str();
   run->add_flag("--force", args->force, "write into a non-empty output folder");
   run->add_flag("--deterministic", args->deterministic,
                 "all stages inline: bit-identical results run to run");
   run->add_option("--first", args->first, "first frame index")
-      ->check(NonNegativeInteger)
+      ->check(kNonNegativeInteger)
       ->capture_default_str();
   run->add_option("--frames", args->frames, "number of frames (default: all)")
-      ->check(NonNegativeInteger);
+      ->check(kNonNegativeInteger);
   run->add_option("--realtime-rate", args->realtime_rate,
                   "feed frames at this multiple of the camera rate (1 = camera rate), dropping "
                   "those that arrive while tracking is behind; 0 = every frame, at once")

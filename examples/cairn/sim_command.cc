@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -92,7 +93,7 @@ class ProgressBar {
         p.num_frames > 0 ? static_cast<double>(p.frames_done) / p.num_frames : 1;
     if (tty_) {
       constexpr int kWidth = 40;
-      const int filled = static_cast<int>(fraction * kWidth + 0.5);
+      const int filled = static_cast<int>(std::lround(fraction * kWidth));
       const double eta =
           p.frames_done > 0 ? seconds * (p.num_frames - p.frames_done) / p.frames_done : 0.0;
       std::fprintf(stderr, "\rrendering [%s%s] %d/%d frames, %.1f s, eta %.0f s ",
@@ -223,7 +224,7 @@ void RegisterSimCommand(CLI::App* app) {
   CLI::App* sim = app->add_subcommand(
       "sim", "render a simulated stereo + IMU sequence (EuRoC/ASL layout; TUM RGB-D with --depth)");
   sim->add_option("--out", args->out, "output folder (must be empty or absent unless --force)")
-      ->check(NonEmptyPath)
+      ->check(kNonEmptyPath)
       ->required();
   sim->add_option("--trajectory", args->trajectory,
                   "trajectory file (world_from_body, body = IMU) to fit a C2 spline to; default: "

@@ -56,7 +56,7 @@ struct LocalMapper::KeyframeContext {
 
 LocalMapper::LocalMapper(LocalMapperOptions options, const factors::CameraRig& rig, double baseline,
                          Matcher* matcher)
-    : options_(std::move(options)), rig_(rig), baseline_(baseline), matcher_(matcher) {
+    : options_(options), rig_(rig), baseline_(baseline), matcher_(matcher) {
   options_.Check();
   if (options_.mode == SensorMode::kMono && matcher_ == nullptr) {
     throw std::invalid_argument("LocalMapper: mono needs a matcher");
@@ -288,10 +288,9 @@ std::vector<backend::LandmarkId> LocalMapper::CullLandmarks(LocalMap* local_map)
     const int age = count - l.created_at_keyframe_count;
     bool cull = false;
     bool forget = false;
-    if (!l.revived && age >= 2 && l.visible > 0 &&
-        static_cast<double>(l.found) / l.visible < options_.min_found_ratio) {
-      cull = true;
-    } else if (!l.revived && age >= 2 && l.keyframe_observations < 2) {
+    const bool rarely_found =
+        l.visible > 0 && static_cast<double>(l.found) / l.visible < options_.min_found_ratio;
+    if (!l.revived && age >= 2 && (rarely_found || l.keyframe_observations < 2)) {
       cull = true;
     } else if (l.last_keyframe < oldest) {
       forget = true;  // out of the local window: stays in the Map (and the archive)

@@ -49,7 +49,7 @@ Candidate Evaluate(const factors::SE3d& cam1_from_cam2, const std::vector<Eigen:
   c.points.assign(f1.size(), std::nullopt);
   std::vector<double> parallaxes;
   const factors::SE3d identity;
-  const Eigen::Vector3d c2 = cam1_from_cam2.translation();
+  const Eigen::Vector3d& c2 = cam1_from_cam2.translation();
   for (std::size_t i = 0; i < f1.size(); ++i) {
     if (!inlier[i]) continue;
     const std::optional<Eigen::Vector3d> p = TriangulateDlt(identity, f1[i], cam1_from_cam2, f2[i]);

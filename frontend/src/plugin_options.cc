@@ -169,9 +169,10 @@ void PluginOptions::CheckKnownKeys(const std::vector<std::string>& known,
     if (std::find(known.begin(), known.end(), key) != known.end()) continue;
     std::vector<std::string> sorted = known;
     std::sort(sorted.begin(), sorted.end());
-    const std::string what = "unknown option '" + key + "' (known: " + core::Join(sorted) + ")";
-    if (entry.origin.known()) Throw(entry.origin, context + ": " + what, what);
-    throw std::invalid_argument(context + ": " + what);
+    const std::string what =
+        core::StrCat("unknown option '", key, "' (known: ", core::Join(sorted), ")");
+    if (entry.origin.known()) Throw(entry.origin, core::StrCat(context, ": ", what), what);
+    throw std::invalid_argument(core::StrCat(context, ": ", what));
   }
 }
 

@@ -62,6 +62,7 @@ std::vector<PluginInfo> PluginRegistry::Plugins() const {
     }
   }
   std::vector<PluginInfo> infos;
+  infos.reserve(by_name.size());
   for (auto& [name, info] : by_name) infos.push_back(std::move(info));
   return infos;
 }

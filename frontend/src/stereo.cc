@@ -53,7 +53,7 @@ StereoRectifier::StereoRectifier(const factors::CameraRig& rig, int left, int ri
 
   const bool pinhole = cl.model_type() == factors::CameraModelType::kPinhole &&
                        cr.model_type() == factors::CameraModelType::kPinhole;
-  const Eigen::Vector3d t = left_from_right.translation();
+  const Eigen::Vector3d& t = left_from_right.translation();
   const double angle = left_from_right.rotation().Log().norm();
   if (pinhole && cl.params() == cr.params() && angle < 1e-9 && std::abs(t.y()) < 1e-9 &&
       std::abs(t.z()) < 1e-9 && t.x() > 0) {
@@ -214,8 +214,9 @@ std::vector<float> ComputeStereoMatches(const FeatureSet& left, const FeatureSet
   }
   if (sads.empty()) return right_u;
   std::vector<std::pair<int, int>> sorted = sads;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double threshold = 1.5 * 1.4 * sorted[sorted.size() / 2].first;
+  const std::size_t median = sorted.size() / 2;  // the upper median
+  std::nth_element(sorted.begin(), sorted.begin() + median, sorted.end());
+  const double threshold = 1.5 * 1.4 * sorted[median].first;
   for (const auto& [s, i] : sads) {
     if (s > threshold) right_u[i] = -1.0f;
   }

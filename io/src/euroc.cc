@@ -66,8 +66,8 @@ bool Exists(const fs::path& p) {
 std::vector<CameraStream> ReadCameraStreams(const fs::path& mav0, const DatasetOptions& options) {
   std::vector<std::string> names = options.cameras;
   if (names.empty()) {
-    names.push_back("cam0");
-    if (Exists(mav0 / "cam1")) names.push_back("cam1");
+    names.emplace_back("cam0");
+    if (Exists(mav0 / "cam1")) names.emplace_back("cam1");
   }
   std::vector<CameraStream> streams;
   for (const std::string& cam : names) {

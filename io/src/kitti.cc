@@ -5,6 +5,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "cairn/core/strings.h"
 #include "cairn/io/calibration.h"
 #include "cairn/io/dataset.h"
 #include "recorded_dataset.h"
@@ -47,8 +48,8 @@ std::unique_ptr<Dataset> OpenKitti(const std::string& path, const DatasetOptions
   const fs::path root(path);
   std::vector<std::string> names = options.cameras;
   if (names.empty()) {
-    names.push_back("image_0");
-    if (Exists(root / "image_1")) names.push_back("image_1");
+    names.emplace_back("image_0");
+    if (Exists(root / "image_1")) names.emplace_back("image_1");
   }
   std::vector<int> calib_index;
   std::vector<std::map<std::size_t, std::string>> streams;
@@ -70,13 +71,15 @@ std::unique_ptr<Dataset> OpenKitti(const std::string& path, const DatasetOptions
     for (const auto& [index, file] : streams[0]) {
       if (streams[c].count(index) == 0) {
         const fs::path expected = root / names[c] / fs::path(file).filename();
-        throw ParseError(expected.string(), 0, "missing stereo partner of '" + file + "'" + counts);
+        throw ParseError(expected.string(), 0,
+                         core::StrCat("missing stereo partner of '", file, "'", counts));
       }
     }
     for (const auto& [index, file] : streams[c]) {
       if (streams[0].count(index) == 0) {
         const fs::path expected = root / names[0] / fs::path(file).filename();
-        throw ParseError(expected.string(), 0, "missing stereo partner of '" + file + "'" + counts);
+        throw ParseError(expected.string(), 0,
+                         core::StrCat("missing stereo partner of '", file, "'", counts));
       }
     }
   }

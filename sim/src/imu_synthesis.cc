@@ -167,7 +167,7 @@ std::vector<ImuSample> ReadAslImuCsv(const std::string& path) {
       sample.gyro = Eigen::Vector3d(values[0], values[1], values[2]);
       sample.accel = Eigen::Vector3d(values[3], values[4], values[5]);
     } catch (const std::exception&) {
-      throw std::runtime_error(where + "malformed number in '" + line + "'");
+      throw std::runtime_error(core::StrCat(where, "malformed number in '", line, "'"));
     }
     if (!samples.empty() && sample.timestamp_ns <= samples.back().timestamp_ns) {
       throw std::runtime_error(where + "timestamp " + std::to_string(sample.timestamp_ns) +

@@ -227,9 +227,9 @@ void AddBoundingSpheres(PrimitiveInfo* info) {
   for (int i = 0; i < n[0]; ++i) {
     for (int j = 0; j < n[1]; ++j) {
       for (int k = 0; k < n[2]; ++k) {
-        info->sphere_centres.push_back(-info->half + Eigen::Vector3d((i + 0.5) * step.x(),
-                                                                     (j + 0.5) * step.y(),
-                                                                     (k + 0.5) * step.z()));
+        info->sphere_centres.emplace_back(-info->half + Eigen::Vector3d((i + 0.5) * step.x(),
+                                                                        (j + 0.5) * step.y(),
+                                                                        (k + 0.5) * step.z()));
         info->sphere_radii.push_back(radius);
       }
     }

@@ -425,7 +425,7 @@ void RenderFrames(const World& world, const factors::CameraRig& rig, const SE3Sp
     const double t = trajectory.TimeFromNs(ns);
     const std::string name = std::to_string(ns) + ".png";
     for (int i = 0; i < rig.num_cameras(); ++i) {
-      const SE3d body_from_cam = rig.body_from_cam(i);
+      const SE3d& body_from_cam = rig.body_from_cam(i);
       const auto world_from_cam_at = [&](double tau) {
         const double time = std::clamp(t0 + tau, trajectory.start_time(), trajectory.end_time());
         return trajectory.Pose(time) * body_from_cam;
@@ -473,6 +473,7 @@ SequenceSummary WriteSequence(const std::string& output_dir, const World& world,
   }
   CameraFolders cameras = MakeCameraFolders(mav0, rig, options);
   std::vector<int> all_cameras;
+  all_cameras.reserve(static_cast<std::size_t>(rig.num_cameras()));
   for (int i = 0; i < rig.num_cameras(); ++i) all_cameras.push_back(i);
   const double imu_rate_hz =
       summary.imu_from_log && imu.size() > 1

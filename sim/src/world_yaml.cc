@@ -11,6 +11,7 @@
 #include <yaml-cpp/yaml.h>
 #include <Eigen/Geometry>
 
+#include "cairn/core/strings.h"
 #include "cairn/sim/world.h"
 
 namespace cairn::sim {
@@ -38,9 +39,7 @@ class Parser {
     for (const auto& kv : node) {
       const std::string name = kv.first.as<std::string>();
       if (allowed.count(name) == 0) {
-        std::string list;
-        for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        Fail(kv.first, key + "." + name, "unknown key (allowed: " + list + ")");
+        Fail(kv.first, key + "." + name, "unknown key (allowed: " + core::Join(allowed) + ")");
       }
     }
   }

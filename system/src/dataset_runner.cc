@@ -279,7 +279,7 @@ void FeedFrame(io::Dataset* dataset, std::size_t i, double timestamp, frontend::
   } catch (const io::ParseError& e) {
     slam->RecordUnreadableFrame(timestamp);
     ++summary->unreadable_frames;
-    summary->warnings.push_back(e.what());
+    summary->warnings.emplace_back(e.what());
     return;
   }
   switch (mode) {

@@ -29,7 +29,7 @@ std::string TempPath(const std::string& name) {
 }
 
 std::string WriteText(const std::string& name, const std::string& text) {
-  const std::string path = TempPath(name);
+  std::string path = TempPath(name);
   std::ofstream(path) << text;
   return path;
 }
@@ -179,6 +179,7 @@ TEST(BalProblem, NormalizationKeepsTheReprojectionErrors) {
   EXPECT_NEAR(BalCost(p), before, 1e-9 * before);
   // The point cloud is now centred with median absolute deviation 100.
   std::vector<double> x;
+  x.reserve(static_cast<std::size_t>(p.num_points()));
   for (int j = 0; j < p.num_points(); ++j) x.push_back(p.point(j)[0]);
   std::nth_element(x.begin(), x.begin() + x.size() / 2, x.end());
   EXPECT_NEAR(x[x.size() / 2], 0.0, 1e-9);

@@ -266,7 +266,7 @@ TEST(BundleAdjuster, RobustLossResistsOutliers) {
 }
 
 TEST(BundleAdjuster, OptionsCheckNamesTheField) {
-  auto expect_field = [](BundleAdjusterOptions options, const std::string& field) {
+  auto expect_field = [](const BundleAdjusterOptions& options, const std::string& field) {
     try {
       options.Check();
       ADD_FAILURE() << "no error for " << field;

@@ -90,6 +90,7 @@ TEST(PoseGraphOptimizer, NoiseFreeGraphFromChordalInitialisationIsExact) {
   EXPECT_EQ(s.initialization, "chordal");
   // Without vertex poses the anchor (vertex 0) sits at the origin.
   std::vector<SE3d> relative;
+  relative.reserve(truth.size());
   for (const SE3d& T : truth) relative.push_back(truth[0].Inverse() * T);
   EXPECT_LT(MaxPositionError(g, relative), 1e-8);
 }

@@ -299,6 +299,7 @@ TEST(MarginalizationTest, PriorDoesNotDependOnBlockAddresses) {
     Eigen::Vector3d z;
   };
   std::vector<Term> terms;  // two per landmark, each A0 x0 + A1 x1 + A l_j - z
+  terms.reserve(2 * kLandmarks);
   for (int j = 0; j < 2 * kLandmarks; ++j) {
     terms.push_back({random_matrix(), random_matrix(), random_matrix(),
                      Eigen::Vector3d(n(rng), n(rng), n(rng))});
@@ -317,6 +318,7 @@ TEST(MarginalizationTest, PriorDoesNotDependOnBlockAddresses) {
                                              landmark(j / 2)));
     }
     std::vector<double*> first;
+    first.reserve(kLandmarks);
     for (int j = 0; j < kLandmarks; ++j) first.push_back(landmark(j));
     MarginalizationResult result;
     EXPECT_TRUE(LinearizeAndMarginalize(&problem, ids, first, {poses[1].data()}, &result));

@@ -21,6 +21,7 @@ bool EvaluateTangent(const ceres::CostFunction& cost,
     params.push_back(parameters[i].data());
     ambient.emplace_back(num_residuals, sizes[i]);
   }
+  jac_ptrs.reserve(ambient.size());
   for (auto& a : ambient) jac_ptrs.push_back(a.data());
   residuals->resize(num_residuals);
   if (!cost.Evaluate(params.data(), residuals->data(), jac_ptrs.data())) return false;

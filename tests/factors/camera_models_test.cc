@@ -71,8 +71,8 @@ std::vector<Eigen::Vector3d> SpecialPoints() {
   std::vector<Eigen::Vector3d> points = {
       {0.0, 0.0, 1.5}, {1e-7, -2e-7, 1.0}, {3e-5, 1e-5, 0.8}, {2e-4, -1e-4, 1.2}, {-0.5, 0.3, 2.0}};
   if constexpr (Model::kType == CameraModelType::kEquidistant) {
-    points.push_back({1.0, 0.5, 0.0});
-    points.push_back({-0.3, 0.4, -0.2});
+    points.emplace_back(1.0, 0.5, 0.0);
+    points.emplace_back(-0.3, 0.4, -0.2);
   }
   return points;
 }
@@ -327,13 +327,13 @@ TYPED_TEST(CameraModelTest, ProjectUnprojectRoundTripOverTheDomain) {
 
 TYPED_TEST(CameraModelTest, AnalyticJacobiansMatchCentralDifferences) {
   using Model = TypeParam;
-  constexpr int N = Model::kNumParams;
+  constexpr int kNumParams = Model::kNumParams;
   const std::vector<double> params = Realistic<Model>::Params();
   for (const Eigen::Vector3d& point : TestPoints<Model>(21, 200)) {
     SCOPED_TRACE(::testing::Message() << "seed 21, point " << point.transpose());
     Eigen::Vector2d uv;
     Eigen::Matrix<double, 2, 3, Eigen::RowMajor> J_point;
-    Eigen::Matrix<double, 2, N, Eigen::RowMajor> J_params;
+    Eigen::Matrix<double, 2, kNumParams, Eigen::RowMajor> J_params;
     ASSERT_TRUE(ProjectAnalytic<Model>(params, point, &uv, &J_point, &J_params));
     // Central differences, step 1e-6 relative.
     Eigen::Matrix<double, 2, 3> num_point;
@@ -347,8 +347,8 @@ TYPED_TEST(CameraModelTest, AnalyticJacobiansMatchCentralDifferences) {
       ASSERT_TRUE(ProjectAnalytic<Model>(params, minus, &uv_minus, nullptr, nullptr));
       num_point.col(i) = (uv_plus - uv_minus) / (2 * h);
     }
-    Eigen::Matrix<double, 2, N> num_params;
-    for (int i = 0; i < N; ++i) {
+    Eigen::Matrix<double, 2, kNumParams> num_params;
+    for (int i = 0; i < kNumParams; ++i) {
       const double h = 1e-6 * std::max(1.0, std::abs(params[i]));
       std::vector<double> plus = params, minus = params;
       plus[i] += h;
@@ -365,7 +365,7 @@ TYPED_TEST(CameraModelTest, AnalyticJacobiansMatchCentralDifferences) {
         EXPECT_NEAR(J_point(r, c), num_point(r, c), 2e-6 * std::abs(num_point(r, c)) + 1e-6)
             << "d_uv_d_point(" << r << ", " << c << ")";
       }
-      for (int c = 0; c < N; ++c) {
+      for (int c = 0; c < kNumParams; ++c) {
         EXPECT_NEAR(J_params(r, c), num_params(r, c), 2e-6 * std::abs(num_params(r, c)) + 1e-6)
             << "d_uv_d_params(" << r << ", " << c << ")";
       }
@@ -375,19 +375,19 @@ TYPED_TEST(CameraModelTest, AnalyticJacobiansMatchCentralDifferences) {
 
 TYPED_TEST(CameraModelTest, JetProjectMatchesProjectWithJacobian) {
   using Model = TypeParam;
-  constexpr int N = Model::kNumParams;
-  using Jet = ceres::Jet<double, 3 + N>;
+  constexpr int kNumParams = Model::kNumParams;
+  using Jet = ceres::Jet<double, 3 + kNumParams>;
   const std::vector<double> params = Realistic<Model>::Params();
   for (const Eigen::Vector3d& point : TestPoints<Model>(31, 200)) {
     SCOPED_TRACE(::testing::Message() << "seed 31, point " << point.transpose());
     Eigen::Vector2d uv;
     Eigen::Matrix<double, 2, 3, Eigen::RowMajor> J_point;
-    Eigen::Matrix<double, 2, N, Eigen::RowMajor> J_params;
+    Eigen::Matrix<double, 2, kNumParams, Eigen::RowMajor> J_params;
     ASSERT_TRUE(ProjectAnalytic<Model>(params, point, &uv, &J_point, &J_params));
     Jet point_jet[3];
-    Jet params_jet[N];
+    Jet params_jet[kNumParams];
     for (int i = 0; i < 3; ++i) point_jet[i] = Jet(point[i], i);
-    for (int i = 0; i < N; ++i) params_jet[i] = Jet(params[i], 3 + i);
+    for (int i = 0; i < kNumParams; ++i) params_jet[i] = Jet(params[i], 3 + i);
     Jet uv_jet[2];
     ASSERT_TRUE(Model::Project(params_jet, point_jet, uv_jet));
     // Entry-wise: 1e-9 relative to the entry plus 1e-11 of the largest one, so that a small entry
@@ -395,10 +395,10 @@ TYPED_TEST(CameraModelTest, JetProjectMatchesProjectWithJacobian) {
     for (int r = 0; r < 2; ++r) {
       EXPECT_NEAR(uv_jet[r].a, uv[r], 1e-9);
       ASSERT_TRUE(uv_jet[r].v.allFinite());
-      Eigen::Matrix<double, 3 + N, 1> analytic;
+      Eigen::Matrix<double, 3 + kNumParams, 1> analytic;
       analytic << J_point.row(r).transpose(), J_params.row(r).transpose();
       const double scale = analytic.cwiseAbs().maxCoeff();
-      for (int c = 0; c < 3 + N; ++c) {
+      for (int c = 0; c < 3 + kNumParams; ++c) {
         EXPECT_NEAR(uv_jet[r].v[c], analytic[c], 1e-9 * std::abs(analytic[c]) + 1e-11 * scale)
             << "row " << r << " column " << c;
       }

@@ -32,8 +32,8 @@ Scene MakeScene(bool planar, std::uint32_t seed, const factors::Camera& camera) 
     Eigen::Vector2d a, b;
     if (!camera.Project(p, &a) || !camera.Project(cam2_from_cam1 * p, &b)) continue;
     if (!camera.IsInImage(a) || !camera.IsInImage(b)) continue;
-    s.uv1.push_back(a + Eigen::Vector2d(noise(rng), noise(rng)));
-    s.uv2.push_back(b + Eigen::Vector2d(noise(rng), noise(rng)));
+    s.uv1.emplace_back(a + Eigen::Vector2d(noise(rng), noise(rng)));
+    s.uv2.emplace_back(b + Eigen::Vector2d(noise(rng), noise(rng)));
   }
   // 10 % outliers.
   std::uniform_real_distribution<double> u(0.0, 639.0), v(0.0, 479.0);

@@ -375,7 +375,7 @@ TEST(TumViTest, ReadsTheAslLayoutWithACamchain) {
   std::string cam_rows = "#timestamp [ns],filename\n";
   for (int i = 0; i < 4; ++i) {
     const std::string t = std::to_string(1520530308199447626LL + 50'000'000LL * i);
-    cam_rows += t + "," + t + ".png\n";
+    cam_rows.append(t).append(",").append(t).append(".png\n");
     for (const std::string cam : {"cam0", "cam1"}) {
       fs::create_directories(mav0 / cam / "data");
       ASSERT_TRUE(cv::imwrite((mav0 / cam / "data" / (t + ".png")).string(), image));

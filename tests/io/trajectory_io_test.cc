@@ -31,7 +31,7 @@ class TrajectoryIoTest : public ::testing::Test {
 
   std::string Path(const std::string& name) const { return (dir_ / name).string(); }
   std::string Write(const std::string& name, const std::string& content) const {
-    const std::string path = Path(name);
+    std::string path = Path(name);
     std::ofstream(path) << content;
     return path;
   }

@@ -288,7 +288,8 @@ TEST(AlikeExtractorTest, ResizedInputMapsKeypointsBackAndHonoursMask) {
   EXPECT_LE(set.size(), 300);
   float max_x = 0.0f;
   for (const frontend::Keypoint& k : set.keypoints) max_x = std::max(max_x, k.x);
-  EXPECT_LT(max_x, gray.cols / 2 + 1.0f);
+  const int mask_width = gray.cols / 2;  // the mask's width
+  EXPECT_LT(max_x, static_cast<float>(mask_width) + 1.0f);
   EXPECT_GT(max_x, gray.cols / 4.0f) << "keypoints were not mapped back to full resolution";
   EXPECT_NO_THROW(frontend::CreateMatcher("alike", {{"min_similarity", "0.7"}}));
   // The extractor's keys are not the matcher's.

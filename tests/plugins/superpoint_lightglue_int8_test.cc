@@ -212,9 +212,10 @@ TEST(Int8LightGlue, RandomModelReproducesTheGoldenMatches) {
   for (std::size_t i = 0; i < golden.size(); i += 2) {
     reproduced += found.count({golden[i], golden[i + 1]});
   }
-  const double fraction = static_cast<double>(reproduced) / (golden.size() / 2);
+  const std::size_t num_golden = golden.size() / 2;  // (index0, index1) pairs
+  const double fraction = static_cast<double>(reproduced) / static_cast<double>(num_golden);
   std::printf("lightglue_random: %zu golden (fp32) matches, int8 %zu, reproduced %.3f\n",
-              golden.size() / 2, raw.size(), fraction);
+              num_golden, raw.size(), fraction);
   // The golden matches are mutual argmaxes with scores above the 0.1 threshold (the
   // exporter checks they are stable under 1e-5 perturbations, not under int8's ~1e-2): a few may
   // flip (measured: none). 0.8 fails a broken rewrite (per-column scales reversed: 15%).

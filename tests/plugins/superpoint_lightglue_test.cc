@@ -263,11 +263,13 @@ TEST(SuperPointPostProcess, UniformSelectionCoversEveryCellBeforeSecondBest) {
   std::vector<cv::Point2f> pts;
   std::vector<float> scores;
   for (int i = 0; i < 50; ++i) {
-    pts.emplace_back(5.0f + i % 10, 5.0f + i / 10);
+    const int column = i % 10, row = i / 10;
+    pts.emplace_back(5.0f + column, 5.0f + row);
     scores.push_back(0.9f - 0.001f * i);
   }
   for (int c = 1; c < 16; ++c) {
-    pts.emplace_back(50.0f * (c % 4) + 25.0f, 50.0f * (c / 4) + 25.0f);
+    const int cell_column = c % 4, cell_row = c / 4;
+    pts.emplace_back(50.0f * cell_column + 25.0f, 50.0f * cell_row + 25.0f);
     scores.push_back(0.1f + 0.01f * c);
   }
   const std::vector<int> chosen = SelectUniform(pts, scores, {200, 200}, 50.0f, 20);

@@ -84,7 +84,7 @@ TEST(ImuSynthesis, ConstantRotationAndCentripetalAcceleration) {
     const SE3d pose = spline.Pose(t);
     // The B-spline through points on a circle is a circle of slightly smaller radius
     // r (1 - (omega dt)^2 / 6 + ...): compare with the spline's own centripetal acceleration.
-    const Eigen::Vector3d p = pose.translation();
+    const Eigen::Vector3d& p = pose.translation();
     const double radius = Eigen::Vector2d(p.x(), p.y()).norm();
     const Eigen::Vector3d a_world(-omega * omega * p.x(), -omega * omega * p.y(), 0.0);
     EXPECT_NEAR(radius, r, r * (omega * dt) * (omega * dt) / 5.0);

@@ -81,7 +81,7 @@ void ExpectWorldEq(const World& a, const World& b) {
 }
 
 std::filesystem::path TempDir(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("cairn_sim_" + name);
+  std::filesystem::path dir = std::filesystem::temp_directory_path() / ("cairn_sim_" + name);
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

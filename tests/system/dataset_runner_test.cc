@@ -71,9 +71,8 @@ test::RenderedSequence BlackSequence() {
 }
 
 std::filesystem::path FreshFolder(const std::string& name) {
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() /
-      ("cairn_runner_test_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                              ("cairn_runner_test_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   return dir;
 }

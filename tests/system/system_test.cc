@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -337,6 +338,7 @@ TEST(SystemTest, DeterministicModeIsBitIdenticalWithinOneProcess) {
   const test::RenderedSequence& seq = StereoSequence();
   const RunResult a = RunSlam(FastOptions(frontend::SensorMode::kStereo, true), seq);
   std::vector<std::unique_ptr<double[]>> heap_noise;  // shift the allocator's state
+  heap_noise.reserve(1000);
   for (int i = 0; i < 1000; ++i) heap_noise.emplace_back(new double[1 + (i * 37) % 101]);
   const RunResult b = RunSlam(FastOptions(frontend::SensorMode::kStereo, true), seq);
   ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
@@ -344,7 +346,12 @@ TEST(SystemTest, DeterministicModeIsBitIdenticalWithinOneProcess) {
     double da[7], db[7];
     a.trajectory[i].world_from_body.ToData(da);
     b.trajectory[i].world_from_body.ToData(db);
-    ASSERT_EQ(0, std::memcmp(da, db, sizeof(da))) << "pose " << i << " differs";
+    for (int k = 0; k < 7; ++k) {  // bit-identical, not only equal (-0.0 != 0.0 here)
+      std::uint64_t bits_a = 0, bits_b = 0;
+      std::memcpy(&bits_a, &da[k], sizeof(double));
+      std::memcpy(&bits_b, &db[k], sizeof(double));
+      ASSERT_EQ(bits_a, bits_b) << "pose " << i << " differs in element " << k;
+    }
   }
 }
 

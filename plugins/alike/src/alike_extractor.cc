@@ -98,6 +98,7 @@ std::vector<int> SelectUniform(const std::vector<cv::Point2f>& points,
   }
   std::sort(ranked.begin(), ranked.end());
   std::vector<int> chosen;
+  chosen.reserve(static_cast<std::size_t>(std::max(budget, 0)));
   for (int k = 0; k < budget; ++k) chosen.push_back(order[ranked[k].second]);
   return chosen;
 }

@@ -261,6 +261,7 @@ std::vector<Tensor> OnnxModel::Run(const std::vector<std::string>& input_names,
     in_names.push_back(input_names[i].c_str());
   }
   std::vector<const char*> out_names;
+  out_names.reserve(output_names.size());
   for (const std::string& name : output_names) out_names.push_back(name.c_str());
 
   std::vector<Ort::Value> results;

@@ -71,7 +71,9 @@ SuperPointDetections SelectKeypoints(const cv::Mat& nms_scores, const RawHeadOpt
   }
   SuperPointDetections out;
   for (const auto& [score, index] : candidates) {
-    out.keypoints.emplace_back(static_cast<float>(index % w), static_cast<float>(index / w));
+    const int x = index % w;
+    const int y = index / w;  // row-major pixel index
+    out.keypoints.emplace_back(static_cast<float>(x), static_cast<float>(y));
     out.scores.push_back(score);
   }
   return out;

@@ -53,7 +53,7 @@ inline void RequireFinite(std::string_view owner, std::string_view field, double
 // Require with a fixed owner prefix "<owner>." (empty owner: no prefix).
 class Checker {
  public:
-  explicit Checker(std::string owner) : prefix_(owner.empty() ? owner : owner + ".") {}
+  explicit Checker(const std::string& owner) : prefix_(owner.empty() ? owner : owner + ".") {}
 
   template <typename... Parts>
   void operator()(bool ok, const Parts&... parts) const {

@@ -84,7 +84,7 @@ class Sim3 {
   static Sim3 Exp(const Vector7& xi, Matrix7* d_exp_d_xi = nullptr) {
     using std::exp;
     const Vector3 phi = xi.template segment<3>(3);
-    const T sigma = xi(6);
+    const T& sigma = xi(6);
     if (d_exp_d_xi != nullptr) *d_exp_d_xi = RightJacobian(xi);
     return Sim3(SO3<T>::Exp(phi), W(phi, sigma) * xi.template head<3>(), exp(sigma));
   }

@@ -80,6 +80,7 @@ struct CameraFrame {
 };
 
 // One element of the stream.
+// NOLINTNEXTLINE(bugprone-exception-escape): variant's = never reaches std::get's throw
 struct Measurement {
   std::variant<CameraFrame, ImuSample> data;
 

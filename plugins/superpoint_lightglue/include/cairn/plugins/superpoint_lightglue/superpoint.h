@@ -82,7 +82,7 @@ class SuperPointExtractor final : public frontend::FeatureExtractor {
   std::string name() const override { return "superpoint_lightglue"; }
 
   // SL-SLAM's adaptive threshold uses the number of matches of the previous frame.
-  void SetLastMatchCount(int matches) { last_matches_ = matches; }
+  void SetLastMatchCount(int matches) override { last_matches_ = matches; }
   // The threshold used by the last Extract call.
   double last_threshold() const { return last_threshold_; }
   // Network-resolution output of the last call (before thresholding/selection), for tests.
