@@ -39,7 +39,9 @@ class Parser {
     for (const auto& kv : node) {
       const std::string name = kv.first.as<std::string>();
       if (allowed.count(name) == 0) {
-        Fail(kv.first, key + "." + name, "unknown key (allowed: " + core::Join(allowed) + ")");
+        std::string list;
+        for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        Fail(kv.first, core::StrCat(key, ".", name), "unknown key (allowed: " + list + ")");
       }
     }
   }

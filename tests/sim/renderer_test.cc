@@ -86,7 +86,7 @@ std::string WriteCheckerImage() {
   for (int r = 0; r < 64; ++r) {
     for (int c = 0; c < 64; ++c) image.at<std::uint8_t>(r, c) = ((r / 16 + c / 16) % 2) ? 255 : 0;
   }
-  const std::string path =
+  std::string path =
       (std::filesystem::temp_directory_path() / "cairn_sim_renderer_test_checker.png").string();
   cv::imwrite(path, image);
   return path;

@@ -26,7 +26,7 @@ SE3Spline RandomSpline(std::mt19937& rng, int num_control_points, double start_t
   std::vector<Eigen::Vector3d> positions{test::RandomVector3(rng, 1.0)};
   for (int k = 1; k < num_control_points; ++k) {
     rotations.push_back(rotations.back() * SO3d::Exp(test::RandomVector3(rng, 0.3)));
-    positions.push_back(positions.back() + test::RandomVector3(rng, 0.2));
+    positions.emplace_back(positions.back() + test::RandomVector3(rng, 0.2));
   }
   return SE3Spline(start_time, knot_spacing, rotations, positions);
 }
