@@ -6,6 +6,7 @@
 #include <ceres/types.h>
 
 #include "cairn/core/enum_names.h"
+#include "cairn/frontend/place_recognizer.h"
 #include "cairn/frontend/registry.h"
 #include "cairn/system/system.h"
 
@@ -63,13 +64,14 @@ void BindPluginOption(const io::ConfigNode& map, const frontend::OptionDoc& doc,
 // known ones.
 template <typename Interface>
 void BindPluginOptions(const io::ConfigNode& node, const std::string& key,
-                       const std::string& plugin, frontend::PluginOptions* options) {
+                       const std::string& plugin, frontend::PluginOptions* options,
+                       const std::string& name_key = "features") {
   const frontend::PluginRegistry& registry = frontend::BuiltinPlugins();
   const frontend::PluginOptionsInfo* info = nullptr;
   try {
     info = &registry.OptionsOf<Interface>(plugin);
   } catch (const std::invalid_argument& e) {
-    node.Child("features").value_or(node).Fail(e.what());
+    node.Child(name_key).value_or(node).Fail(e.what());
   }
   const std::optional<io::ConfigNode> child = node.Child(key);
   if (child) {
@@ -195,12 +197,69 @@ void BindSmoother(const io::ConfigNode& node, backend::SmootherOptions* o) {
 
 }  // namespace
 
+void BindPlaceRecognition(const io::ConfigNode& node, PlaceRecognitionOptions* o) {
+  node.Get("plugin", &o->plugin);
+  if (o->plugin.empty()) {
+    if (node.Child("options")) node.Fail("options given without a plugin");
+    return;
+  }
+  BindPluginOptions<frontend::PlaceRecognizer>(node, "options", o->plugin, &o->options, "plugin");
+}
+
+void BindLoopClosing(const io::ConfigNode& node, frontend::LoopClosingOptions* o) {
+  node.Get("enabled", &o->enabled);
+  node.Get("min_keyframe_gap", &o->min_keyframe_gap);
+  node.Get("min_map_keyframes", &o->min_map_keyframes);
+  node.Get("covisibility_weight", &o->covisibility_weight);
+  node.Get("min_shared_words_fraction", &o->min_shared_words_fraction);
+  node.Get("group_size", &o->group_size);
+  node.Get("group_score_ratio", &o->group_score_ratio);
+  node.Get("consistent_keyframes", &o->consistent_keyframes);
+  node.Get("max_candidates", &o->max_candidates);
+  node.Get("min_matches", &o->min_matches);
+  BindFloat(node, "projection_radius", &o->projection_radius);
+  node.Get("projection_keyframes", &o->projection_keyframes);
+  node.Get("min_loop_matches", &o->min_loop_matches);
+  node.Get("pixel_sigma", &o->pixel_sigma);
+  if (auto r = node.Child("ransac")) {
+    r->Get("chi2_threshold", &o->ransac.chi2_threshold);
+    r->Get("max_iterations", &o->ransac.ransac.max_iterations);
+    r->Get("probability", &o->ransac.ransac.probability);
+    r->Get("min_inliers", &o->ransac.ransac.min_inliers);
+  }
+  if (auto r = node.Child("refinement")) {
+    r->Get("chi2_threshold", &o->refinement.chi2_threshold);
+    r->Get("first_iterations", &o->refinement.first_iterations);
+    r->Get("second_iterations", &o->refinement.second_iterations);
+    r->Get("min_inliers", &o->refinement.min_inliers);
+  }
+}
+
+void BindLoopCorrection(const io::ConfigNode& node, backend::LoopCorrectionOptions* o) {
+  node.Get("min_covisibility_weight", &o->min_covisibility_weight);
+  node.Get("min_loop_link_weight", &o->min_loop_link_weight);
+  node.Get("max_iterations", &o->solver.max_iterations);
+}
+
+void BindGlobalBA(const io::ConfigNode& node, SystemOptions* o) {
+  node.Get("global_ba", &o->global_ba_after_loop);
+  node.Get("global_ba_iterations", &o->global_ba.solver.max_iterations);
+}
+
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
   node.Get("deterministic", &options->deterministic);
   node.Get("queue_capacity", &options->queue_capacity);
   node.Get("loop_queue_capacity", &options->loop_queue_capacity);
   if (auto c = node.Child("tracker")) BindTracker(*c, &options->tracker);
   if (auto c = node.Child("smoother")) BindSmoother(*c, &options->smoother);
+  if (auto c = node.Child("place_recognition")) {
+    BindPlaceRecognition(*c, &options->place_recognition);
+  }
+  if (auto c = node.Child("loop_closing")) BindLoopClosing(*c, &options->loop_closing);
+  if (auto c = node.Child("loop_correction")) {
+    BindLoopCorrection(*c, &options->loop_correction);
+    BindGlobalBA(*c, options);
+  }
 }
 
 SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults) {

@@ -22,3 +22,14 @@ cairn_add_test(frontend local_mapper SOURCES local_mapper_test.cc
                DEPS cairn::frontend cairn_test_plugin_registry)
 cairn_add_test(frontend tracker SOURCES tracker_test.cc
                DEPS cairn::frontend cairn::plugins cairn::sim cairn::io)
+
+# Geometric verification (OpenGV minimal solvers in RANSAC, Sim(3)/SE(3) refinement) on synthetic
+# correspondences with known answers.
+cairn_add_test(frontend geometric_solvers
+               SOURCES absolute_pose_ransac_test.cc point_cloud_ransac_test.cc
+                       two_view_refinement_test.cc
+               DEPS cairn::frontend cairn_synthetic_geometry)
+
+# Loop closing: detection with hand-made descriptions, verification of a known loop.
+cairn_add_test(frontend loop_closer SOURCES loop_closer_test.cc
+               DEPS cairn::frontend cairn::plugin_bow cairn::plugins)

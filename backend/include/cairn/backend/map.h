@@ -63,27 +63,21 @@
 
 #include "cairn/factors/imu_preintegration.h"
 #include "cairn/factors/se3.h"
+#include "cairn/factors/visual_measurement.h"
 
 namespace cairn::backend {
 
 using KeyframeId = std::int64_t;
 using LandmarkId = std::int64_t;
 
-struct Observation {
+// One visual measurement (factors/visual_measurement.h) of landmark landmark_id by a camera of
+// keyframe keyframe_id.
+struct Observation : factors::VisualMeasurement {
   KeyframeId keyframe_id = -1;
-  int camera_index = 0;  // index into the CameraRig
   LandmarkId landmark_id = -1;
-  Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // pixels
-  // Stereo: the pixel of the same landmark in camera right_camera_index at the same time.
-  std::optional<Eigen::Vector2d> uv_right;
-  int right_camera_index = -1;
-  // RGB-D: depth along the optical axis of camera_index (m), with its sigma (m).
-  std::optional<double> depth;
-  double depth_sigma = 0.01;
-  double sigma = 1.0;  // pixel noise sigma, both axes and both images (pixels, > 0)
-
-  bool IsStereo() const { return uv_right.has_value(); }
-  bool HasDepth() const { return depth.has_value(); }
+  // The feature of the keyframe's camera_index feature set that made it (the front-end's
+  // keyframe features: loop closure and relocalisation match through it); -1 when unknown.
+  int feature_index = -1;
 };
 
 struct Keyframe {
@@ -236,12 +230,16 @@ class Map {
   void EraseObservation(KeyframeId keyframe, int camera, LandmarkId landmark);
   KeyframeId ChooseParent(KeyframeId id, KeyframeId excluded) const;
   void RefreshHostedLandmarks(KeyframeId host);
+  void Unhost(const Landmark& landmark);  // drops an inverse-depth landmark from hosted_
+  void EraseLandmark(LandmarkId id);      // from landmarks_ and hosted_ (observations gone)
   Eigen::Vector3d InverseDepthPoint(const Landmark& l) const;
 
   std::map<KeyframeId, Keyframe> keyframes_;
   std::map<LandmarkId, Landmark> landmarks_;
   std::map<KeyframeId, std::map<KeyframeId, int>> covisibility_;
   std::map<KeyframeId, KeyframeId> parent_;  // root maps to -1
+  // Host keyframe -> its inverse-depth landmarks (so that a pose change refreshes only those).
+  std::map<KeyframeId, std::set<LandmarkId>> hosted_;
   int num_observations_ = 0;
   MutexHolder mutex_;
 };

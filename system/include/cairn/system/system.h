@@ -2,8 +2,9 @@
 // flow"): the Tracker (frontend/tracker.h; with its FrameBuilder, LocalMap and the
 // LocalMapper's InsertKeyframe half), the LocalMapper's Process half (map upkeep, the window
 // optimisation by backend::Smoother behind frontend::KeyframeOptimizer, redundant keyframe
-// culling) and the loop-closer stage (frontend::KeyframeConsumer; today a KeyframeRecorder that
-// only records the ids of finished keyframes, no loop detection).
+// culling) and the loop-closer stage (frontend::LoopCloser when place recognition is configured:
+// detection and verification; the correction and the global BA it triggers are applied by the
+// mapping thread, docs/loop_closing.md).
 //
 //   system::SystemOptions options = system::LoadSystemOptions("examples/config/euroc.yaml");
 //   system::System slam(options, dataset->rig());
@@ -44,9 +45,14 @@
 
 #include <opencv2/core.hpp>
 
+#include "cairn/backend/global_bundle_adjustment.h"
+#include "cairn/backend/loop_correction.h"
 #include "cairn/backend/map.h"
 #include "cairn/backend/smoother.h"
 #include "cairn/factors/camera_rig.h"
+#include "cairn/frontend/keyframe_features.h"
+#include "cairn/frontend/loop_closer.h"
+#include "cairn/frontend/place_recognizer.h"
 #include "cairn/frontend/registry.h"
 #include "cairn/frontend/tracker.h"
 #include "cairn/io/config.h"
@@ -54,9 +60,38 @@
 
 namespace cairn::system {
 
+// Place recognition, shared by loop closing and relocalisation (config `place_recognition:
+// {plugin: bow, options: {vocabulary: FILE, ...}}`, docs/place_recognition.md). No plugin: no
+// loop closing and no relocalisation.
+struct PlaceRecognitionOptions {
+  std::string plugin;               // registry name of a PlaceRecognizer ("bow"); "" = none
+  frontend::PluginOptions options;  // the plugin's options (bow: vocabulary, ...)
+};
+
+// Global BA after a loop: 10 iterations (ORB-SLAM), chi-square outlier rejection.
+inline backend::GlobalBundleAdjustmentOptions LoopGlobalBundleAdjustmentDefaults() {
+  backend::GlobalBundleAdjustmentOptions o;
+  o.solver.max_iterations = 10;
+  o.reject_outliers = true;
+  return o;
+}
+
 struct SystemOptions {
   frontend::TrackerOptions tracker;  // tracker.mode selects TrackMono / TrackStereo / TrackRgbd
   backend::SmootherOptions smoother;
+  PlaceRecognitionOptions place_recognition;
+  // Loop detection and verification (frontend/loop_closer.h; `loop_closing: {...}`) and the
+  // correction of the map (backend/loop_correction.h; `loop_correction: {...}`). Active when a
+  // place recognizer is configured and loop_closing.enabled. The scale is fixed (SE(3)) except
+  // in mono mode (Sim(3)).
+  frontend::LoopClosingOptions loop_closing;
+  backend::LoopCorrectionOptions loop_correction;
+  // Global bundle adjustment after each loop (`loop_correction: {global_ba: ...,
+  // global_ba_iterations: ...}`): inline in deterministic mode; in real-time mode on a copy of the
+  // Map in a thread of its own, merged by the mapping thread when done (keyframes added meanwhile
+  // corrected through the spanning tree), abandoned when a newer loop arrives.
+  bool global_ba_after_loop = true;
+  backend::GlobalBundleAdjustmentOptions global_ba = LoopGlobalBundleAdjustmentDefaults();
   bool deterministic = false;    // all stages inline (see the header comment)
   int queue_capacity = 4;        // real-time: keyframe updates waiting for the mapper (>= 1)
   int loop_queue_capacity = 16;  // real-time: keyframes waiting for the loop closer (>= 1)
@@ -70,6 +105,19 @@ struct SystemOptions {
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options);
 // Loads and Check()s a configuration file; throws io::ParseError naming the file, line and key.
 SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults = SystemOptions());
+
+// One loop the System applied: the loop closer's verification and the correction's figures.
+struct LoopRecord {
+  frontend::LoopEvent event;
+  backend::LoopCorrectionSummary correction;
+  // How far the correction moved the query keyframe (m, degrees).
+  double query_translation_correction = 0.0;
+  double query_rotation_correction_deg = 0.0;
+  // The global BA that followed (run = false: none, or abandoned for a newer loop).
+  bool global_ba_run = false;
+  backend::GlobalBundleAdjustmentSummary global_ba;
+  double global_ba_seconds = 0.0;
+};
 
 // One frame of the run.
 struct FrameRecord {
@@ -115,6 +163,17 @@ class System {
   std::vector<frontend::RemovedKeyframe> RemovedKeyframes() const;
   // The keyframe ids the loop-closer stage has received so far, in order.
   std::vector<backend::KeyframeId> LoopCloserKeyframes() const;
+  // The features of every keyframe in the Map (filled by the mapping stage before the loop
+  // closer receives the keyframe; thread-safe).
+  const frontend::KeyframeFeatureStore& keyframe_features() const;
+  // The place recognizer (null without place_recognition.plugin); its database holds the
+  // keyframes the loop closer has seen.
+  const frontend::PlaceRecognizer* place_recognizer() const;
+  // Loops applied so far (thread-safe), every verified loop candidate, accepted or rejected,
+  // and the loop closer's counts (zero without loop closing).
+  std::vector<LoopRecord> Loops() const;
+  std::vector<frontend::LoopEvent> LoopEvents() const;
+  frontend::LoopCloserSummary LoopSummary() const;
   // The back-end map (threading contract of map.h: hold map().ReadLock() while reading).
   const backend::Map& map() const;
   const frontend::Tracker& tracker() const;
