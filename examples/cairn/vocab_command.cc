@@ -176,7 +176,7 @@ void RegisterVocabCommand(CLI::App* app) {
   train->add_option("--features", t->features, "feature extractor plugin")->capture_default_str();
   train->add_option("--feature-option", t->feature_options,
                     "an option of the extractor, KEY=VALUE (repeatable)");
-  train->add_option("--out", t->out, "vocabulary file to write")->check(NonEmptyPath)->required();
+  train->add_option("--out", t->out, "vocabulary file to write")->check(kNonEmptyPath)->required();
   train->add_option("--format", t->format, "output format")
       ->check(CLI::IsMember({"cairn", "orbslam_text"}))
       ->capture_default_str();
@@ -190,11 +190,11 @@ void RegisterVocabCommand(CLI::App* app) {
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   train->add_option("--max-images", t->max_images, "use at most this many images, evenly spaced")
-      ->check(NonNegativeInteger);
+      ->check(kNonNegativeInteger);
   train
       ->add_option("--max-descriptors", t->max_descriptors,
                    "keep the strongest descriptors per image (0: all)")
-      ->check(NonNegativeInteger);
+      ->check(kNonNegativeInteger);
   train->add_option("--seed", t->seed, "seed of the k-means++ draws")->capture_default_str();
   train->add_flag("--force", t->force, "overwrite an existing --out");
   train->callback([t] { RunTrain(*t); });
