@@ -40,7 +40,8 @@ Scene MakeScene(int n, bool monocular) {
     for (int k = 0; k < kPointsPerKeyframe; ++k) {
       Landmark l;
       l.id = static_cast<LandmarkId>(i) * kPointsPerKeyframe + k;
-      l.point_in_world = drifted[i] * Eigen::Vector3d(0.1 * (k % 6) - 0.3, 0.1 * (k / 6), 4.0);
+      const int column = k % 6, row = k / 6;  // a 6-wide grid
+      l.point_in_world = drifted[i] * Eigen::Vector3d(0.1 * column - 0.3, 0.1 * row, 4.0);
       scene.map.AddLandmark(l);
     }
     Keyframe kf;

@@ -35,7 +35,7 @@ constexpr int kFrames = 40;
 // ORB features (1,000 per frame) of the first kFrames EuRoC V1_01 micro frames; empty when absent.
 std::vector<frontend::FeatureSet> LoadFeatures() {
   std::vector<std::string> dirs;
-  if (const char* env = std::getenv("CAIRN_DATA_DIR")) dirs.push_back(env);
+  if (const char* env = std::getenv("CAIRN_DATA_DIR")) dirs.emplace_back(env);
   dirs.push_back(std::string(CAIRN_CONFIGURED_SOURCE_DIR) + "/../shared/data");
   for (const std::string& dir : dirs) {
     const std::filesystem::path folder =

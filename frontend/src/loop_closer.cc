@@ -32,7 +32,7 @@ LoopCloser::LoopCloser(LoopClosingOptions options, bool fix_scale,
                        const factors::CameraRig& tracking_rig, PlaceRecognizer* recognizer,
                        const KeyframeFeatureStore* store, const backend::Map* map,
                        std::unique_ptr<Matcher> matcher, LoopSink sink)
-    : options_(std::move(options)),
+    : options_(options),
       fix_scale_(fix_scale),
       rig_(tracking_rig),
       recognizer_(recognizer),

@@ -39,7 +39,8 @@ struct DriftedMap {
 
 Eigen::Vector3d PointOf(int i, int k) {
   const SE3d T = TruePose(i);
-  return T * Eigen::Vector3d(0.4 * (k % 4) - 0.6, 0.3 * (k / 4) - 0.3, 3.0 + 0.1 * k);
+  const int column = k % 4, row = k / 4;  // a 4-wide grid
+  return T * Eigen::Vector3d(0.4 * column - 0.6, 0.3 * row - 0.3, 3.0 + 0.1 * k);
 }
 
 Observation Obs(KeyframeId kf, LandmarkId lid) {

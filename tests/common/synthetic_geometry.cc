@@ -106,7 +106,7 @@ Eigen::Vector3d PointInBothViews(std::mt19937& rng, const factors::Camera& camer
                                  const factors::SE3d& cam2_from_cam1, bool collinear) {
   const Eigen::Vector3d line_start(-1.0, -0.3, 4.5), line_direction(1.0, 0.2, 0.3);
   for (;;) {
-    const Eigen::Vector3d p1 =
+    Eigen::Vector3d p1 =
         collinear
             ? Eigen::Vector3d(line_start + Uniform(rng, 0.0, 2.5) * line_direction.normalized())
             : Eigen::Vector3d(Uniform(rng, -3, 3), Uniform(rng, -2, 2), Uniform(rng, 3, 8));

@@ -173,6 +173,7 @@ TEST_F(BowDatabaseTest, DescribeRejectsFeaturesTheVocabularyWasNotTrainedFor) {
 TEST_F(BowDatabaseTest, ConcurrentAddEraseAndQueryAreSafe) {
   BowPlaceRecognizer recognizer(vocabulary_, 1);
   std::vector<PlaceDescription> descriptions;
+  descriptions.reserve(60);
   for (int k = 0; k < 60; ++k) descriptions.push_back(recognizer.Describe(View(k % 30, 6, 80, k)));
   for (int k = 0; k < 30; ++k) recognizer.Add(k, descriptions[k]);
   std::atomic<bool> done{false};

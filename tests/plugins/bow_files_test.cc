@@ -30,6 +30,7 @@ void WriteFile(const std::string& path, const std::string& bytes) {
 // A trained k = 4, L = 3 ORB-like vocabulary (binary) over 8 random images.
 Vocabulary TrainedVocabulary() {
   std::vector<cv::Mat> images;
+  images.reserve(8);
   for (int i = 0; i < 8; ++i) images.push_back(test::RandomBinary(120, 32, 300 + i));
   VocabularyTrainingOptions options;
   options.branching = 4;

@@ -132,6 +132,7 @@ TEST(BowVocabularyTest, ConstructorRejectsBrokenTrees) {
 std::vector<cv::Mat> ClusteredImages(cv::Mat* centers) {
   *centers = test::RandomBinary(4, 32, 7);
   std::vector<cv::Mat> images;
+  images.reserve(4);
   for (int c = 0; c < 4; ++c) images.push_back(test::NoisyCopies(centers->row(c), 60, 3, 100 + c));
   return images;
 }
@@ -188,6 +189,7 @@ TEST(BowVocabularyTest, IdfIsLogOfImagesOverImagesWithTheWord) {
 
 TEST(BowVocabularyTest, TrainingIsDeterministicForASeedAndRespectsKAndL) {
   std::vector<cv::Mat> images;
+  images.reserve(6);
   for (int i = 0; i < 6; ++i) images.push_back(test::RandomBinary(300, 32, 50 + i));
   VocabularyTrainingOptions options;
   options.branching = 5;

@@ -155,8 +155,9 @@ TEST(LongLoop, IsTexturedEverywhere) {
     EXPECT_GT(corners.size(), 300u);
     // Corners in every quarter of the image.
     int quarters[4] = {0, 0, 0, 0};
+    const int half_width = frame.image.cols / 2, half_height = frame.image.rows / 2;
     for (const cv::KeyPoint& k : corners) {
-      ++quarters[(k.pt.x > frame.image.cols / 2 ? 1 : 0) + (k.pt.y > frame.image.rows / 2 ? 2 : 0)];
+      ++quarters[(k.pt.x > half_width ? 1 : 0) + (k.pt.y > half_height ? 2 : 0)];
     }
     for (const int count : quarters) EXPECT_GT(count, 30);
   }
