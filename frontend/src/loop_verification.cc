@@ -123,6 +123,117 @@ Sim3d BodyFrames(const Sim3d& cam1_from_cam2, const SE3d& body_from_cam) {
 
 }  // namespace
 
+namespace {
+
+// Copies what verification needs under the Map's read lock; false when a keyframe or its
+// features are gone.
+bool TakeSnapshot(const backend::Map& map, const KeyframeFeatureStore& store,
+                  backend::KeyframeId query, backend::KeyframeId candidate,
+                  const SE3d& body_from_cam, int projection_keyframes, Snapshot* s,
+                  LoopEvent* event) {
+  std::shared_ptr<const FeatureSet> fq = store.Find(query), fc = store.Find(candidate);
+  auto lock = map.ReadLock();
+  if (!fq || !fc || !map.HasKeyframe(query) || !map.HasKeyframe(candidate)) return false;
+  event->timestamp = map.keyframe(query).timestamp;
+  event->match_timestamp = map.keyframe(candidate).timestamp;
+  s->world_from_query = map.keyframe(query).WorldFromBody();
+  s->world_from_match = map.keyframe(candidate).WorldFromBody();
+  s->path_length = PathLength(map, candidate, query);
+  s->query = ViewOf(map, query, std::move(fq), body_from_cam);
+  s->candidate = ViewOf(map, candidate, std::move(fc), body_from_cam);
+  for (const KeyframeView* v : {&s->query, &s->candidate}) {
+    for (backend::LandmarkId l : v->landmarks) {
+      if (l >= 0) s->points[l] = map.landmark(l).point_in_world;
+    }
+  }
+  std::vector<backend::KeyframeId> group{candidate};
+  for (backend::KeyframeId k : map.BestCovisible(candidate, projection_keyframes)) {
+    group.push_back(k);
+  }
+  s->neighbourhood = NeighbourhoodLandmarks(map, store, group);
+  return true;
+}
+
+// RANSAC then two-way refinement: cam1_from_cam2 and its inliers, or the failed stage.
+struct TwoViewResult {
+  bool success = false;
+  const char* stage = "";
+  std::string reason;
+  Sim3d cam1_from_cam2;
+  std::vector<int> inliers;
+};
+
+TwoViewResult EstimateTwoView(const std::vector<KeyframeMatch>& km, const factors::Camera& camera,
+                              bool fix_scale, const LoopClosingOptions& o, LoopEvent* event) {
+  TwoViewResult out;
+  const SimilarityEstimate ransac = EstimateSimilarity(km, camera, camera, o.ransac);
+  event->ransac_inliers = static_cast<int>(ransac.inliers.size());
+  if (!ransac.success) {
+    out.stage = "ransac";
+    out.reason = ransac.reason;
+    return out;
+  }
+  out.stage = "refinement";
+  if (fix_scale) {
+    const PoseEstimate r = RefineRigid(
+        km, camera, camera, SE3d(ransac.transform.rotation(), ransac.transform.translation()),
+        o.refinement);
+    out.success = r.success;
+    out.reason = r.reason;
+    out.cam1_from_cam2 = Sim3d(r.transform);
+    out.inliers = r.inliers;
+  } else {
+    const SimilarityEstimate r =
+        RefineSimilarity(km, camera, camera, ransac.transform, o.refinement);
+    out.success = r.success;
+    out.reason = r.reason;
+    out.cam1_from_cam2 = r.transform;
+    out.inliers = r.inliers;
+  }
+  return out;
+}
+
+// The candidate's neighbourhood projected into the query keyframe with cam1_from_cam2: a feature
+// set of the projected landmarks (their observing descriptors) and the guided-search options.
+struct Projection {
+  FeatureSet features;
+  MatchOptions guided;
+  std::vector<const ProjectedLandmark*> sources;  // per projected feature
+};
+
+Projection Project(const Snapshot& s, const Sim3d& cam1_from_cam2, const factors::Camera& camera,
+                   float radius) {
+  const Sim3d cam2_from_cam1 = cam1_from_cam2.Inverse();
+  Projection p;
+  const FeatureSet& q = *s.query.features;
+  p.features.metric = q.metric;
+  p.features.descriptor_type = q.descriptor_type;
+  p.features.has_orientation = q.has_orientation;
+  p.features.image_size = q.image_size;
+  p.features.level_scales = q.level_scales;
+  std::vector<cv::Mat> rows;
+  for (const ProjectedLandmark& l : s.neighbourhood) {
+    Eigen::Vector2d uv;
+    const Eigen::Vector3d p2 = cam2_from_cam1 * (s.candidate.cam_from_world * l.point_in_world);
+    if (p2.z() <= 0.0 || !camera.Project(p2, &uv) || uv.x() < 0 || uv.y() < 0 ||
+        uv.x() > camera.width() - 1 || uv.y() > camera.height() - 1) {
+      continue;
+    }
+    Keypoint kp = l.keypoint;
+    kp.x = static_cast<float>(uv.x());
+    kp.y = static_cast<float>(uv.y());
+    p.features.keypoints.push_back(kp);
+    rows.push_back(l.descriptor);
+    p.guided.predicted_in_b.emplace_back(kp.x, kp.y);
+    p.guided.search_radii.push_back(radius * kp.scale);
+    p.sources.push_back(&l);
+  }
+  if (!rows.empty()) cv::vconcat(rows, p.features.descriptors);
+  return p;
+}
+
+}  // namespace
+
 std::optional<LoopClosure> LoopCloser::Verify(backend::KeyframeId query,
                                               backend::KeyframeId candidate, LoopEvent* event) {
   const core::SteadyClock::time_point start = core::SteadyClock::now();
@@ -137,29 +248,9 @@ std::optional<LoopClosure> LoopCloser::Verify(backend::KeyframeId query,
   const SE3d& body_from_cam = rig_.body_from_cam(0);
   const factors::Camera& camera = rig_.camera(0);
   Snapshot s;
-  {
-    std::shared_ptr<const FeatureSet> fq = store_->Find(query), fc = store_->Find(candidate);
-    auto lock = map_->ReadLock();
-    if (!fq || !fc || !map_->HasKeyframe(query) || !map_->HasKeyframe(candidate)) {
-      return reject("matching", "keyframe or its features no longer stored");
-    }
-    event->timestamp = map_->keyframe(query).timestamp;
-    event->match_timestamp = map_->keyframe(candidate).timestamp;
-    s.world_from_query = map_->keyframe(query).WorldFromBody();
-    s.world_from_match = map_->keyframe(candidate).WorldFromBody();
-    s.path_length = PathLength(*map_, candidate, query);
-    s.query = ViewOf(*map_, query, std::move(fq), body_from_cam);
-    s.candidate = ViewOf(*map_, candidate, std::move(fc), body_from_cam);
-    for (const KeyframeView* v : {&s.query, &s.candidate}) {
-      for (backend::LandmarkId l : v->landmarks) {
-        if (l >= 0) s.points[l] = map_->landmark(l).point_in_world;
-      }
-    }
-    std::vector<backend::KeyframeId> group{candidate};
-    for (backend::KeyframeId k : map_->BestCovisible(candidate, options_.projection_keyframes)) {
-      group.push_back(k);
-    }
-    s.neighbourhood = NeighbourhoodLandmarks(*map_, *store_, group);
+  if (!TakeSnapshot(*map_, *store_, query, candidate, body_from_cam, options_.projection_keyframes,
+                    &s, event)) {
+    return reject("matching", "keyframe or its features no longer stored");
   }
 
   // 1. Feature matches whose features both have (different) landmarks.
@@ -175,28 +266,11 @@ std::optional<LoopClosure> LoopCloser::Verify(backend::KeyframeId query,
                                   std::to_string(options_.min_matches));
   }
 
-  // 2. RANSAC and refinement by two-way reprojection errors.
-  const std::vector<KeyframeMatch> km = ToKeyframeMatches(s, matches, options_.pixel_sigma);
-  const SimilarityEstimate ransac = EstimateSimilarity(km, camera, camera, options_.ransac);
-  event->ransac_inliers = static_cast<int>(ransac.inliers.size());
-  if (!ransac.success) return reject("ransac", ransac.reason);
-  Sim3d cam1_from_cam2;
-  std::vector<int> inliers;
-  if (fix_scale_) {
-    const PoseEstimate r = RefineRigid(
-        km, camera, camera, SE3d(ransac.transform.rotation(), ransac.transform.translation()),
-        options_.refinement);
-    if (!r.success) return reject("refinement", r.reason);
-    cam1_from_cam2 = Sim3d(r.transform);
-    inliers = r.inliers;
-  } else {
-    const SimilarityEstimate r =
-        RefineSimilarity(km, camera, camera, ransac.transform, options_.refinement);
-    if (!r.success) return reject("refinement", r.reason);
-    cam1_from_cam2 = r.transform;
-    inliers = r.inliers;
-  }
-  event->match_S_query = BodyFrames(cam1_from_cam2, body_from_cam);
+  // 2. RANSAC, refinement by two-way reprojection errors, drift plausibility.
+  const TwoViewResult two_view = EstimateTwoView(
+      ToKeyframeMatches(s, matches, options_.pixel_sigma), camera, fix_scale_, options_, event);
+  if (!two_view.success) return reject(two_view.stage, two_view.reason);
+  event->match_S_query = BodyFrames(two_view.cam1_from_cam2, body_from_cam);
   if (!PlausibleDrift(options_, s, event)) {
     return reject("drift",
                   "the loop implies a jump of " + std::to_string(event->implied_correction) +
@@ -205,51 +279,27 @@ std::optional<LoopClosure> LoopCloser::Verify(backend::KeyframeId query,
   }
 
   // 3. Projection matching of the candidate's neighbourhood into the query keyframe.
-  const Sim3d cam2_from_cam1 = cam1_from_cam2.Inverse();
-  FeatureSet projected;
-  projected.metric = s.query.features->metric;
-  projected.descriptor_type = s.query.features->descriptor_type;
-  projected.has_orientation = s.query.features->has_orientation;
-  projected.image_size = s.query.features->image_size;
-  projected.level_scales = s.query.features->level_scales;
-  MatchOptions guided;
-  std::vector<const ProjectedLandmark*> sources;
-  std::vector<cv::Mat> rows;
-  for (const ProjectedLandmark& l : s.neighbourhood) {
-    Eigen::Vector2d uv;
-    const Eigen::Vector3d p2 = cam2_from_cam1 * (s.candidate.cam_from_world * l.point_in_world);
-    if (p2.z() <= 0.0 || !camera.Project(p2, &uv) || uv.x() < 0 || uv.y() < 0 ||
-        uv.x() > camera.width() - 1 || uv.y() > camera.height() - 1) {
-      continue;
-    }
-    Keypoint kp = l.keypoint;
-    kp.x = static_cast<float>(uv.x());
-    kp.y = static_cast<float>(uv.y());
-    projected.keypoints.push_back(kp);
-    rows.push_back(l.descriptor);
-    guided.predicted_in_b.emplace_back(kp.x, kp.y);
-    guided.search_radii.push_back(options_.projection_radius * kp.scale);
-    sources.push_back(&l);
-  }
-  if (projected.keypoints.empty())
+  const Projection projection =
+      Project(s, two_view.cam1_from_cam2, camera, options_.projection_radius);
+  if (projection.sources.empty()) {
     return reject("projection", "no landmark projects into the keyframe");
-  cv::vconcat(rows, projected.descriptors);
+  }
   std::vector<std::pair<backend::LandmarkId, backend::LandmarkId>> fuse;
   std::set<backend::LandmarkId> removed;
-  int loop_matches = 0;
-  for (const FeatureMatch& m : matcher_->Match(projected, *s.query.features, guided)) {
-    ++loop_matches;
-    const backend::LandmarkId keep = sources[m.index_a]->id;
+  const std::vector<FeatureMatch> projected =
+      matcher_->Match(projection.features, *s.query.features, projection.guided);
+  for (const FeatureMatch& m : projected) {
+    const backend::LandmarkId keep = projection.sources[m.index_a]->id;
     const backend::LandmarkId old = s.query.landmarks[m.index_b];
     if (old >= 0 && old != keep && removed.insert(old).second) fuse.emplace_back(keep, old);
   }
-  event->loop_matches = loop_matches;
-  if (loop_matches < options_.min_loop_matches) {
-    return reject("projection", std::to_string(loop_matches) + " projection matches < " +
+  event->loop_matches = static_cast<int>(projected.size());
+  if (event->loop_matches < options_.min_loop_matches) {
+    return reject("projection", std::to_string(event->loop_matches) + " projection matches < " +
                                     std::to_string(options_.min_loop_matches));
   }
   // The RANSAC inliers fuse too (candidate side kept) where projection did not pair them.
-  for (int i : inliers) {
+  for (int i : two_view.inliers) {
     const backend::LandmarkId keep = s.candidate.landmarks[matches[i].index_a];
     const backend::LandmarkId old = s.query.landmarks[matches[i].index_b];
     if (removed.insert(old).second) fuse.emplace_back(keep, old);
