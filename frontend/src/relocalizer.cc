@@ -96,7 +96,7 @@ struct Relocalizer::Verification {
 Relocalizer::Relocalizer(RelocalizationOptions options, const factors::CameraRig& rig,
                          const PlaceRecognizer* recognizer, const KeyframeFeatureStore* features,
                          const backend::Map* map, Matcher* matcher)
-    : options_(std::move(options)),
+    : options_(options),
       rig_(rig),
       recognizer_(recognizer),
       features_(features),

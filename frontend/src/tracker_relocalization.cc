@@ -19,8 +19,8 @@ void Tracker::EnableRelocalization(RelocalizationOptions options, const PlaceRec
                                    const KeyframeFeatureStore* features) {
   core::Require(map_ != nullptr, "Tracker::EnableRelocalization: SetMap must come first");
   relocalizer_ =
-      std::make_unique<Relocalizer>(WithTrackerMeasurements(std::move(options), options_),
-                                    tracking_rig(), recognizer, features, map_, matcher_.get());
+      std::make_unique<Relocalizer>(WithTrackerMeasurements(options, options_), tracking_rig(),
+                                    recognizer, features, map_, matcher_.get());
 }
 
 bool Tracker::WaitForRelocalization(double timestamp) const {

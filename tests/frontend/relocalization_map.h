@@ -57,9 +57,8 @@ inline frontend::TrackerOptions RelocalizationTrackerOptions(const RenderedSeque
 }
 
 // Tracks seq's frames [0, num_frames) (all when num_frames < 0) into a RelocalizationMap.
-inline std::unique_ptr<RelocalizationMap> BuildRelocalizationMap(const RenderedSequence& seq,
-                                                                 frontend::TrackerOptions options,
-                                                                 int num_frames = -1) {
+inline std::unique_ptr<RelocalizationMap> BuildRelocalizationMap(
+    const RenderedSequence& seq, const frontend::TrackerOptions& options, int num_frames = -1) {
   auto m = std::make_unique<RelocalizationMap>();
   m->tracker_options = options;
   m->tracker = std::make_unique<frontend::Tracker>(options, seq.rig, frontend::BuiltinPlugins());

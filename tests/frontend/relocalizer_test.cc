@@ -106,6 +106,7 @@ TEST_F(RelocalizerTest, RejectsAnUnseenPlace) {
   const sim::Renderer renderer(world, sim::RenderOptions());
   const std::size_t k = 20;
   std::vector<cv::Mat> images;
+  images.reserve(seq.rig.num_cameras());
   for (int c = 0; c < seq.rig.num_cameras(); ++c) {
     images.push_back(renderer
                          .Render(seq.rig.camera(c),

@@ -49,7 +49,7 @@ const std::string& VocabularyFile() {
     options.levels = 5;
     const plugins::bow::Vocabulary vocabulary = plugins::bow::TrainVocabulary(
         training, {frontend::DescriptorMetric::kHamming, 32, "orb"}, options);
-    const std::string file = testing::TempDir() + "cairn_relocalization_vocabulary.cvoc";
+    std::string file = testing::TempDir() + "cairn_relocalization_vocabulary.cvoc";
     const std::string bytes = plugins::bow::SerializeVocabulary(vocabulary);
     std::ofstream(file, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
     return file;
