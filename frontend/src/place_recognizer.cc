@@ -32,8 +32,11 @@ void PlaceDescription::Check() const {
   }
 }
 
-double L1Score(const PlaceDescription& a, const PlaceDescription& b) {
-  double score = 0.0;
+namespace {
+
+// Calls visit(weight_a, weight_b) for every word both sorted vectors contain, in word order.
+template <typename Visit>
+void ForEachSharedWord(const PlaceDescription& a, const PlaceDescription& b, Visit visit) {
   auto i = a.words.begin();
   auto j = b.words.begin();
   while (i != a.words.end() && j != b.words.end()) {
@@ -42,29 +45,24 @@ double L1Score(const PlaceDescription& a, const PlaceDescription& b) {
     } else if (j->word < i->word) {
       ++j;
     } else {
-      score += std::min(i->weight, j->weight);
+      visit(i->weight, j->weight);
       ++i;
       ++j;
     }
   }
+}
+
+}  // namespace
+
+double L1Score(const PlaceDescription& a, const PlaceDescription& b) {
+  double score = 0.0;
+  ForEachSharedWord(a, b, [&](float wa, float wb) { score += std::min(wa, wb); });
   return std::clamp(score, 0.0, 1.0);
 }
 
 int SharedWords(const PlaceDescription& a, const PlaceDescription& b) {
   int shared = 0;
-  auto i = a.words.begin();
-  auto j = b.words.begin();
-  while (i != a.words.end() && j != b.words.end()) {
-    if (i->word < j->word) {
-      ++i;
-    } else if (j->word < i->word) {
-      ++j;
-    } else {
-      ++shared;
-      ++i;
-      ++j;
-    }
-  }
+  ForEachSharedWord(a, b, [&](float, float) { ++shared; });
   return shared;
 }
 
