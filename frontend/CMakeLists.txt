@@ -24,6 +24,7 @@ target_sources(cairn_frontend PRIVATE
   src/absolute_pose_ransac.cc
   src/frame.cc
   src/frame_builder.cc
+  src/imu_buffer.cc
   src/geometric_common.cc
   src/local_map.cc
   src/local_mapper.cc

@@ -14,6 +14,7 @@ cairn_add_test(frontend orb SOURCES orb_test.cc
                DEPS cairn::plugin_orb cairn::plugins opencv_imgcodecs opencv_imgproc)
 cairn_add_test(frontend map_initializer SOURCES map_initializer_test.cc DEPS cairn::frontend)
 cairn_add_test(frontend pose_optimizer SOURCES pose_optimizer_test.cc DEPS cairn::frontend)
+cairn_add_test(frontend imu_buffer SOURCES imu_buffer_test.cc DEPS cairn::frontend)
 
 # The rooms of tracking, each on a small synthetic scene with known answers.
 cairn_add_test(frontend frame_builder SOURCES frame_builder_test.cc
