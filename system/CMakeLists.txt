@@ -7,6 +7,7 @@ cairn_add_library(system
     src/dataset_runner.cc
     src/system.cc
     src/system_loops.cc
+    src/inertial_stage.cc
   PUBLIC_DEPS cairn::frontend cairn::backend cairn::io cairn::eval cairn::sim cairn::plugins
               Threads::Threads)
 # summary.json (header-only; not part of the installed link interface).

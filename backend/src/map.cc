@@ -263,6 +263,11 @@ void Map::SetKeyframeVelocityAndBias(KeyframeId id, const Eigen::Vector3d& veloc
   kf.bias = bias;
 }
 
+void Map::SetKeyframePreintegration(
+    KeyframeId id, std::shared_ptr<const factors::ImuPreintegration> preintegration) {
+  MutableKeyframe(id).preintegration = std::move(preintegration);
+}
+
 // ---- Landmarks -------------------------------------------------------------------------------
 
 void Map::AddLandmark(Landmark landmark) {

@@ -66,6 +66,13 @@ std::vector<KeyframeId> Smoother::Window() const {
 }
 int Smoother::num_priors() const { return static_cast<int>(impl_->priors.size()); }
 void Smoother::ResetMarginalization() { impl_->priors.clear(); }
+void Smoother::SetImuFactors(bool enabled, const Eigen::Vector3d& gravity) {
+  if (!gravity.allFinite())
+    throw std::invalid_argument("Smoother::SetImuFactors: gravity not finite");
+  impl_->imu_factors = enabled;
+  impl_->options.gravity = gravity;
+}
+bool Smoother::imu_factors_enabled() const { return impl_->imu_factors; }
 
 // ---- InsertKeyframe, step by step ----
 
@@ -253,6 +260,7 @@ void Smoother::Impl::AddVisualResiduals(const std::vector<const Observation*>& o
 // IMU factors into optimised keyframes, from the keyframe inserted before each.
 void Smoother::Impl::AddImuResiduals(const std::set<KeyframeId>& optimized,
                                      WindowProblem* p) const {
+  if (!imu_factors) return;
   for (KeyframeId k : optimized) {
     const Keyframe& kf = map.keyframe(k);
     if (kf.preintegration == nullptr || kf.preintegration->num_samples() == 0) continue;

@@ -71,6 +71,7 @@ class Smoother::Impl {
   Map map;
   std::deque<KeyframeId> window;
   std::vector<SmootherPrior> priors;
+  bool imu_factors = true;  // SetImuFactors
 
  private:
   bool Marginalizing() const { return options.leave_policy == LeavePolicy::kMarginalize; }
@@ -100,6 +101,8 @@ class Smoother::Impl {
 
   // Steps 5-6 (smoother_leave.cc).
   void WriteBack(const std::vector<WindowProblem::VisualResidual*>& outliers, WindowProblem* p);
+  // Re-integrates the preintegrations whose start keyframe's bias moved (write lock held).
+  void ReintegrateMovedBiases(const WindowProblem& p);
   void LeaveWindow(KeyframeId new_id, WindowProblem* p, SmootherSummary* summary);
   void Marginalize(KeyframeId leaving, KeyframeId new_id, WindowProblem* p,
                    SmootherSummary* summary);

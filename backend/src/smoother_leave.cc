@@ -1,6 +1,7 @@
 // backend::Smoother, steps 5 and 6: write-back into the Map and leaving the window
 // (smoother.h: kFix keeps the leaving keyframe as a fixed one, kMarginalize turns it and its
 // landmarks into a prior on the rest of the window).
+#include <memory>
 #include <utility>
 
 #include "smoother_impl.h"
@@ -20,6 +21,7 @@ void Smoother::Impl::WriteBack(const std::vector<WindowProblem::VisualResidual*>
               Eigen::Map<const Eigen::Matrix<double, 6, 1>>(b.bias.data())));
     }
   }
+  ReintegrateMovedBiases(*p);
   for (const auto& [l, x] : p->landmarks) {
     if (!map.HasLandmark(l) || !p->problem.HasParameterBlock(x.data())) continue;
     map.SetLandmarkPoint(l, Eigen::Vector3d(x.data()));
@@ -31,6 +33,24 @@ void Smoother::Impl::WriteBack(const std::vector<WindowProblem::VisualResidual*>
     if (map.keyframe(r->keyframe).FindObservation(r->camera, r->landmark) == nullptr) continue;
     map.RemoveObservation(r->keyframe, r->camera, r->landmark);
     if (map.landmark(r->landmark).observations.empty()) map.RemoveLandmark(r->landmark);
+  }
+}
+
+void Smoother::Impl::ReintegrateMovedBiases(const WindowProblem& p) {
+  for (const auto& [id, keyframes] : p.imu) {
+    const auto [prev, k] = keyframes;
+    if (!map.HasKeyframe(prev) || !map.HasKeyframe(k)) continue;
+    const std::shared_ptr<const factors::ImuPreintegration>& old = map.keyframe(k).preintegration;
+    if (old == nullptr) continue;
+    const factors::ImuBias bias = factors::ImuBias::FromData(map.keyframe(prev).bias.data());
+    const factors::ImuBias& at = old->linearization_bias();
+    if ((bias.gyro - at.gyro).norm() <= old->options().reintegration_gyro_bias_threshold &&
+        (bias.accel - at.accel).norm() <= old->options().reintegration_accel_bias_threshold) {
+      continue;
+    }
+    auto moved = std::make_shared<factors::ImuPreintegration>(*old);
+    moved->Reintegrate(bias);
+    map.SetKeyframePreintegration(k, std::move(moved));
   }
 }
 

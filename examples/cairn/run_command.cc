@@ -1,7 +1,8 @@
 // `cairn run`: visual SLAM on a dataset (system::RunDataset), writing trajectory.txt,
 // keyframes.txt, timing.csv and summary.json into --out.
 //
-//   cairn run --dataset euroc|tum|tumvi|kitti --path P --mode mono|stereo|rgbd [--config C]
+//   cairn run --dataset euroc|tum|tumvi|kitti --path P --mode mono|stereo|rgbd[-inertial]
+//             [--config C]
 //             [--features orb] [--out DIR] [--force] [--deterministic] [--first N] [--frames N]
 //             [--realtime-rate R]
 #include <unistd.h>
@@ -89,13 +90,13 @@ void Run(const RunArgs& args) {
   if (kind == cairn::io::DatasetKind::kTumRgbd)
     options.tracker.mode = cairn::frontend::SensorMode::kRgbd;
   if (!args.config.empty()) options = cairn::system::LoadSystemOptions(args.config, options);
-  if (!args.mode.empty()) options.tracker.mode = cairn::frontend::SensorModeFromString(args.mode);
+  if (!args.mode.empty()) cairn::system::SetSensorMode(args.mode, &options);
   if (!args.features.empty()) options.tracker.features = args.features;
   if (args.deterministic) options.deterministic = true;
   options.Check();
 
   cairn::io::DatasetOptions dataset_options;
-  dataset_options.use_imu = false;
+  dataset_options.use_imu = options.inertial.enabled;
   dataset_options.ground_truth_path = args.ground_truth;
   dataset_options.calibration_path = args.calibration;
   dataset_options.times_path = args.times;
@@ -106,9 +107,11 @@ void Run(const RunArgs& args) {
   }
   std::unique_ptr<cairn::io::Dataset> dataset =
       cairn::io::OpenDataset(kind, args.path, dataset_options);
+  // The IMU's noise from the dataset's calibration (imu0/sensor.yaml, Kalibr imu.yaml).
+  if (options.inertial.enabled && dataset->imu()) options.inertial.noise = dataset->imu()->noise;
   std::printf("cairn run: %s (%s), %zu frames, mode %s, features %s%s\n", dataset->name().c_str(),
               cairn::io::ToString(kind).c_str(), dataset->num_frames(),
-              cairn::frontend::ToString(options.tracker.mode), options.tracker.features.c_str(),
+              cairn::system::SensorModeName(options).c_str(), options.tracker.features.c_str(),
               options.deterministic ? ", deterministic" : "");
   std::fflush(stdout);
 
@@ -139,9 +142,10 @@ void RegisterRunCommand(CLI::App* app) {
       ->check(CLI::IsMember({"euroc", "tum", "tumvi", "kitti"}));
   run->add_option("--path", args->path, "the sequence folder")->required();
   run->add_option("--mode", args->mode,
-                  "mono, stereo or rgbd (default: the config's, stereo; "
-                  "rgbd for tum)")
-      ->check(CLI::IsMember({"mono", "stereo", "rgbd"}));
+                  "mono, stereo, rgbd, or stereo-inertial, rgbd-inertial (default: the "
+                  "config's, stereo; rgbd for tum)")
+      ->check(CLI::IsMember(
+          {"mono", "stereo", "rgbd", "mono-inertial", "stereo-inertial", "rgbd-inertial"}));
   run->add_option("--config", args->config, "YAML configuration (examples/config/*.yaml)");
   run->add_option("--features", args->features, "feature plugin (default orb)");
   run->add_option("--out", args->out, "output folder (must be empty unless --force)")

@@ -41,6 +41,26 @@ inline void PrintRunSummary(const cairn::system::RunSummary& s) {
                 s.dropped_frames);
   }
   std::printf("keyframes %d, landmarks %d\n", s.keyframes, s.landmarks);
+  if (s.inertial) {
+    const cairn::system::InertialStatus& in = *s.inertial;
+    if (in.initialized) {
+      std::printf(
+          "IMU: initialised (%s) at t=%.3f s; inertial-only frames %d; gyro bias [%.5f %.5f "
+          "%.5f] rad/s, accel bias [%.4f %.4f %.4f] m/s^2",
+          in.method.c_str(), in.initialized_at, s.inertial_only_frames, in.bias.gyro.x(),
+          in.bias.gyro.y(), in.bias.gyro.z(), in.bias.accel.x(), in.bias.accel.y(),
+          in.bias.accel.z());
+      if (s.gravity_error_deg) std::printf("; gravity error %.3f deg", *s.gravity_error_deg);
+      std::printf("\n");
+    } else {
+      std::printf("IMU: not initialised after %d attempts (%s)\n", in.attempts,
+                  in.last_refusal.c_str());
+    }
+    if (in.rejected_samples > 0 || in.unlinked_keyframes > 0) {
+      std::printf("IMU: %d samples refused (last: %s), %d keyframes without an IMU factor\n",
+                  in.rejected_samples, in.last_rejection.c_str(), in.unlinked_keyframes);
+    }
+  }
   if (s.loops_detected > 0) {
     std::printf("loops: %d detected, %d accepted, %d rejected (loops.csv)\n", s.loops_detected,
                 s.loops_accepted, s.loops_rejected);

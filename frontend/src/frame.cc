@@ -13,10 +13,11 @@ namespace {
 constexpr core::EnumNames<SensorMode, 3> kSensorModeNames(
     "sensor mode",
     {{{SensorMode::kMono, "mono"}, {SensorMode::kStereo, "stereo"}, {SensorMode::kRgbd, "rgbd"}}});
-constexpr core::EnumNames<TrackingState, 3> kTrackingStateNames(
+constexpr core::EnumNames<TrackingState, 4> kTrackingStateNames(
     "tracking state", {{{TrackingState::kNotInitialized, "not_initialized"},
                         {TrackingState::kOk, "ok"},
-                        {TrackingState::kLost, "lost"}}});
+                        {TrackingState::kLost, "lost"},
+                        {TrackingState::kInertialOnly, "inertial_only"}}});
 
 }  // namespace
 

@@ -72,6 +72,7 @@ void TrackerOptions::Check() const {
   }
   if (redundant_keyframe_observers < 1) check.Fail("redundant_keyframe_observers must be >= 1");
   if (max_lost_frames < 1) check.Fail("max_lost_frames must be >= 1");
+  if (!(max_inertial_only_seconds >= 0)) check.Fail("max_inertial_only_seconds must be >= 0");
 }
 
 FrameBuilderOptions ToFrameBuilderOptions(const TrackerOptions& o) {
@@ -174,6 +175,7 @@ void Tracker::Initialize(Frame* frame, FrameResult* result) {
   result->timing.mapping = core::MillisecondsBetween(tm, Clock::now());
   if (ok) {
     state_ = TrackingState::kOk;
+    last_tracked_timestamp_ = frame->timestamp;
     result->is_keyframe = true;
   }
 }
@@ -193,6 +195,10 @@ void Tracker::TrackInitialized(Frame* frame, FrameResult* result) {
       ok = TrackFrame(frame, &result->timing, &num_matches);
     }
   }
+  if (!ok && CarryByInertia(frame)) {
+    result->num_matches = num_matches;
+    return;
+  }
   if (!ok && !was_lost) ok = TryRelocalize(frame, result, &num_matches);
   result->num_matches = num_matches;
   if (!ok) {
@@ -201,6 +207,7 @@ void Tracker::TrackInitialized(Frame* frame, FrameResult* result) {
   }
   state_ = TrackingState::kOk;
   consecutive_lost_ = 0;
+  last_tracked_timestamp_ = frame->timestamp;
   for (int i = 0; i < frame->num_features(); ++i) {
     if (frame->landmarks[i] < 0 || frame->outliers[i]) continue;
     if (LocalLandmark* l = local_map_.FindLandmark(frame->landmarks[i])) ++l->found;
@@ -228,13 +235,29 @@ void Tracker::HandleLost(Frame* frame, FrameResult* result) {
     // Re-initialised at the predicted pose: tracking continues from a fresh local map.
     state_ = TrackingState::kOk;
     consecutive_lost_ = 0;
+    last_tracked_timestamp_ = frame->timestamp;
     result->is_keyframe = true;
   }
   result->timing.mapping = core::MillisecondsBetween(tm, Clock::now());
 }
 
+bool Tracker::CarryByInertia(Frame* frame) {
+  if (!motion_prior_hook_ || !last_frame_.has_pose ||
+      frame->timestamp - last_tracked_timestamp_ > options_.max_inertial_only_seconds) {
+    return false;
+  }
+  const std::optional<factors::SE3d> predicted =
+      motion_prior_hook_(last_frame_.timestamp, last_frame_.world_from_body, frame->timestamp);
+  if (!predicted) return false;
+  frame->world_from_body = *predicted;
+  frame->has_pose = true;
+  frame->ClearLandmarks();
+  state_ = TrackingState::kInertialOnly;
+  return true;
+}
+
 void Tracker::UpdateMotionModel(const Frame& frame) {
-  if (state_ == TrackingState::kLost && frame.has_pose) {
+  if (state_ != TrackingState::kOk && frame.has_pose) {
     // Keep the predicted pose but drop the velocity, so a failure does not extrapolate forever.
     velocity_.reset();
   } else if (frame.has_pose && last_frame_.has_pose) {

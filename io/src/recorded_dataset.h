@@ -43,6 +43,7 @@ class RecordedDataset : public Dataset {
   const Trajectory& ground_truth() const override { return ground_truth_; }
   std::size_t num_frames() const override { return frames_.size(); }
   std::size_t num_imu_samples() const override { return imu_samples_.size(); }
+  const std::vector<ImuSample>& imu_samples() const override { return imu_samples_; }
   std::vector<std::int64_t> frame_timestamps_ns() const override;
   std::optional<Measurement> Next() override;
   CameraFrame LoadFrame(std::size_t index) const override;

@@ -144,8 +144,16 @@ void BindInitializer(const io::ConfigNode& node, frontend::MapInitializerOptions
   node.Get("min_parallax_degrees", &o->min_parallax_degrees);
 }
 
-void BindTracker(const io::ConfigNode& node, frontend::TrackerOptions* o) {
-  node.GetEnum("mode", &o->mode, &frontend::SensorModeFromString);
+void BindTracker(const io::ConfigNode& node, SystemOptions* system) {
+  frontend::TrackerOptions* o = &system->tracker;
+  std::string mode;
+  if (node.Get("mode", &mode)) {
+    try {
+      SetSensorMode(mode, system);
+    } catch (const std::invalid_argument& e) {
+      node.Child("mode")->Fail(e.what());
+    }
+  }
   node.Get("features", &o->features);
   BindPluginOptions<frontend::FeatureExtractor>(node, "extractor", o->features,
                                                 &o->extractor_options);
@@ -179,6 +187,7 @@ void BindTracker(const io::ConfigNode& node, frontend::TrackerOptions* o) {
   node.Get("redundant_keyframe_ratio", &o->redundant_keyframe_ratio);
   node.Get("redundant_keyframe_observers", &o->redundant_keyframe_observers);
   node.Get("max_lost_frames", &o->max_lost_frames);
+  node.Get("max_inertial_only_seconds", &o->max_inertial_only_seconds);
   node.Get("stereo_every_frame", &o->stereo_every_frame);
   node.Get("parallel_extraction", &o->parallel_extraction);
 }
@@ -220,7 +229,55 @@ void BindRelocalization(const io::ConfigNode& node, frontend::RelocalizationOpti
   node.Get("reinitialize_after_seconds", &o->reinitialize_after_seconds);
 }
 
+void BindInertial(const io::ConfigNode& node, InertialOptions* o) {
+  node.Get("enabled", &o->enabled);
+  if (auto n = node.Child("noise")) {
+    n->Get("gyroscope_noise_density", &o->noise.gyro_noise_density);
+    n->Get("accelerometer_noise_density", &o->noise.accel_noise_density);
+    n->Get("gyroscope_random_walk", &o->noise.gyro_random_walk);
+    n->Get("accelerometer_random_walk", &o->noise.accel_random_walk);
+  }
+  node.Get("gravity_magnitude", &o->gravity_magnitude);
+  node.Get("max_gap", &o->buffer.max_gap);
+  node.Get("max_preintegration_seconds", &o->max_preintegration_seconds);
+  node.Get("static_initialization", &o->static_initialization);
+  if (auto n = node.Child("static_init")) {
+    n->Get("window", &o->static_init.window);
+    n->Get("max_accel_std", &o->static_init.max_accel_std);
+    n->Get("max_gyro_std", &o->static_init.max_gyro_std);
+  }
+  if (auto n = node.Child("dynamic_init")) {
+    n->Get("min_keyframes", &o->dynamic_init.min_keyframes);
+    n->Get("min_duration", &o->dynamic_init.min_duration);
+    n->Get("gyro_bias_prior_sigma", &o->dynamic_init.gyro_bias_prior_sigma);
+    n->Get("accel_bias_prior_sigma", &o->dynamic_init.accel_bias_prior_sigma);
+    n->Get("max_scale_relative_std", &o->dynamic_init.max_scale_relative_std);
+    n->Get("max_iterations", &o->dynamic_init.max_iterations);
+  }
+}
+
 }  // namespace
+
+void SetSensorMode(const std::string& name, SystemOptions* options) {
+  static const std::string kInertial = "-inertial";
+  const bool inertial =
+      name.size() > kInertial.size() &&
+      name.compare(name.size() - kInertial.size(), kInertial.size(), kInertial) == 0;
+  const std::string visual = inertial ? name.substr(0, name.size() - kInertial.size()) : name;
+  try {
+    options->tracker.mode = frontend::SensorModeFromString(visual);
+  } catch (const std::invalid_argument&) {
+    throw std::invalid_argument("unknown sensor mode '" + name +
+                                "' (known: mono, stereo, rgbd, mono-inertial, stereo-inertial, "
+                                "rgbd-inertial)");
+  }
+  options->inertial.enabled = inertial;
+}
+
+std::string SensorModeName(const SystemOptions& options) {
+  return std::string(frontend::ToString(options.tracker.mode)) +
+         (options.inertial.enabled ? "-inertial" : "");
+}
 
 void BindPlaceRecognition(const io::ConfigNode& node, PlaceRecognitionOptions* o) {
   node.Get("plugin", &o->plugin);
@@ -279,7 +336,8 @@ void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
   node.Get("deterministic", &options->deterministic);
   node.Get("queue_capacity", &options->queue_capacity);
   node.Get("loop_queue_capacity", &options->loop_queue_capacity);
-  if (auto c = node.Child("tracker")) BindTracker(*c, &options->tracker);
+  if (auto c = node.Child("tracker")) BindTracker(*c, options);
+  if (auto c = node.Child("inertial")) BindInertial(*c, &options->inertial);
   if (auto c = node.Child("smoother")) BindSmoother(*c, &options->smoother);
   if (auto c = node.Child("place_recognition")) {
     BindPlaceRecognition(*c, &options->place_recognition);

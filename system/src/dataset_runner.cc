@@ -204,6 +204,7 @@ std::string RunSummary::ToJson() const {
   j["lost_frames"] = lost_frames;
   j["unreadable_frames"] = unreadable_frames;
   j["not_initialized_frames"] = not_initialized_frames;
+  j["inertial_only_frames"] = inertial_only_frames;
   j["relocalizations"] = relocalizations;
   j["dropped_frames"] = dropped_frames;
   j["realtime_rate"] = realtime_rate;
@@ -228,6 +229,30 @@ std::string RunSummary::ToJson() const {
   } else {
     j["ate"] = nullptr;
   }
+  if (inertial) {
+    const InertialStatus& s = *inertial;
+    nlohmann::ordered_json g = nlohmann::ordered_json::array();
+    for (int i = 0; i < 3; ++i) g.push_back(s.gravity[i]);
+    nlohmann::ordered_json bg = nlohmann::ordered_json::array(),
+                           ba = nlohmann::ordered_json::array();
+    for (int i = 0; i < 3; ++i) {
+      bg.push_back(s.bias.gyro[i]);
+      ba.push_back(s.bias.accel[i]);
+    }
+    j["inertial"] = {{"initialized", s.initialized},
+                     {"method", s.method},
+                     {"initialized_at", s.initialized_at},
+                     {"attempts", s.attempts},
+                     {"last_refusal", s.last_refusal},
+                     {"gravity", g},
+                     {"scale", s.scale},
+                     {"gyro_bias", bg},
+                     {"accel_bias", ba},
+                     {"rejected_samples", s.rejected_samples},
+                     {"last_rejection", s.last_rejection},
+                     {"unlinked_keyframes", s.unlinked_keyframes}};
+    if (gravity_error_deg) j["inertial"]["gravity_error_deg"] = *gravity_error_deg;
+  }
   j["warnings"] = warnings;
   // Invalid UTF-8 (a file name, a message) is replaced rather than thrown on.
   return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
@@ -244,6 +269,10 @@ std::pair<std::size_t, std::size_t> CheckRun(const io::Dataset& dataset,
     throw std::invalid_argument("realtime_rate must be >= 0");
   }
   if (run_options.journal_every < 1) throw std::invalid_argument("journal_every must be >= 1");
+  if (options.inertial.enabled && dataset.imu_samples().empty()) {
+    throw std::invalid_argument(SensorModeName(options) + " mode needs an IMU; " + dataset.name() +
+                                " has none (mav0/imu0/data.csv)");
+  }
   if (options.tracker.mode == frontend::SensorMode::kStereo && dataset.rig().num_cameras() < 2) {
     throw std::invalid_argument("stereo mode needs two cameras; " + dataset.name() + " has " +
                                 std::to_string(dataset.rig().num_cameras()));
@@ -306,6 +335,24 @@ class FramePacer {
   int dropped_ = 0;
 };
 
+// Inertial modes: gives the System the IMU samples up to and including the first one at or after
+// `timestamp_ns` (System::AddImu), so that the frame's interval is covered.
+class ImuFeeder {
+ public:
+  explicit ImuFeeder(const std::vector<io::ImuSample>* samples) : samples_(samples) {}
+  void FeedUntil(std::int64_t timestamp_ns, System* slam) {
+    while (next_ < samples_->size()) {
+      const io::ImuSample& s = (*samples_)[next_++];
+      slam->AddImu(s.timestamp(), s.gyro, s.accel);
+      if (s.timestamp_ns >= timestamp_ns) break;
+    }
+  }
+
+ private:
+  const std::vector<io::ImuSample>* samples_;
+  std::size_t next_ = 0;
+};
+
 // Tracks frame i of the dataset; an unreadable frame is recorded as lost with a warning.
 void FeedFrame(io::Dataset* dataset, std::size_t i, double timestamp, frontend::SensorMode mode,
                System* slam, RunSummary* summary) {
@@ -355,6 +402,9 @@ void SummariseFrames(const System& slam, RunSummary* summary) {
       case frontend::TrackingState::kNotInitialized:
         ++summary->not_initialized_frames;
         break;
+      case frontend::TrackingState::kInertialOnly:
+        ++summary->inertial_only_frames;
+        break;
     }
   }
   for (const KeyframeRecord& k : slam.KeyframeRecords()) {
@@ -389,6 +439,11 @@ void ComputeAte(const io::Dataset& dataset, frontend::SensorMode mode, RunSummar
   for (io::StampedPose& p : ground_truth) p.world_from_body = p.world_from_body * offset;
   try {
     summary->ate = eval::ComputeApe(ground_truth, summary->trajectory, ape);
+    if (summary->inertial && summary->inertial->initialized) {
+      const Eigen::Vector3d down = summary->ate->alignment.rotation * summary->inertial->gravity;
+      const double cosine = std::clamp(-down.normalized().z(), -1.0, 1.0);
+      summary->gravity_error_deg = std::acos(cosine) * 180.0 / M_PI;
+    }
   } catch (const std::invalid_argument& e) {
     summary->warnings.push_back(std::string("ATE not computed: ") + e.what());
   }
@@ -405,17 +460,19 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
   System slam(options, dataset->rig());
   RunSummary summary;
   summary.dataset = dataset->name();
-  summary.mode = frontend::ToString(options.tracker.mode);
+  summary.mode = SensorModeName(options);
   summary.realtime_rate = run_options.realtime_rate;
   summary.has_ground_truth = !dataset->ground_truth().empty();
   const std::vector<std::int64_t> timestamps_ns = dataset->frame_timestamps_ns();
   FramePacer pacer(timestamps_ns, first, end, run_options.realtime_rate);
   FrameJournal journal(run_options);
+  ImuFeeder imu(&dataset->imu_samples());
 
   auto finish = [&]() {
     slam.Shutdown();
     summary.trajectory = slam.Trajectory();
     summary.dropped_frames = pacer.dropped();
+    if (options.inertial.enabled) summary.inertial = slam.Inertial();
     SummariseFrames(slam, &summary);
     ComputeAte(*dataset, options.tracker.mode, &summary);
     summary.wall_seconds =
@@ -429,6 +486,7 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
   std::size_t fed = 0;
   try {
     for (std::size_t i = pacer.Take(first); i < end && !stop_requested(); i = pacer.Take(i + 1)) {
+      if (options.inertial.enabled) imu.FeedUntil(timestamps_ns[i], &slam);
       FeedFrame(dataset, i, static_cast<double>(timestamps_ns[i]) * 1e-9, options.tracker.mode,
                 &slam, &summary);
       journal.Append(slam.frames().back());

@@ -21,6 +21,19 @@ void SystemOptions::Check() const {
   relocalization.Check();
   if (queue_capacity < 1) throw std::invalid_argument("queue_capacity must be >= 1");
   if (loop_queue_capacity < 1) throw std::invalid_argument("loop_queue_capacity must be >= 1");
+  if (inertial.enabled) {
+    inertial.Check();
+    if (tracker.mode == frontend::SensorMode::kMono) {
+      throw std::invalid_argument(
+          "mode mono-inertial is not available yet (its IMU initialisation has to rescale the "
+          "map); use stereo-inertial or rgbd-inertial");
+    }
+    if (tracker.cull_redundant_keyframes) {
+      throw std::invalid_argument(
+          "tracker.cull_redundant_keyframes must be false in an inertial mode (IMU factors link "
+          "consecutive keyframes)");
+    }
+  }
 }
 
 System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
@@ -33,6 +46,13 @@ System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
                                                                  options.place_recognition.options);
   }
   smoother = std::make_unique<backend::Smoother>(options.smoother, tracker->tracking_rig());
+  if (options.inertial.enabled) {
+    inertial = std::make_unique<InertialStage>(options.inertial);
+    smoother->SetImuFactors(false, options.smoother.gravity);  // until the IMU is initialised
+    tracker->SetMotionPriorHook([this](double, const factors::SE3d&, double timestamp) {
+      return inertial->Predict(timestamp);
+    });
+  }
   tracker->SetMap(&smoother->map());
   tracker->local_mapper().SetBackend(smoother->mutable_map(), this);
   tracker->SetKeyframeSink([this](frontend::KeyframeUpdate u) { OnKeyframe(std::move(u)); });
@@ -83,6 +103,7 @@ void System::Impl::RunMapper(MapperJob job) {
   for (std::size_t k = 0; k < ids.size() && k < features.size(); ++k) {
     keyframe_features.Add(ids[k], features[k]);
   }
+  if (inertial && inertial->Initialize(smoother.get())) ++map_version;
   for (const frontend::RemovedKeyframe& r : summary.removed_keyframes) {
     keyframe_features.Erase(r.id);
     if (place_recognizer) place_recognizer->Erase(r.id);
@@ -114,6 +135,7 @@ void System::Impl::AddToPlaceDatabase(backend::KeyframeId id) {
 }
 
 void System::Impl::OnKeyframe(frontend::KeyframeUpdate update) {
+  if (inertial) inertial->PrepareKeyframes(&update);
   MapperJob job{std::move(update), synced_version.load()};
   if (!mapper_worker) {
     RunMapper(std::move(job));
@@ -126,6 +148,7 @@ void System::Impl::SyncIfChanged() {
   const std::uint64_t version = map_version.load();
   if (version == synced_version) return;
   tracker->SyncFromMap();
+  if (inertial) inertial->SyncFromMap(smoother->map());
   synced_version = version;
 }
 
@@ -190,6 +213,18 @@ void System::RecordUnreadableFrame(double timestamp) {
   record.result.timestamp = timestamp;
   record.result.state = frontend::TrackingState::kLost;
   impl_->frames.push_back(record);
+}
+
+frontend::ImuSampleStatus System::AddImu(double timestamp, const Eigen::Vector3d& gyro,
+                                         const Eigen::Vector3d& accel) {
+  if (!impl_->inertial) {
+    throw std::invalid_argument("System::AddImu: the system is not in an inertial mode");
+  }
+  return impl_->inertial->Add({timestamp, gyro, accel});
+}
+
+InertialStatus System::Inertial() const {
+  return impl_->inertial ? impl_->inertial->status() : InertialStatus();
 }
 
 frontend::FrameResult System::Track(double timestamp, const std::vector<cv::Mat>& images,

@@ -17,6 +17,7 @@
 #include "cairn/frontend/local_mapper.h"
 #include "cairn/frontend/loop_closer.h"
 #include "cairn/system/system.h"
+#include "inertial_stage.h"
 #include "stage_worker.h"
 
 namespace cairn::system {
@@ -75,6 +76,7 @@ struct System::Impl final : frontend::KeyframeOptimizer {
   frontend::KeyframeFeatureStore keyframe_features;  // of the keyframes in the Map
   std::unique_ptr<frontend::PlaceRecognizer> place_recognizer;  // null: none configured
   std::unique_ptr<frontend::LoopCloser> loop_detector;          // null: no loop closing
+  std::unique_ptr<InertialStage> inertial;                      // null: visual only
   std::vector<FrameRecord> frames;
   std::atomic<std::uint64_t> map_version{0};
   std::atomic<std::uint64_t> synced_version{0};

@@ -13,3 +13,6 @@ cairn_add_test(system plugin_config SOURCES config_test.cc DEPS cairn::system)
 # Relocalisation after a blackout (stereo, RGB-D, mono) with a vocabulary trained in the test.
 cairn_add_test(system relocalization SOURCES relocalization_test.cc
                DEPS cairn::system cairn::plugin_bow)
+# Visual-inertial: stereo-inertial on a rendered sequence with synthesised IMU, a blackout, bad
+# IMU input.
+cairn_add_test(system visual_inertial SOURCES visual_inertial_test.cc DEPS cairn::system)

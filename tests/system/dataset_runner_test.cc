@@ -32,6 +32,7 @@ class InMemoryDataset : public io::Dataset {
   const io::Trajectory& ground_truth() const override { return seq_.ground_truth; }
   std::size_t num_frames() const override { return seq_.times.size(); }
   std::size_t num_imu_samples() const override { return 0; }
+  const std::vector<io::ImuSample>& imu_samples() const override { return imu_samples_; }
   std::vector<std::int64_t> frame_timestamps_ns() const override {
     std::vector<std::int64_t> ns;
     for (double t : seq_.times) ns.push_back(static_cast<std::int64_t>(t * 1e9));
@@ -55,6 +56,7 @@ class InMemoryDataset : public io::Dataset {
   test::RenderedSequence seq_;
   std::string name_ = "rendered";
   std::optional<io::ImuCalibration> imu_;
+  std::vector<io::ImuSample> imu_samples_;
   std::size_t next_ = 0;
 };
 

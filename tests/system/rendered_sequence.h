@@ -110,14 +110,19 @@ inline void WriteCache(const std::string& path, const RenderedSequence& seq) {
 
 }  // namespace rendered_sequence_internal
 
+// The trajectory RenderSequence(duration, ..., phase) renders along (e.g. to synthesise its IMU).
+inline sim::SE3Spline SequenceSpline(double duration, double phase = 0.0) {
+  sim::ProceduralTrajectoryOptions traj;
+  traj.duration = duration + 0.5;
+  traj.phase = phase;
+  return sim::MakeProceduralTrajectory(traj);
+}
+
 inline RenderedSequence RenderSequence(double duration, double rate_hz, double scale, bool depth,
                                        double phase = 0.0) {
   RenderedSequence seq;
   seq.rig = sim::ScaleRigImages(sim::EurocStereoRig(), scale);
-  sim::ProceduralTrajectoryOptions traj;
-  traj.duration = duration + 0.5;
-  traj.phase = phase;
-  const sim::SE3Spline spline = sim::MakeProceduralTrajectory(traj);
+  const sim::SE3Spline spline = SequenceSpline(duration, phase);
   const int n = static_cast<int>(duration * rate_hz);
   for (int k = 0; k < n; ++k) {
     const double t = spline.start_time() + k / rate_hz;

@@ -156,6 +156,9 @@ class Map {
   void SetKeyframePose(KeyframeId id, const factors::SE3d& world_from_body);
   void SetKeyframeVelocityAndBias(KeyframeId id, const Eigen::Vector3d& velocity,
                                   const Eigen::Matrix<double, 6, 1>& bias);
+  // Replaces the preintegration from the previous keyframe (e.g. re-integrated at a new bias).
+  void SetKeyframePreintegration(KeyframeId id,
+                                 std::shared_ptr<const factors::ImuPreintegration> preintegration);
   std::vector<KeyframeId> KeyframeIds() const;  // increasing
   int num_keyframes() const { return static_cast<int>(keyframes_.size()); }
 

@@ -29,8 +29,10 @@
 //    general rig; both cameras of the same model), chi2_stereo (9.488 = chi2(4, 0.95);
 //    ORB-SLAM's 7.815 is for its 3-row rectified [uL vL uR] residual);
 //  - depth (depth set): factors::DepthReprojectionCostFunction, 3 rows, chi2_depth (7.815);
-//  - IMU (keyframe.preintegration set, from the previously inserted keyframe):
-//    factors::MakeImuFactor, 15 rows, on (pose, velocity, bias) of both keyframes;
+//  - IMU (keyframe.preintegration set, from the previously inserted keyframe; SetImuFactors):
+//    factors::MakeImuFactor, 15 rows, on (pose, velocity, bias) of both keyframes. When the
+//    write-back moves the earlier keyframe's bias past the preintegration's reintegration
+//    thresholds, the later keyframe's preintegration is re-integrated at the new bias;
 //  - marginalisation priors (kMarginalize).
 // Landmarks are optimised as world points whatever their Map parameterisation (inverse-depth ones
 // are written back as inverse depth along the new host ray, Map::SetLandmarkPoint). A landmark
@@ -163,6 +165,11 @@ class Smoother {
   int num_priors() const;
   // Drops the marginalisation priors (the next solve holds its oldest keyframe fixed instead).
   void ResetMarginalization();
+  // IMU factors are used (the default) with `gravity` in the world frame [m/s^2]; a
+  // visual-inertial system turns them off until its IMU initialisation has estimated gravity,
+  // velocities and biases. Call from the thread that calls InsertKeyframe.
+  void SetImuFactors(bool enabled, const Eigen::Vector3d& gravity);
+  bool imu_factors_enabled() const;
 
  private:
   class Impl;  // smoother_impl.h: the window, the priors and the steps of InsertKeyframe

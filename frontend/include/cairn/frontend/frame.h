@@ -24,8 +24,10 @@ const char* ToString(SensorMode mode);
 // Throws std::invalid_argument listing the known names.
 SensorMode SensorModeFromString(const std::string& name);
 
-enum class TrackingState { kNotInitialized, kOk, kLost };
-// "not_initialized", "ok", "lost".
+// kInertialOnly: vision failed but an initialised IMU carries the pose (the motion prior hook's
+// prediction), for up to TrackerOptions::max_inertial_only_seconds.
+enum class TrackingState { kNotInitialized, kOk, kLost, kInertialOnly };
+// "not_initialized", "ok", "lost", "inertial_only".
 const char* ToString(TrackingState state);
 
 struct Frame {

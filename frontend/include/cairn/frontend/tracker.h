@@ -36,6 +36,10 @@
 //     is dropped and FrameResult::relocalized is set. While relocalisation is on, mono never
 //     starts over (frames stay LOST until it succeeds) and stereo / RGB-D re-initialise only
 //     after RelocalizationOptions::reinitialize_after_seconds of loss (0: never).
+//     With an IMU hook (visual-inertial), a frame whose tracking fails while the hook gives a
+//     prediction is INERTIAL_ONLY (kInertialOnly, the predicted pose, no landmarks) for up to
+//     max_inertial_only_seconds; the next frame tracks from the IMU prior as usual, without
+//     relocalisation.
 //  6. keyframe decision (ORB-SLAM's NeedNewKeyFrame, simplified): a keyframe is made when
 //     min_frames_between_keyframes have passed and any of: max_frames_between_keyframes or
 //     max_keyframe_interval seconds since the last one; tracked inliers < keyframe_tracked_ratio *
@@ -139,6 +143,10 @@ struct TrackerOptions {
   bool cull_redundant_keyframes = false;
   double redundant_keyframe_ratio = 0.9;  // in (0, 1]
   int redundant_keyframe_observers = 3;   // >= 1
+  // Visual-inertial (a MotionPriorHook that predicts from the IMU): a frame whose visual tracking
+  // fails takes the hook's prediction and is reported kInertialOnly, neither lost nor
+  // relocalised, for up to this many seconds [s] since the last tracked frame (>= 0).
+  double max_inertial_only_seconds = 2.0;
   // Frames of LOST tracking after which stereo/RGB-D re-initialises at the predicted pose
   // (>= 1); mono resets its initialisation.
   int max_lost_frames = 5;
@@ -259,6 +267,8 @@ class Tracker {
   void Initialize(Frame* frame, FrameResult* result);
   void TrackInitialized(Frame* frame, FrameResult* result);
   void HandleLost(Frame* frame, FrameResult* result);
+  // The IMU carries `frame` (kInertialOnly); false when there is no prediction or it is too late.
+  bool CarryByInertia(Frame* frame);
   void UpdateMotionModel(const Frame& frame);
   void FinishResult(Frame* frame, FrameResult* result);
   // Association and pose.
@@ -309,7 +319,8 @@ class Tracker {
   TrackingState state_ = TrackingState::kNotInitialized;
   int num_lost_frames_ = 0;
   int consecutive_lost_ = 0;
-  double lost_since_ = 0.0;  // timestamp of the first frame of the current loss
+  double lost_since_ = 0.0;              // timestamp of the first frame of the current loss
+  double last_tracked_timestamp_ = 0.0;  // the last frame tracked OK
   int num_relocalizations_ = 0;
   int last_match_count_ = 0;  // fed to the extractor (FrameBuilder::SetLastMatchCount)
   Frame last_frame_;

@@ -177,6 +177,9 @@ class Dataset {
 
   virtual std::size_t num_frames() const = 0;
   virtual std::size_t num_imu_samples() const = 0;
+  // Every IMU sample, in time order (what Next() streams between the frames), without decoding
+  // images; empty without an IMU or with DatasetOptions::use_imu false.
+  virtual const std::vector<ImuSample>& imu_samples() const = 0;
   // Timestamps of all frames, in stream order.
   virtual std::vector<std::int64_t> frame_timestamps_ns() const = 0;
 

@@ -14,6 +14,8 @@
 //                   mapping_ms,total_ms,smoother_ms   (kind = frame | keyframe; the columns that do
 //                   not apply are empty)
 //   summary.json    status (complete | interrupted | error) and error, frames, tracked_frames,
+//                   inertial_only_frames, "inertial" {initialized, method, gravity,
+//                   gravity_error_deg, biases, rejected samples, ...} in the inertial modes,
 //   tracked_ratio, lost_frames, unreadable_frames, relocalizations (frames relocalised in the
 //                   existing map after a loss), keyframes, landmarks, median/p95 tracking ms,
 //                   median/p95 smoother ms, wall_seconds, realtime_rate, dropped_frames, and "ate"
@@ -56,6 +58,7 @@ struct RunSummary {
   int lost_frames = 0;     // lost or unreadable
   int unreadable_frames = 0;
   int not_initialized_frames = 0;
+  int inertial_only_frames = 0;  // carried by the IMU while vision failed (inertial modes)
   int relocalizations = 0;     // frames relocalised in the existing map (FrameResult::relocalized)
   int dropped_frames = 0;      // real-time feeding: superseded before tracking took them
   double realtime_rate = 0.0;  // RunOptions::realtime_rate (0: as fast as possible)
@@ -75,7 +78,12 @@ struct RunSummary {
   bool has_ground_truth = false;          // the dataset has ground truth
   std::optional<eval::MetricResult> ate;  // against the dataset's ground truth
   std::string ate_alignment;              // "se3" or "sim3"
-  std::vector<std::string> warnings;      // unreadable frames
+  // Inertial modes: the IMU stage's state at the end, and the angle between the estimated
+  // gravity and the ground truth's (0, 0, -1) moved into the estimate's frame by the ATE's
+  // SE(3) alignment [degrees].
+  std::optional<InertialStatus> inertial;
+  std::optional<double> gravity_error_deg;
+  std::vector<std::string> warnings;  // unreadable frames
   io::Trajectory trajectory;
   // The summary.json text.
   std::string ToJson() const;

@@ -57,6 +57,7 @@
 #include "cairn/frontend/tracker.h"
 #include "cairn/io/config.h"
 #include "cairn/io/trajectory_io.h"
+#include "cairn/system/inertial.h"
 
 namespace cairn::system {
 
@@ -95,6 +96,9 @@ struct SystemOptions {
   // Relocalisation when tracking is lost (config `relocalization: {...}`,
   // docs/relocalization.md): on when a place recognizer is configured and enabled is true.
   frontend::RelocalizationOptions relocalization;
+  // Visual-inertial operation (system/inertial.h; modes stereo-inertial and rgbd-inertial; the
+  // config's `tracker: {mode: stereo-inertial}` sets inertial.enabled).
+  InertialOptions inertial;
   bool deterministic = false;    // all stages inline (see the header comment)
   int queue_capacity = 4;        // real-time: keyframe updates waiting for the mapper (>= 1)
   int loop_queue_capacity = 16;  // real-time: keyframes waiting for the loop closer (>= 1)
@@ -102,8 +106,15 @@ struct SystemOptions {
   void Check() const;
 };
 
+// "mono", "stereo", "rgbd", each optionally with "-inertial": sets tracker.mode and
+// inertial.enabled; throws std::invalid_argument listing the known names.
+void SetSensorMode(const std::string& name, SystemOptions* options);
+// The mode's name as SetSensorMode reads it (e.g. "stereo-inertial").
+std::string SensorModeName(const SystemOptions& options);
+
 // Binds a YAML mapping (keys: deterministic, queue_capacity, loop_queue_capacity, tracker:
-// {...}, smoother: {...}, place_recognition: {...}, relocalization: {...}; see docs/pipeline.md)
+// {...}, smoother: {...}, place_recognition: {...}, relocalization: {...}, inertial: {...}; see
+// docs/pipeline.md and docs/visual_inertial.md)
 // into *options; unknown keys are errors (io::LoadOptions).
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options);
 // Loads and Check()s a configuration file; throws io::ParseError naming the file, line and key.
@@ -151,6 +162,14 @@ class System {
   frontend::FrameResult TrackRgbd(double timestamp, const cv::Mat& image, const cv::Mat& depth);
   // Records a frame that could not be read (a corrupt image): counted as lost, no pose.
   void RecordUnreadableFrame(double timestamp);
+  // Visual-inertial modes: one IMU sample (body = IMU frame; gyro [rad/s], accel [m/s^2]). Give
+  // the samples up to (and including) the first one at or after an image's time before that
+  // image. A sample that is not finite, repeats or goes back in time is refused (counted in
+  // Inertial(), returned, nothing thrown). Throws std::invalid_argument in a visual-only mode.
+  frontend::ImuSampleStatus AddImu(double timestamp, const Eigen::Vector3d& gyro,
+                                   const Eigen::Vector3d& accel);
+  // The IMU stage's state (default-constructed in a visual-only mode).
+  InertialStatus Inertial() const;
 
   // Drains both queues and stops the workers (idempotent).
   void Shutdown();

@@ -1,0 +1,69 @@
+// Visual-inertial operation of the System (modes mono-inertial, stereo-inertial, rgbd-inertial;
+// docs/visual_inertial.md).
+//
+// Frames and units: the body frame B is the IMU frame (EuRoC/TUM-VI: the rig's body_from_cam are
+// T_BS); samples are body-frame angular rate [rad/s] and specific force [m/s^2]. The world frame W
+// is the visual one (the first keyframe at TrackerOptions::initial_world_from_body); gravity is
+// ESTIMATED in W by the IMU initialisation (W is not rotated to be gravity-aligned), so the
+// smoother's IMU factors use g_W = world_from_gravity * (0, 0, -gravity_magnitude).
+//
+// Stages: every sample goes into an ImuBuffer (frontend/imu_buffer.h) in the caller's thread.
+// Each keyframe gets the preintegration from the previous keyframe's time to its own (at the
+// current bias estimate), its velocity and bias predicted from the newest keyframe's state; IMU
+// factors are off in the smoother until the IMU is initialised:
+//  - static: at the first keyframe, if the last static_init.window seconds of IMU are at rest
+//    (frontend::InitializeStatic): gravity from the mean accelerometer, gyro bias from the mean
+//    gyro, zero velocity;
+//  - dynamic: otherwise, once the map spans dynamic_init.min_duration seconds with
+//    dynamic_init.min_keyframes keyframes: the inertial-only MAP estimate of gravity direction,
+//    velocities, biases (and, in mono, scale; frontend::InitializeInertial) from the keyframe
+//    poses; retried at every later keyframe while the motion does not make it observable.
+// Once initialised: the smoother optimises IMU factors between consecutive keyframes; the tracker's
+// motion prior is the IMU propagation from the newest keyframe's state; a frame whose vision
+// fails is INERTIAL_ONLY for up to tracker.max_inertial_only_seconds. A keyframe interval longer
+// than max_preintegration_seconds, or across an IMU gap longer than buffer.max_gap, gets no IMU
+// factor (the chain restarts from its visual estimate).
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "cairn/factors/imu_preintegration.h"
+#include "cairn/frontend/imu_buffer.h"
+#include "cairn/frontend/inertial_initializer.h"
+
+namespace cairn::system {
+
+struct InertialOptions {
+  bool enabled = false;  // the *-inertial modes
+  // Noise densities; `cairn run` takes them from the dataset's IMU calibration.
+  factors::ImuNoise noise;
+  double gravity_magnitude = factors::kDefaultGravityMagnitude;  // [m/s^2]
+  frontend::ImuBufferOptions buffer;
+  double max_preintegration_seconds = 5.0;  // [s], > 0
+  bool static_initialization = true;        // try the standstill initialiser first
+  frontend::StaticInitializerOptions static_init;
+  frontend::InertialInitializerOptions dynamic_init;
+  // Throws std::invalid_argument naming the bad field.
+  void Check() const;
+};
+
+// What the IMU stage has done so far.
+struct InertialStatus {
+  bool initialized = false;
+  std::string method;           // "static" or "dynamic" once initialised
+  double initialized_at = 0.0;  // timestamp of the keyframe at which it initialised [s]
+  int attempts = 0;             // dynamic attempts (refused ones included)
+  std::string last_refusal;     // why the last dynamic attempt was refused
+  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  // in the world frame [m/s^2]
+  double scale = 1.0;                                 // applied at initialisation (mono)
+  factors::ImuBias bias;                              // of the newest keyframe
+  // Samples refused by the buffer (ImuSampleStatus other than accepted), and keyframe intervals
+  // without an IMU factor (gap, too long, or not covered by the stream).
+  int rejected_samples = 0;
+  int unlinked_keyframes = 0;
+  std::string last_rejection;  // "<status> at t=<timestamp>"
+};
+
+}  // namespace cairn::system
