@@ -25,6 +25,8 @@ target_sources(cairn_frontend PRIVATE
   src/frame.cc
   src/frame_builder.cc
   src/imu_buffer.cc
+  src/inertial_alignment.cc
+  src/inertial_initializer.cc
   src/geometric_common.cc
   src/local_map.cc
   src/local_mapper.cc

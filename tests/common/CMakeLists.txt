@@ -25,3 +25,10 @@ add_library(cairn_synthetic_geometry STATIC synthetic_geometry.cc)
 target_include_directories(cairn_synthetic_geometry PUBLIC ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(cairn_synthetic_geometry PUBLIC cairn::frontend)
 cairn_set_compile_options(cairn_synthetic_geometry)
+
+# Synthetic keyframe windows and IMU streams with known answers for the IMU initialisers
+# (frontend/inertial_initializer.h; tests and benchmarks, no GoogleTest dependency).
+add_library(cairn_synthetic_inertial STATIC synthetic_inertial.cc)
+target_include_directories(cairn_synthetic_inertial PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(cairn_synthetic_inertial PUBLIC cairn::frontend cairn::sim)
+cairn_set_compile_options(cairn_synthetic_inertial)

@@ -38,3 +38,7 @@ cairn_add_test(frontend loop_closer SOURCES loop_closer_test.cc
 cairn_add_test(frontend relocalizer SOURCES relocalizer_test.cc
                DEPS cairn::frontend cairn::backend cairn::plugins cairn::plugin_bow cairn::sim
                     cairn::io)
+
+# IMU initialisation (static and inertial-only MAP) on synthetic motion with known answers.
+cairn_add_test(frontend inertial_initializer SOURCES inertial_initializer_test.cc
+               DEPS cairn::frontend cairn::sim cairn_synthetic_inertial)
