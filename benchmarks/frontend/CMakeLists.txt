@@ -20,3 +20,9 @@ cairn_add_benchmark(cairn_relocalizer_benchmark
   DEPS cairn::frontend cairn::backend cairn::plugins cairn::plugin_bow cairn::sim cairn::io
        benchmark::benchmark_main)
 target_include_directories(cairn_relocalizer_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# cairn_inertial_initializer_benchmark: the inertial-only MAP initialiser on 10 and 20 keyframes
+# of synthetic motion at EuRoC IMU noise (mono and stereo), and the static initialiser.
+cairn_add_benchmark(cairn_inertial_initializer_benchmark
+  SOURCES inertial_initializer_benchmark.cc
+  DEPS cairn::frontend cairn_synthetic_inertial benchmark::benchmark_main)

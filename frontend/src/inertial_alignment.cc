@@ -12,6 +12,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
+#include "cairn/core/check.h"
 #include "cairn/core/strings.h"
 #include "cairn/factors/sqrt_information.h"
 #include "cairn/frontend/inertial_only_factor.h"
@@ -253,6 +254,10 @@ InertialUncertainty EstimateUncertainty(const InertialWindow& window,
     return out;
   }
   const Eigen::MatrixXd J = ToDense(crs);
+  const int num_unknowns =
+      2 + (options.estimate_scale ? 1 : 0) + 3 * static_cast<int>(state.velocities.size()) + 6;
+  core::RequireInvariant(J.cols() == num_unknowns, "EstimateUncertainty: the Jacobian has ",
+                         J.cols(), " columns, expected ", num_unknowns);
   const Eigen::MatrixXd H = J.transpose() * J;
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(H);
   const Eigen::VectorXd& lambda = eigen.eigenvalues();  // increasing

@@ -84,6 +84,49 @@ internal::InertialWindow MakeWindow(const std::vector<InertialInitKeyframe>& key
   return window;
 }
 
+// Index of the first sample of the newest `window` seconds.
+std::size_t WindowStart(const std::vector<ImuMeasurement>& samples, double window) {
+  const double t_begin = samples.back().timestamp - window - kWindowSlack;
+  std::size_t first = samples.size() - 1;
+  while (first > 0 && samples[first - 1].timestamp >= t_begin) --first;
+  return first;
+}
+
+// "" when samples[first..] are finite and in increasing time order, else why not.
+std::string CheckSamples(const std::vector<ImuMeasurement>& samples, std::size_t first) {
+  for (std::size_t k = first; k < samples.size(); ++k) {
+    const ImuMeasurement& s = samples[k];
+    if (!std::isfinite(s.timestamp) || !s.gyro.allFinite() || !s.accel.allFinite()) {
+      return core::StrCat("sample ", k, " is not finite");
+    }
+    if (k > first && !(s.timestamp > samples[k - 1].timestamp)) {
+      return core::StrCat("sample ", k, ": timestamp ", s.timestamp, " does not follow ",
+                          samples[k - 1].timestamp);
+    }
+  }
+  return "";
+}
+
+// Mean and largest per-axis (population) standard deviation of one measurement over
+// samples[first..].
+struct AxisStatistics {
+  Vector3 mean = Vector3::Zero();
+  double max_std = 0.0;
+};
+AxisStatistics Statistics(const std::vector<ImuMeasurement>& samples, std::size_t first,
+                          Vector3 ImuMeasurement::*member) {
+  const double n = static_cast<double>(samples.size() - first);
+  AxisStatistics out;
+  for (std::size_t k = first; k < samples.size(); ++k) out.mean += samples[k].*member;
+  out.mean /= n;
+  Vector3 variance = Vector3::Zero();
+  for (std::size_t k = first; k < samples.size(); ++k) {
+    variance += (samples[k].*member - out.mean).cwiseAbs2();
+  }
+  out.max_std = std::sqrt(variance.maxCoeff() / n);
+  return out;
+}
+
 InertialInitialization Refused(std::string reason) {
   InertialInitialization result;
   result.reason = std::move(reason);
@@ -116,68 +159,45 @@ StaticInitialization InitializeStatic(const std::vector<ImuMeasurement>& samples
     result.reason = "no samples";
     return result;
   }
-  const double t_end = samples.back().timestamp;
-  std::size_t first = samples.size() - 1;
-  while (first > 0 && samples[first - 1].timestamp >= t_end - options.window - kWindowSlack) {
-    --first;
-  }
-  for (std::size_t k = first; k < samples.size(); ++k) {
-    const ImuMeasurement& s = samples[k];
-    if (!std::isfinite(s.timestamp) || !s.gyro.allFinite() || !s.accel.allFinite()) {
-      result.reason = core::StrCat("sample ", k, " is not finite");
-      return result;
-    }
-    if (k > first && !(s.timestamp > samples[k - 1].timestamp)) {
-      result.reason = core::StrCat("sample ", k, ": timestamp ", s.timestamp, " does not follow ",
-                                   samples[k - 1].timestamp);
-      return result;
-    }
-  }
+  const std::size_t first = WindowStart(samples, options.window);
+  result.reason = CheckSamples(samples, first);
+  if (!result.reason.empty()) return result;
   result.num_samples = static_cast<int>(samples.size() - first);
-  const double span = t_end - samples.front().timestamp;
+  const double span = samples.back().timestamp - samples.front().timestamp;
   if (span < options.window - kWindowSlack || result.num_samples < options.min_samples) {
     result.reason =
         core::StrCat("too few samples: ", result.num_samples, " over ", span, " s, the window is ",
                      options.window, " s of at least ", options.min_samples, " samples");
     return result;
   }
-  Vector3 accel_mean = Vector3::Zero(), gyro_mean = Vector3::Zero();
-  for (std::size_t k = first; k < samples.size(); ++k) {
-    accel_mean += samples[k].accel;
-    gyro_mean += samples[k].gyro;
-  }
-  accel_mean /= result.num_samples;
-  gyro_mean /= result.num_samples;
-  Vector3 accel_var = Vector3::Zero(), gyro_var = Vector3::Zero();
-  for (std::size_t k = first; k < samples.size(); ++k) {
-    accel_var += (samples[k].accel - accel_mean).cwiseAbs2();
-    gyro_var += (samples[k].gyro - gyro_mean).cwiseAbs2();
-  }
-  result.accel_std = std::sqrt(accel_var.maxCoeff() / result.num_samples);
-  result.gyro_std = std::sqrt(gyro_var.maxCoeff() / result.num_samples);
+  const AxisStatistics accel = Statistics(samples, first, &ImuMeasurement::accel);
+  const AxisStatistics gyro = Statistics(samples, first, &ImuMeasurement::gyro);
+  result.accel_std = accel.max_std;
+  result.gyro_std = gyro.max_std;
   std::vector<std::string> moving;
-  if (result.accel_std > options.max_accel_std) {
-    moving.push_back(core::StrCat("accel std ", result.accel_std, " m/s^2 > max_accel_std ",
+  if (accel.max_std > options.max_accel_std) {
+    moving.push_back(core::StrCat("accel std ", accel.max_std, " m/s^2 > max_accel_std ",
                                   options.max_accel_std));
   }
-  if (result.gyro_std > options.max_gyro_std) {
+  if (gyro.max_std > options.max_gyro_std) {
     moving.push_back(
-        core::StrCat("gyro std ", result.gyro_std, " rad/s > max_gyro_std ", options.max_gyro_std));
+        core::StrCat("gyro std ", gyro.max_std, " rad/s > max_gyro_std ", options.max_gyro_std));
   }
   if (!moving.empty()) {
     result.reason = "moving: " + core::Join(moving);
     return result;
   }
-  const double magnitude = accel_mean.norm();
+  const double magnitude = accel.mean.norm();
   if (std::abs(magnitude - options.gravity_magnitude) > options.gravity_magnitude_tolerance) {
     result.reason =
         core::StrCat("mean accel magnitude ", magnitude, " m/s^2 is not gravity_magnitude ",
                      options.gravity_magnitude, " +- ", options.gravity_magnitude_tolerance);
     return result;
   }
+  // The smallest rotation levelling the body: its up direction accel.mean maps to world +z.
   result.world_from_body =
-      factors::SO3d(Eigen::Quaterniond::FromTwoVectors(accel_mean, Vector3::UnitZ()));
-  result.bias.gyro = gyro_mean;
+      factors::SO3d(Eigen::Quaterniond::FromTwoVectors(accel.mean, Vector3::UnitZ()));
+  result.bias.gyro = gyro.mean;
   result.at_rest = true;
   return result;
 }
