@@ -103,7 +103,7 @@ LinearAlignment SolveAlignment(const InertialWindow& window, const factors::ImuB
   const Vector3 gravity = gravity_fixed + gravity_basis * x.segment(3 * n, gravity_basis.cols());
   out.gravity = direction == nullptr ? gravity : Vector3(gravity.normalized() * gravity_magnitude);
   out.scale = estimate_scale ? x(cols - 1) : 1.0;
-  for (int k = 0; k < n; ++k) out.velocities.push_back(x.segment<3>(3 * k));
+  for (int k = 0; k < n; ++k) out.velocities.emplace_back(x.segment<3>(3 * k));
   if (!x.allFinite() || !(out.scale > 0.0) || !(gravity.norm() > 0.0)) {
     out.reason = core::StrCat("linear alignment gave scale ", out.scale, " and |g| ",
                               gravity.norm(), ": the scale is not observable from this motion");
@@ -270,7 +270,7 @@ InertialUncertainty EstimateUncertainty(const InertialWindow& window,
     return out;
   }
   // Only the first 3 columns of H^-1 are needed: V diag(1/lambda) V^T restricted to them.
-  const Eigen::MatrixXd V = eigen.eigenvectors();
+  const Eigen::MatrixXd& V = eigen.eigenvectors();
   const Eigen::MatrixXd covariance =
       V.topRows(3) * lambda.cwiseInverse().asDiagonal() * V.topRows(3).transpose();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> tilt(covariance.topLeftCorner<2, 2>());

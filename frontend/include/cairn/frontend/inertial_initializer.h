@@ -40,14 +40,17 @@
 //   accel_bias_prior_sigma.
 // Steps:
 //  1. Gyro bias from the rotations alone: Gauss-Newton on sum |Log(DeltaR(b_g)^T R_i^T R_j)|^2
-//     with d_R_d_bg (3 iterations, starting at prior_bias.gyro).
+//     (each weighted by the inverse rotation covariance) plus the gyro bias prior, with d_R_d_bg
+//     (3 iterations, starting at prior_bias.gyro); the preintegrations are re-integrated when
+//     b_g leaves their thresholds.
 //  2. Linear alignment (Mur-Artal & Tardos, RA-L 2017; VINS-Mono LinearAlignment), b_a =
 //     prior_bias.accel: the velocity and position equations above are linear in
 //     x = [v_0..v_{N-1}, g_W, s]; solved by weighted least squares (rank-revealing QR, weights the
 //     sqrt information of [dv, dp]), then refined twice with |g_W| = g imposed (g_W on its sphere,
-//     a 2-dof tangent step as in VINS-Mono RefineGravity). R_WG starts as the smallest rotation
+//     a 2-dof tangent step as in VINS-Mono RefineGravity). Refused when the system is rank
+//     deficient (constant velocity in mono) or s <= 0. R_WG starts as the smallest rotation
 //     taking (0, 0, -1) to g_W / |g_W|.
-//  3. MAP refinement of all unknowns with Ceres (Levenberg-Marquardt, dense normal Cholesky);
+//  3. MAP refinement of all unknowns with Ceres (Levenberg-Marquardt, dense QR);
 //     R_WG is updated as R_WG0 Exp((dx, dy, 0)). When the bias leaves the preintegrations'
 //     reintegration thresholds (factors::ImuPreintegrationOptions), copies are re-integrated at
 //     the new bias and the refinement repeated (3 refinements at most).
@@ -55,10 +58,15 @@
 //     over every unknown), the marginal covariance of (dx, dy, log_s) is the corresponding block
 //     of H^-1; scale_relative_std = sqrt(var(log_s)) (since ds / s = d log_s) and
 //     gravity_std_deg = the largest standard deviation of the tilt (dx, dy), in degrees. The
-//     result is refused (success = false, reason) when H is singular (e.g. constant velocity in
-//     mono: (s, v_k) -> (c s, c v_k) leaves every residual unchanged), when
+//     result is refused (success = false, reason; the estimates are still filled in) when H is
+//     singular (constant velocity in mono: (s, v_k) -> (c s, c v_k) leaves every residual
+//     unchanged; usually caught at step 2 already), when
 //     scale_relative_std > max_scale_relative_std, or when gravity_std_deg > max_gravity_std_deg.
 //     Waiting for more motion and retrying is the caller's job.
+// Observability of the accelerometer bias: over a few seconds it is weak (a constant b_a is
+// confounded with a gravity tilt unless the body rotates, and with the scale in mono), so the
+// prior accel_bias_prior_sigma bounds it; on the tests' motion (3 s, rates up to ~0.6 rad/s) it
+// comes within ~0.01 m/s^2 at EuRoC noise. The gyro bias is well observed from the rotations.
 // Nothing throws on bad data (too few keyframes, short duration, unordered or non-finite times or
 // poses, a null or empty preintegration, or one whose times do not match the keyframes'): success
 // is false and `reason` says why. Bad options throw std::invalid_argument naming the field.
