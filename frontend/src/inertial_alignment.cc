@@ -68,8 +68,8 @@ void AddAlignmentRows(const InertialWindow& window, int k, const factors::ImuBia
   } else {
     rhs.tail<3>() -= Rt * dpbar;
   }
-  const Eigen::MatrixXd S =
-      factors::SqrtInformationFromCovariance(p.Covariance().bottomRightCorner<6, 6>().eval());
+  const Eigen::MatrixXd S = factors::SqrtInformationFromCovariance(
+      IntervalCovariance(window, k).bottomRightCorner<6, 6>().eval());
   A->middleRows(6 * k, 6) = S * rows;
   b->segment<6>(6 * k) = S * rhs;
 }
@@ -139,7 +139,8 @@ InertialProblem::InertialProblem(const InertialWindow& window,
   for (std::size_t k = 0; k < window.preintegrations.size(); ++k) {
     problem.AddResidualBlock(
         MakeInertialOnlyFactor(window.preintegrations[k], window.poses[k], window.poses[k + 1],
-                               state.world_from_gravity, options.gravity_magnitude)
+                               state.world_from_gravity, options.gravity_magnitude,
+                               IntervalCovariance(window, k))
             .release(),
         nullptr,
         {tilt.data(), &log_scale, velocities[k].data(), velocities[k + 1].data(), bias.data()});
@@ -189,7 +190,7 @@ Vector3 EstimateGyroBias(const InertialWindow& window, const Vector3& prior_gyro
       const SO3d relative = window.poses[k].rotation().Inverse() * window.poses[k + 1].rotation();
       const Vector3 e = (p.Corrected(bias).delta_R.Inverse() * relative).Log();
       const Matrix3 A = SO3d::LeftJacobianInverse(e) * J;
-      const Matrix3 W = p.Covariance().topLeftCorner<3, 3>().inverse();
+      const Matrix3 W = IntervalCovariance(window, k).topLeftCorner<3, 3>().inverse();
       H += A.transpose() * W * A;
       g += A.transpose() * W * e;
     }
@@ -283,6 +284,15 @@ InertialUncertainty EstimateUncertainty(const InertialWindow& window,
 
 SO3d WorldFromGravity(const Vector3& gravity_in_world) {
   return SO3d(Eigen::Quaterniond::FromTwoVectors(Vector3(0.0, 0.0, -1.0), gravity_in_world));
+}
+
+Eigen::Matrix<double, 9, 9> IntervalCovariance(const InertialWindow& window, std::size_t k) {
+  Eigen::Matrix<double, 9, 9> covariance = window.preintegrations[k].Covariance();
+  const double rotation = 2.0 * window.pose_rotation_sigma * window.pose_rotation_sigma;
+  const double position = 2.0 * window.pose_position_sigma * window.pose_position_sigma;
+  covariance.diagonal().head<3>().array() += rotation;
+  covariance.diagonal().tail<3>().array() += position;
+  return covariance;
 }
 
 }  // namespace cairn::frontend::internal

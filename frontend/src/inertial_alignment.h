@@ -20,7 +20,14 @@ namespace cairn::frontend::internal {
 struct InertialWindow {
   std::vector<factors::SE3d> poses;
   std::vector<factors::ImuPreintegration> preintegrations;
+  // Noise of the visual poses (InertialInitializerOptions::pose_*_sigma).
+  double pose_position_sigma = 0.0;
+  double pose_rotation_sigma = 0.0;
 };
+
+// Covariance of interval k's [r_R, r_v, r_p]: the preintegration's plus the visual poses' noise
+// (both ends): + 2 pose_rotation_sigma^2 on r_R, + 2 pose_position_sigma^2 on r_p.
+Eigen::Matrix<double, 9, 9> IntervalCovariance(const InertialWindow& window, std::size_t k);
 
 // Step 1: b_g minimising sum_k |Log(DeltaR_k(b_g)^T R_i^T R_j)|^2 (weighted by the rotation block
 // of each covariance) + |b_g - prior_gyro|^2 / prior_sigma^2, by Gauss-Newton from prior_gyro.

@@ -75,8 +75,11 @@ std::string CheckKeyframes(const std::vector<InertialInitKeyframe>& keyframes,
   return "";
 }
 
-internal::InertialWindow MakeWindow(const std::vector<InertialInitKeyframe>& keyframes) {
+internal::InertialWindow MakeWindow(const std::vector<InertialInitKeyframe>& keyframes,
+                                    const InertialInitializerOptions& options) {
   internal::InertialWindow window;
+  window.pose_position_sigma = options.pose_position_sigma;
+  window.pose_rotation_sigma = options.pose_rotation_sigma;
   for (std::size_t k = 0; k < keyframes.size(); ++k) {
     window.poses.push_back(keyframes[k].world_from_body);
     if (k > 0) window.preintegrations.push_back(*keyframes[k].preintegration);
@@ -216,6 +219,10 @@ void InertialInitializerOptions::Check() const {
   core::RequirePositive(owner, "max_scale_relative_std", max_scale_relative_std);
   core::RequirePositive(owner, "max_gravity_std_deg", max_gravity_std_deg);
   core::Require(max_iterations >= 1, owner, ".max_iterations must be >= 1, got ", max_iterations);
+  core::Require(std::isfinite(pose_position_sigma) && pose_position_sigma >= 0.0, owner,
+                ".pose_position_sigma must be finite and >= 0, got ", pose_position_sigma);
+  core::Require(std::isfinite(pose_rotation_sigma) && pose_rotation_sigma >= 0.0, owner,
+                ".pose_rotation_sigma must be finite and >= 0, got ", pose_rotation_sigma);
 }
 
 std::string InertialInitialization::ToString() const {
@@ -232,7 +239,7 @@ InertialInitialization InitializeInertial(const std::vector<InertialInitKeyframe
   if (std::string reason = CheckKeyframes(keyframes, options); !reason.empty()) {
     return Refused(std::move(reason));
   }
-  internal::InertialWindow window = MakeWindow(keyframes);
+  internal::InertialWindow window = MakeWindow(keyframes, options);
 
   // 1. Gyro bias from the rotations.
   factors::ImuBias bias = options.prior_bias;
@@ -312,11 +319,12 @@ InertialOnlyFactor::InertialOnlyFactor(const factors::ImuPreintegration& preinte
 std::unique_ptr<ceres::CostFunction> MakeInertialOnlyFactor(
     const factors::ImuPreintegration& preintegration, const factors::SE3d& world_from_body_i,
     const factors::SE3d& world_from_body_j, const factors::SO3d& world_from_gravity_origin,
-    double gravity_magnitude) {
+    double gravity_magnitude, const std::optional<Eigen::Matrix<double, 9, 9>>& covariance) {
   return std::make_unique<factors::SqrtInformationWeighted>(
       InertialOnlyFactor::Create(preintegration, world_from_body_i, world_from_body_j,
                                  world_from_gravity_origin, gravity_magnitude),
-      factors::SqrtInformationFromCovariance(preintegration.Covariance()));
+      factors::SqrtInformationFromCovariance(covariance ? *covariance
+                                                        : preintegration.Covariance()));
 }
 
 }  // namespace cairn::frontend

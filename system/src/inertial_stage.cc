@@ -19,6 +19,11 @@ void InertialOptions::Check() const {
   buffer.Check();
   static_init.Check();
   dynamic_init.Check();
+  for (std::size_t i = 0; i < refine_after.size(); ++i) {
+    core::Require(std::isfinite(refine_after[i]) && refine_after[i] > 0 &&
+                      (i == 0 || refine_after[i] > refine_after[i - 1]),
+                  "InertialOptions.refine_after must be increasing and > 0");
+  }
 }
 
 InertialStage::InertialStage(InertialOptions options)
@@ -135,16 +140,36 @@ void InertialStage::SyncFromMap(const backend::Map& map) {
   status_.bias = reference_->bias;
 }
 
-bool InertialStage::Initialize(backend::Smoother* smoother) {
+bool InertialStage::Update(backend::Smoother* smoother) {
   std::optional<frontend::StaticInitialization> rest;
+  InertialStatus status;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (status_.initialized) return false;
     rest.swap(rest_);
+    status = status_;
   }
-  if (rest) return InitializeStatic(smoother, *rest);
-  if (!static_tried_) return false;  // still waiting for the standstill window
-  return InitializeDynamic(smoother);
+  if (!status.initialized) {
+    if (rest) return InitializeStatic(smoother, *rest);
+    if (!static_tried_) return false;  // still waiting for the standstill window
+    return InitializeDynamic(smoother, options_.dynamic_init.prior_bias, "dynamic");
+  }
+  if (refinements_due_ >= options_.refine_after.size()) return false;
+  double newest = 0.0;
+  {
+    const auto lock = smoother->map().ReadLock();
+    const std::vector<backend::KeyframeId> ids = smoother->map().KeyframeIds();
+    if (ids.empty()) return false;
+    newest = smoother->map().keyframe(ids.back()).timestamp;
+  }
+  if (newest < status.initialized_at + options_.refine_after[refinements_due_]) return false;
+  ++refinements_due_;
+  const double initialized_at = status.initialized_at;
+  const std::string method = status.method;
+  if (!InitializeDynamic(smoother, status.bias, method.c_str())) return false;
+  std::lock_guard<std::mutex> lock(mutex_);
+  status_.initialized_at = initialized_at;  // the refinement keeps the initialisation's time
+  ++status_.refinements;
+  return true;
 }
 
 bool InertialStage::InitializeStatic(backend::Smoother* smoother,
@@ -187,13 +212,15 @@ std::vector<std::pair<backend::KeyframeId, frontend::InertialInitKeyframe>> Link
 
 }  // namespace
 
-bool InertialStage::InitializeDynamic(backend::Smoother* smoother) {
+bool InertialStage::InitializeDynamic(backend::Smoother* smoother,
+                                      const factors::ImuBias& prior_bias, const char* method) {
   std::vector<std::pair<backend::KeyframeId, frontend::InertialInitKeyframe>> chain;
   {
     const auto lock = smoother->map().ReadLock();
     chain = LinkedKeyframes(smoother->map());
   }
-  const frontend::InertialInitializerOptions& o = options_.dynamic_init;
+  frontend::InertialInitializerOptions o = options_.dynamic_init;
+  o.prior_bias = prior_bias;
   if (static_cast<int>(chain.size()) < o.min_keyframes ||
       chain.back().second.timestamp - chain.front().second.timestamp < o.min_duration) {
     return false;
@@ -215,7 +242,7 @@ bool InertialStage::InitializeDynamic(backend::Smoother* smoother) {
   }
   const Eigen::Vector3d gravity =
       init.world_from_gravity * Eigen::Vector3d(0, 0, -options_.gravity_magnitude);
-  Apply(smoother, gravity, init.bias, ids, init.velocities, "dynamic", init.scale);
+  Apply(smoother, gravity, init.bias, ids, init.velocities, method, init.scale);
   return true;
 }
 

@@ -32,8 +32,9 @@ class InertialStage {
   void SyncFromMap(const backend::Map& map);
   // Mapping stage, after each smoother update: initialises when possible (static at the first
   // keyframe, else dynamic), writing velocities and biases into the Map and enabling the
-  // smoother's IMU factors. Returns true when it initialised now.
-  bool Initialize(backend::Smoother* smoother);
+  // smoother's IMU factors, or refines when a refinement is due. Returns true when it changed
+  // the Map.
+  bool Update(backend::Smoother* smoother);
 
   InertialStatus status() const;
   bool initialized() const;
@@ -47,7 +48,9 @@ class InertialStage {
   // Caller thread: runs the standstill test once the first keyframe's window has passed.
   void DecideRest();
   bool InitializeStatic(backend::Smoother* smoother, const frontend::StaticInitialization& rest);
-  bool InitializeDynamic(backend::Smoother* smoother);
+  // The inertial-only MAP estimate over the Map's linked keyframes, applied when it succeeds.
+  bool InitializeDynamic(backend::Smoother* smoother, const factors::ImuBias& prior_bias,
+                         const char* method);
   // Writes velocities and biases into the Map (re-integrating its preintegrations at the bias)
   // and gravity into the smoother, and marks the stage initialised.
   void Apply(backend::Smoother* smoother, const Eigen::Vector3d& gravity,
@@ -64,6 +67,7 @@ class InertialStage {
   bool static_tried_ = false;           // caller thread: the standstill test has run
   // A standstill found by DecideRest, waiting for Initialize (mutex_).
   std::optional<frontend::StaticInitialization> rest_;
+  std::size_t refinements_due_ = 0;  // mapping thread: index into options_.refine_after
 };
 
 }  // namespace cairn::system

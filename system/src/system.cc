@@ -47,7 +47,11 @@ System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
   }
   smoother = std::make_unique<backend::Smoother>(options.smoother, tracker->tracking_rig());
   if (options.inertial.enabled) {
-    inertial = std::make_unique<InertialStage>(options.inertial);
+    InertialOptions inertial_options = options.inertial;
+    // Mono maps are up to scale; stereo and RGB-D maps are metric.
+    inertial_options.dynamic_init.estimate_scale =
+        options.tracker.mode == frontend::SensorMode::kMono;
+    inertial = std::make_unique<InertialStage>(std::move(inertial_options));
     smoother->SetImuFactors(false, options.smoother.gravity);  // until the IMU is initialised
     tracker->SetMotionPriorHook([this](double, const factors::SE3d&, double timestamp) {
       return inertial->Predict(timestamp);
@@ -103,7 +107,7 @@ void System::Impl::RunMapper(MapperJob job) {
   for (std::size_t k = 0; k < ids.size() && k < features.size(); ++k) {
     keyframe_features.Add(ids[k], features[k]);
   }
-  if (inertial && inertial->Initialize(smoother.get())) ++map_version;
+  if (inertial && inertial->Update(smoother.get())) ++map_version;
   for (const frontend::RemovedKeyframe& r : summary.removed_keyframes) {
     keyframe_features.Erase(r.id);
     if (place_recognizer) place_recognizer->Erase(r.id);

@@ -141,6 +141,14 @@ struct InertialInitializerOptions {
   // ... or the gravity direction's std exceeds this [deg].
   double max_gravity_std_deg = 1.0;
   int max_iterations = 50;  // Levenberg-Marquardt iterations per refinement, >= 1
+  // Noise of the visual keyframe poses (>= 0): added, for both ends of an interval, to the
+  // covariance of r_p [m, map units in mono] and r_R [rad]. The preintegration alone is far more
+  // precise over a short interval (sigma_p ~ 2e-5 m over 50 ms at EuRoC noise) than a visual
+  // position (~ 5 mm), so without it the shortest intervals dominate and pose noise biases the
+  // gravity direction and accelerometer bias (3.4 deg and 0.45 m/s^2 on a rendered stereo
+  // sequence, 0.5 deg and 0.1 m/s^2 with it).
+  double pose_position_sigma = 0.005;
+  double pose_rotation_sigma = 0.002;
 
   // Throws std::invalid_argument "InertialInitializerOptions.<field> ..." for a bad field.
   void Check() const;

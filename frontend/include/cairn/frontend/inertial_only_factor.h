@@ -25,6 +25,7 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
 
 #include <ceres/cost_function.h>
 
@@ -86,11 +87,12 @@ class InertialOnlyFactor
   const double gravity_magnitude_;                 // g [m/s^2]
 };
 
-// InertialOnlyFactor whitened by preintegration.Covariance() (std::invalid_argument when it is not
-// positive definite, e.g. no samples).
+// InertialOnlyFactor whitened by `covariance` of [r_R, r_v, r_p] (default: the preintegration's)
+// (std::invalid_argument when it is not positive definite, e.g. no samples).
 std::unique_ptr<ceres::CostFunction> MakeInertialOnlyFactor(
     const factors::ImuPreintegration& preintegration, const factors::SE3d& world_from_body_i,
     const factors::SE3d& world_from_body_j, const factors::SO3d& world_from_gravity_origin,
-    double gravity_magnitude);
+    double gravity_magnitude,
+    const std::optional<Eigen::Matrix<double, 9, 9>>& covariance = std::nullopt);
 
 }  // namespace cairn::frontend

@@ -17,7 +17,8 @@
 //  - dynamic: otherwise, once the map spans dynamic_init.min_duration seconds with
 //    dynamic_init.min_keyframes keyframes: the inertial-only MAP estimate of gravity direction,
 //    velocities, biases (and, in mono, scale; frontend::InitializeInertial) from the keyframe
-//    poses; retried at every later keyframe while the motion does not make it observable.
+//    poses; retried at every later keyframe while the motion does not make it observable;
+//  - refinements: the same estimate again refine_after seconds after the initialisation.
 // Once initialised: the smoother optimises IMU factors between consecutive keyframes; the tracker's
 // motion prior is the IMU propagation from the newest keyframe's state; a frame whose vision
 // fails is INERTIAL_ONLY for up to tracker.max_inertial_only_seconds. A keyframe interval longer
@@ -26,6 +27,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -45,6 +47,11 @@ struct InertialOptions {
   bool static_initialization = true;        // try the standstill initialiser first
   frontend::StaticInitializerOptions static_init;
   frontend::InertialInitializerOptions dynamic_init;
+  // Refinements after the initialisation (ORB-SLAM3 refines at 5 s and 15 s): at the first
+  // keyframe this many seconds after it, the inertial-only MAP estimate is run again over every
+  // linked keyframe (their poses now smoothed with IMU factors), starting from the current bias;
+  // gravity, velocities and biases are replaced when it succeeds. Increasing, > 0.
+  std::vector<double> refine_after = {5.0, 15.0};
   // Throws std::invalid_argument naming the bad field.
   void Check() const;
 };
@@ -55,6 +62,7 @@ struct InertialStatus {
   std::string method;           // "static" or "dynamic" once initialised
   double initialized_at = 0.0;  // timestamp of the keyframe at which it initialised [s]
   int attempts = 0;             // dynamic attempts (refused ones included)
+  int refinements = 0;          // refinements applied (refine_after)
   std::string last_refusal;     // why the last dynamic attempt was refused
   Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  // in the world frame [m/s^2]
   double scale = 1.0;                                 // applied at initialisation (mono)
