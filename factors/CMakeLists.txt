@@ -6,6 +6,7 @@ cairn_add_library(factors
     src/camera_models.cc
     src/camera_rig.cc
     src/imu_factor.cc
+    src/imu_gravity_factor.cc
     src/imu_preintegration.cc
     src/pose_manifold.cc
     src/pose_prior_factor.cc

@@ -1,4 +1,5 @@
 #include "cairn/factors/imu_factor.h"
+#include "cairn/factors/imu_gravity_factor.h"
 
 #include <cmath>
 #include <memory>
@@ -195,6 +196,38 @@ TEST(ImuFactor, AnalyticAgreesWithAutoDiff) {
     const auto autodiff_w = MakeImuFactorAutoDiff(c.preintegration);
     EXPECT_COST_FUNCTIONS_AGREE(*analytic_w, *autodiff_w, kManifolds, c.parameters, 1e-9);
   }
+}
+
+// ImuGravityFactor: at tilt 0 it is MakeImuFactor at the reference gravity; at a tilt it is
+// MakeImuFactor at TiltedGravity; its Jacobians (the tilt block included) pass the check.
+TEST(ImuGravityFactor, EqualsTheImuFactorAtTheTiltedGravity) {
+  std::mt19937 rng(44);
+  const Vector3d g0(0.3, -0.2, -9.80);
+  for (int trial = 0; trial < 50; ++trial) {
+    SCOPED_TRACE(testing::Message() << "seed 44, trial " << trial);
+    RandomCase c = MakeRandomCase(rng);
+    const std::vector<double> tilt = {test::RandomVector3(rng, 0.02).x(),
+                                      test::RandomVector3(rng, 0.02).y()};
+    test::ParameterBlocks with_tilt = c.parameters;
+    with_tilt.push_back({0.0, 0.0});
+    EXPECT_LT((Residual(*MakeImuGravityFactor(c.preintegration, g0), with_tilt) -
+               Residual(*MakeImuFactor(c.preintegration, g0), c.parameters))
+                  .norm(),
+              1e-9);
+    with_tilt.back() = tilt;
+    const Vector3d g = TiltedGravity(g0, tilt.data());
+    EXPECT_NEAR(g.norm(), g0.norm(), 1e-12);
+    EXPECT_NEAR(std::acos(g.normalized().dot(g0.normalized())), std::hypot(tilt[0], tilt[1]), 1e-9);
+    EXPECT_LT((Residual(*MakeImuGravityFactor(c.preintegration, g0), with_tilt) -
+               Residual(*MakeImuFactor(c.preintegration, g), c.parameters))
+                  .norm(),
+              1e-9);
+    std::vector<const ceres::Manifold*> manifolds = kManifolds;
+    manifolds.push_back(nullptr);
+    EXPECT_GRADIENT_CHECK(*MakeImuGravityFactor(c.preintegration, g0), manifolds, with_tilt, 1e-6);
+  }
+  EXPECT_THROW(GravityReferenceRotation(Vector3d::Zero()), std::invalid_argument);
+  EXPECT_LT((GravityReferenceRotation(Vector3d(0, 0, -9.81)).Log()).norm(), 1e-12);
 }
 
 TEST(ImuFactor, CovarianceIsBlockDiagonalWithBiasRandomWalk) {

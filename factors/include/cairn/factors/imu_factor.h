@@ -57,6 +57,40 @@ struct ImuFactorMeasurement {
 // preintegrated noise and the bias drift within the interval is neglected.
 Eigen::Matrix<double, 15, 15> ImuFactorCovariance(const ImuPreintegration& preintegration);
 
+// The 15 residuals of the header comment for gravity `g` (world frame), on raw parameter blocks;
+// shared by ImuFactor and ImuGravityFactor (imu_gravity_factor.h).
+template <typename T>
+bool ImuResidual(const ImuFactorMeasurement& m, const T* pose_i, const T* vel_i, const T* bias_i,
+                 const T* pose_j, const T* vel_j, const T* bias_j, const Eigen::Matrix<T, 3, 1>& g,
+                 T* residuals) {
+  using Vector3 = Eigen::Matrix<T, 3, 1>;
+  using Matrix3 = Eigen::Matrix<T, 3, 3>;
+  const SE3<T> T_i = SE3<T>::FromData(pose_i);
+  const SE3<T> T_j = SE3<T>::FromData(pose_j);
+  const Eigen::Map<const Vector3> v_i(vel_i), v_j(vel_j);
+  const Eigen::Map<const Vector3> bg_i(bias_i), ba_i(bias_i + 3);
+  const Eigen::Map<const Vector3> bg_j(bias_j), ba_j(bias_j + 3);
+  const Vector3 dbg = bg_i - m.linearization_bias.gyro.cast<T>();
+  const Vector3 dba = ba_i - m.linearization_bias.accel.cast<T>();
+  const Matrix3 d_R_d_bg = m.d_R_d_bg.cast<T>();
+  const SO3<T> delta_R = m.delta_R.Cast<T>() * SO3<T>::Exp(Vector3(d_R_d_bg * dbg));
+  const Vector3 delta_v =
+      m.delta_v.cast<T>() + m.d_v_d_bg.cast<T>() * dbg + m.d_v_d_ba.cast<T>() * dba;
+  const Vector3 delta_p =
+      m.delta_p.cast<T>() + m.d_p_d_bg.cast<T>() * dbg + m.d_p_d_ba.cast<T>() * dba;
+  const SO3<T> R_i_inv = T_i.rotation().Inverse();
+  const T dt(m.delta_t);
+  Eigen::Map<Eigen::Matrix<T, 15, 1>> r(residuals);
+  r.template segment<3>(0) = (delta_R.Inverse() * R_i_inv * T_j.rotation()).Log();
+  r.template segment<3>(3) = R_i_inv * Vector3(v_j - v_i - g * dt) - delta_v;
+  r.template segment<3>(6) =
+      R_i_inv * Vector3(T_j.translation() - T_i.translation() - v_i * dt - T(0.5) * g * dt * dt) -
+      delta_p;
+  r.template segment<3>(9) = bg_j - bg_i;
+  r.template segment<3>(12) = ba_j - ba_i;
+  return true;
+}
+
 // The factor as a functor: the autodiff twin of ImuCostFunction.
 class ImuFactor {
  public:
@@ -73,34 +107,8 @@ class ImuFactor {
   template <typename T>
   bool operator()(const T* pose_i, const T* vel_i, const T* bias_i, const T* pose_j, const T* vel_j,
                   const T* bias_j, T* residuals) const {
-    using Vector3 = Eigen::Matrix<T, 3, 1>;
-    using Matrix3 = Eigen::Matrix<T, 3, 3>;
-    const SE3<T> T_i = SE3<T>::FromData(pose_i);
-    const SE3<T> T_j = SE3<T>::FromData(pose_j);
-    const Eigen::Map<const Vector3> v_i(vel_i), v_j(vel_j);
-    const Eigen::Map<const Vector3> bg_i(bias_i), ba_i(bias_i + 3);
-    const Eigen::Map<const Vector3> bg_j(bias_j), ba_j(bias_j + 3);
-    const ImuFactorMeasurement& m = measurement_;
-    const Vector3 dbg = bg_i - m.linearization_bias.gyro.cast<T>();
-    const Vector3 dba = ba_i - m.linearization_bias.accel.cast<T>();
-    const Matrix3 d_R_d_bg = m.d_R_d_bg.cast<T>();
-    const SO3<T> delta_R = m.delta_R.Cast<T>() * SO3<T>::Exp(Vector3(d_R_d_bg * dbg));
-    const Vector3 delta_v =
-        m.delta_v.cast<T>() + m.d_v_d_bg.cast<T>() * dbg + m.d_v_d_ba.cast<T>() * dba;
-    const Vector3 delta_p =
-        m.delta_p.cast<T>() + m.d_p_d_bg.cast<T>() * dbg + m.d_p_d_ba.cast<T>() * dba;
-    const SO3<T> R_i_inv = T_i.rotation().Inverse();
-    const T dt(m.delta_t);
-    const Vector3 g = gravity_.cast<T>();
-    Eigen::Map<Eigen::Matrix<T, 15, 1>> r(residuals);
-    r.template segment<3>(0) = (delta_R.Inverse() * R_i_inv * T_j.rotation()).Log();
-    r.template segment<3>(3) = R_i_inv * Vector3(v_j - v_i - g * dt) - delta_v;
-    r.template segment<3>(6) =
-        R_i_inv * Vector3(T_j.translation() - T_i.translation() - v_i * dt - T(0.5) * g * dt * dt) -
-        delta_p;
-    r.template segment<3>(9) = bg_j - bg_i;
-    r.template segment<3>(12) = ba_j - ba_i;
-    return true;
+    return ImuResidual(measurement_, pose_i, vel_i, bias_i, pose_j, vel_j, bias_j,
+                       Eigen::Matrix<T, 3, 1>(gravity_.cast<T>()), residuals);
   }
 
  private:
