@@ -1,10 +1,14 @@
 #include "cairn/eval/alignment.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include <Eigen/SVD>
+
 #include "cairn/core/enum_names.h"
+#include "cairn/core/strings.h"
 
 namespace cairn::eval {
 namespace {
@@ -31,6 +35,30 @@ Eigen::Matrix3Xd Positions(const std::vector<factors::SE3d>& poses, std::size_t 
   Eigen::Matrix3Xd p(3, static_cast<Eigen::Index>(n));
   for (std::size_t i = 0; i < n; ++i) p.col(static_cast<Eigen::Index>(i)) = poses[i].translation();
   return p;
+}
+
+// Root mean square distance of the points from their mean [m].
+double Spread(const Eigen::Matrix3Xd& points) {
+  const Eigen::Vector3d mean = points.rowwise().mean();
+  return std::sqrt((points.colwise() - mean).squaredNorm() / static_cast<double>(points.cols()));
+}
+
+// Throws when the n matched positions cannot fix an alignment of `type` (see the header).
+void CheckWellPosed(const Eigen::Matrix3Xd& est, const Eigen::Matrix3Xd& ref, AlignmentType type) {
+  const std::string name = ToString(type);
+  const Eigen::Index n = est.cols();
+  if ((type == AlignmentType::kSE3 || type == AlignmentType::kSim3) && n < kMinUmeyamaPoses) {
+    throw std::invalid_argument(core::StrCat("alignment: ", name, " needs at least ",
+                                             kMinUmeyamaPoses, " matched poses, got ", n));
+  }
+  if (type == AlignmentType::kNone || n == 1) return;  // posyaw from one pose: its orientation.
+  for (const auto& [points, which] : {std::pair{&ref, "reference"}, std::pair{&est, "estimate"}}) {
+    const Eigen::Vector3d mean = points->rowwise().mean();
+    if (Spread(*points) > kIdenticalPositionTolerance * std::max(1.0, mean.norm())) continue;
+    throw std::invalid_argument(core::StrCat(
+        "alignment: the ", which, " positions are all identical (", n, " matched poses at ",
+        mean.x(), ", ", mean.y(), ", ", mean.z(), "): the ", name, " alignment is undefined"));
+  }
 }
 
 }  // namespace
@@ -85,6 +113,9 @@ Similarity UmeyamaAlignment(const Eigen::Matrix3Xd& source, const Eigen::Matrix3
     if (!(sigma_x > 0.0)) {
       throw std::invalid_argument("alignment: Sim(3) needs source points that are not all equal");
     }
+    if (!(y.squaredNorm() > 0.0)) {
+      throw std::invalid_argument("alignment: Sim(3) needs target points that are not all equal");
+    }
     S.scale = (svd.singularValues().asDiagonal() * W).trace() / sigma_x;
   }
   S.translation = mean_y - S.scale * S.rotation * mean_x;
@@ -114,6 +145,7 @@ Similarity ComputeAlignment(const std::vector<factors::SE3d>& ref,
   const std::size_t n = options.num_poses == -1
                             ? ref.size()
                             : std::min(ref.size(), static_cast<std::size_t>(options.num_poses));
+  CheckWellPosed(Positions(est, n), Positions(ref, n), options.type);
   Similarity S;
   switch (options.type) {
     case AlignmentType::kNone:

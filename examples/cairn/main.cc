@@ -11,12 +11,17 @@
 //   cairn posegraph --input in.g2o --output out.g2o [--cost geodesic|chordal]
 //                   [--init given|chordal|given-or-chordal] [--strategy lm|dogleg] [--force]
 //
-// Optimises an SE(3) pose graph and writes it; an existing output is kept unless --force.
+// Optimises an SE(3) pose graph and writes it; an existing output is kept unless --force. A
+// non-finite cost (an overflowing measurement) is an error, and nothing is written.
+// KITTI files without times (--gt-times, --est-times) are paired line by line: their pose counts
+// must agree, and they cannot be paired with timed poses.
 // Errors go to stderr with exit status 1.
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -112,10 +117,33 @@ cairn::io::Trajectory Read(const std::string& path, const std::string& format,
                                    options);
 }
 
+// KITTI poses without a times file are timed by their line index (0, 1, 2, ...): two such files
+// are paired line by line and must have as many poses; one cannot be paired with timed poses.
+void CheckKittiPairing(const TrajectoryArgs& f, const cairn::io::Trajectory& ref,
+                       const cairn::io::Trajectory& est) {
+  const bool ref_indexed =
+      (f.gt_format.empty() ? f.format : f.gt_format) == "kitti" && f.gt_times.empty();
+  const bool est_indexed =
+      (f.est_format.empty() ? f.format : f.est_format) == "kitti" && f.est_times.empty();
+  if (ref_indexed && est_indexed && ref.size() != est.size()) {
+    throw std::invalid_argument("KITTI poses without times are paired line by line, but " + f.gt +
+                                " has " + std::to_string(ref.size()) + " poses and " + f.est +
+                                " has " + std::to_string(est.size()) +
+                                " (give --gt-times and --est-times to pair them by time)");
+  }
+  if (ref_indexed != est_indexed) {
+    const std::string& indexed = ref_indexed ? f.gt : f.est;
+    throw std::invalid_argument(
+        indexed + ": KITTI poses without times (" + (ref_indexed ? "--gt-times" : "--est-times") +
+        ") cannot be paired with the timed poses of " + (ref_indexed ? f.est : f.gt));
+  }
+}
+
 void ReadBoth(const TrajectoryArgs& f, cairn::io::Trajectory* ref, cairn::io::Trajectory* est) {
   *ref = Read(f.gt, f.gt_format.empty() ? f.format : f.gt_format, f.gt_times, f.allow_duplicates);
   *est =
       Read(f.est, f.est_format.empty() ? f.format : f.est_format, f.est_times, f.allow_duplicates);
+  CheckKittiPairing(f, *ref, *est);
 }
 
 void Configure(const CommonArgs& args, cairn::eval::AssociationOptions* association,
@@ -238,6 +266,12 @@ void RunPoseGraph(const PoseGraphArgs& a) {
   options.strategy = a.strategy == "lm" ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
   options.max_iterations = a.max_iterations;
   const cairn::backend::PoseGraphSummary s = cairn::backend::OptimizePoseGraph(options, &graph);
+  if (!std::isfinite(s.initial_cost) || !std::isfinite(s.final_cost) || s.iterations < 0) {
+    throw std::runtime_error(
+        a.input + ": the optimisation failed (cost " + std::to_string(s.initial_cost) + " -> " +
+        std::to_string(s.final_cost) + ": a measurement or an information value too large?); " +
+        a.output + " not written");
+  }
   cairn::backend::WriteG2o(a.output, graph);
   std::printf("%zu vertices, %zu edges, initialisation %s\n", graph.poses.size(),
               graph.edges.size(), s.initialization.c_str());

@@ -279,7 +279,11 @@ void RunSim(const SimArgs& a) {
   const cairn::sim::SE3Spline trajectory = MakeTrajectory(a, scenario, world, timed);
 
   std::vector<cairn::sim::ImuSample> imu_log;
-  if (!a.imu_from.empty()) imu_log = cairn::sim::ReadAslImuCsv(a.imu_from);
+  if (!a.imu_from.empty()) {
+    std::vector<std::string> warnings;
+    imu_log = cairn::sim::ReadAslImuCsv(a.imu_from, &warnings);
+    for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  }
 
   ProgressBar bar;
   const auto start = cairn::core::SteadyClock::now();

@@ -45,6 +45,32 @@ std::string Describe(const YAML::Node& node) {
   return "'" + node.Scalar() + "'";
 }
 
+// Throws ParseError at the second of two equal keys of a map anywhere in `node` (yaml-cpp keeps
+// both and lookups find the first, so a repeated key would otherwise be ignored silently).
+// Collections are visited once, by their position in the text: an alias shares its anchor's node.
+void RejectDuplicateKeys(const YAML::Node& node, const std::string& file,
+                         std::set<std::size_t>* visited) {
+  if (!node.IsMap() && !node.IsSequence()) return;
+  if (!visited->insert(static_cast<std::size_t>(node.Mark().pos)).second) return;
+  if (node.IsSequence()) {
+    for (const YAML::Node& element : node) RejectDuplicateKeys(element, file, visited);
+    return;
+  }
+  std::map<std::string, std::size_t> first_line;
+  for (const auto& kv : node) {
+    if (kv.first.IsScalar()) {
+      const std::size_t line = LineOf(kv.first, 0);
+      const auto [it, inserted] = first_line.emplace(kv.first.Scalar(), line);
+      if (!inserted) {
+        throw ParseError(file, line,
+                         "duplicate key '" + kv.first.Scalar() + "' (first at line " +
+                             std::to_string(it->second) + ")");
+      }
+    }
+    RejectDuplicateKeys(kv.second, file, visited);
+  }
+}
+
 }  // namespace
 
 ConfigNode ConfigNode::Load(const std::string& path) {
@@ -74,6 +100,8 @@ ConfigNode ConfigNode::Parse(const std::string& text, const std::string& name) {
     throw ParseError(name, e.mark.line >= 0 ? static_cast<std::size_t>(e.mark.line) + 1 : 0,
                      "YAML syntax error: " + e.msg);
   }
+  std::set<std::size_t> visited;
+  RejectDuplicateKeys(impl->node, name, &visited);
   impl->line = LineOf(impl->node, 1);
   return ConfigNode(impl);
 }

@@ -45,7 +45,32 @@ cv::Mat Decode(const std::string& path, int flags, const internal::Source& sourc
   return image;
 }
 
+// The image size check of LoadFrame: ImageSizeError naming the image, its index row and the
+// calibration.
+void CheckImageSize(const cv::Mat& image, const std::string& path, const internal::Source& source,
+                    const std::string& camera_name, const factors::Camera& camera,
+                    const std::string& calibration) {
+  if (image.cols == camera.width() && image.rows == camera.height()) return;
+  const std::string what = "image '" + path + "' is " + std::to_string(image.cols) + "x" +
+                           std::to_string(image.rows) + ", the calibration of camera '" +
+                           camera_name + "'" +
+                           (calibration.empty() ? "" : " (" + calibration + ")") + " says " +
+                           std::to_string(camera.width()) + "x" + std::to_string(camera.height());
+  if (source.file.empty()) throw ImageSizeError(path, 0, what);
+  throw ImageSizeError(source.file, source.line, what);
+}
+
 }  // namespace
+
+const std::vector<std::string>& Dataset::warnings() const {
+  static const std::vector<std::string> kNone;
+  return kNone;
+}
+
+const ImuLogCounts& Dataset::imu_log_counts() const {
+  static const ImuLogCounts kNone;
+  return kNone;
+}
 
 std::int64_t Measurement::timestamp_ns() const {
   if (const CameraFrame* f = frame()) return f->timestamp_ns;
@@ -199,14 +224,9 @@ CameraFrame RecordedDataset::LoadFrame(std::size_t index) const {
   for (std::size_t c = 0; c < record.image_paths.size(); ++c) {
     const std::string& path = record.image_paths[c];
     cv::Mat image = Decode(path, flags, record.sources[c]);
-    const factors::Camera& camera = rig_.camera(static_cast<int>(c));
-    if (image.cols != camera.width() || image.rows != camera.height()) {
-      FailAt(record.sources[c], path,
-             "image '" + path + "' is " + std::to_string(image.cols) + "x" +
-                 std::to_string(image.rows) + ", the calibration of camera '" +
-                 rig_.name(static_cast<int>(c)) + "' says " + std::to_string(camera.width()) + "x" +
-                 std::to_string(camera.height()));
-    }
+    CheckImageSize(image, path, record.sources[c], rig_.name(static_cast<int>(c)),
+                   rig_.camera(static_cast<int>(c)),
+                   c < calibration_sources_.size() ? calibration_sources_[c] : "");
     frame.images[c] = std::move(image);
   }
   if (!record.depth_path.empty()) {

@@ -1,6 +1,10 @@
 // EuRoC/ASL and TUM-VI readers (the same mav0/ layout).
 #include <algorithm>
 #include <filesystem>
+#include <memory>
+#include <optional>
+
+#include "cairn/core/imu_log_screen.h"
 
 #include "cairn/io/calibration.h"
 #include "cairn/io/dataset.h"
@@ -39,21 +43,25 @@ std::vector<CsvRow> ReadImageIndex(const std::string& index, const std::string& 
   return rows;
 }
 
-// mav0/imu0/data.csv: "timestamp [ns], w_x, w_y, w_z [rad/s], a_x, a_y, a_z [m/s^2]".
-std::vector<ImuSample> ReadImuCsv(const std::string& path) {
+// mav0/imu0/data.csv: "timestamp [ns], w_x, w_y, w_z [rad/s], a_x, a_y, a_z [m/s^2]". Malformed
+// rows throw; non-finite values and duplicate or decreasing timestamps are dropped by `screen`.
+std::vector<ImuSample> ReadImuCsv(const std::string& path, core::ImuLogScreen* screen) {
   std::vector<ImuSample> samples;
   ForEachDataLine(path, [&](std::size_t line_number, std::string_view line) {
     std::vector<std::string_view> f = SplitExactly(line, true, 7, path, line_number);
     ImuSample s;
     s.timestamp_ns = ParseNanoseconds(f[0], "column 1", path, line_number);
     f[0] = "0";  // Keeps the column numbers of ParseNumbers' messages.
-    const std::vector<double> v = ParseNumbers(f, path, line_number);
-    CheckIncreasing(samples.empty() ? 0 : samples.back().timestamp_ns, s.timestamp_ns,
-                    !samples.empty(), path, line_number);
+    const std::vector<double> v = ParseNumbers(f, path, line_number, /*allow_non_finite=*/true);
+    if (screen->Screen(line_number, s.timestamp_ns, {v[1], v[2], v[3], v[4], v[5], v[6]}) !=
+        core::ImuLogScreen::Verdict::kKeep) {
+      return;
+    }
     s.gyro = Eigen::Vector3d(v[1], v[2], v[3]);
     s.accel = Eigen::Vector3d(v[4], v[5], v[6]);
     samples.push_back(s);
   });
+  screen->Finish();
   return samples;
 }
 
@@ -148,9 +156,10 @@ std::vector<FrameRecord> MakeFrames(const std::vector<CameraStream>& streams) {
 }
 
 // The rig: options.calibration_path (TUM-VI: dso/camchain.yaml by default) or each camera's
-// sensor.yaml.
+// sensor.yaml; `sources` gets the file of each camera.
 factors::CameraRig ReadRig(const fs::path& root, const std::vector<CameraStream>& streams,
-                           const DatasetOptions& options, bool tum_vi) {
+                           const DatasetOptions& options, bool tum_vi,
+                           std::vector<std::string>* sources) {
   factors::CameraRig rig;
   std::string camchain = options.calibration_path;
   if (tum_vi && camchain.empty() && Exists(root / "dso" / "camchain.yaml")) {
@@ -158,12 +167,14 @@ factors::CameraRig ReadRig(const fs::path& root, const std::vector<CameraStream>
   }
   if (camchain.empty()) {
     for (const CameraStream& s : streams) {
-      const CameraCalibration c =
-          ReadEurocCameraYaml((fs::path(s.folder) / "sensor.yaml").string(), s.name);
+      const std::string yaml = (fs::path(s.folder) / "sensor.yaml").string();
+      const CameraCalibration c = ReadEurocCameraYaml(yaml, s.name);
       rig.AddCamera(s.name, c.camera, c.body_from_cam);
+      sources->push_back(yaml);
     }
     return rig;
   }
+  sources->assign(streams.size(), camchain);
   const RigCalibration calibration = tum_vi ? ReadKalibrCamchain(camchain) : ReadRigYaml(camchain);
   for (std::size_t c = 0; c < streams.size(); ++c) {
     int index = calibration.rig.FindCamera(streams[c].name);
@@ -183,9 +194,11 @@ factors::CameraRig ReadRig(const fs::path& root, const std::vector<CameraStream>
 // options.imu_calibration_path), when options.use_imu and the IMU exists.
 std::optional<ImuCalibration> ReadImu(const fs::path& root, const fs::path& mav0,
                                       const DatasetOptions& options,
-                                      std::vector<ImuSample>* samples) {
+                                      std::vector<ImuSample>* samples,
+                                      std::optional<core::ImuLogScreen>* screen) {
   if (!options.use_imu || !Exists(mav0 / "imu0")) return std::nullopt;
-  *samples = ReadImuCsv((mav0 / "imu0" / "data.csv").string());
+  const std::string log = (mav0 / "imu0" / "data.csv").string();
+  *samples = ReadImuCsv(log, &screen->emplace(log));
   std::string imu_yaml = options.imu_calibration_path;
   if (imu_yaml.empty()) {
     for (const fs::path& p : {mav0 / "imu0" / "sensor.yaml", root / "dso" / "imu_config.yaml"}) {
@@ -228,13 +241,18 @@ std::unique_ptr<Dataset> OpenEuroc(const std::string& path, const DatasetOptions
   TrimToCommonInterval(options, &streams);
   CheckStreamsMatch(streams);
   std::vector<FrameRecord> frames = MakeFrames(streams);
-  factors::CameraRig rig = ReadRig(root, streams, options, tum_vi);
+  std::vector<std::string> calibration_sources;
+  factors::CameraRig rig = ReadRig(root, streams, options, tum_vi, &calibration_sources);
   std::vector<ImuSample> samples;
-  std::optional<ImuCalibration> imu = ReadImu(root, mav0, options, &samples);
+  std::optional<core::ImuLogScreen> screen;
+  std::optional<ImuCalibration> imu = ReadImu(root, mav0, options, &samples, &screen);
   Trajectory ground_truth = ReadSequenceGroundTruth(mav0, options, tum_vi);
-  return std::make_unique<RecordedDataset>(tum_vi ? DatasetKind::kTumVi : DatasetKind::kEuroc, name,
-                                           std::move(rig), std::move(imu), std::move(ground_truth),
-                                           std::move(frames), std::move(samples), options);
+  auto dataset = std::make_unique<RecordedDataset>(
+      tum_vi ? DatasetKind::kTumVi : DatasetKind::kEuroc, name, std::move(rig), std::move(imu),
+      std::move(ground_truth), std::move(frames), std::move(samples), options);
+  dataset->SetCalibrationSources(std::move(calibration_sources));
+  if (screen) dataset->SetImuLogReport(screen->warnings(), screen->counts());
+  return dataset;
 }
 
 }  // namespace cairn::io::internal

@@ -144,9 +144,12 @@ std::unique_ptr<Dataset> OpenKitti(const std::string& path, const DatasetOptions
     const fs::path poses = sequence.parent_path().parent_path() / "poses" / (name + ".txt");
     if (Exists(poses)) ground_truth = ReadKittiTrajectory(poses.string(), times_path);
   }
-  return std::make_unique<RecordedDataset>(DatasetKind::kKitti, name, std::move(rig), std::nullopt,
-                                           std::move(ground_truth), std::move(frames),
-                                           std::vector<ImuSample>(), options);
+  auto dataset = std::make_unique<RecordedDataset>(
+      DatasetKind::kKitti, name, std::move(rig), std::nullopt, std::move(ground_truth),
+      std::move(frames), std::vector<ImuSample>(), options);
+  dataset->SetCalibrationSources(
+      std::vector<std::string>(names.size(), calib_path + ", with the size of " + first));
+  return dataset;
 }
 
 }  // namespace cairn::io::internal

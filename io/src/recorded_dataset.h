@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cairn/io/dataset.h"
@@ -50,6 +51,19 @@ class RecordedDataset : public Dataset {
     next_frame_ = 0;
     next_imu_ = 0;
   }
+  const std::vector<std::string>& warnings() const override { return warnings_; }
+  const ImuLogCounts& imu_log_counts() const override { return imu_log_counts_; }
+
+  // Where each camera's calibration came from (a file, or a phrase such as "the built-in fr1
+  // intrinsics"), named by the image size error.
+  void SetCalibrationSources(std::vector<std::string> sources) {
+    calibration_sources_ = std::move(sources);
+  }
+  // The IMU log screen's findings (core/imu_log_screen.h).
+  void SetImuLogReport(std::vector<std::string> warnings, const ImuLogCounts& counts) {
+    warnings_ = std::move(warnings);
+    imu_log_counts_ = counts;
+  }
 
  private:
   DatasetKind kind_;
@@ -62,6 +76,9 @@ class RecordedDataset : public Dataset {
   DatasetOptions options_;
   std::size_t next_frame_ = 0;
   std::size_t next_imu_ = 0;
+  std::vector<std::string> calibration_sources_;
+  std::vector<std::string> warnings_;
+  ImuLogCounts imu_log_counts_;
 };
 
 // Throws ParseError(source or path) when `path` is not an existing regular file.

@@ -73,9 +73,10 @@ std::vector<std::string_view> Split(std::string_view line, bool comma_separated)
   return fields;
 }
 
-// Parses every field as a finite double (locale independent).
+// Parses every field as a double (locale independent).
 std::vector<double> ParseNumbers(const std::vector<std::string_view>& fields,
-                                 const std::string& path, std::size_t line_number) {
+                                 const std::string& path, std::size_t line_number,
+                                 bool allow_non_finite) {
   std::vector<double> values(fields.size());
   for (std::size_t i = 0; i < fields.size(); ++i) {
     std::string_view f = fields[i];
@@ -87,7 +88,7 @@ std::vector<double> ParseNumbers(const std::vector<std::string_view>& fields,
           path, line_number,
           "column " + std::to_string(i + 1) + ": '" + std::string(fields[i]) + "' is not a number");
     }
-    if (!std::isfinite(values[i])) {
+    if (!allow_non_finite && !std::isfinite(values[i])) {
       throw ParseError(path, line_number,
                        "column " + std::to_string(i + 1) + ": non-finite value '" +
                            std::string(fields[i]) + "'");

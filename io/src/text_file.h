@@ -37,9 +37,11 @@ void ForEachDataLine(const std::string& path,
 // blanks.
 std::vector<std::string_view> Split(std::string_view line, bool comma_separated);
 
-// Parses every field as a finite double; the message names the 1-based column.
+// Parses every field as a finite double (allow_non_finite: "nan", "inf" and "-inf" too); the
+// message names the 1-based column.
 std::vector<double> ParseNumbers(const std::vector<std::string_view>& fields,
-                                 const std::string& path, std::size_t line_number);
+                                 const std::string& path, std::size_t line_number,
+                                 bool allow_non_finite = false);
 
 // Split + a column-count check against allowed_columns + ParseNumbers.
 std::vector<double> ParseLine(std::string_view line, bool comma_separated,

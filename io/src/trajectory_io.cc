@@ -122,25 +122,30 @@ Trajectory ReadKittiTrajectory(const std::string& path, const std::string& times
   });
   if (times_path.empty()) return trajectory;
 
+  // Line i of the times file is the time of line i of the poses file.
   std::size_t count = 0;
   std::size_t last_line = 0;
+  std::size_t first_extra_line = 0;
   ForEachDataLine(times_path, [&](std::size_t line_number, std::string_view line) {
     const std::vector<double> v = ParseLine(line, false, {1}, times_path, line_number);
-    if (count >= trajectory.size()) {
-      throw ParseError(
-          times_path, line_number,
-          "more times than the " + std::to_string(trajectory.size()) + " poses of " + path);
+    if (count < trajectory.size()) {
+      CheckTimeOrder(count == 0 ? 0.0 : trajectory[count - 1].timestamp, v[0], count > 0, options,
+                     times_path, line_number);
+      trajectory[count].timestamp = v[0];
+    } else if (first_extra_line == 0) {
+      first_extra_line = line_number;
     }
-    CheckTimeOrder(count == 0 ? 0.0 : trajectory[count - 1].timestamp, v[0], count > 0, options,
-                   times_path, line_number);
-    trajectory[count].timestamp = v[0];
     ++count;
     last_line = line_number;
   });
   if (count != trajectory.size()) {
-    throw ParseError(times_path, last_line,
-                     "only " + std::to_string(count) + " times for the " +
-                         std::to_string(trajectory.size()) + " poses of " + path);
+    const std::string counts = std::to_string(count) + " times for the " +
+                               std::to_string(trajectory.size()) + " poses of " + path +
+                               " (KITTI pairs poses and times line by line)";
+    if (count > trajectory.size()) {
+      throw ParseError(times_path, first_extra_line, "more times than poses: " + counts);
+    }
+    throw ParseError(times_path, last_line, "only " + counts);
   }
   return trajectory;
 }

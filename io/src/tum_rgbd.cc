@@ -182,9 +182,13 @@ std::unique_ptr<Dataset> OpenTumRgbd(const std::string& path, const DatasetOptio
     read_options.allow_duplicate_timestamps = true;
     ground_truth = ReadTumTrajectory((root / "groundtruth.txt").string(), read_options);
   }
-  return std::make_unique<RecordedDataset>(DatasetKind::kTumRgbd, BaseName(path), std::move(rig),
-                                           std::nullopt, std::move(ground_truth), std::move(frames),
-                                           std::vector<ImuSample>(), options);
+  auto dataset = std::make_unique<RecordedDataset>(
+      DatasetKind::kTumRgbd, BaseName(path), std::move(rig), std::nullopt, std::move(ground_truth),
+      std::move(frames), std::vector<ImuSample>(), options);
+  dataset->SetCalibrationSources({options.calibration_path.empty()
+                                      ? "the built-in TUM intrinsics; pass a calibration file"
+                                      : options.calibration_path});
+  return dataset;
 }
 
 }  // namespace cairn::io::internal

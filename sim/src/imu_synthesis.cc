@@ -1,6 +1,7 @@
 #include "cairn/sim/imu_synthesis.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -8,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "cairn/core/imu_log_screen.h"
+#include "cairn/core/parse_error.h"
 #include "cairn/core/strings.h"
 
 namespace cairn::sim {
@@ -131,9 +134,41 @@ ImuLogAlignmentResult AlignImuLog(const std::vector<ImuSample>& log, const SE3Sp
   return result;
 }
 
-std::vector<ImuSample> ReadAslImuCsv(const std::string& path) {
+namespace {
+
+// The fields of one ASL IMU row ("timestamp, 6 numbers"); throws core::ParseError for a malformed
+// row. NaN and infinite values are returned as they are (ImuLogScreen drops them).
+void ParseAslImuRow(const std::string& line, const std::string& path, std::size_t line_number,
+                    std::int64_t* timestamp_ns, std::array<double, 6>* values) {
+  std::vector<std::string> fields;
+  std::stringstream ss(line);
+  std::string field;
+  while (std::getline(ss, field, ',')) fields.push_back(field);
+  if (fields.size() != 7) {
+    throw core::ParseError(path, line_number,
+                           "expected 7 columns, found " + std::to_string(fields.size()));
+  }
+  try {
+    std::size_t used = 0;
+    *timestamp_ns = std::stoll(fields[0], &used);
+    if (fields[0].find_first_not_of(" \t", used) != std::string::npos) throw std::exception();
+    for (std::size_t k = 0; k < values->size(); ++k) {
+      (*values)[k] = std::stod(fields[k + 1], &used);
+      if (fields[k + 1].find_first_not_of(" \t", used) != std::string::npos) {
+        throw std::exception();
+      }
+    }
+  } catch (const std::exception&) {
+    throw core::ParseError(path, line_number, core::StrCat("malformed number in '", line, "'"));
+  }
+}
+
+}  // namespace
+
+std::vector<ImuSample> ReadAslImuCsv(const std::string& path, std::vector<std::string>* warnings) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open for reading");
+  if (!in) throw core::ParseError(path, 0, "cannot open for reading");
+  core::ImuLogScreen screen(path);
   std::vector<ImuSample> samples;
   std::string line;
   std::size_t line_number = 0;
@@ -142,39 +177,18 @@ std::vector<ImuSample> ReadAslImuCsv(const std::string& path) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const std::size_t first = line.find_first_not_of(" \t");
     if (first == std::string::npos || line[first] == '#') continue;
-    const std::string where = path + ":" + std::to_string(line_number) + ": ";
-    std::vector<std::string> fields;
-    std::stringstream ss(line);
-    std::string field;
-    while (std::getline(ss, field, ',')) fields.push_back(field);
-    if (fields.size() != 7) {
-      throw std::runtime_error(where + "expected 7 columns, found " +
-                               std::to_string(fields.size()));
-    }
     ImuSample sample;
-    try {
-      std::size_t used = 0;
-      sample.timestamp_ns = std::stoll(fields[0], &used);
-      if (fields[0].find_first_not_of(" \t", used) != std::string::npos) throw std::exception();
-      double values[6];
-      for (int k = 0; k < 6; ++k) {
-        values[k] = std::stod(fields[k + 1], &used);
-        if (fields[k + 1].find_first_not_of(" \t", used) != std::string::npos ||
-            !std::isfinite(values[k])) {
-          throw std::exception();
-        }
-      }
-      sample.gyro = Eigen::Vector3d(values[0], values[1], values[2]);
-      sample.accel = Eigen::Vector3d(values[3], values[4], values[5]);
-    } catch (const std::exception&) {
-      throw std::runtime_error(core::StrCat(where, "malformed number in '", line, "'"));
+    std::array<double, 6> v{};
+    ParseAslImuRow(line, path, line_number, &sample.timestamp_ns, &v);
+    if (screen.Screen(line_number, sample.timestamp_ns, v) != core::ImuLogScreen::Verdict::kKeep) {
+      continue;
     }
-    if (!samples.empty() && sample.timestamp_ns <= samples.back().timestamp_ns) {
-      throw std::runtime_error(where + "timestamp " + std::to_string(sample.timestamp_ns) +
-                               " does not increase");
-    }
+    sample.gyro = Eigen::Vector3d(v[0], v[1], v[2]);
+    sample.accel = Eigen::Vector3d(v[3], v[4], v[5]);
     samples.push_back(sample);
   }
+  screen.Finish();
+  if (warnings != nullptr) *warnings = screen.warnings();
   return samples;
 }
 

@@ -306,12 +306,16 @@ class FramePacer {
   int dropped_ = 0;
 };
 
-// Tracks frame i of the dataset; an unreadable frame is recorded as lost with a warning.
+// Tracks frame i of the dataset; an unreadable frame is recorded as lost with a warning. An
+// image whose size is not the calibration's ends the run (io::ImageSizeError: the calibration is
+// not that of these images).
 void FeedFrame(io::Dataset* dataset, std::size_t i, double timestamp, frontend::SensorMode mode,
                System* slam, RunSummary* summary) {
   io::CameraFrame frame;
   try {
     frame = dataset->LoadFrame(i);
+  } catch (const io::ImageSizeError&) {
+    throw;
   } catch (const io::ParseError& e) {
     slam->RecordUnreadableFrame(timestamp);
     ++summary->unreadable_frames;
@@ -408,6 +412,7 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
   summary.mode = frontend::ToString(options.tracker.mode);
   summary.realtime_rate = run_options.realtime_rate;
   summary.has_ground_truth = !dataset->ground_truth().empty();
+  summary.warnings = dataset->warnings();
   const std::vector<std::int64_t> timestamps_ns = dataset->frame_timestamps_ns();
   FramePacer pacer(timestamps_ns, first, end, run_options.realtime_rate);
   FrameJournal journal(run_options);

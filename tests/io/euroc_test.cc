@@ -262,12 +262,17 @@ TEST_F(EurocCopyTest, NonMonotonicAndDuplicateTimestamps) {
   EditLine(index, 3, row3);
   EditLine(index, 4, row4);
 
+  // IMU rows are dropped with a warning instead (imu_log_test.cc has the cases).
   const std::string imu = Mav0("imu0/data.csv");
   const std::string imu4 = Line(imu, 4);
   const std::string imu5 = Line(imu, 5);
   EditLine(imu, 5, imu4.substr(0, imu4.find(',')) + imu5.substr(imu5.find(',')));
-  ExpectError([&] { Open(); },
-              imu + ":5: duplicate timestamp " + imu4.substr(0, imu4.find(',')) + " ns");
+  const std::unique_ptr<Dataset> d = Open();
+  EXPECT_EQ(d->num_imu_samples(), 49u);
+  EXPECT_EQ(d->imu_log_counts().duplicate, 1u);
+  EXPECT_THAT(d->warnings(), ::testing::ElementsAre(imu + ":5: duplicate timestamp " +
+                                                    imu4.substr(0, imu4.find(',')) +
+                                                    " ns (same as line 4): sample dropped"));
 }
 
 TEST_F(EurocCopyTest, MismatchedStereoStreams) {
@@ -302,11 +307,12 @@ TEST_F(EurocCopyTest, CorruptImagesFailInNext) {
   WriteText(image, "not a PNG at all");
   ExpectError([&] { d->LoadFrame(1); }, message);
 
-  // An image of the wrong size.
+  // An image of the wrong size: ImageSizeError, naming the calibration file too.
   cv::imwrite(image, cv::Mat(100, 120, CV_8UC1, cv::Scalar(7)));
   ExpectError([&] { d->LoadFrame(1); }, Mav0("cam0/data.csv") + ":3: image '" + image +
-                                            "' is 120x100, the calibration of camera 'cam0' "
-                                            "says 752x480");
+                                            "' is 120x100, the calibration of camera 'cam0' (" +
+                                            Mav0("cam0/sensor.yaml") + ") says 752x480");
+  EXPECT_THROW(d->LoadFrame(1), ImageSizeError);
 }
 
 TEST_F(EurocCopyTest, BadCalibration) {

@@ -22,6 +22,12 @@
 //
 // kNone: the identity. align_origin (evo --align_origin): after the above, the estimate is also
 // left-multiplied by ref_0 * est_0^-1 (its first pose then equals the reference's first pose).
+//
+// Degenerate input (ComputeAlignment throws std::invalid_argument rather than return an
+// alignment that fits anything, and an error of 0): kSE3 and kSim3 need at least
+// kMinUmeyamaPoses = 3 matched poses (fewer leave a rotation free); every type but kNone needs,
+// on each side, positions that are not all identical (RMS distance from their mean above
+// kIdenticalPositionTolerance * max(1, |mean|) metres), except kPosYaw from a single pose.
 #pragma once
 
 #include <string>
@@ -34,6 +40,11 @@
 namespace cairn::eval {
 
 enum class AlignmentType { kNone, kSE3, kSim3, kPosYaw };
+
+// The fewest matched poses of an SE(3) or Sim(3) alignment (see the header comment).
+constexpr int kMinUmeyamaPoses = 3;
+// Positions closer than this (relative, see the header comment) to their mean are "identical".
+constexpr double kIdenticalPositionTolerance = 1e-9;
 
 // "none", "se3", "sim3", "posyaw".
 std::string ToString(AlignmentType type);
@@ -64,7 +75,7 @@ struct AlignmentOptions {
 
 // Umeyama's least-squares similarity target ~= s R source + t (scale fixed to 1 unless
 // with_scale). source and target are 3xN with the same N >= 1; throws std::invalid_argument
-// otherwise, and when with_scale and the source points all coincide.
+// otherwise, and when with_scale and the source or the target points all coincide.
 Similarity UmeyamaAlignment(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
                             bool with_scale);
 
@@ -72,7 +83,8 @@ Similarity UmeyamaAlignment(const Eigen::Matrix3Xd& source, const Eigen::Matrix3
 Similarity PositionYawAlignment(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target);
 
 // The alignment of `est` onto `ref` (matched pose by pose: equal sizes >= 1, else
-// std::invalid_argument), including the align_origin step.
+// std::invalid_argument), including the align_origin step. Throws std::invalid_argument for
+// degenerate input (see the header comment), naming the side and the count.
 Similarity ComputeAlignment(const std::vector<factors::SE3d>& ref,
                             const std::vector<factors::SE3d>& est, const AlignmentOptions& options);
 

@@ -30,6 +30,9 @@
 //    integral and in range (no "1.5"); doubles are finite decimal numbers (".inf"/".nan" are
 //    rejected); strings take the scalar text. Sequences give std::vector<>, with the element
 //    index in messages.
+//  - A key given twice in one map (anywhere in the file) throws ParseError at the second one:
+//    "<file>:<line>: duplicate key 'window_size' (first at line 3)" (yaml-cpp would keep the
+//    first silently).
 //  - The OpenCV directive "%YAML:1.0" of EuRoC/Kalibr files (not valid YAML 1.2) is accepted:
 //    a first line starting with "%YAML:" is ignored (line numbers stay those of the file).
 //
@@ -50,7 +53,7 @@ namespace cairn::io {
 class ConfigNode {
  public:
   // Parses a YAML file; throws ParseError "<file>: cannot open ..." or "<file>:<line>: <YAML
-  // syntax error>".
+  // syntax error>" or "<file>:<line>: duplicate key ...".
   static ConfigNode Load(const std::string& path);
   // Parses YAML text; `name` stands for the file name in messages.
   static ConfigNode Parse(const std::string& text, const std::string& name = "<string>");

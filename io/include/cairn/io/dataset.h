@@ -30,14 +30,31 @@
 // Errors: every problem with the data is a ParseError naming the file and, where there is one, the
 // line: a missing folder or index file "<path>: cannot open ..." / "<path>: missing ...", a
 // malformed line "<file>:<line>: expected 2 columns, found 3", a duplicate or decreasing timestamp
-// "<file>:<line>: duplicate timestamp ..." / "non-monotonic timestamp ...", an image file that does
+// in an image list "<file>:<line>: duplicate timestamp ..." / "non-monotonic timestamp ..." (IMU
+// logs: see below), an image file that does
 // not exist "<index file>:<line>: image '<path>' does not exist", an image that cannot be decoded
 // (truncated, corrupt) "<index file>:<line>: cannot decode image '<path>'" (thrown by Next()), an
 // image whose size differs from the calibration, an unknown camera model in a calibration file, and
 // stereo streams that do not match ("<cam0 index>:<line>: timestamp T has no frame in <cam1
 // index> (5 rows in <cam0 index> vs 4 in <cam1 index>: mismatched stereo streams)"; KITTI:
 // "<image_1/000001.png>: missing stereo partner of '<image_0/000001.png>' (image_0 has 26 images,
-// image_1 has 1: mismatched stereo counts)"). The readers never crash on bad data.
+// image_1 has 1: mismatched stereo counts)"). The readers never crash on bad data. An image whose
+// size differs from its camera's calibration throws ImageSizeError (a ParseError) from Next() /
+// LoadFrame(), naming the image, its index file and line, and the calibration file.
+//
+// IMU logs (EuRoC/TUM-VI mav0/imu0/data.csv; the rules of core/imu_log_screen.h):
+//  - a malformed row (not 7 columns, a field that is not a number or not an integer timestamp)
+//    is a ParseError "<file>:<line>: ...", as above;
+//  - a row with a NaN or infinite value, a row repeating the last kept timestamp and a row whose
+//    timestamp goes back are DROPPED (the log keeps the first of equal rows, and skips rows until
+//    it passes the last kept time again), each with a warning "<file>:<line>: ... sample
+//    dropped" in warnings() (the first 10 of each kind listed, the rest summed up in one line)
+//    and counted in imu_log_counts();
+//  - a gap longer than 10 sample periods (the median interval of the kept rows) is kept as it is
+//    and reported as a warning "<file>:<line>: gap of 0.25 s before this sample ..." (the
+//    pipeline decides what to do with gaps; frontend::ImuBuffer flags them).
+// An IMU log that starts after the first image (or ends before the last) is legal: the stream
+// then opens with frames only, and the pipeline waits for IMU data before it uses any.
 #pragma once
 
 #include <cstddef>
@@ -51,12 +68,24 @@
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
+#include "cairn/core/imu_log_screen.h"
 #include "cairn/factors/camera_rig.h"
 #include "cairn/io/calibration.h"
 #include "cairn/io/config.h"
 #include "cairn/io/trajectory_io.h"
 
 namespace cairn::io {
+
+// Kept and dropped rows of an IMU log, and its gaps (see the header comment).
+using ImuLogCounts = core::ImuLogCounts;
+
+// An image whose size differs from its camera's calibration (the calibration does not belong to
+// these images): "<index file>:<line>: image '<path>' is 640x480, the calibration of camera
+// 'cam0' (<calibration file>) says 752x480".
+class ImageSizeError : public ParseError {
+ public:
+  using ParseError::ParseError;
+};
 
 // One IMU reading (EuRoC imu0/data.csv: w_RS_S, a_RS_S in the IMU frame).
 struct ImuSample {
@@ -189,6 +218,12 @@ class Dataset {
   virtual CameraFrame LoadFrame(std::size_t index) const = 0;
   // Back to the first measurement.
   virtual void Rewind() = 0;
+
+  // What the reader dropped or only reported instead of failing, "<file>:<line>: <what>" in file
+  // order: IMU log rows and gaps (see the header comment). Empty for a clean dataset.
+  virtual const std::vector<std::string>& warnings() const;
+  // The IMU log's kept and dropped rows and its gaps (all zero without an IMU log).
+  virtual const ImuLogCounts& imu_log_counts() const;
 };
 
 // Binds a YAML map onto DatasetOptions (keys = the field names, enums by their ToString names,

@@ -68,7 +68,8 @@ struct ReadOptions {
 
 Trajectory ReadTumTrajectory(const std::string& path, const ReadOptions& options = {});
 // times_path empty: timestamps are the pose index (0, 1, 2, ...). Otherwise the times file must
-// hold exactly one strictly increasing time per pose.
+// hold exactly one strictly increasing time per pose (line i is the time of pose i; a count that
+// differs is a ParseError naming both files and both counts).
 Trajectory ReadKittiTrajectory(const std::string& path, const std::string& times_path = "",
                                const ReadOptions& options = {});
 Trajectory ReadEurocTrajectory(const std::string& path, const ReadOptions& options = {});

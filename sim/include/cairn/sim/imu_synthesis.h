@@ -91,10 +91,13 @@ ImuLogAlignmentResult AlignImuLog(const std::vector<ImuSample>& log, const SE3Sp
                                   ImuLogAlignment alignment = ImuLogAlignment::kAuto);
 
 // Reads an ASL/EuRoC imu0/data.csv ("timestamp [ns], w_x, w_y, w_z, a_x, a_y, a_z"; '#' lines are
-// comments, blank lines ignored). Throws std::runtime_error "<file>:<line>: <what>" for a
-// malformed line, a non-finite value or a timestamp that does not increase, and
-// "<file>: cannot open" when it cannot be read.
-std::vector<ImuSample> ReadAslImuCsv(const std::string& path);
+// comments, blank lines ignored). Throws core::ParseError "<file>:<line>: <what>" for a
+// malformed line (not 7 columns, a field that is not a number) and "<file>: cannot open ..."
+// when it cannot be read. Rows with a NaN or infinite value, a repeated timestamp or a timestamp
+// that goes back are dropped, and gaps longer than 10 sample periods reported, as io's readers
+// do (core/imu_log_screen.h); the warnings "<file>:<line>: ..." go to `warnings` when given.
+std::vector<ImuSample> ReadAslImuCsv(const std::string& path,
+                                     std::vector<std::string>* warnings = nullptr);
 
 // Deterministic Gaussian generator (SplitMix64 + Box-Muller), the same on every platform.
 class GaussianGenerator {

@@ -2,6 +2,8 @@
 //
 // Frames are read one at a time with Dataset::LoadFrame (so that one unreadable image costs one
 // frame: it is recorded as lost, its message kept in RunSummary::warnings, and the run goes on).
+// An image whose size differs from the calibration (io::ImageSizeError, naming the image and the
+// calibration file) ends the run with that error: the calibration does not belong to the images.
 // Outputs written into `output_dir` (created; a non-empty folder is refused unless force):
 //   trajectory.txt  TUM "t tx ty tz qx qy qz qw", world_from_body of every frame with a pose
 //   keyframes.txt   TUM, the keyframes' final poses
@@ -75,7 +77,7 @@ struct RunSummary {
   bool has_ground_truth = false;          // the dataset has ground truth
   std::optional<eval::MetricResult> ate;  // against the dataset's ground truth
   std::string ate_alignment;              // "se3" or "sim3"
-  std::vector<std::string> warnings;      // unreadable frames
+  std::vector<std::string> warnings;      // the dataset's (Dataset::warnings), unreadable frames
   io::Trajectory trajectory;
   // The summary.json text.
   std::string ToJson() const;
