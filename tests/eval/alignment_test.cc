@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -176,6 +179,87 @@ TEST(ComputeAlignment, NoneIsTheIdentityAndNumPosesLimitsTheFit) {
   EXPECT_THROW(ComputeAlignment(ref, est, options), std::invalid_argument);
   options.num_poses = -1;
   EXPECT_THROW(ComputeAlignment(ref, {}, options), std::invalid_argument);
+}
+
+// Runs f() and expects std::invalid_argument with exactly `message`.
+template <typename F>
+void ExpectInvalid(F&& f, const std::string& message) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception, expected: " << message;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), message);
+  }
+}
+
+std::vector<SE3d> AtPositions(const std::vector<Eigen::Vector3d>& positions) {
+  std::vector<SE3d> poses;
+  for (const Eigen::Vector3d& p : positions) poses.emplace_back(SO3d(), p);
+  return poses;
+}
+
+TEST(ComputeAlignment, TooFewPosesAreAnErrorForSE3AndSim3) {
+  const std::vector<SE3d> two = AtPositions({{0, 0, 0}, {1, 0, 0}});
+  AlignmentOptions options;
+  for (const AlignmentType type : {AlignmentType::kSE3, AlignmentType::kSim3}) {
+    options.type = type;
+    ExpectInvalid([&] { ComputeAlignment(two, two, options); },
+                  "alignment: " + ToString(type) + " needs at least 3 matched poses, got 2");
+  }
+  // num_poses counts: 3 poses, of which only 2 are used.
+  const std::vector<SE3d> three = AtPositions({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}});
+  options.type = AlignmentType::kSE3;
+  options.num_poses = 2;
+  EXPECT_THROW(ComputeAlignment(three, three, options), std::invalid_argument);
+  options.num_poses = 3;
+  EXPECT_TRUE(ComputeAlignment(three, three, options).rotation.isIdentity(1e-12));
+  // Without alignment, and position + yaw (translation and yaw only), two poses are enough.
+  options.num_poses = -1;
+  options.type = AlignmentType::kNone;
+  EXPECT_NO_THROW(ComputeAlignment(two, two, options));
+  options.type = AlignmentType::kPosYaw;
+  EXPECT_TRUE(ComputeAlignment(two, two, options).rotation.isIdentity(1e-12));
+}
+
+TEST(ComputeAlignment, IdenticalPositionsOnEitherSideAreAnError) {
+  const std::vector<SE3d> moving = AtPositions({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}});
+  const std::vector<SE3d> fixed = AtPositions(std::vector<Eigen::Vector3d>(4, {2, 3, 4}));
+  // Within the relative tolerance at 1 km from the origin: identical too.
+  std::vector<Eigen::Vector3d> far(4, Eigen::Vector3d(1000, 0, 0));
+  far[1].x() += 1e-10;
+  const std::vector<SE3d> far_fixed = AtPositions(far);
+  AlignmentOptions options;
+  for (const AlignmentType type :
+       {AlignmentType::kSE3, AlignmentType::kSim3, AlignmentType::kPosYaw}) {
+    SCOPED_TRACE(ToString(type));
+    options.type = type;
+    ExpectInvalid([&] { ComputeAlignment(fixed, moving, options); },
+                  "alignment: the reference positions are all identical (4 matched poses at 2, "
+                  "3, 4): the " +
+                      ToString(type) + " alignment is undefined");
+    ExpectInvalid([&] { ComputeAlignment(moving, fixed, options); },
+                  "alignment: the estimate positions are all identical (4 matched poses at 2, "
+                  "3, 4): the " +
+                      ToString(type) + " alignment is undefined");
+    EXPECT_THROW(ComputeAlignment(moving, far_fixed, options), std::invalid_argument);
+    EXPECT_NO_THROW(ComputeAlignment(moving, moving, options));
+  }
+  // A micrometre of motion is enough; kNone never looks.
+  std::vector<Eigen::Vector3d> small(4, Eigen::Vector3d(2, 3, 4));
+  small[1].y() += 1e-6;
+  small[2].z() += 1e-6;
+  options.type = AlignmentType::kSE3;
+  EXPECT_NO_THROW(ComputeAlignment(moving, AtPositions(small), options));
+  options.type = AlignmentType::kNone;
+  EXPECT_NO_THROW(ComputeAlignment(fixed, moving, options));
+}
+
+TEST(Umeyama, Sim3WithCoincidentTargetPointsThrows) {
+  Eigen::Matrix3Xd source(3, 3), target(3, 3);
+  source << 0, 1, 0, 0, 0, 1, 0, 0, 0;
+  target.colwise() = Eigen::Vector3d(1, 2, 3);
+  EXPECT_THROW(UmeyamaAlignment(source, target, true), std::invalid_argument);
+  EXPECT_NO_THROW(UmeyamaAlignment(source, target, false));
 }
 
 TEST(AlignmentType, NamesRoundTrip) {

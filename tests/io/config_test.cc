@@ -15,6 +15,7 @@ namespace cairn::io {
 namespace {
 
 using test::ExpectError;
+using test::ReadText;
 using test::TempDir;
 using test::WriteText;
 using ::testing::HasSubstr;
@@ -196,6 +197,31 @@ TEST(ConfigTest, CheckFailuresAndMissingKeys) {
   WriteText(path, "dataset: x\nsolver:\n  mode: slow\n");
   ExpectError([&] { LoadApp(path); },
               path + ":3: solver.mode: unknown mode 'slow' (known: fast, accurate)");
+}
+
+TEST(ConfigTest, DuplicateKeysAreErrorsAtTheSecondOne) {
+  TempDir dir;
+  const std::string path = dir / "app.yaml";
+  // At the top level (yaml-cpp alone would keep max_iterations: 25 silently).
+  WriteText(path, "dataset: x\nsolver:\n  max_iterations: 25\n  mode: fast\ndataset: y\n");
+  ExpectError([&] { LoadApp(path); }, path + ":5: duplicate key 'dataset' (first at line 1)");
+  // Nested, in a sequence element, in a flow map.
+  WriteText(path, "dataset: x\nsolver:\n  max_iterations: 25\n\n  max_iterations: 30\n");
+  ExpectError([&] { LoadApp(path); },
+              path + ":5: duplicate key 'max_iterations' (first at line 3)");
+  WriteText(path, "dataset: x\ncameras:\n  - name: cam0\n  - name: cam1\n    name: cam2\n");
+  ExpectError([&] { LoadApp(path); }, path + ":5: duplicate key 'name' (first at line 4)");
+  WriteText(path, "dataset: x\ncameras: [{name: a, size: [1, 2], name: b}]\n");
+  ExpectError([&] { ConfigNode::Parse(ReadText(path), path); },
+              path + ":2: duplicate key 'name' (first at line 2)");
+  // The same key in different maps, and a map reused through an alias, are fine.
+  WriteText(path,
+            "dataset: x\ncameras:\n  - &cam {name: cam0, size: [1, 2]}\n  - *cam\n"
+            "  - name: cam1\n");
+  const AppOptions o = LoadApp(path);
+  ASSERT_EQ(o.cameras.size(), 3u);
+  EXPECT_EQ(o.cameras[1].name, "cam0");
+  EXPECT_EQ(o.cameras[2].name, "cam1");
 }
 
 TEST(ConfigTest, FileProblems) {

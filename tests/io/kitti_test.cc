@@ -184,5 +184,42 @@ TEST_F(KittiLayoutTest, BadInputNamesTheFile) {
               (dir_ / "dataset/image_0") + ": missing folder (KITTI camera 'image_0')");
 }
 
+// A generated mono sequence dataset/sequences/07 (three 40x30 frames, P0 only) and its
+// dataset/poses/07.txt: ground-truth pose i is frame i (line i of times.txt).
+TEST(KittiPosesTest, PosesArePairedWithFramesByLineAndCountsMustAgree) {
+  TempDir dir;
+  const std::string sequence = dir / "dataset/sequences/07";
+  fs::create_directories(sequence + "/image_0");
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(cv::imwrite(sequence + "/image_0/00000" + std::to_string(i) + ".png",
+                            cv::Mat(30, 40, CV_8UC1, cv::Scalar(40 * i))));
+  }
+  WriteText(sequence + "/calib.txt", "P0: 35 0 20 0 0 35 15 0 0 0 1 0\n");
+  const std::string times = sequence + "/times.txt";
+  WriteText(times, "0.0\n0.1\n0.25\n");
+  const std::string poses = dir / "dataset/poses/07.txt";
+  const auto pose_row = [](int i) {
+    return "1 0 0 " + std::to_string(i) + " 0 1 0 0 0 0 1 " + std::to_string(2 * i) + "\n";
+  };
+  WriteText(poses, pose_row(0) + pose_row(1) + pose_row(2));
+  const std::unique_ptr<Dataset> d = OpenDataset(DatasetKind::kKitti, sequence);
+  ASSERT_EQ(d->num_frames(), 3u);
+  ASSERT_EQ(d->ground_truth().size(), 3u);
+  const std::vector<std::int64_t> frame_times = d->frame_timestamps_ns();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(d->ground_truth()[i].timestamp, static_cast<double>(frame_times[i]) * 1e-9);
+    EXPECT_EQ(d->ground_truth()[i].world_from_body.translation(), Eigen::Vector3d(i, 0.0, 2.0 * i));
+  }
+  // A poses file with a row fewer or more than the frames (times.txt) is an error.
+  WriteText(poses, pose_row(0) + pose_row(1));
+  ExpectError([&] { OpenDataset(DatasetKind::kKitti, sequence); },
+              times + ":3: more times than poses: 3 times for the 2 poses of " + poses +
+                  " (KITTI pairs poses and times line by line)");
+  WriteText(poses, pose_row(0) + pose_row(1) + pose_row(2) + pose_row(3));
+  ExpectError([&] { OpenDataset(DatasetKind::kKitti, sequence); },
+              times + ":3: only 3 times for the 4 poses of " + poses +
+                  " (KITTI pairs poses and times line by line)");
+}
+
 }  // namespace
 }  // namespace cairn::io

@@ -292,6 +292,42 @@ TEST(SequenceWriter, UsesARealImuLog) {
   EXPECT_THROW(ReadAslImuCsv(bad / "missing.csv"), std::runtime_error);
 }
 
+TEST(SequenceWriter, ImuLogRowsWithBadValuesOrTimesAreDroppedWithWarnings) {
+  const TempDir dir("imu_log_drops");
+  {
+    std::ofstream(dir / "imu.csv") << "#header\n"
+                                      "1000,0,0,0,9.8,0,0\n"
+                                      "2000,nan,0,0,9.8,0,0\n"
+                                      "2000,0,0,0,9.8,0,0\n"
+                                      "2000,0,0,0,9.8,0,0\n"
+                                      "1500,0,0,0,9.8,0,0\n"
+                                      "3000,0,0,0,9.8,0,-inf\n"
+                                      "4000,0,0,0,9.8,0,0\n";
+  }
+  std::vector<std::string> warnings;
+  const std::vector<ImuSample> log = ReadAslImuCsv(dir / "imu.csv", &warnings);
+  ASSERT_EQ(log.size(), 3u);
+  EXPECT_EQ(log[0].timestamp_ns, 1000);
+  EXPECT_EQ(log[1].timestamp_ns, 2000);
+  EXPECT_EQ(log[2].timestamp_ns, 4000);
+  const std::string file = dir / "imu.csv";
+  EXPECT_EQ(warnings, (std::vector<std::string>{
+                          file + ":3: non-finite value nan in column 2 (w_x): sample dropped",
+                          file + ":5: duplicate timestamp 2000 ns (same as line 4): sample dropped",
+                          file + ":6: timestamp 1500 ns goes back (after 2000 ns at line 4): "
+                                 "sample dropped",
+                          file + ":7: non-finite value -inf in column 7 (a_z): sample dropped"}));
+  EXPECT_EQ(ReadAslImuCsv(dir / "imu.csv").size(), 3u);  // Warnings are optional.
+  // A malformed row is still an error naming the file and line.
+  { std::ofstream(dir / "short.csv") << "1000,0,0,0,9.8,0,0\n2000,0,0,0,9.8,0\n"; }
+  try {
+    ReadAslImuCsv(dir / "short.csv");
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), (dir / "short.csv") + ":2: expected 7 columns, found 6");
+  }
+}
+
 TEST(SequenceWriter, NanosecondTimestampsAsSeconds) {
   EXPECT_EQ(NanosecondsToSecondsString(1403715273262142976), "1403715273.262142976");
   EXPECT_EQ(NanosecondsToSecondsString(50000000), "0.050000000");

@@ -4,7 +4,7 @@ cairn_add_test(system stage_worker SOURCES stage_worker_test.cc DEPS Threads::Th
 target_include_directories(test_system_stage_worker PRIVATE ${PROJECT_SOURCE_DIR}/system/src)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 cairn_add_test(system dataset_runner SOURCES dataset_runner_test.cc
-               DEPS cairn::system nlohmann_json::nlohmann_json)
+               DEPS cairn::system nlohmann_json::nlohmann_json opencv_imgcodecs)
 if(CAIRN_BUILD_EXAMPLES)
   add_test(NAME system/cairn_run_interrupt
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cairn_run_interrupt_test.sh $<TARGET_FILE:cairn>)

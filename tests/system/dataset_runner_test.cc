@@ -12,9 +12,14 @@
 #include <iterator>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "cairn/io/calibration.h"
+#include "cairn/io/dataset.h"
 #include "cairn/io/trajectory_io.h"
 #include "rendered_sequence.h"
 
@@ -239,6 +244,65 @@ TEST(DatasetRunnerTest, RerunFailingBeforeItsFirstFrameKeepsTheEarlierOutputs) {
                           std::istreambuf_iterator<char>());
   EXPECT_EQ(after, before);
   std::filesystem::remove_all(out);
+}
+
+// A dataset that reports warnings from its reader (e.g. dropped IMU rows).
+class WarningDataset : public InMemoryDataset {
+ public:
+  using InMemoryDataset::InMemoryDataset;
+  const std::vector<std::string>& warnings() const override { return warnings_; }
+
+ private:
+  std::vector<std::string> warnings_ = {
+      "imu0/data.csv:7: duplicate timestamp 5 ns (same as line "
+      "6): sample dropped"};
+};
+
+TEST(DatasetRunnerTest, TheDatasetsWarningsAreInTheSummary) {
+  WarningDataset dataset(Sequence());
+  RunOptions run;
+  run.max_frames = 3;
+  const RunSummary summary = RunDataset(&dataset, Deterministic(), run);
+  ASSERT_FALSE(summary.warnings.empty());
+  EXPECT_EQ(summary.warnings.front(), dataset.warnings().front());
+}
+
+// A EuRoC folder on disk whose cam0/sensor.yaml says 40x24 for 32x24 images.
+TEST(DatasetRunnerTest, ACalibrationOfAnotherImageSizeEndsTheRunNamingBothFiles) {
+  const std::filesystem::path root = FreshFolder("wrong_size");
+  const std::filesystem::path cam0 = root / "mav0" / "cam0";
+  std::filesystem::create_directories(cam0 / "data");
+  std::ofstream index(cam0 / "data.csv");
+  index << "#timestamp [ns],filename\n";
+  for (int i = 0; i < 3; ++i) {
+    const std::string t = std::to_string(1'000'000'000 + 50'000'000 * i);
+    index << t << "," << t << ".png\n";
+    ASSERT_TRUE(cv::imwrite((cam0 / "data" / (t + ".png")).string(),
+                            cv::Mat(24, 32, CV_8UC1, cv::Scalar(50))));
+  }
+  index.close();
+  io::CameraCalibration calibration;
+  calibration.name = "cam0";
+  calibration.camera =
+      factors::Camera::Create(factors::CameraModelType::kPinhole, 40, 24, {30.0, 30.0, 20.0, 12.0});
+  io::WriteEurocCameraYaml((cam0 / "sensor.yaml").string(), calibration, "wrong size");
+  const std::unique_ptr<io::Dataset> dataset =
+      io::OpenDataset(io::DatasetKind::kEuroc, root.string());
+  SystemOptions options = Deterministic();
+  options.tracker.mode = frontend::SensorMode::kMono;
+  RunOptions run;
+  run.output_dir = (root / "out").string();
+  try {
+    RunDataset(dataset.get(), options, run);
+    ADD_FAILURE() << "no exception";
+  } catch (const io::ImageSizeError& e) {
+    EXPECT_EQ(std::string(e.what()), (cam0 / "data.csv").string() + ":2: image '" +
+                                         (cam0 / "data" / "1000000000.png").string() +
+                                         "' is 32x24, the calibration of camera 'cam0' (" +
+                                         (cam0 / "sensor.yaml").string() + ") says 40x24");
+  }
+  EXPECT_FALSE(std::filesystem::exists(root / "out" / "summary.json"));
+  std::filesystem::remove_all(root);
 }
 
 }  // namespace
