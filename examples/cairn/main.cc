@@ -132,10 +132,11 @@ void CheckKittiPairing(const TrajectoryArgs& f, const cairn::io::Trajectory& ref
                                 " (give --gt-times and --est-times to pair them by time)");
   }
   if (ref_indexed != est_indexed) {
-    const std::string& indexed = ref_indexed ? f.gt : f.est;
-    throw std::invalid_argument(
-        indexed + ": KITTI poses without times (" + (ref_indexed ? "--gt-times" : "--est-times") +
-        ") cannot be paired with the timed poses of " + (ref_indexed ? f.est : f.gt));
+    const std::string indexed = ref_indexed ? "--gt " + f.gt : "--est " + f.est;
+    const std::string timed = ref_indexed ? "--est " + f.est : "--gt " + f.gt;
+    throw std::invalid_argument(indexed + ": KITTI poses without times cannot be paired with the " +
+                                "timed poses of " + timed + " (give " +
+                                (ref_indexed ? "--gt-times" : "--est-times") + ")");
   }
 }
 

@@ -23,16 +23,17 @@ if(NOT CAIRN_BUILD_EXAMPLES)
 endif()
 
 # cairn_add_cli_test(<name> EXIT <status> [OUTPUT <regex>] [SEED_FILE f] [UNCHANGED f]
-#                    [EXPECT_FILE f] COMMAND <args of cairn...>)
+#                    [EXPECT_FILE f] [ABSENT_FILE f] COMMAND <args of cairn...>)
 # Registers examples/<name>: `cairn <args>` run in its own folder of the build tree
 # (${CMAKE_CURRENT_BINARY_DIR}/cli/<name>, passed to the arguments as @WORK@), checked for its
 # exit status and its printed line (tests/examples/run_cli.cmake).
 function(cairn_add_cli_test name)
-  cmake_parse_arguments(ARG "" "EXIT;OUTPUT;SEED_FILE;UNCHANGED;EXPECT_FILE" "COMMAND" ${ARGN})
+  cmake_parse_arguments(ARG "" "EXIT;OUTPUT;SEED_FILE;UNCHANGED;EXPECT_FILE;ABSENT_FILE" "COMMAND"
+                        ${ARGN})
   set(work "${CMAKE_CURRENT_BINARY_DIR}/cli/${name}")
   string(REPLACE "@WORK@" "${work}" args "${ARG_COMMAND}")
   set(defines -DWORK_DIR=${work} -DEXPECT_EXIT=${ARG_EXIT})
-  foreach(key OUTPUT SEED_FILE UNCHANGED EXPECT_FILE)
+  foreach(key OUTPUT SEED_FILE UNCHANGED EXPECT_FILE ABSENT_FILE)
     if(DEFINED ARG_${key})
       string(REPLACE "@WORK@" "${work}" value "${ARG_${key}}")
       set(var ${key})
@@ -121,6 +122,47 @@ if(EXISTS "${_evo}/KITTI_00_gt.txt")
   cairn_add_cli_test(cairn_eval_rpe_kitti EXIT 0 OUTPUT "\"rmse\": 0\\.27607"
                      COMMAND eval rpe --gt ${_evo}/KITTI_00_gt.txt --est ${_evo}/KITTI_00_SPTAM.txt
                              --format kitti --delta 10 --delta-unit m --json)
+endif()
+
+# Bad input (tests/examples/fixtures/README.md): a clear message naming the file, exit status 1,
+# nothing written.
+set(_bad "${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
+cairn_add_cli_test(cairn_posegraph_nan_edge EXIT 1
+                   OUTPUT "cairn: .*nan_edge.g2o:4: non-finite value for x"
+                   ABSENT_FILE @WORK@/out.g2o
+                   COMMAND posegraph --input ${_bad}/nan_edge.g2o --output @WORK@/out.g2o)
+cairn_add_cli_test(cairn_posegraph_overflowing_cost EXIT 1
+                   OUTPUT "cairn: .*overflow_edge.g2o: the optimisation failed \\(cost inf"
+                   ABSENT_FILE @WORK@/out.g2o
+                   COMMAND posegraph --input ${_bad}/overflow_edge.g2o --output @WORK@/out.g2o)
+cairn_add_cli_test(cairn_eval_two_poses EXIT 1
+                   OUTPUT "cairn: alignment: se3 needs at least 3 matched poses, got 2"
+                   COMMAND eval ate --gt ${_bad}/two_poses.tum --est ${_bad}/two_poses.tum)
+cairn_add_cli_test(cairn_eval_constant_reference EXIT 1
+                   OUTPUT "cairn: alignment: the reference positions are all identical \\(4 matched"
+                   COMMAND eval ate --gt ${_bad}/constant.tum --est ${_bad}/moving.tum
+                           --align sim3)
+cairn_add_cli_test(cairn_eval_constant_estimate EXIT 1
+                   OUTPUT "cairn: alignment: the estimate positions are all identical"
+                   COMMAND eval ate --gt ${_bad}/moving.tum --est ${_bad}/constant.tum)
+cairn_add_cli_test(cairn_eval_kitti_counts_differ EXIT 1
+                   OUTPUT "paired line by line, but .*kitti_3.txt has 3 poses and .*kitti_2.txt has 2"
+                   COMMAND eval ate --gt ${_bad}/kitti_3.txt --est ${_bad}/kitti_2.txt
+                           --format kitti --align none)
+cairn_add_cli_test(cairn_eval_kitti_times_on_one_side EXIT 1
+                   OUTPUT "--est .*kitti_3.txt: KITTI poses without times cannot be paired"
+                   COMMAND eval ate --gt ${_bad}/kitti_3.txt --est ${_bad}/kitti_3.txt
+                           --format kitti --gt-times ${_bad}/times_3.txt --align none)
+cairn_add_cli_test(cairn_run_duplicate_config_key EXIT 1
+                   OUTPUT "cairn: .*duplicate_key.yaml:5: duplicate key 'features' \\(first at line 3\\)"
+                   COMMAND run --dataset euroc --path @WORK@/none --config ${_bad}/duplicate_key.yaml
+                           --quiet --out @WORK@/out)
+if(EXISTS "${_micro}/mav0")
+  cairn_add_cli_test(cairn_run_calibration_of_another_size EXIT 1
+                     OUTPUT "cairn: .*cam0/data.csv:2: image '.*png' is 752x480, the calibration of camera 'cam0' \\(.*rig_640x480.yaml\\) says 640x480"
+                     ABSENT_FILE @WORK@/out/summary.json
+                     COMMAND run --dataset euroc --path ${_micro} --mode mono --quiet
+                             --calibration ${_bad}/rig_640x480.yaml --out @WORK@/out)
 endif()
 
 # `cairn vocab`: training from images (EuRoC micro frames, small k and L), the existing-output
