@@ -194,6 +194,7 @@ void ExpectInvalid(F&& f, const std::string& message) {
 
 std::vector<SE3d> AtPositions(const std::vector<Eigen::Vector3d>& positions) {
   std::vector<SE3d> poses;
+  poses.reserve(positions.size());
   for (const Eigen::Vector3d& p : positions) poses.emplace_back(SO3d(), p);
   return poses;
 }

@@ -44,7 +44,7 @@ class ImuLogTest : public ::testing::Test {
     std::string rows = "#timestamp [ns],filename\n";
     for (int i = 0; i < kFrames; ++i) {
       const std::string t = std::to_string(kStart + i * kFramePeriod);
-      rows += t + "," + t + ".png\n";
+      rows.append(t).append(",").append(t).append(".png\n");
       ASSERT_TRUE(cv::imwrite((cam0 / "data" / (t + ".png")).string(),
                               cv::Mat(24, 32, CV_8UC1, cv::Scalar(20 * i))));
     }
