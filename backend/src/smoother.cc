@@ -2,13 +2,16 @@
 
 #include <algorithm>
 #include <chrono>
+#include <memory>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 #include "cairn/core/check.h"
 #include "cairn/core/enum_names.h"
 #include "cairn/core/stopwatch.h"
 #include "cairn/factors/imu_factor.h"
+#include "cairn/factors/imu_gravity_factor.h"
 #include "observation_factors.h"
 #include "smoother_impl.h"
 
@@ -45,6 +48,10 @@ void SmootherOptions::Check() const {
   if (!(chi2_depth > 0.0)) check.Fail("chi2_depth must be > 0");
   if (max_resolve_iterations < 1) check.Fail("max_resolve_iterations must be >= 1");
   if (!gravity.allFinite()) check.Fail("gravity must be finite");
+  if (!(gravity_tilt_prior_sigma > 0.0)) check.Fail("gravity_tilt_prior_sigma must be > 0");
+  if (estimate_gravity && leave_policy != LeavePolicy::kFix) {
+    check.Fail("estimate_gravity needs leave_policy fix (the tilt is in no marginalisation prior)");
+  }
   marginalization.Check();
 }
 
@@ -73,6 +80,7 @@ void Smoother::SetImuFactors(bool enabled, const Eigen::Vector3d& gravity) {
   impl_->options.gravity = gravity;
 }
 bool Smoother::imu_factors_enabled() const { return impl_->imu_factors; }
+const Eigen::Vector3d& Smoother::gravity() const { return impl_->options.gravity; }
 
 // ---- InsertKeyframe, step by step ----
 
@@ -268,11 +276,25 @@ void Smoother::Impl::AddImuResiduals(const std::set<KeyframeId>& optimized,
     if (prev < 0 || !map.HasKeyframe(prev)) continue;
     if (Marginalizing() && optimized.count(prev) == 0) continue;  // consumed with prev
     AddKeyframeBlocks(prev, optimized.count(prev) > 0, p);
-    const ceres::ResidualBlockId id = p->problem.AddResidualBlock(
-        factors::MakeImuFactor(*kf.preintegration, options.gravity).release(), nullptr,
-        p->Block(prev, 0), p->Block(prev, 1), p->Block(prev, 2), p->Block(k, 0), p->Block(k, 1),
-        p->Block(k, 2));
+    std::vector<double*> blocks = {p->Block(prev, 0), p->Block(prev, 1), p->Block(prev, 2),
+                                   p->Block(k, 0),    p->Block(k, 1),    p->Block(k, 2)};
+    std::unique_ptr<ceres::CostFunction> cost;
+    if (options.estimate_gravity) {
+      cost = factors::MakeImuGravityFactor(*kf.preintegration, options.gravity);
+      blocks.push_back(p->gravity_tilt.data());
+    } else {
+      cost = factors::MakeImuFactor(*kf.preintegration, options.gravity);
+    }
+    const ceres::ResidualBlockId id = p->problem.AddResidualBlock(cost.release(), nullptr, blocks);
     p->imu.push_back({id, {prev, k}});
+  }
+  if (options.estimate_gravity && !p->imu.empty()) {
+    // The tilt's prior around the current gravity (tilt 0).
+    p->has_gravity_tilt = true;
+    p->problem.AddResidualBlock(
+        new ceres::NormalPrior(Eigen::Matrix2d::Identity() / options.gravity_tilt_prior_sigma,
+                               Eigen::Vector2d::Zero()),
+        nullptr, p->gravity_tilt.data());
   }
 }
 

@@ -58,6 +58,10 @@ struct WindowProblem {
   std::vector<VisualResidual> visual;
   std::vector<std::pair<ceres::ResidualBlockId, std::pair<KeyframeId, KeyframeId>>> imu;
   std::vector<std::pair<ceres::ResidualBlockId, size_t>> priors;  // index into Impl::priors
+  // SmootherOptions::estimate_gravity: the tilt of the gravity direction (in the problem when an
+  // IMU factor is).
+  std::array<double, 2> gravity_tilt = {0.0, 0.0};
+  bool has_gravity_tilt = false;
 };
 
 class Smoother::Impl {

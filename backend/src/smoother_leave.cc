@@ -4,6 +4,7 @@
 #include <memory>
 #include <utility>
 
+#include "cairn/factors/imu_gravity_factor.h"
 #include "smoother_impl.h"
 
 namespace cairn::backend {
@@ -22,6 +23,9 @@ void Smoother::Impl::WriteBack(const std::vector<WindowProblem::VisualResidual*>
     }
   }
   ReintegrateMovedBiases(*p);
+  if (p->has_gravity_tilt) {
+    options.gravity = factors::TiltedGravity(options.gravity, p->gravity_tilt.data());
+  }
   for (const auto& [l, x] : p->landmarks) {
     if (!map.HasLandmark(l) || !p->problem.HasParameterBlock(x.data())) continue;
     map.SetLandmarkPoint(l, Eigen::Vector3d(x.data()));

@@ -110,6 +110,14 @@ struct SmootherOptions {
   double chi2_depth = 7.815;                               // 3 dof, 95 %
   int max_resolve_iterations = 1;                          // solve after outlier rejection (>= 1)
   Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);  // world frame, IMU factors
+  // Refine the gravity DIRECTION in every solve with IMU factors (kFix only): a 2-dof tilt
+  // (factors::ImuGravityFactor) shared by the window's IMU factors, with a prior of this sigma
+  // [rad] around the current gravity; the solved gravity replaces it (gravity()). A visual-inertial
+  // map's world frame is the visual one, so its gravity is an estimate that the window's IMU
+  // data keep correcting (a 0.5 deg error is ~0.09 m/s^2, 10-20 sigma of a keyframe interval's
+  // preintegrated position at EuRoC noise).
+  bool estimate_gravity = false;
+  double gravity_tilt_prior_sigma = 0.002;
   // kMarginalize: when a keyframe leaves, also marginalise the landmarks it sees that are still
   // tracked by the newest keyframe (VINS-Mono, the default; they re-enter as new variables when
   // observed again) instead of dropping its observations of them (OKVIS; loses more information
@@ -170,6 +178,8 @@ class Smoother {
   // velocities and biases. Call from the thread that calls InsertKeyframe.
   void SetImuFactors(bool enabled, const Eigen::Vector3d& gravity);
   bool imu_factors_enabled() const;
+  // The gravity of the IMU factors (refined by each solve with estimate_gravity).
+  const Eigen::Vector3d& gravity() const;
 
  private:
   class Impl;  // smoother_impl.h: the window, the priors and the steps of InsertKeyframe
