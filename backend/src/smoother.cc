@@ -27,6 +27,18 @@ LeavePolicy LeavePolicyFromString(const std::string& name) {
   return kLeavePolicyNames.FromString(name);
 }
 
+constexpr core::EnumNames<TrackedLandmarkPolicy, 3> kTrackedLandmarkPolicyNames(
+    "tracked landmark policy", {{{TrackedLandmarkPolicy::kCondition, "condition"},
+                                 {TrackedLandmarkPolicy::kMarginalize, "marginalize"},
+                                 {TrackedLandmarkPolicy::kDrop, "drop"}}});
+
+const char* ToString(TrackedLandmarkPolicy policy) {
+  return kTrackedLandmarkPolicyNames.ToString(policy);
+}
+TrackedLandmarkPolicy TrackedLandmarkPolicyFromString(const std::string& name) {
+  return kTrackedLandmarkPolicyNames.FromString(name);
+}
+
 void SmootherOptions::Check() const {
   const core::Checker check("SmootherOptions");
   if (window_size < 2) check.Fail("window_size must be >= 2");
@@ -37,6 +49,11 @@ void SmootherOptions::Check() const {
   if (min_covisibility_weight < 1) check.Fail("min_covisibility_weight must be >= 1");
   if (leave_policy != LeavePolicy::kFix && leave_policy != LeavePolicy::kMarginalize) {
     check.Fail("leave_policy is not a LeavePolicy value");
+  }
+  if (tracked_landmarks != TrackedLandmarkPolicy::kCondition &&
+      tracked_landmarks != TrackedLandmarkPolicy::kMarginalize &&
+      tracked_landmarks != TrackedLandmarkPolicy::kDrop) {
+    check.Fail("tracked_landmarks is not a TrackedLandmarkPolicy value");
   }
   solver.Check("SmootherOptions.solver");
   solver.RequireLinearSolver("SmootherOptions.solver", {ceres::DENSE_SCHUR, ceres::SPARSE_SCHUR});
@@ -109,7 +126,7 @@ SmootherSummary Smoother::Impl::InsertKeyframe(Keyframe keyframe,
   summary.write_back_seconds = core::SecondsSince(t);
 
   t = Clock::now();
-  LeaveWindow(new_id, &p, &summary);
+  LeaveWindow(&p, &summary);
   summary.marginalization_seconds = core::SecondsSince(t);
   summary.total_seconds = core::SecondsSince(start);
   return summary;
@@ -190,7 +207,8 @@ void Smoother::Impl::AddKeyframeBlocks(KeyframeId k, bool optimized, WindowProbl
   it->second.optimized = optimized;
 }
 
-// kMarginalize: an observation made before its landmark was marginalised is consumed.
+// kMarginalize: an observation made before its landmark was marginalised is consumed (the others
+// of keyframes that left the window are conditioned ones, kCondition).
 bool Smoother::Impl::IsActive(LandmarkId l, KeyframeId k) const {
   if (!Marginalizing()) return true;
   const auto it = consumed_until_.find(l);
@@ -214,7 +232,7 @@ std::vector<const Observation*> Smoother::Impl::SelectObservations(
     std::vector<const Observation*> obs;
     bool strong = false;
     for (const ObservationRef& r : landmark.observations) {
-      if (marginalize && optimized.count(r.keyframe_id) == 0) continue;
+      if (marginalize && !Conditioning() && optimized.count(r.keyframe_id) == 0) continue;
       if (!IsActive(l, r.keyframe_id)) continue;
       const Observation* o = map.keyframe(r.keyframe_id).FindObservation(r.camera_index, l);
       obs.push_back(o);

@@ -74,6 +74,10 @@ class Smoother::Impl {
 
  private:
   bool Marginalizing() const { return options.leave_policy == LeavePolicy::kMarginalize; }
+  // kMarginalize with kCondition: leaving keyframes keep their tracked observations.
+  bool Conditioning() const {
+    return Marginalizing() && options.tracked_landmarks == TrackedLandmarkPolicy::kCondition;
+  }
 
   // Step 1 (smoother.cc): input checks, then the landmarks and the keyframe into the Map.
   void CheckInput(const Keyframe& keyframe) const;
@@ -100,11 +104,9 @@ class Smoother::Impl {
 
   // Steps 5-6 (smoother_leave.cc).
   void WriteBack(const std::vector<WindowProblem::VisualResidual*>& outliers, WindowProblem* p);
-  void LeaveWindow(KeyframeId new_id, WindowProblem* p, SmootherSummary* summary);
-  void Marginalize(KeyframeId leaving, KeyframeId new_id, WindowProblem* p,
-                   SmootherSummary* summary);
-  std::set<LandmarkId> LandmarksToMarginalize(KeyframeId leaving, KeyframeId new_id,
-                                              WindowProblem* p) const;
+  void LeaveWindow(WindowProblem* p, SmootherSummary* summary);
+  void Marginalize(KeyframeId leaving, WindowProblem* p, SmootherSummary* summary);
+  std::set<LandmarkId> LandmarksToMarginalize(KeyframeId leaving, const WindowProblem& p) const;
   std::set<size_t> PriorsTouching(KeyframeId leaving, const WindowProblem& p) const;
   void ReplacePriors(const std::set<size_t>& used, bool has_prior, MarginalizationResult result,
                      const WindowProblem& p);

@@ -34,31 +34,36 @@ void Smoother::Impl::WriteBack(const std::vector<WindowProblem::VisualResidual*>
   }
 }
 
-void Smoother::Impl::LeaveWindow(KeyframeId new_id, WindowProblem* p, SmootherSummary* summary) {
+void Smoother::Impl::LeaveWindow(WindowProblem* p, SmootherSummary* summary) {
   if (static_cast<int>(window.size()) < options.window_size) return;
   const KeyframeId leaving = window.front();
   window.pop_front();
   summary->left_window.push_back(leaving);
   // kFix: nothing more to do, the keyframe stays in the Map and is fixed in later solves.
   if (Marginalizing() && p->keyframes.count(leaving) > 0) {
-    Marginalize(leaving, new_id, p, summary);
+    Marginalize(leaving, p, summary);
   }
 }
 
-// The landmarks `leaving` observes in the problem, less (unless marginalize_tracked_landmarks)
-// those still tracked by the newest keyframe, whose observations by `leaving` are dropped.
-std::set<LandmarkId> Smoother::Impl::LandmarksToMarginalize(KeyframeId leaving, KeyframeId new_id,
-                                                            WindowProblem* p) const {
+// The landmarks `leaving` observes in the problem, less the tracked ones, whose observations by
+// `leaving` are conditioned on its pose (kCondition: those another optimised keyframe observes)
+// or dropped (kDrop: those the newest keyframe observes, OKVIS); kMarginalize: all of them.
+std::set<LandmarkId> Smoother::Impl::LandmarksToMarginalize(KeyframeId leaving,
+                                                            const WindowProblem& p) const {
+  const TrackedLandmarkPolicy policy = options.tracked_landmarks;
+  const KeyframeId newest = window.empty() ? leaving : window.back();
   std::set<LandmarkId> tracked;
-  if (!options.marginalize_tracked_landmarks) {
-    for (const auto& r : p->visual) {
-      if (!r.removed && r.keyframe == new_id) tracked.insert(r.landmark);
+  for (const auto& r : p.visual) {
+    if (r.removed || r.keyframe == leaving) continue;
+    if ((policy == TrackedLandmarkPolicy::kCondition && p.keyframes.at(r.keyframe).optimized) ||
+        (policy == TrackedLandmarkPolicy::kDrop && r.keyframe == newest)) {
+      tracked.insert(r.landmark);
     }
   }
   std::set<LandmarkId> landmarks;
-  for (const auto& r : p->visual) {
+  for (const auto& r : p.visual) {
     if (!r.removed && r.keyframe == leaving && tracked.count(r.landmark) == 0 &&
-        p->problem.HasParameterBlock(p->Point(r.landmark))) {
+        p.problem.HasParameterBlock(p.landmarks.at(r.landmark).data())) {
       landmarks.insert(r.landmark);
     }
   }
@@ -78,9 +83,8 @@ std::set<size_t> Smoother::Impl::PriorsTouching(KeyframeId leaving, const Window
 
 // The factors touching the marginalised variables: the landmarks' visual residuals, the leaving
 // keyframe's IMU factors and priors, linearised at the current estimate and reduced to one prior.
-void Smoother::Impl::Marginalize(KeyframeId leaving, KeyframeId new_id, WindowProblem* p,
-                                 SmootherSummary* summary) {
-  const std::set<LandmarkId> landmarks = LandmarksToMarginalize(leaving, new_id, p);
+void Smoother::Impl::Marginalize(KeyframeId leaving, WindowProblem* p, SmootherSummary* summary) {
+  const std::set<LandmarkId> landmarks = LandmarksToMarginalize(leaving, *p);
   std::vector<ceres::ResidualBlockId> residuals;
   for (const auto& r : p->visual) {
     if (!r.removed && landmarks.count(r.landmark) > 0) residuals.push_back(r.id);
@@ -94,6 +98,11 @@ void Smoother::Impl::Marginalize(KeyframeId leaving, KeyframeId new_id, WindowPr
   }
   std::vector<double*> eliminate_first, marginalized;
   for (LandmarkId l : landmarks) eliminate_first.push_back(p->Point(l));
+  // kCondition: the pose stays at its estimate (its tracked observations use it), so the prior
+  // is conditioned on it (a constant block's columns are dropped).
+  if (Conditioning() && p->problem.HasParameterBlock(p->Block(leaving, 0))) {
+    p->problem.SetParameterBlockConstant(p->Block(leaving, 0));
+  }
   for (int kind = 0; kind < 3; ++kind) {
     double* x = p->Block(leaving, kind);
     if (p->problem.HasParameterBlock(x) && !p->problem.IsParameterBlockConstant(x)) {

@@ -7,7 +7,7 @@
 //   cairn_bench_smoother [--keyframes 300] [--window 10] [--observations 150] [--sigma 0.7]
 //                        [--solver dense|sparse] [--iterations 10] [--resolve-iterations 5]
 //                        [--threads 1] [--seed 1]
-//                        [--okvis]
+//                        [--tracked condition|marginalize|drop] [--okvis]
 //                        [--json]
 #include <algorithm>
 #include <chrono>
@@ -82,6 +82,7 @@ struct Args {
   unsigned seed = 1;
   double sigma = 0.7;
   std::string solver = "dense";
+  std::string tracked = "condition";
   bool json = false, okvis = false;
 };
 
@@ -101,9 +102,11 @@ void AddOptions(CLI::App* app, Args* args) {
       ->check(CLI::Range(1, 1000));
   app->add_option("--threads", args->threads, "Ceres threads")->check(CLI::Range(1, 64));
   app->add_option("--seed", args->seed, "stream seed");
-  app->add_flag("--okvis", args->okvis,
-                "kMarginalize: drop the leaving keyframe's observations of still-tracked "
-                "landmarks instead of marginalising them (marginalize_tracked_landmarks = false)");
+  app->add_option("--tracked", args->tracked,
+                  "kMarginalize: the leaving keyframe's observations of tracked landmarks "
+                  "(SmootherOptions::tracked_landmarks)")
+      ->check(CLI::IsMember({"condition", "marginalize", "drop"}));
+  app->add_flag("--okvis", args->okvis, "the same as --tracked drop (OKVIS)");
   app->add_flag("--json", args->json, "print JSON instead of a table");
 }
 
@@ -292,7 +295,8 @@ int Run(int argc, char** argv) {
         args.solver == "dense" ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
     options.solver.max_iterations = args.iterations;
     options.max_resolve_iterations = args.resolve_iterations;
-    options.marginalize_tracked_landmarks = !args.okvis;
+    options.tracked_landmarks =
+        backend::TrackedLandmarkPolicyFromString(args.okvis ? "drop" : args.tracked);
     options.solver.num_threads = args.threads;
     backend::Smoother smoother(options, stream.rig);
     std::vector<SE3d> estimate;

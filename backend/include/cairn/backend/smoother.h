@@ -20,7 +20,8 @@
 //  6. leave: when the window holds window_size keyframes, the oldest leaves it:
 //     - kFix (ORB-SLAM local BA): it stays in the Map and becomes a FIXED keyframe of later solves
 //       whenever it observes a window landmark (as do all keyframes outside the window that do);
-//     - kMarginalize (VINS-Mono / OKVIS): it is marginalised (see below).
+//     - kMarginalize: its velocity, bias and the landmarks only it observes are marginalised, its
+//       pose is conditioned or marginalised (see below).
 //
 // Residuals (all whitened by the observation's sigma, pixels -> unitless, through
 // factors::DiagonalSqrtInformationWeighted, sqrt_information.h):
@@ -37,26 +38,42 @@
 // enters the window only with >= 2 active observations or one stereo/depth observation.
 // Gauge: when no keyframe of the problem is fixed and no prior exists (the start), the oldest
 // window keyframe is held constant.
+// In kMarginalize mode with kCondition the keyframes that left the window are fixed keyframes
+// of later solves too, but only for their observations that were not marginalised.
 //
-// MARGINALISATION (kMarginalize) and CONSISTENCY. When keyframe K leaves, the variables removed are
-// K's pose, velocity and bias and every landmark K observes in the window (VINS-Mono: K is the
-// oldest active observer of each); with marginalize_tracked_landmarks = false only the landmarks
-// whose track has ended (not observed by the newest keyframe) are, and K's observations of the
-// still-tracked ones are dropped, which keeps their variables alive (OKVIS, Leutenegger et al. IJRR
-// 2015). The factors removed with them are all the window
-// observations of those landmarks, K's IMU factor and every prior touching K. They are
-// linearised at the just-optimised estimate x0 and reduced by the Schur complement
-// (LinearizeAndMarginalize, marginalization.h) to a linear prior r = J delta(x) + r0 on the other
-// window keyframes (factors::MarginalizationPriorCostFunction). Consistency is kept by
-// FIRST-ESTIMATE JACOBIANS: the prior's J and r0 are frozen at x0 and its states are only ever
-// evaluated relative to x0 (delta = x ominus x0), so later relinearisation cannot create
-// information along directions that were unobservable at x0 (Huang et al. ICRA 2008; OKVIS, IJRR
-// 2015). A marginalised landmark's observations are consumed: observations made before its
-// marginalisation never re-enter; if it is observed again later it re-enters as a NEW variable
-// initialised from the Map, constrained only by the new observations (information is lost, never
-// counted twice). Priors only grow over the window's keyframes (dense 6-15 dof blocks), never over
-// landmarks, so the Schur structure is kept. ResetMarginalization() drops them (after a loop
-// closure moved the window).
+// MARGINALISATION (kMarginalize) and CONSISTENCY. When keyframe K leaves, its observations of
+// the TRACKED landmarks (those another window keyframe still observes) are handled by
+// tracked_landmarks:
+//  - kCondition (default): they stay in later problems as residuals on the landmark alone, K's
+//    pose held at its estimate x0_K (as kFix holds its leaving keyframes), so a track is never
+//    cut and no observation is lost. K's pose is then CONDITIONED, not marginalised: the exact
+//    marginal of K would leave a prior over the window AND those landmarks, coupled with each
+//    other through K's 6 dof (a dense block over ~3 x 150 landmark coordinates per update, which
+//    Ceres' Schur elimination of the landmarks could no longer handle; docs/backend.md);
+//    conditioning drops that coupling (K's uncertainty), nothing else;
+//  - kMarginalize (VINS-Mono): the tracked landmarks are marginalised too and re-enter later as
+//    NEW variables (their past observations consumed): the track is cut;
+//  - kDrop (OKVIS, Leutenegger et al. IJRR 2015): the observations are dropped.
+// The variables marginalised are K's velocity and bias, K's pose (kCondition: held constant
+// instead, so the prior is conditioned on it), and the landmarks K observes that are not tracked
+// (kMarginalize: all K observes). The factors removed with them are every problem observation of
+// those landmarks (those of constant keyframes condition the result), K's IMU factors and every
+// prior touching K. They are linearised at the just-optimised estimate x0 and reduced by the
+// Schur complement (LinearizeAndMarginalize, marginalization.h) to a linear prior
+// r = J delta(x) + r0 on the window keyframes' poses, velocities and biases
+// (factors::MarginalizationPriorCostFunction). With IMU factors the prior carries the velocity
+// and bias chain; without them and with kCondition it is usually empty (nothing links K to the
+// window but tracked landmarks). Consistency is kept by FIRST-ESTIMATE JACOBIANS: the prior's J and
+// r0 are frozen at x0 and its states are only ever evaluated relative to x0 (delta = x ominus x0),
+// so later relinearisation cannot create information along directions that were unobservable at
+// x0 (Huang et al. ICRA 2008; OKVIS, IJRR 2015). A marginalised landmark's observations are
+// consumed: observations made before its marginalisation never re-enter; if it is observed again
+// later it re-enters as a NEW variable initialised from the Map, constrained only by the new
+// observations (information is lost, never counted twice). Priors only grow over the window's
+// keyframes (dense 6-15 dof blocks), never over landmarks, so the Schur structure is kept.
+// Gauge: the conditioned keyframes or the prior (the first one is conditioned on the constant
+// start keyframe). ResetMarginalization() drops the priors (after a loop closure moved the
+// window).
 //
 // Threading: see map.h. InsertKeyframe must be called from one thread at a time (the smoother's
 // worker); other threads read map() under map().ReadLock() at any time, and may write under
@@ -80,6 +97,13 @@ enum class LeavePolicy { kFix, kMarginalize };
 const char* ToString(LeavePolicy policy);
 // "fix", "marginalize"; throws std::invalid_argument listing the known names.
 LeavePolicy LeavePolicyFromString(const std::string& name);
+
+// kMarginalize: the leaving keyframe's observations of landmarks still tracked in the window
+// (see MARGINALISATION above).
+enum class TrackedLandmarkPolicy { kCondition, kMarginalize, kDrop };
+const char* ToString(TrackedLandmarkPolicy policy);
+// "condition", "marginalize", "drop"; throws std::invalid_argument listing the known names.
+TrackedLandmarkPolicy TrackedLandmarkPolicyFromString(const std::string& name);
 
 // The robust loss of the visual residuals (factors/solver_options.h).
 using factors::RobustLoss;
@@ -108,11 +132,10 @@ struct SmootherOptions {
   double chi2_depth = 7.815;                               // 3 dof, 95 %
   int max_resolve_iterations = 1;                          // solve after outlier rejection (>= 1)
   Eigen::Vector3d gravity = Eigen::Vector3d(0, 0, -9.81);  // world frame, IMU factors
-  // kMarginalize: when a keyframe leaves, also marginalise the landmarks it sees that are still
-  // tracked by the newest keyframe (VINS-Mono, the default; they re-enter as new variables when
-  // observed again) instead of dropping its observations of them (OKVIS; loses more information
-  // when tracks are long, see docs/backend.md).
-  bool marginalize_tracked_landmarks = true;
+  // kMarginalize: the leaving keyframe's observations of tracked landmarks are kept conditioned
+  // on its pose (kCondition), marginalised with the landmarks (kMarginalize, VINS-Mono) or
+  // dropped (kDrop, OKVIS).
+  TrackedLandmarkPolicy tracked_landmarks = TrackedLandmarkPolicy::kCondition;
   factors::MarginalizationOptions marginalization;  // kMarginalize
   // Throws std::invalid_argument naming the bad field (e.g. "SmootherOptions.solver.loss_scale").
   void Check() const;
