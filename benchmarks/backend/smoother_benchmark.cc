@@ -4,16 +4,25 @@
 // final ATE (RMSE of keyframe positions after SE(3) Umeyama alignment, eval::) and the ATE of a
 // full batch bundle adjustment (GlobalBundleAdjustment) over the same data.
 //
+// --imu: IMU at EuRoC noise (200 Hz, ADIS16448 densities and random walks, a constant true bias
+// plus its random walk) synthesised along the stream's true path (test::SynthesizeStreamImu,
+// sim::SynthesizeImu); keyframe k carries the preintegration from keyframe k - 1, an initial
+// velocity of truth + N(0, 0.05 m/s) per axis, and the previous keyframe's bias estimate (keyframe
+// 0: truth + N(0, 1e-3 rad/s | 0.05 m/s^2)), which also linearises every preintegration. The
+// smoother then has IMU factors in both policies, and the batch BA includes them too.
+//
 //   cairn_bench_smoother [--keyframes 300] [--window 10] [--observations 150] [--sigma 0.7]
 //                        [--solver dense|sparse] [--iterations 10] [--resolve-iterations 5]
 //                        [--threads 1] [--seed 1]
-//                        [--tracked condition|marginalize|drop] [--okvis]
+//                        [--tracked condition|marginalize|drop] [--okvis] [--imu]
 //                        [--json]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
 #include <exception>
+#include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -26,6 +35,7 @@
 #include "cairn/eval/alignment.h"
 #include "cairn/eval/metrics.h"
 #include "common/synthetic_stereo_stream.h"
+#include "common/synthetic_stream_imu.h"
 
 namespace {
 
@@ -83,7 +93,7 @@ struct Args {
   double sigma = 0.7;
   std::string solver = "dense";
   std::string tracked = "condition";
-  bool json = false, okvis = false;
+  bool json = false, okvis = false, imu = false;
 };
 
 void AddOptions(CLI::App* app, Args* args) {
@@ -107,13 +117,57 @@ void AddOptions(CLI::App* app, Args* args) {
                   "(SmootherOptions::tracked_landmarks)")
       ->check(CLI::IsMember({"condition", "marginalize", "drop"}));
   app->add_flag("--okvis", args->okvis, "the same as --tracked drop (OKVIS)");
+  app->add_flag("--imu", args->imu, "IMU factors along the stream (EuRoC noise)");
   app->add_flag("--json", args->json, "print JSON instead of a table");
+}
+
+// --imu: the stream's IMU and the initial estimates of velocity and bias.
+struct ImuInputs {
+  test::StreamImu imu;
+  std::vector<Eigen::Vector3d> initial_velocities;
+  Eigen::Matrix<double, 6, 1> initial_bias;
+};
+
+ImuInputs MakeImuInputs(const Args& args, const test::SyntheticStereoStream& stream) {
+  std::mt19937 rng(args.seed + 1000);
+  std::normal_distribution<double> n(0.0, 1.0);
+  auto noise3 = [&](double sigma) {
+    Eigen::Vector3d v;
+    for (int i = 0; i < 3; ++i) v(i) = sigma * n(rng);  // in order: the same bits everywhere
+    return v;
+  };
+  test::StreamImuOptions options;
+  options.true_initial_bias.gyro = Eigen::Vector3d(2e-3, -1.5e-3, 1e-3);
+  options.true_initial_bias.accel = Eigen::Vector3d(0.05, -0.04, 0.03);
+  options.linearization_bias.gyro = options.true_initial_bias.gyro + noise3(1e-3);
+  options.linearization_bias.accel = options.true_initial_bias.accel + noise3(0.05);
+  options.seed = args.seed;
+  ImuInputs out;
+  out.imu = test::SynthesizeStreamImu(stream, options);
+  out.initial_bias = options.linearization_bias.ToVector();
+  for (const Eigen::Vector3d& v : out.imu.true_velocities) {
+    out.initial_velocities.push_back(v + noise3(0.05));
+  }
+  return out;
+}
+
+// The IMU part of keyframe k: its preintegration, initial velocity and bias (the previous
+// keyframe's estimate in `map`).
+void AttachImu(const ImuInputs& inputs, size_t k, const backend::Map& map,
+               backend::Keyframe* keyframe) {
+  keyframe->preintegration = inputs.imu.preintegrations[k];
+  keyframe->velocity = inputs.initial_velocities[k];
+  keyframe->bias = inputs.initial_bias;
+  if (k > 0) {
+    const auto lock = map.ReadLock();
+    keyframe->bias = map.keyframe(static_cast<backend::KeyframeId>(k - 1)).bias;
+  }
 }
 
 // The stream through the smoother under `policy`: per-keyframe latency and problem sizes, the
 // final keyframe poses in *estimate.
 Row RunSmoother(const Args& args, const test::SyntheticStereoStream& stream,
-                const std::vector<SE3d>& truth, backend::LeavePolicy policy,
+                const std::vector<SE3d>& truth, const ImuInputs* imu, backend::LeavePolicy policy,
                 backend::Smoother* smoother_ptr, std::vector<SE3d>* estimate) {
   backend::Smoother& smoother = *smoother_ptr;
   const double sigma_model = std::max(args.sigma, 0.1);
@@ -129,11 +183,12 @@ Row RunSmoother(const Args& args, const test::SyntheticStereoStream& stream,
     } else if (k >= 2) {
       init = test::PredictConstantVelocity((*estimate)[k - 2], (*estimate)[k - 1]);
     }
+    backend::Keyframe keyframe = test::ToBackendKeyframe(kf, init, sigma_model, &smoother.map());
+    if (imu != nullptr) AttachImu(*imu, k, smoother.map(), &keyframe);
     const auto t0 = std::chrono::steady_clock::now();
     const double c0 = ThreadCpuMs();
     const backend::SmootherSummary s =
-        smoother.InsertKeyframe(test::ToBackendKeyframe(kf, init, sigma_model, &smoother.map()),
-                                test::ToBackendLandmarks(kf, init));
+        smoother.InsertKeyframe(std::move(keyframe), test::ToBackendLandmarks(kf, init));
     cpu_ms.push_back(ThreadCpuMs() - c0);
     latency_ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
@@ -173,8 +228,8 @@ Row RunSmoother(const Args& args, const test::SyntheticStereoStream& stream,
 
 // Full batch BA over the same data, started from the smoother's estimate.
 void RunBatch(const Args& args, const test::SyntheticStereoStream& stream,
-              const std::vector<SE3d>& truth, const backend::Smoother& smoother,
-              const std::vector<SE3d>& estimate, Row* row) {
+              const std::vector<SE3d>& truth, const ImuInputs* imu,
+              const backend::Smoother& smoother, const std::vector<SE3d>& estimate, Row* row) {
   const double sigma_model = std::max(args.sigma, 0.1);
   backend::Map batch;
   for (const auto& kf : stream.keyframes) {
@@ -185,9 +240,18 @@ void RunBatch(const Args& args, const test::SyntheticStereoStream& stream,
       }
       batch.AddLandmark(l);
     }
-    batch.AddKeyframe(test::ToBackendKeyframe(kf, estimate[kf.id], sigma_model));
+    backend::Keyframe keyframe = test::ToBackendKeyframe(kf, estimate[kf.id], sigma_model);
+    if (imu != nullptr) {
+      const auto lock = smoother.map().ReadLock();
+      const backend::Keyframe& estimated = smoother.map().keyframe(kf.id);
+      keyframe.preintegration = imu->imu.preintegrations[kf.id];
+      keyframe.velocity = estimated.velocity;
+      keyframe.bias = estimated.bias;
+    }
+    batch.AddKeyframe(std::move(keyframe));
   }
   backend::GlobalBundleAdjustmentOptions ba_options;
+  ba_options.use_imu = imu != nullptr;
   ba_options.reject_outliers = true;
   ba_options.solver.num_threads = args.threads;
   const auto t0 = std::chrono::steady_clock::now();
@@ -284,6 +348,12 @@ int Run(int argc, char** argv) {
   const test::SyntheticStereoStream stream = test::SyntheticStereoStream::Generate(stream_options);
   std::vector<SE3d> truth;
   for (const auto& kf : stream.keyframes) truth.push_back(kf.world_from_body_true);
+  std::optional<ImuInputs> imu;
+  if (args.imu) {
+    imu = MakeImuInputs(args, stream);
+    if (!args.json) std::printf("IMU: %s\n\n", imu->imu.fit.ToString().c_str());
+  }
+  const ImuInputs* imu_ptr = imu.has_value() ? &*imu : nullptr;
 
   std::vector<Row> rows;
   for (const backend::LeavePolicy policy :
@@ -300,8 +370,8 @@ int Run(int argc, char** argv) {
     options.solver.num_threads = args.threads;
     backend::Smoother smoother(options, stream.rig);
     std::vector<SE3d> estimate;
-    Row row = RunSmoother(args, stream, truth, policy, &smoother, &estimate);
-    RunBatch(args, stream, truth, smoother, estimate, &row);
+    Row row = RunSmoother(args, stream, truth, imu_ptr, policy, &smoother, &estimate);
+    RunBatch(args, stream, truth, imu_ptr, smoother, estimate, &row);
     rows.push_back(row);
   }
   if (args.json) {

@@ -25,3 +25,8 @@ add_library(cairn_synthetic_geometry STATIC synthetic_geometry.cc)
 target_include_directories(cairn_synthetic_geometry PUBLIC ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(cairn_synthetic_geometry PUBLIC cairn::frontend)
 cairn_set_compile_options(cairn_synthetic_geometry)
+
+# IMU along the synthetic stereo stream (tests and benchmarks of the visual-inertial smoother).
+add_library(cairn_synthetic_imu STATIC synthetic_stream_imu.cc)
+target_link_libraries(cairn_synthetic_imu PUBLIC cairn_synthetic cairn::sim)
+cairn_set_compile_options(cairn_synthetic_imu)

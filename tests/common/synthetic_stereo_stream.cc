@@ -79,7 +79,7 @@ SyntheticStereoStream SyntheticStereoStream::Generate(const StereoStreamOptions&
   for (int k = 0; k < o.num_keyframes; ++k) {
     StreamKeyframe kf;
     kf.id = k;
-    kf.timestamp = 0.1 * k;
+    kf.timestamp = kKeyframePeriod * k;
     kf.world_from_body_true = PathPose(o.keyframe_spacing * k);
     const SE3d body_from_world = kf.world_from_body_true.Inverse();
     std::vector<std::int64_t> now_tracked;
@@ -134,6 +134,10 @@ SyntheticStereoStream SyntheticStereoStream::Generate(const StereoStreamOptions&
     out.keyframes.push_back(std::move(kf));
   }
   return out;
+}
+
+SE3d SyntheticStereoStream::TruePose(double t) const {
+  return PathPose(options.keyframe_spacing * t / kKeyframePeriod);
 }
 
 }  // namespace cairn::test

@@ -6,7 +6,8 @@
 // is at body_from_right = (I, [baseline, 0, 0]). The path: position
 //   p(s) = [s, 3 sin(s / 15), 0.6 sin(s / 7)]  (world frame, z up; s the arc parameter, metres),
 // looking along the tangent (camera z), camera x level with the world horizon, plus a small
-// periodic roll / pitch wobble. Keyframes every keyframe_spacing metres.
+// periodic roll / pitch wobble. Keyframes every keyframe_spacing metres, kKeyframePeriod seconds
+// apart (keyframe k at t = k kKeyframePeriod, s = keyframe_spacing t / kKeyframePeriod).
 //
 // Points: at each keyframe the points already tracked that are still visible (in both images...
 // or at least the left one, depth in [min_depth, max_depth]) are observed again, up to
@@ -71,8 +72,13 @@ struct StreamKeyframe {
 };
 
 struct SyntheticStereoStream {
+  static constexpr double kKeyframePeriod = 0.1;  // s between keyframes
+
   // Throws std::invalid_argument naming a bad option.
   static SyntheticStereoStream Generate(const StereoStreamOptions& options);
+
+  // The true world_from_body at any time t (s) of the path (keyframe k: t = k kKeyframePeriod).
+  factors::SE3d TruePose(double t) const;
 
   StereoStreamOptions options;
   factors::CameraRig rig;  // camera 0 "left", camera 1 "right", pinhole
