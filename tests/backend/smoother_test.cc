@@ -58,6 +58,9 @@ TEST(SmootherOptionsTest, DefaultsPassAndBadFieldsAreNamed) {
   expect_bad([](SmootherOptions& o) { o.solver.gradient_tolerance = -1.0; },
              "solver.gradient_tolerance");
   expect_bad([](SmootherOptions& o) { o.gravity.x() = INFINITY; }, "gravity");
+  expect_bad(
+      [](SmootherOptions& o) { o.tracked_landmarks = static_cast<TrackedLandmarkPolicy>(7); },
+      "tracked_landmarks");
   SmootherOptions bad;
   bad.window_size = 1;
   EXPECT_THROW(Smoother(bad, factors::CameraRig()), std::invalid_argument);
@@ -74,6 +77,12 @@ TEST(SmootherOptionsTest, EnumNamesRoundTrip) {
   } catch (const std::invalid_argument& e) {
     EXPECT_THAT(e.what(), HasSubstr("fix, marginalize"));
   }
+  for (TrackedLandmarkPolicy p :
+       {TrackedLandmarkPolicy::kCondition, TrackedLandmarkPolicy::kMarginalize,
+        TrackedLandmarkPolicy::kDrop}) {
+    EXPECT_EQ(TrackedLandmarkPolicyFromString(ToString(p)), p);
+  }
+  EXPECT_THROW(TrackedLandmarkPolicyFromString("fix"), std::invalid_argument);
   // The robust loss names are factors::SolverOptions' (tests/factors/solver_options_test.cc).
   EXPECT_EQ(RobustLossFromString("cauchy"), RobustLoss::kCauchy);
 }
@@ -392,9 +401,9 @@ double PositionRmse(const test::SyntheticStereoStream& stream, const std::vector
 // heading drift, i.e. ~2-4 cm of position error at the end of 60 m (the lever arm grows along the
 // path), plus ~2 mm from the translation walk. No loop closure, and the gauge is the first
 // keyframe, so the error is measured without alignment: we require a final position error < 15 cm
-// and an RMSE over the trajectory < 6 cm (3-4 x the estimate; the kMarginalize variants lose some
-// information, see smoother.h). Constant-velocity dead reckoning (no optimisation) leaves the path
-// by metres.
+// and an RMSE over the trajectory < 6 cm (3-4 x the estimate; kMarginalize with VINS-style
+// tracked landmarks loses some information, see smoother.h). Constant-velocity dead reckoning (no
+// optimisation) leaves the path by metres.
 TEST(SmootherTest, StereoSequenceStaysWithinDriftBoundForBothPolicies) {
   test::StereoStreamOptions so;
   so.num_keyframes = 200;
@@ -402,10 +411,21 @@ TEST(SmootherTest, StereoSequenceStaysWithinDriftBoundForBothPolicies) {
   so.pixel_sigma = 0.7;
   so.seed = 3;
   const test::SyntheticStereoStream stream = test::SyntheticStereoStream::Generate(so);
-  for (LeavePolicy policy : {LeavePolicy::kFix, LeavePolicy::kMarginalize}) {
-    SCOPED_TRACE(ToString(policy));
+  struct Variant {
+    LeavePolicy policy;
+    TrackedLandmarkPolicy tracked;
+  };
+  double fix_rmse = 0.0;
+  for (const Variant v :
+       {Variant{LeavePolicy::kFix, TrackedLandmarkPolicy::kCondition},
+        Variant{LeavePolicy::kMarginalize, TrackedLandmarkPolicy::kCondition},
+        Variant{LeavePolicy::kMarginalize, TrackedLandmarkPolicy::kMarginalize}}) {
+    const std::string name =
+        v.policy == LeavePolicy::kFix ? "fix" : std::string("marginalize/") + ToString(v.tracked);
+    SCOPED_TRACE(name);
     SmootherOptions options;
-    options.leave_policy = policy;
+    options.leave_policy = v.policy;
+    options.tracked_landmarks = v.tracked;
     const RunResult r = RunStream(stream, options);
     const double rmse = PositionRmse(stream, r.estimate);
     const double final_error = (r.estimate.back().translation() -
@@ -414,14 +434,23 @@ TEST(SmootherTest, StereoSequenceStaysWithinDriftBoundForBothPolicies) {
     EXPECT_LT(rmse, 0.06);
     EXPECT_LT(final_error, 0.15);
     EXPECT_EQ(r.max_window, options.window_size);
-    if (policy == LeavePolicy::kMarginalize) {
-      EXPECT_EQ(r.marginalized, so.num_keyframes - options.window_size + 1);
-      EXPECT_EQ(r.priors, 1);
-    } else {
+    if (v.policy == LeavePolicy::kFix) {
       EXPECT_EQ(r.marginalized, 0);
+      fix_rmse = rmse;
+    } else {
+      EXPECT_EQ(r.marginalized, so.num_keyframes - options.window_size + 1);
+    }
+    if (v.policy == LeavePolicy::kMarginalize && v.tracked == TrackedLandmarkPolicy::kCondition) {
+      // Every observation kept: as accurate as kFix (which is as accurate as the batch solve on
+      // this stream, cairn_bench_smoother). Without IMU nothing but the conditioned observations
+      // links a leaving keyframe to the window, so no prior is left.
+      EXPECT_LT(rmse, 1.05 * fix_rmse);
+      EXPECT_EQ(r.priors, 0);
+    } else if (v.policy == LeavePolicy::kMarginalize) {
+      EXPECT_EQ(r.priors, 1);
     }
     std::printf("[ %s ] position RMSE %.4f m, final error %.4f m, %d outliers removed\n",
-                ToString(policy), rmse, final_error, r.outliers_removed);
+                name.c_str(), rmse, final_error, r.outliers_removed);
   }
 }
 
