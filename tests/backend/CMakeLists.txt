@@ -7,3 +7,4 @@ cairn_add_test(backend bundle_adjuster SOURCES bundle_adjuster_test.cc DEPS cair
 cairn_add_test(backend smoother SOURCES smoother_test.cc DEPS cairn::backend cairn_synthetic)
 cairn_add_test(backend global_bundle_adjustment SOURCES global_bundle_adjustment_test.cc DEPS cairn::backend cairn_synthetic)
 cairn_add_test(backend loop_correction SOURCES loop_correction_test.cc DEPS cairn::backend)
+cairn_add_test(backend marginalization SOURCES marginalization_test.cc DEPS cairn::backend)
