@@ -98,11 +98,6 @@ void Smoother::Impl::Marginalize(KeyframeId leaving, WindowProblem* p, SmootherS
   }
   std::vector<double*> eliminate_first, marginalized;
   for (LandmarkId l : landmarks) eliminate_first.push_back(p->Point(l));
-  // kCondition: the pose stays at its estimate (its tracked observations use it), so the prior
-  // is conditioned on it (a constant block's columns are dropped).
-  if (Conditioning() && p->problem.HasParameterBlock(p->Block(leaving, 0))) {
-    p->problem.SetParameterBlockConstant(p->Block(leaving, 0));
-  }
   for (int kind = 0; kind < 3; ++kind) {
     double* x = p->Block(leaving, kind);
     if (p->problem.HasParameterBlock(x) && !p->problem.IsParameterBlockConstant(x)) {

@@ -8,3 +8,4 @@ cairn_add_test(backend smoother SOURCES smoother_test.cc DEPS cairn::backend cai
 cairn_add_test(backend global_bundle_adjustment SOURCES global_bundle_adjustment_test.cc DEPS cairn::backend cairn_synthetic)
 cairn_add_test(backend loop_correction SOURCES loop_correction_test.cc DEPS cairn::backend)
 cairn_add_test(backend marginalization SOURCES marginalization_test.cc DEPS cairn::backend)
+cairn_add_test(backend smoother_inertial SOURCES smoother_inertial_test.cc DEPS cairn::backend cairn_synthetic_imu)

@@ -20,8 +20,8 @@
 //  6. leave: when the window holds window_size keyframes, the oldest leaves it:
 //     - kFix (ORB-SLAM local BA): it stays in the Map and becomes a FIXED keyframe of later solves
 //       whenever it observes a window landmark (as do all keyframes outside the window that do);
-//     - kMarginalize: its velocity, bias and the landmarks only it observes are marginalised, its
-//       pose is conditioned or marginalised (see below).
+//     - kMarginalize: its pose, velocity and bias and the landmarks no other window keyframe
+//       observes are marginalised; its observations of the others stay, conditioned (see below).
 //
 // Residuals (all whitened by the observation's sigma, pixels -> unitless, through
 // factors::DiagonalSqrtInformationWeighted, sqrt_information.h):
@@ -38,42 +38,40 @@
 // enters the window only with >= 2 active observations or one stereo/depth observation.
 // Gauge: when no keyframe of the problem is fixed and no prior exists (the start), the oldest
 // window keyframe is held constant.
-// In kMarginalize mode with kCondition the keyframes that left the window are fixed keyframes
-// of later solves too, but only for their observations that were not marginalised.
+// With kMarginalize / kCondition the keyframes that left the window are fixed keyframes of later
+// solves too, for their observations that were not marginalised.
 //
-// MARGINALISATION (kMarginalize) and CONSISTENCY. When keyframe K leaves, its observations of
-// the TRACKED landmarks (those another window keyframe still observes) are handled by
-// tracked_landmarks:
-//  - kCondition (default): they stay in later problems as residuals on the landmark alone, K's
-//    pose held at its estimate x0_K (as kFix holds its leaving keyframes), so a track is never
-//    cut and no observation is lost. K's pose is then CONDITIONED, not marginalised: the exact
-//    marginal of K would leave a prior over the window AND those landmarks, coupled with each
-//    other through K's 6 dof (a dense block over ~3 x 150 landmark coordinates per update, which
-//    Ceres' Schur elimination of the landmarks could no longer handle; docs/backend.md);
-//    conditioning drops that coupling (K's uncertainty), nothing else;
+// MARGINALISATION (kMarginalize) and CONSISTENCY. When keyframe K leaves, its pose, velocity and
+// bias are marginalised, with the landmarks K observes that are not TRACKED (observed by another
+// window keyframe); K's observations of the tracked ones are handled by tracked_landmarks:
+//  - kCondition (default): they stay in later problems as residuals on the landmark alone, with
+//    K's pose held at its estimate x0_K (as kFix holds its leaving keyframes), so a track is never
+//    cut and no observation is lost. The exact marginal would put them into the prior, over the
+//    window AND those landmarks, coupled with each other through K's 6 dof (a dense block over
+//    ~3 x 150 landmark coordinates per update, which Ceres' Schur elimination of the landmarks
+//    could no longer use; docs/backend.md). Conditioning drops that coupling: it ignores K's
+//    uncertainty in those residuals (slightly overconfident), while the prior keeps it;
 //  - kMarginalize (VINS-Mono): the tracked landmarks are marginalised too and re-enter later as
 //    NEW variables (their past observations consumed): the track is cut;
-//  - kDrop (OKVIS, Leutenegger et al. IJRR 2015): the observations are dropped.
-// The variables marginalised are K's velocity and bias, K's pose (kCondition: held constant
-// instead, so the prior is conditioned on it), and the landmarks K observes that are not tracked
-// (kMarginalize: all K observes). The factors removed with them are every problem observation of
-// those landmarks (those of constant keyframes condition the result), K's IMU factors and every
-// prior touching K. They are linearised at the just-optimised estimate x0 and reduced by the
-// Schur complement (LinearizeAndMarginalize, marginalization.h) to a linear prior
-// r = J delta(x) + r0 on the window keyframes' poses, velocities and biases
-// (factors::MarginalizationPriorCostFunction). With IMU factors the prior carries the velocity
-// and bias chain; without them and with kCondition it is usually empty (nothing links K to the
-// window but tracked landmarks). Consistency is kept by FIRST-ESTIMATE JACOBIANS: the prior's J and
-// r0 are frozen at x0 and its states are only ever evaluated relative to x0 (delta = x ominus x0),
-// so later relinearisation cannot create information along directions that were unobservable at
-// x0 (Huang et al. ICRA 2008; OKVIS, IJRR 2015). A marginalised landmark's observations are
-// consumed: observations made before its marginalisation never re-enter; if it is observed again
-// later it re-enters as a NEW variable initialised from the Map, constrained only by the new
-// observations (information is lost, never counted twice). Priors only grow over the window's
-// keyframes (dense 6-15 dof blocks), never over landmarks, so the Schur structure is kept.
-// Gauge: the conditioned keyframes or the prior (the first one is conditioned on the constant
-// start keyframe). ResetMarginalization() drops the priors (after a loop closure moved the
-// window).
+//  - kDrop (OKVIS, Leutenegger et al. IJRR 2015): the observations of the landmarks the newest
+//    keyframe tracks are dropped; the other landmarks are marginalised.
+// The factors removed are every problem observation of the marginalised landmarks (those of
+// constant keyframes condition the result), K's IMU factors and every prior touching K. They are
+// linearised at the just-optimised estimate x0 and reduced by the Schur complement
+// (LinearizeAndMarginalize, marginalization.h) to a linear prior r = J delta(x) + r0 on the window
+// keyframes' poses, velocities and biases (factors::MarginalizationPriorCostFunction); with IMU
+// factors it carries the velocity and bias chain, without them and with kCondition it is usually
+// empty (nothing links K to the window but its tracked landmarks). Consistency is kept by
+// FIRST-ESTIMATE JACOBIANS: the prior's J and r0 are frozen at x0 and its states are only ever
+// evaluated relative to x0 (delta = x ominus x0), so later relinearisation cannot create
+// information along directions that were unobservable at x0 (Huang et al. ICRA 2008; OKVIS, IJRR
+// 2015). A marginalised landmark's observations are consumed: observations made before its
+// marginalisation never re-enter; if it is observed again later it re-enters as a NEW variable
+// initialised from the Map, constrained only by the new observations (information is lost, never
+// counted twice). Priors only grow over the window's keyframes (dense 6-15 dof blocks), never over
+// landmarks, so the Schur structure is kept. Gauge: the prior and (kCondition) the conditioned
+// keyframes; the first prior is conditioned on the constant start keyframe.
+// ResetMarginalization() drops the priors (after a loop closure moved the window).
 //
 // Threading: see map.h. InsertKeyframe must be called from one thread at a time (the smoother's
 // worker); other threads read map() under map().ReadLock() at any time, and may write under
