@@ -20,7 +20,8 @@
 //  6. leave: when the window holds window_size keyframes, the oldest leaves it:
 //     - kFix (ORB-SLAM local BA): it stays in the Map and becomes a FIXED keyframe of later solves
 //       whenever it observes a window landmark (as do all keyframes outside the window that do);
-//     - kMarginalize (VINS-Mono / OKVIS): it is marginalised (see below).
+//     - kMarginalize: its pose, velocity and bias and the landmarks no other window keyframe
+//       observes are marginalised; its observations of the others stay, conditioned (see below).
 //
 // Residuals (all whitened by the observation's sigma, pixels -> unitless, through
 // factors::DiagonalSqrtInformationWeighted, sqrt_information.h):
@@ -39,17 +40,30 @@
 // enters the window only with >= 2 active observations or one stereo/depth observation.
 // Gauge: when no keyframe of the problem is fixed and no prior exists (the start), the oldest
 // window keyframe is held constant.
+// With kMarginalize / kCondition the keyframes that left the window are fixed keyframes of later
+// solves too, for their observations that were not marginalised.
 //
-// MARGINALISATION (kMarginalize) and CONSISTENCY. When keyframe K leaves, the variables removed are
-// K's pose, velocity and bias and every landmark K observes in the window (VINS-Mono: K is the
-// oldest active observer of each); with marginalize_tracked_landmarks = false only the landmarks
-// whose track has ended (not observed by the newest keyframe) are, and K's observations of the
-// still-tracked ones are dropped, which keeps their variables alive (OKVIS, Leutenegger et al. IJRR
-// 2015). The factors removed with them are all the window
-// observations of those landmarks, K's IMU factor and every prior touching K. They are
+// MARGINALISATION (kMarginalize) and CONSISTENCY. When keyframe K leaves, its pose, velocity and
+// bias are marginalised, with the landmarks K observes that are not TRACKED (observed by another
+// window keyframe); K's observations of the tracked ones are handled by tracked_landmarks:
+//  - kCondition (default): they stay in later problems as residuals on the landmark alone, with
+//    K's pose held at its estimate x0_K (as kFix holds its leaving keyframes), so a track is never
+//    cut and no observation is lost. The exact marginal would put them into the prior, over the
+//    window AND those landmarks, coupled with each other through K's 6 dof (a dense block over
+//    ~3 x 150 landmark coordinates per update, which Ceres' Schur elimination of the landmarks
+//    could no longer use; docs/backend.md). Conditioning drops that coupling: it ignores K's
+//    uncertainty in those residuals (slightly overconfident), while the prior keeps it;
+//  - kMarginalize (VINS-Mono): the tracked landmarks are marginalised too and re-enter later as
+//    NEW variables (their past observations consumed): the track is cut;
+//  - kDrop (OKVIS, Leutenegger et al. IJRR 2015): the observations of the landmarks the newest
+//    keyframe tracks are dropped; the other landmarks are marginalised.
+// The factors removed are every problem observation of the marginalised landmarks (those of
+// constant keyframes condition the result), K's IMU factors and every prior touching K. They are
 // linearised at the just-optimised estimate x0 and reduced by the Schur complement
-// (LinearizeAndMarginalize, marginalization.h) to a linear prior r = J delta(x) + r0 on the other
-// window keyframes (factors::MarginalizationPriorCostFunction). Consistency is kept by
+// (LinearizeAndMarginalize, marginalization.h) to a linear prior r = J delta(x) + r0 on the window
+// keyframes' poses, velocities and biases (factors::MarginalizationPriorCostFunction); with IMU
+// factors it carries the velocity and bias chain, without them and with kCondition it is usually
+// empty (nothing links K to the window but its tracked landmarks). Consistency is kept by
 // FIRST-ESTIMATE JACOBIANS: the prior's J and r0 are frozen at x0 and its states are only ever
 // evaluated relative to x0 (delta = x ominus x0), so later relinearisation cannot create
 // information along directions that were unobservable at x0 (Huang et al. ICRA 2008; OKVIS, IJRR
@@ -57,8 +71,9 @@
 // marginalisation never re-enter; if it is observed again later it re-enters as a NEW variable
 // initialised from the Map, constrained only by the new observations (information is lost, never
 // counted twice). Priors only grow over the window's keyframes (dense 6-15 dof blocks), never over
-// landmarks, so the Schur structure is kept. ResetMarginalization() drops them (after a loop
-// closure moved the window).
+// landmarks, so the Schur structure is kept. Gauge: the prior and (kCondition) the conditioned
+// keyframes; the first prior is conditioned on the constant start keyframe.
+// ResetMarginalization() drops the priors (after a loop closure moved the window).
 //
 // Threading: see map.h. InsertKeyframe must be called from one thread at a time (the smoother's
 // worker); other threads read map() under map().ReadLock() at any time, and may write under
@@ -82,6 +97,13 @@ enum class LeavePolicy { kFix, kMarginalize };
 const char* ToString(LeavePolicy policy);
 // "fix", "marginalize"; throws std::invalid_argument listing the known names.
 LeavePolicy LeavePolicyFromString(const std::string& name);
+
+// kMarginalize: the leaving keyframe's observations of landmarks still tracked in the window
+// (see MARGINALISATION above).
+enum class TrackedLandmarkPolicy { kCondition, kMarginalize, kDrop };
+const char* ToString(TrackedLandmarkPolicy policy);
+// "condition", "marginalize", "drop"; throws std::invalid_argument listing the known names.
+TrackedLandmarkPolicy TrackedLandmarkPolicyFromString(const std::string& name);
 
 // The robust loss of the visual residuals (factors/solver_options.h).
 using factors::RobustLoss;
@@ -118,11 +140,10 @@ struct SmootherOptions {
   // preintegrated position at EuRoC noise).
   bool estimate_gravity = false;
   double gravity_tilt_prior_sigma = 0.002;
-  // kMarginalize: when a keyframe leaves, also marginalise the landmarks it sees that are still
-  // tracked by the newest keyframe (VINS-Mono, the default; they re-enter as new variables when
-  // observed again) instead of dropping its observations of them (OKVIS; loses more information
-  // when tracks are long, see docs/backend.md).
-  bool marginalize_tracked_landmarks = true;
+  // kMarginalize: the leaving keyframe's observations of tracked landmarks are kept conditioned
+  // on its pose (kCondition), marginalised with the landmarks (kMarginalize, VINS-Mono) or
+  // dropped (kDrop, OKVIS).
+  TrackedLandmarkPolicy tracked_landmarks = TrackedLandmarkPolicy::kCondition;
   factors::MarginalizationOptions marginalization;  // kMarginalize
   // Throws std::invalid_argument naming the bad field (e.g. "SmootherOptions.solver.loss_scale").
   void Check() const;
