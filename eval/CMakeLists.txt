@@ -10,6 +10,7 @@ cairn_add_library(eval
     src/plot.cc
     src/revisits.cc
     src/drift.cc
+    src/gravity.cc
   PUBLIC_DEPS cairn::factors opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs)
 target_include_directories(cairn_eval SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

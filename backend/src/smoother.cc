@@ -344,9 +344,9 @@ void Smoother::Impl::FixGauge(WindowProblem* p, SmootherSummary* summary) {
     any_fixed = true;
     ++summary->num_fixed_keyframes;
     p->problem.SetParameterBlockConstant(b.pose.data());
-    for (double* x : {b.velocity.data(), b.bias.data()}) {
-      if (p->problem.HasParameterBlock(x)) p->problem.SetParameterBlockConstant(x);
-    }
+    // Its velocity and bias stay variables of the IMU factor reaching into the window: fixed
+    // too, an early estimate of them pins the window's biases (kFix with IMU was 7-41x the
+    // batch ATE of cairn_bench_smoother --imu, and worse than vision alone in the pipeline).
   }
   // At the start (nothing fixed, no prior) the oldest window keyframe holds the gauge.
   if (!any_fixed && p->priors.empty() && !window.empty()) {

@@ -241,6 +241,9 @@ void BindInertial(const io::ConfigNode& node, InertialOptions* o) {
   node.Get("max_gap", &o->buffer.max_gap);
   node.Get("max_preintegration_seconds", &o->max_preintegration_seconds);
   node.Get("static_initialization", &o->static_initialization);
+  node.Get("refine_after", &o->refine_after);
+  node.Get("static_max_translation", &o->static_max_translation);
+  node.Get("static_max_rotation_deg", &o->static_max_rotation_deg);
   if (auto n = node.Child("static_init")) {
     n->Get("window", &o->static_init.window);
     n->Get("max_accel_std", &o->static_init.max_accel_std);

@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cairn/eval/gravity.h"
 #include "cairn/io/output_file.h"
 
 namespace cairn::system {
@@ -444,9 +445,8 @@ void ComputeAte(const io::Dataset& dataset, frontend::SensorMode mode, RunSummar
   try {
     summary->ate = eval::ComputeApe(ground_truth, summary->trajectory, ape);
     if (summary->inertial && summary->inertial->initialized) {
-      const Eigen::Vector3d down = summary->ate->alignment.rotation * summary->inertial->gravity;
-      const double cosine = std::clamp(-down.normalized().z(), -1.0, 1.0);
-      summary->gravity_error_deg = std::acos(cosine) * 180.0 / M_PI;
+      summary->gravity_error_deg =
+          eval::GravityErrorDegrees(ground_truth, summary->trajectory, summary->inertial->gravity);
     }
   } catch (const std::invalid_argument& e) {
     summary->warnings.push_back(std::string("ATE not computed: ") + e.what());

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cairn/core/check.h"
+#include "cairn/core/strings.h"
 
 namespace cairn::system {
 
@@ -16,6 +17,8 @@ void InertialOptions::Check() const {
   core::RequirePositive("InertialOptions", "gravity_magnitude", gravity_magnitude);
   core::RequirePositive("InertialOptions", "max_preintegration_seconds",
                         max_preintegration_seconds);
+  core::RequirePositive("InertialOptions", "static_max_translation", static_max_translation);
+  core::RequirePositive("InertialOptions", "static_max_rotation_deg", static_max_rotation_deg);
   buffer.Check();
   static_init.Check();
   dynamic_init.Check();
@@ -103,7 +106,15 @@ void InertialStage::PrepareKeyframes(frontend::KeyframeUpdate* update) {
     kf.velocity = state.velocity;
     kf.bias = bias.ToVector();
     if (initialized) reference_ = Reference{t, state, bias};
-    if (last_keyframe_time_ < 0.0) first_keyframe_time_ = t;
+    if (last_keyframe_time_ < 0.0) {
+      first_keyframe_time_ = t;
+      first_keyframe_pose_ = kf.WorldFromBody();
+    } else if (t <= first_keyframe_time_ + options_.static_init.window) {
+      const factors::SE3d moved = first_keyframe_pose_.Inverse() * kf.WorldFromBody();
+      rest_translation_ = std::max(rest_translation_, moved.translation().norm());
+      rest_rotation_deg_ =
+          std::max(rest_rotation_deg_, moved.rotation().Log().norm() * 180.0 / M_PI);
+    }
     last_keyframe_time_ = t;
   }
   DecideRest();
@@ -119,6 +130,12 @@ void InertialStage::DecideRest() {
   const std::vector<frontend::ImuMeasurement> samples =
       buffer_.Samples(first_keyframe_time_, first_keyframe_time_ + options_.static_init.window);
   frontend::StaticInitialization rest = frontend::InitializeStatic(samples, options_.static_init);
+  if (rest.at_rest && (rest_translation_ > options_.static_max_translation ||
+                       rest_rotation_deg_ > options_.static_max_rotation_deg)) {
+    rest.at_rest = false;
+    rest.reason = core::StrCat("the keyframes moved ", rest_translation_, " m, ",
+                               rest_rotation_deg_, " deg in the window");
+  }
   std::lock_guard<std::mutex> lock(mutex_);
   if (rest.at_rest) {
     rest_ = std::move(rest);
@@ -152,6 +169,10 @@ bool InertialStage::Update(backend::Smoother* smoother) {
     if (rest) return InitializeStatic(smoother, *rest);
     if (!static_tried_) return false;  // still waiting for the standstill window
     return InitializeDynamic(smoother, options_.dynamic_init.prior_bias, "dynamic");
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    status_.gravity = smoother->gravity();  // refined by the window (estimate_gravity)
   }
   if (refinements_due_ >= options_.refine_after.size()) return false;
   double newest = 0.0;

@@ -65,6 +65,9 @@ class InertialStage {
   double first_keyframe_time_ = -1.0;   // caller thread
   double last_keyframe_time_ = -1.0;    // caller thread
   bool static_tried_ = false;           // caller thread: the standstill test has run
+  factors::SE3d first_keyframe_pose_;   // caller thread
+  // Largest visual motion of the keyframes inside the standstill window from the first one.
+  double rest_translation_ = 0.0, rest_rotation_deg_ = 0.0;
   // A standstill found by DecideRest, waiting for Initialize (mutex_).
   std::optional<frontend::StaticInitialization> rest_;
   std::size_t refinements_due_ = 0;  // mapping thread: index into options_.refine_after

@@ -45,7 +45,12 @@ System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
     place_recognizer = plugins.Create<frontend::PlaceRecognizer>(options.place_recognition.plugin,
                                                                  options.place_recognition.options);
   }
-  smoother = std::make_unique<backend::Smoother>(options.smoother, tracker->tracking_rig());
+  backend::SmootherOptions smoother_options = options.smoother;
+  // Visual-inertial with kFix: the window keeps refining the gravity of the visual world.
+  if (options.inertial.enabled && smoother_options.leave_policy == backend::LeavePolicy::kFix) {
+    smoother_options.estimate_gravity = true;
+  }
+  smoother = std::make_unique<backend::Smoother>(smoother_options, tracker->tracking_rig());
   if (options.inertial.enabled) {
     InertialOptions inertial_options = options.inertial;
     // Mono maps are up to scale; stereo and RGB-D maps are metric.

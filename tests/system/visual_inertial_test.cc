@@ -6,14 +6,18 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "cairn/eval/gravity.h"
 #include "cairn/eval/metrics.h"
 #include "cairn/sim/imu_synthesis.h"
+#include "cairn/system/dataset_runner.h"
 #include "cairn/system/system.h"
+#include "common/test_data.h"
 #include "system/rendered_sequence.h"
 
 namespace cairn::system {
@@ -43,12 +47,11 @@ const std::vector<sim::ImuSample>& Imu() {
   return imu;
 }
 
-SystemOptions InertialOptions() {
+SystemOptions StereoInertialOptions() {
   SystemOptions o;
   o.deterministic = true;
   SetSensorMode("stereo-inertial", &o);
   o.tracker.extractor_options.Set("num_features", 500);
-  o.smoother.window_size = 8;
   return o;
 }
 
@@ -59,15 +62,16 @@ struct VioRun {
 };
 
 // Frames [blackout_begin, blackout_end) are black.
-VioRun Run(const SystemOptions& options, double blackout_begin = -1, double blackout_end = -1) {
+VioRun RunVio(const SystemOptions& options, double blackout_begin = -1, double blackout_end = -1) {
   const test::RenderedSequence& seq = Sequence();
   System slam(options, seq.rig);
+  const bool inertial = options.inertial.enabled;
   VioRun run;
   std::size_t next_imu = 0;
   const cv::Mat black(seq.images[0][0].size(), seq.images[0][0].type(), cv::Scalar(0));
   for (std::size_t k = 0; k < seq.times.size(); ++k) {
     const double t = seq.times[k];
-    while (next_imu < Imu().size()) {
+    while (inertial && next_imu < Imu().size()) {
       const sim::ImuSample& s = Imu()[next_imu++];
       const double ts = static_cast<double>(s.timestamp_ns) * 1e-9;
       EXPECT_EQ(slam.AddImu(ts, s.gyro, s.accel), frontend::ImuSampleStatus::kAccepted);
@@ -83,14 +87,8 @@ VioRun Run(const SystemOptions& options, double blackout_begin = -1, double blac
   return run;
 }
 
-// Angle between the estimated gravity and the truth (0, 0, -1), after the SE(3) alignment.
-double GravityErrorDeg(const VioRun& run, const eval::MetricResult& ate) {
-  const Eigen::Vector3d down = ate.alignment.rotation * run.inertial.gravity;
-  return std::acos(std::clamp(-down.normalized().z(), -1.0, 1.0)) * 180.0 / M_PI;
-}
-
 TEST(VisualInertialTest, StereoInertialInitialisesAndTracksEveryFrame) {
-  const VioRun run = Run(InertialOptions());
+  const VioRun run = RunVio(StereoInertialOptions());
   for (const frontend::FrameResult& r : run.results) {
     EXPECT_EQ(r.state, frontend::TrackingState::kOk) << "t " << r.timestamp;
   }
@@ -98,10 +96,20 @@ TEST(VisualInertialTest, StereoInertialInitialisesAndTracksEveryFrame) {
   EXPECT_EQ(run.inertial.method, "dynamic");  // the procedural path moves from the start
   EXPECT_LT(run.inertial.initialized_at - Sequence().times.front(), 3.0);
   const eval::MetricResult ate = eval::ComputeApe(Sequence().ground_truth, run.trajectory);
-  EXPECT_LT(ate.statistics.rmse, 0.03);
-  EXPECT_LT(GravityErrorDeg(run, ate), 1.0);
-  EXPECT_LT((run.inertial.bias.gyro - TrueBias().gyro).norm(), 2e-3);
-  EXPECT_LT((run.inertial.bias.accel - TrueBias().accel).norm(), 0.1);
+  EXPECT_LT(ate.statistics.rmse, 0.02);
+  EXPECT_LT(
+      eval::GravityErrorDegrees(Sequence().ground_truth, run.trajectory, run.inertial.gravity),
+      0.5);
+  EXPECT_LT((run.inertial.bias.gyro - TrueBias().gyro).norm(), 1e-3);
+  // 6 s of motion leave the accelerometer bias weakly observable (EuRoC's random walk alone is
+  // 7e-3 m/s^2 over them).
+  EXPECT_LT((run.inertial.bias.accel - TrueBias().accel).norm(), 0.15);
+  // The same sequence without the IMU: stereo-inertial is at least as accurate.
+  SystemOptions visual = StereoInertialOptions();
+  SetSensorMode("stereo", &visual);
+  const VioRun stereo = RunVio(visual);
+  EXPECT_LE(ate.statistics.rmse,
+            eval::ComputeApe(Sequence().ground_truth, stereo.trajectory).statistics.rmse);
   EXPECT_EQ(run.inertial.rejected_samples, 0);
   EXPECT_EQ(run.inertial.unlinked_keyframes, 0);
 }
@@ -109,7 +117,7 @@ TEST(VisualInertialTest, StereoInertialInitialisesAndTracksEveryFrame) {
 TEST(VisualInertialTest, BlackoutIsCarriedByTheImu) {
   const double t0 = Sequence().times.front();
   const double begin = t0 + 3.5, end = begin + 1.5;
-  const VioRun run = Run(InertialOptions(), begin, end);
+  const VioRun run = RunVio(StereoInertialOptions(), begin, end);
   int inertial_only = 0, relocalized = 0;
   double error_at_end = 0.0;
   const io::Trajectory& gt = Sequence().ground_truth;
@@ -135,7 +143,7 @@ TEST(VisualInertialTest, BlackoutIsCarriedByTheImu) {
 }
 
 TEST(VisualInertialTest, BadImuSamplesAreRefusedWithAReason) {
-  System slam(InertialOptions(), Sequence().rig);
+  System slam(StereoInertialOptions(), Sequence().rig);
   const Eigen::Vector3d g(0, 0, 0), a(0, 0, 9.81);
   EXPECT_EQ(slam.AddImu(1.0, g, a), frontend::ImuSampleStatus::kAccepted);
   EXPECT_EQ(slam.AddImu(1.0, g, a), frontend::ImuSampleStatus::kDuplicateTimestamp);
@@ -145,7 +153,7 @@ TEST(VisualInertialTest, BadImuSamplesAreRefusedWithAReason) {
   EXPECT_EQ(slam.Inertial().rejected_samples, 3);
   EXPECT_NE(slam.Inertial().last_rejection.find("not_finite"), std::string::npos);
   // A visual-only system has no IMU input.
-  SystemOptions visual = InertialOptions();
+  SystemOptions visual = StereoInertialOptions();
   SetSensorMode("stereo", &visual);
   System stereo(visual, Sequence().rig);
   EXPECT_THROW(stereo.AddImu(1.0, g, a), std::invalid_argument);
@@ -155,7 +163,7 @@ TEST(VisualInertialTest, ImuStreamStartingAfterTheFirstImageIsWaitedFor) {
   // No IMU for the first second: those keyframes get no IMU factor, the system still tracks and
   // initialises from the keyframes that have one.
   const test::RenderedSequence& seq = Sequence();
-  System slam(InertialOptions(), seq.rig);
+  System slam(StereoInertialOptions(), seq.rig);
   std::size_t next_imu = 0;
   int lost = 0;
   for (std::size_t k = 0; k < seq.times.size(); ++k) {
@@ -173,6 +181,33 @@ TEST(VisualInertialTest, ImuStreamStartingAfterTheFirstImageIsWaitedFor) {
   EXPECT_EQ(lost, 0);
   EXPECT_TRUE(slam.Inertial().initialized) << slam.Inertial().last_refusal;
   EXPECT_GT(slam.Inertial().unlinked_keyframes, 0);
+}
+
+// Real images and real IMU (EuRoC V1_01's first 4.7 s, the MAV nearly at rest with its rotors
+// vibrating): the standstill initialiser, every frame tracked, the gyro bias of vicon2gt.
+TEST(VisualInertialTest, RealEurocStartInitialisesAtRest) {
+  CAIRN_REQUIRE_DATA(root, "euroc_v1_01_easy_micro");
+  io::DatasetOptions dataset_options;
+  dataset_options.ground_truth_path = root + "/groundtruth/V1_01_easy_vicon2gt_tum.txt";
+  const std::unique_ptr<io::Dataset> dataset =
+      io::OpenDataset(io::DatasetKind::kEuroc, root, dataset_options);
+  SystemOptions options = StereoInertialOptions();
+  options.tracker.extractor_options = frontend::PluginOptions();
+  options.inertial.noise = dataset->imu()->noise;
+  const RunSummary summary = RunDataset(dataset.get(), options, RunOptions());
+  EXPECT_EQ(summary.tracked_frames, 95);
+  ASSERT_TRUE(summary.ate);
+  EXPECT_LT(summary.ate->statistics.rmse, 0.01);
+  ASSERT_TRUE(summary.inertial && summary.inertial->initialized);
+  EXPECT_EQ(summary.inertial->method, "static");
+  // vicon2gt's gyro bias at the start: (-0.00225, 0.02154, 0.07703) rad/s.
+  EXPECT_LT((summary.inertial->bias.gyro - Eigen::Vector3d(-0.00225, 0.02154, 0.07703)).norm(),
+            0.003);
+  // The issue asks for 0.5 deg; at rest the horizontal accelerometer bias (0.073 m/s^2 in
+  // vicon2gt) tilts the mean accelerometer by 0.43 deg and is not observable (0.56 deg measured
+  // from the raw log), so 0.7 deg is what a standstill initialiser can promise here.
+  ASSERT_TRUE(summary.gravity_error_deg);
+  EXPECT_LT(*summary.gravity_error_deg, 0.7);
 }
 
 TEST(VisualInertialTest, ModeNamesAndChecks) {

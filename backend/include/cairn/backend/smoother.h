@@ -20,6 +20,8 @@
 //  6. leave: when the window holds window_size keyframes, the oldest leaves it:
 //     - kFix (ORB-SLAM local BA): it stays in the Map and becomes a FIXED keyframe of later solves
 //       whenever it observes a window landmark (as do all keyframes outside the window that do);
+//       a fixed keyframe holds its pose only: the velocity and bias of the one before the window
+//       stay variables of the IMU factor into the window (not written back);
 //     - kMarginalize: its pose, velocity and bias and the landmarks no other window keyframe
 //       observes are marginalised; its observations of the others stay, conditioned (see below).
 //

@@ -81,11 +81,10 @@ struct RunSummary {
   std::optional<eval::MetricResult> ate;  // against the dataset's ground truth
   std::string ate_alignment;              // "se3" or "sim3"
   // Inertial modes: the IMU stage's state at the end, and the angle between the estimated
-  // gravity and the ground truth's (0, 0, -1) moved into the estimate's frame by the ATE's
-  // SE(3) alignment [degrees].
+  // gravity and the ground truth's (0, 0, -1) (eval::GravityErrorDegrees) [degrees].
   std::optional<InertialStatus> inertial;
   std::optional<double> gravity_error_deg;
-  std::vector<std::string> warnings;  // unreadable frames
+  std::vector<std::string> warnings;  // the dataset's (Dataset::warnings), unreadable frames
   io::Trajectory trajectory;
   // The summary.json text.
   std::string ToJson() const;

@@ -37,6 +37,13 @@
 
 namespace cairn::system {
 
+inline frontend::StaticInitializerOptions LooseStandstill() {
+  frontend::StaticInitializerOptions o;
+  o.max_accel_std = 2.0;
+  o.max_gyro_std = 0.2;
+  return o;
+}
+
 struct InertialOptions {
   bool enabled = false;  // the *-inertial modes
   // Noise densities; `cairn run` takes them from the dataset's IMU calibration.
@@ -45,7 +52,13 @@ struct InertialOptions {
   frontend::ImuBufferOptions buffer;
   double max_preintegration_seconds = 5.0;  // [s], > 0
   bool static_initialization = true;        // try the standstill initialiser first
-  frontend::StaticInitializerOptions static_init;
+  // The standstill test: the IMU's (accel / gyro std over static_init.window; loose by default,
+  // for a multicopter's rotor vibration: EuRoC V1_01 at rest has an accel std of 1.1 m/s^2 and a
+  // gyro std of 0.08 rad/s) AND the keyframes' visual motion over the window (at most
+  // static_max_translation [m] and static_max_rotation_deg from the first keyframe).
+  frontend::StaticInitializerOptions static_init = LooseStandstill();
+  double static_max_translation = 0.02;
+  double static_max_rotation_deg = 1.0;
   frontend::InertialInitializerOptions dynamic_init;
   // Refinements after the initialisation (ORB-SLAM3 refines at 5 s and 15 s): at the first
   // keyframe this many seconds after it, the inertial-only MAP estimate is run again over every
