@@ -52,6 +52,11 @@ inline void PrintRunSummary(const cairn::system::RunSummary& s) {
           in.bias.accel.z());
       if (s.gravity_error_deg) std::printf("; gravity error %.3f deg", *s.gravity_error_deg);
       std::printf("\n");
+      if (s.inertial_only_frames > 0 && s.ate) {
+        std::printf(
+            "IMU: inertial-only position error max %.3f m, at the end of a stretch %.3f m\n",
+            s.inertial_only_max_error, s.inertial_only_end_error);
+      }
     } else {
       std::printf("IMU: not initialised after %d attempts (%s)\n", in.attempts,
                   in.last_refusal.c_str());

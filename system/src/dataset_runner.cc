@@ -206,6 +206,10 @@ std::string RunSummary::ToJson() const {
   j["unreadable_frames"] = unreadable_frames;
   j["not_initialized_frames"] = not_initialized_frames;
   j["inertial_only_frames"] = inertial_only_frames;
+  if (inertial_only_frames > 0) {
+    j["inertial_only_max_error"] = inertial_only_max_error;
+    j["inertial_only_end_error"] = inertial_only_end_error;
+  }
   j["relocalizations"] = relocalizations;
   j["dropped_frames"] = dropped_frames;
   j["realtime_rate"] = realtime_rate;
@@ -243,6 +247,8 @@ std::string RunSummary::ToJson() const {
     j["inertial"] = {{"initialized", s.initialized},
                      {"method", s.method},
                      {"initialized_at", s.initialized_at},
+                     {"initialized_after", s.initialized_at - first_timestamp},
+                     {"refinements", s.refinements},
                      {"attempts", s.attempts},
                      {"last_refusal", s.last_refusal},
                      {"gravity", g},
@@ -453,6 +459,28 @@ void ComputeAte(const io::Dataset& dataset, frontend::SensorMode mode, RunSummar
   }
 }
 
+// Position errors of the inertial-only frames (ATE-aligned): the largest, and the largest at the
+// last frame of a stretch of them (the end of a blackout).
+void SummariseInertialOnly(const System& slam, RunSummary* summary) {
+  if (!summary->ate || summary->inertial_only_frames == 0) return;
+  const eval::MetricResult& ate = *summary->ate;
+  const std::vector<FrameRecord>& frames = slam.frames();
+  std::size_t k = 0;  // matched poses and frames are both in time order
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    if (frames[f].result.state != frontend::TrackingState::kInertialOnly) continue;
+    const double t = frames[f].result.timestamp;
+    while (k < ate.timestamps.size() && ate.timestamps[k] < t - 0.005) ++k;
+    if (k >= ate.timestamps.size() || std::abs(ate.timestamps[k] - t) > 0.005) continue;
+    const double error = (ate.est_positions[k] - ate.ref_positions[k]).norm();
+    summary->inertial_only_max_error = std::max(summary->inertial_only_max_error, error);
+    const bool last = f + 1 == frames.size() ||
+                      frames[f + 1].result.state != frontend::TrackingState::kInertialOnly;
+    if (last) {
+      summary->inertial_only_end_error = std::max(summary->inertial_only_end_error, error);
+    }
+  }
+}
+
 }  // namespace
 
 RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
@@ -469,6 +497,7 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
   summary.has_ground_truth = !dataset->ground_truth().empty();
   summary.warnings = dataset->warnings();
   const std::vector<std::int64_t> timestamps_ns = dataset->frame_timestamps_ns();
+  if (first < end) summary.first_timestamp = static_cast<double>(timestamps_ns[first]) * 1e-9;
   FramePacer pacer(timestamps_ns, first, end, run_options.realtime_rate);
   FrameJournal journal(run_options);
   ImuFeeder imu(&dataset->imu_samples());
@@ -480,6 +509,7 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
     if (options.inertial.enabled) summary.inertial = slam.Inertial();
     SummariseFrames(slam, &summary);
     ComputeAte(*dataset, options.tracker.mode, &summary);
+    SummariseInertialOnly(slam, &summary);
     summary.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     WriteOutputs(run_options, slam, summary, &journal);

@@ -64,6 +64,8 @@ struct System::Impl final : frontend::KeyframeOptimizer {
   void CorrectQueuedUpdate(MapperJob* job) const;
   // Global BA after a loop: inline (deterministic) or started on a copy of the Map.
   void StartGlobalBA();
+  // options.global_ba with the IMU factors (once initialised) at the smoother's gravity.
+  backend::GlobalBundleAdjustmentOptions GlobalBAOptions() const;
   // Abandons (abort = true) or waits for the running global BA; joins its thread.
   void StopGlobalBA(bool abort);
   // Merges a finished global BA into the Map (mapping thread, or the caller once stopped).

@@ -59,6 +59,18 @@ void MergeGlobalBA(const backend::Map& optimized, backend::Map* map) {
   }
 }
 
+// Inertial maps: a loop correction moves each keyframe by new * old^-1; its world-frame velocity
+// turns with it (the correction is SE(3): scale 1).
+void RotateVelocities(const std::map<backend::KeyframeId, factors::Sim3d>& corrections,
+                      backend::Map* map) {
+  const auto lock = map->WriteLock();
+  for (const auto& [id, delta] : corrections) {
+    if (!map->HasKeyframe(id)) continue;
+    const backend::Keyframe& kf = map->keyframe(id);
+    map->SetKeyframeVelocityAndBias(id, delta.rotation() * kf.velocity, kf.bias);
+  }
+}
+
 }  // namespace
 
 void System::Impl::MakeLoopCloser(const factors::CameraRig& tracking_rig,
@@ -119,6 +131,14 @@ void System::Impl::ApplyLoop(const frontend::LoopClosure& closure) {
   record.correction =
       backend::CorrectLoop(closure.constraint, loop_constraints, closure.fuse, o, map);
   smoother->ResetMarginalization();
+  if (inertial) {
+    RotateVelocities(record.correction.corrections, map);
+    // The window's gravity turns with its keyframes (an SE(3) correction, not 4-DoF yet).
+    const auto moved_newest = record.correction.corrections.find(newest);
+    if (inertial->initialized() && moved_newest != record.correction.corrections.end()) {
+      smoother->SetImuFactors(true, moved_newest->second.rotation() * smoother->gravity());
+    }
+  }
   factors::SE3d query_after;
   {
     auto lock = map->ReadLock();
@@ -145,7 +165,7 @@ void System::Impl::StartGlobalBA() {
   const core::SteadyClock::time_point start = core::SteadyClock::now();
   if (!mapper_worker) {  // deterministic: inline, on the Map itself
     const backend::GlobalBundleAdjustmentSummary s = backend::GlobalBundleAdjustment(
-        smoother->rig(), smoother->mutable_map(), options.global_ba);
+        smoother->rig(), smoother->mutable_map(), GlobalBAOptions());
     smoother->ResetMarginalization();
     std::lock_guard<std::mutex> lock(records_mutex);
     loops.back().global_ba_run = true;
@@ -160,8 +180,7 @@ void System::Impl::StartGlobalBA() {
     copy = smoother->map();
   }
   gba_abort = false;
-  gba_thread = std::thread([this, copy = std::move(copy), start]() mutable {
-    backend::GlobalBundleAdjustmentOptions o = options.global_ba;
+  gba_thread = std::thread([this, copy = std::move(copy), start, o = GlobalBAOptions()]() mutable {
     o.should_stop = [this] { return gba_abort.load(); };
     const backend::GlobalBundleAdjustmentSummary s =
         backend::GlobalBundleAdjustment(smoother->rig(), &copy, o);
@@ -171,6 +190,14 @@ void System::Impl::StartGlobalBA() {
     gba_summary = s;
     gba_seconds = core::SecondsSince(start);
   });
+}
+
+backend::GlobalBundleAdjustmentOptions System::Impl::GlobalBAOptions() const {
+  backend::GlobalBundleAdjustmentOptions o = options.global_ba;
+  // IMU factors only once the IMU is initialised, with the smoother's gravity.
+  o.use_imu = inertial != nullptr && inertial->initialized();
+  o.gravity = smoother->gravity();
+  return o;
 }
 
 void System::Impl::StopGlobalBA(bool abort) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -51,6 +52,9 @@ InertialInitializerOptions Options(bool estimate_scale) {
   InertialInitializerOptions options;
   options.estimate_scale = estimate_scale;
   options.gravity_magnitude = kGravity;
+  // The synthetic poses are exact (the pose-noise inflation is tested on its own below).
+  options.pose_position_sigma = 0.0;
+  options.pose_rotation_sigma = 0.0;
   return options;
 }
 
@@ -212,6 +216,32 @@ TEST(InitializeInertial, StereoAtEurocNoiseKeepsTheScale) {
   EXPECT_LT(e.accel_bias, 0.05);
   EXPECT_LT(e.velocity, 0.05);
   EXPECT_GT(result.gravity_std_deg, 0.0);
+}
+
+// Visual poses with 5 mm / 2 mrad of noise, keyframes 50 ms apart at first (as a tracker makes
+// them at the start): treating the poses as exact, the short intervals dominate and the noise
+// biases gravity; with pose_*_sigma the covariance accounts for it.
+TEST(InitializeInertial, PoseNoiseInflationKeepsNoisyVisualPosesFromBiasingGravity) {
+  test::InertialScenarioOptions o = Scenario(1.0, true);
+  o.keyframe_period = 0.05;
+  InertialScenario scenario = test::MakeInertialScenario(o);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> position(0.0, 0.005), angle(0.0, 0.002);
+  for (frontend::InertialInitKeyframe& kf : scenario.keyframes) {
+    const Eigen::Vector3d dp(position(rng), position(rng), position(rng));
+    const Eigen::Vector3d dr(angle(rng), angle(rng), angle(rng));
+    kf.world_from_body = factors::SE3d(kf.world_from_body.rotation() * factors::SO3d::Exp(dr),
+                                       kf.world_from_body.translation() + dp);
+  }
+  const Errors exact = Compare(InitializeInertial(scenario.keyframes, Options(false)), scenario);
+  InertialInitializerOptions inflated = Options(false);
+  inflated.pose_position_sigma = 0.005;
+  inflated.pose_rotation_sigma = 0.002;
+  const InertialInitialization result = InitializeInertial(scenario.keyframes, inflated);
+  ASSERT_TRUE(result.success) << result.reason;
+  const Errors e = Compare(result, scenario);
+  EXPECT_LT(e.gravity_deg, 1.0);
+  EXPECT_LT(e.gravity_deg, 0.5 * exact.gravity_deg);
 }
 
 // The preintegrations are linearised at zero bias; a larger true accelerometer bias than the

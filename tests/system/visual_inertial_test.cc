@@ -142,6 +142,18 @@ TEST(VisualInertialTest, BlackoutIsCarriedByTheImu) {
   EXPECT_EQ(run.results.back().state, frontend::TrackingState::kOk);
 }
 
+TEST(VisualInertialTest, RealTimeModeTracksWithTheStagesInThreads) {
+  SystemOptions options = StereoInertialOptions();
+  options.deterministic = false;
+  const VioRun run = RunVio(options);
+  int tracked = 0;
+  for (const frontend::FrameResult& r : run.results)
+    tracked += r.state == frontend::TrackingState::kOk;
+  EXPECT_GE(tracked, static_cast<int>(run.results.size()) - 2);
+  ASSERT_TRUE(run.inertial.initialized) << run.inertial.last_refusal;
+  EXPECT_LT(eval::ComputeApe(Sequence().ground_truth, run.trajectory).statistics.rmse, 0.03);
+}
+
 TEST(VisualInertialTest, BadImuSamplesAreRefusedWithAReason) {
   System slam(StereoInertialOptions(), Sequence().rig);
   const Eigen::Vector3d g(0, 0, 0), a(0, 0, 9.81);

@@ -61,9 +61,14 @@ struct RunSummary {
   int unreadable_frames = 0;
   int not_initialized_frames = 0;
   int inertial_only_frames = 0;  // carried by the IMU while vision failed (inertial modes)
+  // With ground truth: the largest ATE-aligned position error of those frames, and of the last
+  // frame of each stretch of them (the end of a blackout) [m].
+  double inertial_only_max_error = 0.0;
+  double inertial_only_end_error = 0.0;
   int relocalizations = 0;     // frames relocalised in the existing map (FrameResult::relocalized)
   int dropped_frames = 0;      // real-time feeding: superseded before tracking took them
   double realtime_rate = 0.0;  // RunOptions::realtime_rate (0: as fast as possible)
+  double first_timestamp = 0.0;  // of the first frame fed [s]
   int keyframes = 0;
   int landmarks = 0;
   // Loop closing (zero without it): candidates verified, accepted and rejected (loops.csv).
