@@ -203,6 +203,7 @@ void BindSmoother(const io::ConfigNode& node, backend::SmootherOptions* o) {
   node.Get("chi2_stereo", &o->chi2_stereo);
   node.Get("chi2_depth", &o->chi2_depth);
   node.Get("max_resolve_iterations", &o->max_resolve_iterations);
+  node.Get("gravity_tilt_prior_sigma", &o->gravity_tilt_prior_sigma);
 }
 
 // The configuration keys of RelocalizationOptions (its measurement model comes from the tracker).
@@ -242,6 +243,7 @@ void BindInertial(const io::ConfigNode& node, InertialOptions* o) {
   node.Get("max_preintegration_seconds", &o->max_preintegration_seconds);
   node.Get("static_initialization", &o->static_initialization);
   node.Get("refine_after", &o->refine_after);
+  node.Get("refine_gravity_in_window", &o->refine_gravity_in_window);
   node.Get("static_max_translation", &o->static_max_translation);
   node.Get("static_max_rotation_deg", &o->static_max_rotation_deg);
   if (auto n = node.Child("static_init")) {

@@ -247,7 +247,9 @@ std::string RunSummary::ToJson() const {
     j["inertial"] = {{"initialized", s.initialized},
                      {"method", s.method},
                      {"initialized_at", s.initialized_at},
-                     {"initialized_after", s.initialized_at - first_timestamp},
+                     {"initialized_after",
+                      s.initialized ? nlohmann::ordered_json(s.initialized_at - first_timestamp)
+                                    : nlohmann::ordered_json(nullptr)},
                      {"refinements", s.refinements},
                      {"attempts", s.attempts},
                      {"last_refusal", s.last_refusal},

@@ -119,16 +119,18 @@ void InertialStage::PrepareKeyframes(frontend::KeyframeUpdate* update) {
   }
   DecideRest();
   // Keep the samples the static initialiser still needs, else those from the last keyframe on.
-  buffer_.DiscardBefore(static_tried_ ? last_keyframe_time_ : first_keyframe_time_);
+  buffer_.DiscardBefore(static_tried_.load() ? last_keyframe_time_ : first_keyframe_time_);
 }
 
 void InertialStage::DecideRest() {
   if (static_tried_ || last_keyframe_time_ < first_keyframe_time_ + options_.static_init.window) {
     return;
   }
-  static_tried_ = true;
-  const std::vector<frontend::ImuMeasurement> samples =
-      buffer_.Samples(first_keyframe_time_, first_keyframe_time_ + options_.static_init.window);
+  // The window after the first keyframe, with a margin of a few samples on each side so that it
+  // spans the whole window whatever the sample grid (InitializeStatic takes the newest window).
+  constexpr double kMargin = 0.02;
+  const std::vector<frontend::ImuMeasurement> samples = buffer_.Samples(
+      first_keyframe_time_ - kMargin, first_keyframe_time_ + options_.static_init.window + kMargin);
   frontend::StaticInitialization rest = frontend::InitializeStatic(samples, options_.static_init);
   if (rest.at_rest && (rest_translation_ > options_.static_max_translation ||
                        rest_rotation_deg_ > options_.static_max_rotation_deg)) {
@@ -142,6 +144,7 @@ void InertialStage::DecideRest() {
   } else {
     status_.last_refusal = "static: " + rest.reason;
   }
+  static_tried_ = true;  // after rest_: Update must not start a dynamic attempt before it
 }
 
 void InertialStage::SyncFromMap(const backend::Map& map) {
@@ -160,14 +163,16 @@ void InertialStage::SyncFromMap(const backend::Map& map) {
 bool InertialStage::Update(backend::Smoother* smoother) {
   std::optional<frontend::StaticInitialization> rest;
   InertialStatus status;
+  bool rest_decided = false;
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<std::mutex> lock(mutex_);  // DecideRest sets rest_ and static_tried_ under it
     rest.swap(rest_);
     status = status_;
+    rest_decided = static_tried_;
   }
   if (!status.initialized) {
     if (rest) return InitializeStatic(smoother, *rest);
-    if (!static_tried_) return false;  // still waiting for the standstill window
+    if (!rest_decided) return false;  // still waiting for the standstill window
     return InitializeDynamic(smoother, options_.dynamic_init.prior_bias, "dynamic");
   }
   {

@@ -4,6 +4,7 @@
 // (initialised flag, gravity, bias, status) is guarded by one mutex.
 #pragma once
 
+#include <atomic>
 #include <mutex>
 #include <optional>
 #include <vector>
@@ -64,8 +65,9 @@ class InertialStage {
   std::optional<Reference> reference_;  // caller thread
   double first_keyframe_time_ = -1.0;   // caller thread
   double last_keyframe_time_ = -1.0;    // caller thread
-  bool static_tried_ = false;           // caller thread: the standstill test has run
-  factors::SE3d first_keyframe_pose_;   // caller thread
+  // The standstill test has run (written by the caller thread, read by Update).
+  std::atomic<bool> static_tried_{false};
+  factors::SE3d first_keyframe_pose_;  // caller thread
   // Largest visual motion of the keyframes inside the standstill window from the first one.
   double rest_translation_ = 0.0, rest_rotation_deg_ = 0.0;
   // A standstill found by DecideRest, waiting for Initialize (mutex_).

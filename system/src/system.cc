@@ -48,7 +48,7 @@ System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
   backend::SmootherOptions smoother_options = options.smoother;
   // Visual-inertial with kFix: the window keeps refining the gravity of the visual world.
   if (options.inertial.enabled && smoother_options.leave_policy == backend::LeavePolicy::kFix) {
-    smoother_options.estimate_gravity = true;
+    smoother_options.estimate_gravity = options.inertial.refine_gravity_in_window;
   }
   smoother = std::make_unique<backend::Smoother>(smoother_options, tracker->tracking_rig());
   if (options.inertial.enabled) {

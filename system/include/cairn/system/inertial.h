@@ -65,6 +65,9 @@ struct InertialOptions {
   // linked keyframe (their poses now smoothed with IMU factors), starting from the current bias;
   // gravity, velocities and biases are replaced when it succeeds. Increasing, > 0.
   std::vector<double> refine_after = {5.0, 15.0};
+  // With smoother.leave_policy fix: every window solve refines the gravity direction
+  // (SmootherOptions::estimate_gravity, prior smoother.gravity_tilt_prior_sigma).
+  bool refine_gravity_in_window = true;
   // Throws std::invalid_argument naming the bad field.
   void Check() const;
 };
