@@ -146,7 +146,7 @@ ImuInputs MakeImuInputs(const Args& args, const test::SyntheticStereoStream& str
   out.imu = test::SynthesizeStreamImu(stream, options);
   out.initial_bias = options.linearization_bias.ToVector();
   for (const Eigen::Vector3d& v : out.imu.true_velocities) {
-    out.initial_velocities.push_back(v + noise3(0.05));
+    out.initial_velocities.emplace_back(v + noise3(0.05));
   }
   return out;
 }

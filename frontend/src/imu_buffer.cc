@@ -46,7 +46,7 @@ void ImuBufferOptions::Check() const {
   core::RequirePositive("ImuBufferOptions", "max_gap", max_gap);
 }
 
-ImuBuffer::ImuBuffer(ImuBufferOptions options) : options_(std::move(options)) { options_.Check(); }
+ImuBuffer::ImuBuffer(ImuBufferOptions options) : options_(options) { options_.Check(); }
 
 ImuSampleStatus ImuBuffer::Add(const ImuMeasurement& sample) {
   if (!Finite(sample)) return ImuSampleStatus::kNotFinite;

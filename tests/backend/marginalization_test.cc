@@ -115,7 +115,7 @@ TEST(MarginalizationSchurTest, PriorInformationEqualsBatchSchurComplement) {
     std::vector<Eigen::Vector3d> true_points, points;
     for (int j = 0; j < kLandmarks; ++j) {
       true_points.emplace_back(2.0 * u(rng), 1.5 * u(rng), 4.0 + 2.0 * u(rng));
-      points.push_back(true_points[j] + 0.02 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+      points.emplace_back(true_points[j] + 0.02 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
     }
     factors::SE3Manifold manifold;
     ceres::Problem::Options problem_options;
@@ -133,6 +133,7 @@ TEST(MarginalizationSchurTest, PriorInformationEqualsBatchSchurComplement) {
     problem.SetParameterBlockConstant(poses[0].data());
 
     std::vector<double*> eliminate_first;
+    eliminate_first.reserve(15);
     for (int j = 0; j < 15; ++j) eliminate_first.push_back(points[j].data());
     MarginalizationResult result;
     ASSERT_TRUE(
@@ -207,7 +208,7 @@ TEST(MarginalizationSchurTest, ImuStatesMarginaliseToTheBatchSchurComplement) {
   for (int j = 0; j < 12; ++j) {
     true_points.push_back(truth[0].world_from_body *
                           Eigen::Vector3d(2.0 * u(rng), 1.5 * u(rng), 5.0));
-    points.push_back(true_points[j] + random3(0.02));
+    points.emplace_back(true_points[j] + random3(0.02));
   }
   for (int j = 0; j < 12; ++j) {
     for (int k = 0; k < 3; ++k) {
@@ -218,6 +219,7 @@ TEST(MarginalizationSchurTest, ImuStatesMarginaliseToTheBatchSchurComplement) {
   for (auto& pose : poses) problem.SetManifold(pose.data(), &manifold);
 
   std::vector<double*> eliminate_first;
+  eliminate_first.reserve(points.size());
   for (auto& p : points) eliminate_first.push_back(p.data());
   const std::vector<double*> marginalized = {poses[0].data(), velocities[0].data(),
                                              biases[0].data()};
