@@ -12,6 +12,10 @@
 //   slam.Shutdown();
 //   io::Trajectory trajectory = slam.Trajectory();
 //
+// Visual-inertial (inertial.enabled, modes stereo-inertial / rgbd-inertial;
+// docs/visual_inertial.md): AddImu feeds the IMU stage before each image; it predicts the tracker's
+// pose, gives each keyframe its preintegration and initialises the IMU in the mapping stage.
+//
 // Modes:
 //  - real-time (deterministic = false), as ORB-SLAM: tracking runs in the caller's thread; each
 //    keyframe update goes into a bounded queue (queue_capacity; the tracker waits only when it
