@@ -35,6 +35,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "benchmark_main.h"
 #include "cairn/backend/bal_problem.h"
 #include "cairn/backend/bundle_adjuster.h"
 #include "cairn/factors/snavely_reprojection_factor.h"
@@ -208,12 +209,4 @@ int Run(int argc, char** argv) {
 
 }  // namespace
 
-// An exception that escapes the run (a bad option, unreadable input) ends it with its message.
-int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", argv[0], e.what());
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return cairn::benchmarks::RunOrReport(Run, argc, argv); }

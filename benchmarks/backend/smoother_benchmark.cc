@@ -30,6 +30,7 @@
 #include <nlohmann/json.hpp>
 
 #include "backend/synthetic_stream_map.h"
+#include "benchmark_main.h"
 #include "cairn/backend/global_bundle_adjustment.h"
 #include "cairn/backend/smoother.h"
 #include "cairn/eval/alignment.h"
@@ -384,12 +385,4 @@ int Run(int argc, char** argv) {
 
 }  // namespace
 
-// An exception that escapes the run (a bad option, unreadable input) ends it with its message.
-int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", argv[0], e.what());
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return cairn::benchmarks::RunOrReport(Run, argc, argv); }
