@@ -96,11 +96,15 @@ void InertialStage::PrepareKeyframes(frontend::KeyframeUpdate* update) {
     }
     factors::NavState state{kf.WorldFromBody(), Eigen::Vector3d::Zero()};
     if (initialized && reference_ && t > reference_->timestamp) {
-      const frontend::ImuIntegration from_reference =
-          buffer_.Integrate(reference_->timestamp, t, options_.noise, bias);
-      if (from_reference.ok()) {
-        state.velocity =
-            from_reference.preintegration->Predict(reference_->state, gravity).velocity;
+      // The reference is the previous keyframe (the usual case): its preintegration is this one.
+      std::shared_ptr<const factors::ImuPreintegration> from_reference =
+          reference_->timestamp == last_keyframe_time_ ? kf.preintegration : nullptr;
+      if (from_reference == nullptr) {
+        from_reference =
+            buffer_.Integrate(reference_->timestamp, t, options_.noise, bias).preintegration;
+      }
+      if (from_reference != nullptr) {
+        state.velocity = from_reference->Predict(reference_->state, gravity).velocity;
       }
     }
     kf.velocity = state.velocity;

@@ -61,8 +61,9 @@ struct VioRun {
   InertialStatus inertial;
 };
 
-// Frames [blackout_begin, blackout_end) are black.
-VioRun RunVio(const SystemOptions& options, double blackout_begin = -1, double blackout_end = -1) {
+// Frames [blackout_begin, blackout_end) are black; IMU samples before imu_begin are not given.
+VioRun RunVio(const SystemOptions& options, double blackout_begin = -1, double blackout_end = -1,
+              double imu_begin = -1) {
   const test::RenderedSequence& seq = Sequence();
   System slam(options, seq.rig);
   const bool inertial = options.inertial.enabled;
@@ -74,7 +75,9 @@ VioRun RunVio(const SystemOptions& options, double blackout_begin = -1, double b
     while (inertial && next_imu < Imu().size()) {
       const sim::ImuSample& s = Imu()[next_imu++];
       const double ts = static_cast<double>(s.timestamp_ns) * 1e-9;
-      EXPECT_EQ(slam.AddImu(ts, s.gyro, s.accel), frontend::ImuSampleStatus::kAccepted);
+      if (ts >= imu_begin) {
+        EXPECT_EQ(slam.AddImu(ts, s.gyro, s.accel), frontend::ImuSampleStatus::kAccepted);
+      }
       if (ts >= t) break;
     }
     const bool dark = t >= blackout_begin && t < blackout_end;
@@ -174,25 +177,13 @@ TEST(VisualInertialTest, BadImuSamplesAreRefusedWithAReason) {
 TEST(VisualInertialTest, ImuStreamStartingAfterTheFirstImageIsWaitedFor) {
   // No IMU for the first second: those keyframes get no IMU factor, the system still tracks and
   // initialises from the keyframes that have one.
-  const test::RenderedSequence& seq = Sequence();
-  System slam(StereoInertialOptions(), seq.rig);
-  std::size_t next_imu = 0;
+  const VioRun run = RunVio(StereoInertialOptions(), -1, -1, Sequence().times.front() + 1.0);
   int lost = 0;
-  for (std::size_t k = 0; k < seq.times.size(); ++k) {
-    const double t = seq.times[k];
-    while (next_imu < Imu().size()) {
-      const sim::ImuSample& s = Imu()[next_imu++];
-      const double ts = static_cast<double>(s.timestamp_ns) * 1e-9;
-      if (ts >= seq.times.front() + 1.0) slam.AddImu(ts, s.gyro, s.accel);
-      if (ts >= t) break;
-    }
-    lost += slam.TrackStereo(t, seq.images[k][0], seq.images[k][1]).state !=
-            frontend::TrackingState::kOk;
-  }
-  slam.Shutdown();
+  for (const frontend::FrameResult& r : run.results)
+    lost += r.state != frontend::TrackingState::kOk;
   EXPECT_EQ(lost, 0);
-  EXPECT_TRUE(slam.Inertial().initialized) << slam.Inertial().last_refusal;
-  EXPECT_GT(slam.Inertial().unlinked_keyframes, 0);
+  EXPECT_TRUE(run.inertial.initialized) << run.inertial.last_refusal;
+  EXPECT_GT(run.inertial.unlinked_keyframes, 0);
 }
 
 // Real images and real IMU (EuRoC V1_01's first 4.7 s, the MAV nearly at rest with its rotors
