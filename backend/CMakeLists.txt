@@ -20,6 +20,8 @@ cairn_add_library(backend
     src/marginalization.cc
     src/observation_factors.cc
     src/pose_graph.cc
+    src/pose_graph_2d.cc
+    src/pose_graph_internal.cc
     src/pose_graph_optimizer.cc
     src/smoother.cc
     src/smoother_leave.cc

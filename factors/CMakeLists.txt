@@ -12,6 +12,7 @@ cairn_add_library(factors
     src/pose_prior_factor.cc
     src/relative_pose_factors.cc
     src/reprojection_factors.cc
+    src/se2.cc
     src/snavely_reprojection_factor.cc
     src/solver_options.cc
     src/marginalization_prior_factor.cc

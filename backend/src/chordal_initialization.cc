@@ -1,18 +1,20 @@
 #include "cairn/backend/chordal_initialization.h"
 
-#include <queue>
+#include <algorithm>
 #include <stdexcept>
 #include <unordered_map>
+#include <utility>
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
-#include <Eigen/SparseCholesky>
+
+#include "pose_graph_internal.h"
 
 namespace cairn::backend {
 namespace {
 
-using SparseMatrix = Eigen::SparseMatrix<double>;
-using Triplets = std::vector<Eigen::Triplet<double>>;
+using internal::SolveLeastSquares;
+using internal::Triplets;
 
 // Dense index of each non-anchor vertex (anchor -> -1).
 std::unordered_map<int, int> IndexVertices(const std::vector<int>& ids, int anchor) {
@@ -20,48 +22,6 @@ std::unordered_map<int, int> IndexVertices(const std::vector<int>& ids, int anch
   int next = 0;
   for (int id : ids) index[id] = id == anchor ? -1 : next++;
   return index;
-}
-
-void CheckConnected(const PoseGraph& graph, const std::vector<int>& ids, int anchor) {
-  std::unordered_map<int, std::vector<int>> adjacency;
-  for (const PoseGraphEdge& e : graph.edges) {
-    adjacency[e.from].push_back(e.to);
-    adjacency[e.to].push_back(e.from);
-  }
-  std::unordered_map<int, bool> seen;
-  std::queue<int> queue;
-  queue.push(anchor);
-  seen[anchor] = true;
-  while (!queue.empty()) {
-    const int v = queue.front();
-    queue.pop();
-    for (int w : adjacency[v]) {
-      if (!seen[w]) {
-        seen[w] = true;
-        queue.push(w);
-      }
-    }
-  }
-  for (int id : ids) {
-    if (!seen[id]) {
-      throw std::invalid_argument("chordal initialisation: vertex " + std::to_string(id) +
-                                  " is not connected to the anchor vertex " +
-                                  std::to_string(anchor));
-    }
-  }
-}
-
-// Solves the normal equations of A x = b (A given by triplets) for several right-hand sides.
-Eigen::MatrixXd SolveLeastSquares(int rows, int cols, const Triplets& a, const Eigen::MatrixXd& b) {
-  SparseMatrix A(rows, cols);
-  A.setFromTriplets(a.begin(), a.end());
-  const SparseMatrix At = A.transpose();
-  const SparseMatrix H = At * A;
-  Eigen::SimplicialLDLT<SparseMatrix> solver(H);
-  if (solver.info() != Eigen::Success) {
-    throw std::invalid_argument("chordal initialisation: normal equations are singular");
-  }
-  return solver.solve(At * b);
 }
 
 Eigen::Matrix3d ProjectToSO3(const Eigen::Matrix3d& M) {
@@ -90,7 +50,10 @@ std::map<int, factors::SE3d> ChordalInitialization(const PoseGraph& graph,
     throw std::invalid_argument("chordal initialisation: anchor vertex " + std::to_string(anchor) +
                                 " is not in the graph");
   }
-  CheckConnected(graph, ids, anchor);
+  std::vector<std::pair<int, int>> links;
+  links.reserve(graph.edges.size());
+  for (const PoseGraphEdge& e : graph.edges) links.emplace_back(e.from, e.to);
+  internal::CheckConnected(links, ids, anchor);
   const std::unordered_map<int, int> index = IndexVertices(ids, anchor);
   const int n = static_cast<int>(ids.size()) - 1;
   const int m = static_cast<int>(graph.edges.size());

@@ -13,6 +13,7 @@
 #include "cairn/core/stopwatch.h"
 #include "cairn/factors/pose_manifold.h"
 #include "cairn/factors/relative_pose_factors.h"
+#include "pose_graph_internal.h"
 
 namespace cairn::backend {
 namespace {
@@ -47,64 +48,12 @@ struct ChordalEdgeCost {
   double sqrt_kappa;
 };
 
-ceres::Solver::Options SolverOptions(const PoseGraphOptimizerOptions& o) {
-  ceres::Solver::Options s;
-  s.trust_region_strategy_type = o.strategy;
-  s.linear_solver_type = o.linear_solver;
-  s.max_num_iterations = o.max_iterations;
-  s.function_tolerance = o.function_tolerance;
-  s.gradient_tolerance = o.gradient_tolerance;
-  s.parameter_tolerance = o.parameter_tolerance;
-  s.num_threads = o.num_threads;
-  s.logging_type = ceres::SILENT;
-  return s;
-}
-
-void FillSummary(const ceres::Solver::Summary& s, PoseGraphSummary* out) {
-  out->initial_cost = s.initial_cost;
-  out->final_cost = s.final_cost;
-  out->iterations = static_cast<int>(s.iterations.size()) - 1;
-  out->converged = s.termination_type == ceres::CONVERGENCE;
-  out->ceres_report = s.BriefReport();
-}
-
-int AnchorId(const PoseGraphOptimizerOptions& options, const std::vector<int>& ids) {
-  if (options.anchor_id < 0) return ids.front();
-  if (!std::binary_search(ids.begin(), ids.end(), options.anchor_id)) {
-    throw std::invalid_argument("pose graph: anchor_id " + std::to_string(options.anchor_id) +
-                                " is not a vertex of the graph");
-  }
-  return options.anchor_id;
-}
-
-// Sets `manifold` (which must outlive the call) on every pose block, holds the anchor constant,
-// solves, and fills `summary`.
+// Sets `manifold` on every pose block, holds the anchor constant, solves, and fills `summary`.
 template <size_t kAmbient>
 void SolveAnchored(const PoseGraphOptimizerOptions& options, ceres::Manifold* manifold, int anchor,
                    std::map<int, std::array<double, kAmbient>>* params, ceres::Problem* problem,
                    PoseGraphSummary* summary) {
-  for (auto& [id, p] : *params) {
-    if (problem->HasParameterBlock(p.data())) {
-      problem->SetManifold(p.data(), manifold);
-    }
-  }
-  double* anchor_block = (*params)[anchor].data();
-  if (problem->HasParameterBlock(anchor_block)) problem->SetParameterBlockConstant(anchor_block);
-  const auto t_solve = Clock::now();
-  ceres::Solver::Summary ceres_summary;
-  ceres::Solve(SolverOptions(options), problem, &ceres_summary);
-  summary->solve_seconds = core::SecondsSince(t_solve);
-  FillSummary(ceres_summary, summary);
-}
-
-ceres::LossFunction* EdgeLoss(const PoseGraphOptimizerOptions& options) {
-  return options.huber_delta > 0.0 ? new ceres::HuberLoss(options.huber_delta) : nullptr;
-}
-
-ceres::Problem::Options ProblemOptions() {
-  ceres::Problem::Options o;
-  o.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  return o;
+  internal::SolveWithConstantBlocks(options, manifold, {anchor}, params, problem, summary);
 }
 
 }  // namespace
@@ -151,7 +100,7 @@ PoseGraphSummary OptimizePoseGraph(const PoseGraphOptimizerOptions& options, Pos
   graph->Check();
   const std::vector<int> ids = graph->VertexIds();
   if (ids.empty()) throw std::invalid_argument("pose graph is empty");
-  const int anchor = AnchorId(options, ids);
+  const int anchor = internal::AnchorId(options, ids);
   PoseGraphSummary summary;
 
   const auto t_init = Clock::now();
@@ -179,7 +128,7 @@ PoseGraphSummary OptimizePoseGraph(const PoseGraphOptimizerOptions& options, Pos
   for (const auto& [id, T] : graph->poses) T.ToData(params[id].data());
 
   factors::SE3Manifold manifold;  // outlives the problem
-  ceres::Problem problem(ProblemOptions());
+  ceres::Problem problem(internal::ProblemOptions());
   for (const PoseGraphEdge& e : graph->edges) {
     std::unique_ptr<ceres::CostFunction> cost;
     if (options.cost == PoseGraphCost::kGeodesic) {
@@ -188,7 +137,7 @@ PoseGraphSummary OptimizePoseGraph(const PoseGraphOptimizerOptions& options, Pos
       cost = std::make_unique<ceres::AutoDiffCostFunction<ChordalEdgeCost, 12, 7, 7>>(
           new ChordalEdgeCost(e.from_T_to, SeSyncWeights(e)));
     }
-    problem.AddResidualBlock(cost.release(), EdgeLoss(options), params[e.from].data(),
+    problem.AddResidualBlock(cost.release(), internal::EdgeLoss(options), params[e.from].data(),
                              params[e.to].data());
   }
   SolveAnchored(options, &manifold, anchor, &params, &problem, &summary);
@@ -205,14 +154,14 @@ PoseGraphSummary OptimizeSim3PoseGraph(const PoseGraphOptimizerOptions& options,
   if (graph->poses.empty()) throw std::invalid_argument("Sim(3) pose graph has no vertices");
   std::vector<int> ids;
   for (const auto& [id, S] : graph->poses) ids.push_back(id);
-  const int anchor = AnchorId(options, ids);
+  const int anchor = internal::AnchorId(options, ids);
   PoseGraphSummary summary;
   summary.initialization = "given";
 
   std::map<int, std::array<double, 8>> params;
   for (const auto& [id, S] : graph->poses) S.ToData(params[id].data());
   factors::Sim3Manifold manifold;  // outlives the problem
-  ceres::Problem problem(ProblemOptions());
+  ceres::Problem problem(internal::ProblemOptions());
   for (size_t k = 0; k < graph->edges.size(); ++k) {
     const Sim3PoseGraphEdge& e = graph->edges[k];
     if (params.count(e.from) == 0 || params.count(e.to) == 0) {
@@ -221,7 +170,7 @@ PoseGraphSummary OptimizeSim3PoseGraph(const PoseGraphOptimizerOptions& options,
     }
     problem.AddResidualBlock(
         factors::RelativeSim3CostWithInformation(e.from_S_to, e.information).release(),
-        EdgeLoss(options), params[e.from].data(), params[e.to].data());
+        internal::EdgeLoss(options), params[e.from].data(), params[e.to].data());
   }
   SolveAnchored(options, &manifold, anchor, &params, &problem, &summary);
   for (const auto& [id, p] : params) graph->poses[id] = factors::Sim3d::FromData(p.data());

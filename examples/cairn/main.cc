@@ -9,9 +9,10 @@
 // exactly those keys).
 //
 //   cairn posegraph --input in.g2o --output out.g2o [--cost geodesic|chordal]
-//                   [--init given|chordal|given-or-chordal] [--strategy lm|dogleg] [--force]
+//                   [--init given|chordal|given-or-chordal] [--strategy lm|dogleg]
+//                   [--repair-information none|drop-cross|isotropic|nearest-pd] [--force]
 //
-// Optimises an SE(3) pose graph and writes it; an existing output is kept unless --force. A
+// Optimises an SE(3) or SE(2) pose graph (detected from the file's tags) and writes it; an existing output is kept unless --force. A
 // non-finite cost (an overflowing measurement) is an error, and nothing is written.
 // KITTI files without times (--gt-times, --est-times) are paired line by line: their pose counts
 // must agree, and they cannot be paired with timed poses.
@@ -28,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cairn/backend/g2o_io.h"
+#include "cairn/backend/pose_graph_2d.h"
 #include "cairn/backend/pose_graph_optimizer.h"
 #include "cairn/eval/drift.h"
 #include "cairn/eval/metrics.h"
@@ -230,12 +232,13 @@ struct PoseGraphArgs {
   std::string cost = "geodesic";
   std::string init = "given-or-chordal";
   std::string strategy = "lm";
+  std::string repair = "none";
   int max_iterations = 200;
   bool force = false;
 };
 
 void AddPoseGraphOptions(CLI::App* app, PoseGraphArgs* a) {
-  app->add_option("--input", a->input, "g2o file to optimise")->required();
+  app->add_option("--input", a->input, "g2o file to optimise (2D or 3D, detected)")->required();
   app->add_option("--output", a->output, "g2o file to write")->required();
   app->add_option("--cost", a->cost, "geodesic (full information) or chordal (SE-Sync)")
       ->check(CLI::IsMember({"geodesic", "chordal"}))
@@ -246,12 +249,17 @@ void AddPoseGraphOptions(CLI::App* app, PoseGraphArgs* a) {
   app->add_option("--strategy", a->strategy, "trust region")
       ->check(CLI::IsMember({"lm", "dogleg"}))
       ->capture_default_str();
+  app->add_option("--repair-information", a->repair,
+                  "information matrices that are not positive definite: none (an error), "
+                  "drop-cross, isotropic or nearest-pd (docs/backend.md)")
+      ->check(CLI::IsMember({"none", "drop-cross", "isotropic", "nearest-pd"}))
+      ->capture_default_str();
   app->add_option("--max-iterations", a->max_iterations, "trust-region iterations")
       ->capture_default_str();
   app->add_flag("--force", a->force, "overwrite an existing output file");
 }
 
-void RunPoseGraph(const PoseGraphArgs& a) {
+void CheckPoseGraphPaths(const PoseGraphArgs& a) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (fs::exists(a.output, ec) && fs::equivalent(a.input, a.output, ec)) {
@@ -260,25 +268,45 @@ void RunPoseGraph(const PoseGraphArgs& a) {
   if (fs::exists(a.output, ec) && !a.force) {
     throw std::invalid_argument(a.output + ": exists; pass --force to overwrite it");
   }
-  cairn::backend::PoseGraph graph = cairn::backend::ReadG2o(a.input);
-  cairn::backend::PoseGraphOptimizerOptions options;
-  options.cost = cairn::backend::PoseGraphCostFromString(a.cost);
-  options.initialization = cairn::backend::PoseGraphInitializationFromString(a.init);
+}
+
+void RunPoseGraph(const PoseGraphArgs& a) {
+  namespace backend = cairn::backend;
+  CheckPoseGraphPaths(a);
+  backend::G2oReadOptions read;
+  read.information_repair = backend::InformationRepairFromString(a.repair);
+  backend::G2oGraph file = backend::ReadG2oGraph(a.input, read);
+  backend::PoseGraphOptimizerOptions options;
+  options.cost = backend::PoseGraphCostFromString(a.cost);
+  options.initialization = backend::PoseGraphInitializationFromString(a.init);
   options.strategy = a.strategy == "lm" ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
   options.max_iterations = a.max_iterations;
-  const cairn::backend::PoseGraphSummary s = cairn::backend::OptimizePoseGraph(options, &graph);
+  const bool planar = file.dimension == 2;
+  const backend::PoseGraphSummary s = planar ? OptimizePoseGraph(options, &file.graph_2d)
+                                             : OptimizePoseGraph(options, &file.graph_3d);
   if (!std::isfinite(s.initial_cost) || !std::isfinite(s.final_cost) || s.iterations < 0) {
     throw std::runtime_error(
         a.input + ": the optimisation failed (cost " + std::to_string(s.initial_cost) + " -> " +
         std::to_string(s.final_cost) + ": a measurement or an information value too large?); " +
         a.output + " not written");
   }
-  cairn::backend::WriteG2o(a.output, graph);
-  std::printf("%zu vertices, %zu edges, initialisation %s\n", graph.poses.size(),
-              graph.edges.size(), s.initialization.c_str());
+  if (planar) {
+    backend::WriteG2o(a.output, file.graph_2d);
+  } else {
+    backend::WriteG2o(a.output, file.graph_3d);
+  }
+  const size_t vertices = planar ? file.graph_2d.poses.size() : file.graph_3d.poses.size();
+  std::printf("%zu vertices, %d edges (%s), initialisation %s\n", vertices, file.num_edges(),
+              planar ? "SE(2)" : "SE(3)", s.initialization.c_str());
+  if (file.repair != backend::InformationRepair::kNone) {
+    std::printf("information: %d of %d matrices not positive definite, %d repaired (%s)\n",
+                file.not_positive_definite, file.num_edges(), file.repaired,
+                backend::ToString(file.repair));
+  }
+  const double objective = planar ? SeSyncObjective(file.graph_2d, file.graph_2d.poses)
+                                  : SeSyncObjective(file.graph_3d, file.graph_3d.poses);
   std::printf("cost %.9g -> %.9g in %d iterations (%s), SE-Sync objective %.9g\n", s.initial_cost,
-              s.final_cost, s.iterations, s.converged ? "converged" : "not converged",
-              cairn::backend::SeSyncObjective(graph, graph.poses));
+              s.final_cost, s.iterations, s.converged ? "converged" : "not converged", objective);
   std::printf("time: initialisation %.3f s, solve %.3f s; wrote %s\n", s.initialization_seconds,
               s.solve_seconds, a.output.c_str());
 }
@@ -314,7 +342,7 @@ int Run(int argc, char** argv) {
   AddDriftOptions(drift, &drift_args);
 
   PoseGraphArgs pose_graph_args;
-  CLI::App* posegraph = app.add_subcommand("posegraph", "optimise an SE(3) g2o pose graph");
+  CLI::App* posegraph = app.add_subcommand("posegraph", "optimise an SE(3) or SE(2) g2o pose graph");
   AddPoseGraphOptions(posegraph, &pose_graph_args);
 
   // Subcommands defined in their own files (commands.h) run from their CLI11 callbacks.

@@ -9,3 +9,5 @@ cairn_add_test(backend global_bundle_adjustment SOURCES global_bundle_adjustment
 cairn_add_test(backend loop_correction SOURCES loop_correction_test.cc DEPS cairn::backend)
 cairn_add_test(backend marginalization SOURCES marginalization_test.cc DEPS cairn::backend)
 cairn_add_test(backend smoother_inertial SOURCES smoother_inertial_test.cc DEPS cairn::backend cairn_synthetic_imu)
+cairn_add_test(backend pose_graph_2d SOURCES pose_graph_2d_test.cc DEPS cairn::backend)
+cairn_add_test(backend information_repair SOURCES information_repair_test.cc DEPS cairn::backend)

@@ -135,6 +135,20 @@ cairn_add_cli_test(cairn_posegraph_overflowing_cost EXIT 1
                    OUTPUT "cairn: .*overflow_edge.g2o: the optimisation failed \\(cost inf"
                    ABSENT_FILE @WORK@/out.g2o
                    COMMAND posegraph --input ${_bad}/overflow_edge.g2o --output @WORK@/out.g2o)
+cairn_add_cli_test(cairn_posegraph_2d EXIT 0
+                   OUTPUT "4 vertices, 5 edges \\(SE\\(2\\)\\), initialisation given.*converged"
+                   EXPECT_FILE @WORK@/square_optimised.g2o
+                   COMMAND posegraph --input ${_bad}/square_2d.g2o
+                           --output @WORK@/square_optimised.g2o --force)
+cairn_add_cli_test(cairn_posegraph_indefinite_information EXIT 1
+                   OUTPUT "cairn: .*indefinite_edge.g2o:6: information matrix of edge 1 -> 2 is not positive definite \\(1 of 2 edges\\); choose a repair"
+                   ABSENT_FILE @WORK@/out.g2o
+                   COMMAND posegraph --input ${_bad}/indefinite_edge.g2o --output @WORK@/out.g2o)
+cairn_add_cli_test(cairn_posegraph_repairs_information EXIT 0
+                   OUTPUT "information: 1 of 2 matrices not positive definite, 1 repaired \\(drop-cross\\)"
+                   EXPECT_FILE @WORK@/out.g2o
+                   COMMAND posegraph --input ${_bad}/indefinite_edge.g2o --output @WORK@/out.g2o
+                           --repair-information drop-cross --force)
 cairn_add_cli_test(cairn_eval_two_poses EXIT 1
                    OUTPUT "cairn: alignment: se3 needs at least 3 matched poses, got 2"
                    COMMAND eval ate --gt ${_bad}/two_poses.tum --est ${_bad}/two_poses.tum)

@@ -13,3 +13,4 @@ cairn_add_test(factors imu_factor SOURCES imu_factor_test.cc DEPS cairn::factors
 cairn_add_test(factors imu_real_data SOURCES imu_real_data_test.cc DEPS cairn::factors)
 cairn_add_test(factors solver_options SOURCES solver_options_test.cc DEPS cairn::factors)
 cairn_add_test(factors visual_measurement SOURCES visual_measurement_test.cc DEPS cairn::factors)
+cairn_add_test(factors se2 SOURCES se2_test.cc DEPS cairn::factors)

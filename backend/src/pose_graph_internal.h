@@ -1,0 +1,60 @@
+// Pieces shared by the SE(3), Sim(3) and SE(2) pose-graph code (chordal_initialization.cc,
+// pose_graph_optimizer.cc, pose_graph_2d.cc): connectivity, sparse least squares, Ceres set-up.
+#pragma once
+
+#include <array>
+#include <map>
+#include <utility>
+#include <vector>
+
+#include <ceres/loss_function.h>
+#include <ceres/manifold.h>
+#include <ceres/problem.h>
+#include <ceres/solver.h>
+
+#include <Eigen/SparseCore>
+
+#include "cairn/backend/pose_graph_optimizer.h"
+
+namespace cairn::backend::internal {
+
+using Triplets = std::vector<Eigen::Triplet<double>>;
+
+// Throws std::invalid_argument ("chordal initialisation: vertex V is not connected to the anchor
+// vertex A") unless every id of `ids` is reachable from `anchor` over the (from, to) `links`.
+void CheckConnected(const std::vector<std::pair<int, int>>& links, const std::vector<int>& ids,
+                    int anchor);
+
+// Solves the normal equations of A x = b (A rows x cols, given by triplets) for every column of
+// b. Throws std::invalid_argument when they are singular.
+Eigen::MatrixXd SolveLeastSquares(int rows, int cols, const Triplets& a, const Eigen::MatrixXd& b);
+
+// options.anchor_id, or the smallest of `ids` when it is -1; std::invalid_argument when the
+// anchor is not one of `ids` (sorted).
+int AnchorId(const PoseGraphOptimizerOptions& options, const std::vector<int>& ids);
+
+ceres::Solver::Options ToCeresOptions(const PoseGraphOptimizerOptions& options);
+ceres::Problem::Options ProblemOptions();  // the problem does not own the manifold
+ceres::LossFunction* EdgeLoss(const PoseGraphOptimizerOptions& options);  // nullptr: none
+// Solves `problem` and fills the Ceres fields and solve_seconds of `summary`.
+void Solve(const PoseGraphOptimizerOptions& options, ceres::Problem* problem,
+           PoseGraphSummary* summary);
+
+// Sets `manifold` (which must outlive the problem) on every pose block of `params`, holds the
+// blocks of `constant` ids constant, solves, and fills `summary`.
+template <size_t kAmbient>
+void SolveWithConstantBlocks(const PoseGraphOptimizerOptions& options, ceres::Manifold* manifold,
+                             const std::vector<int>& constant,
+                             std::map<int, std::array<double, kAmbient>>* params,
+                             ceres::Problem* problem, PoseGraphSummary* summary) {
+  for (auto& [id, p] : *params) {
+    if (problem->HasParameterBlock(p.data())) problem->SetManifold(p.data(), manifold);
+  }
+  for (int id : constant) {
+    double* block = (*params)[id].data();
+    if (problem->HasParameterBlock(block)) problem->SetParameterBlockConstant(block);
+  }
+  Solve(options, problem, summary);
+}
+
+}  // namespace cairn::backend::internal
