@@ -165,8 +165,10 @@ TEST_F(G2oIoTest, RoundTrip2dIsExact) {
   for (int i = 0; i < 30; ++i) g.poses[i] = factors::SE2d(u(rng), u(rng), u(rng));
   for (int i = 0; i + 1 < 30; ++i) {
     const Eigen::Matrix3d A = Eigen::Matrix3d::Random();
+    const Eigen::Matrix3d info = A * A.transpose() + Eigen::Matrix3d::Identity();
+    // Exactly symmetric (the file holds the upper triangle).
     g.edges.push_back({i, (i * 7 + 1) % 30, factors::SE2d(u(rng), u(rng), u(rng)),
-                       A * A.transpose() + Eigen::Matrix3d::Identity()});
+                       0.5 * (info + info.transpose())});
   }
   g.fixed = {0, 4};
   const std::string path = (dir_ / "rt2d.g2o").string();

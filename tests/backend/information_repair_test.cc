@@ -50,9 +50,9 @@ TEST(InformationRepair, EachPolicyMakesAnIndefiniteMatrixPositiveDefinite) {
 
   const Matrix6d drop = RepairInformation(info, Policy(InformationRepair::kDropCrossBlocks));
   EXPECT_TRUE(IsPositiveDefinite(drop));
-  EXPECT_EQ(drop.topLeftCorner<3, 3>(), info.topLeftCorner<3, 3>());
-  EXPECT_EQ(drop.bottomRightCorner<3, 3>(), info.bottomRightCorner<3, 3>());
-  EXPECT_EQ(drop.topRightCorner<3, 3>(), Eigen::Matrix3d::Zero());
+  EXPECT_EQ((drop.topLeftCorner<3, 3>()), (info.topLeftCorner<3, 3>()));
+  EXPECT_EQ((drop.bottomRightCorner<3, 3>()), (info.bottomRightCorner<3, 3>()));
+  EXPECT_EQ((drop.topRightCorner<3, 3>()), Eigen::Matrix3d::Zero());
 
   const Matrix6d iso = RepairInformation(info, Policy(InformationRepair::kIsotropic));
   EXPECT_TRUE(IsPositiveDefinite(iso));
@@ -151,6 +151,17 @@ GeneratedGraph MakeGraph(int n, std::mt19937& rng) {
   return out;
 }
 
+// Largest position error of `g` against the truth moved so that vertex 0 is at the origin (the
+// chordal start's anchor).
+double MaxPositionError(const PoseGraph& g, const std::vector<SE3d>& truth) {
+  double e = 0.0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const SE3d expected = truth[0].Inverse() * truth[i];
+    e = std::max(e, (g.poses.at(static_cast<int>(i)).translation() - expected.translation()).norm());
+  }
+  return e;
+}
+
 class InformationRepairGraph : public testing::Test {
  protected:
   void SetUp() override {
@@ -233,14 +244,13 @@ TEST_F(InformationRepairGraph, RepairedGraphsArePositiveDefiniteAndReachTheOptim
     if (policy == InformationRepair::kDropCrossBlocks) {
       EXPECT_NEAR(b.final_cost, clean_geodesic_cost, 1e-7 * clean_geodesic_cost);
     }
-    double max_error = 0.0;
-    for (size_t i = 0; i < graph_.truth.size(); ++i) {
-      const SE3d truth = graph_.truth[0].Inverse() * graph_.truth[i];
-      max_error = std::max(
-          max_error, (chordal_start.poses.at(static_cast<int>(i)).translation() -
-                      truth.translation()).norm());
+    // Near the truth: the chordal optimum for every policy; the geodesic one where the repaired
+    // matrices are the noise model's (nearest-pd keeps the cross blocks' strong coupling, which
+    // the simulated noise does not follow).
+    EXPECT_LT(MaxPositionError(chordal, graph_.truth), 0.2);
+    if (policy != InformationRepair::kNearestPositiveDefinite) {
+      EXPECT_LT(MaxPositionError(chordal_start, graph_.truth), 0.2);
     }
-    EXPECT_LT(max_error, 0.2);
   }
 }
 

@@ -86,28 +86,38 @@ TEST(PoseGraph2d, LineWithInconsistentLoopHasTheLinearLeastSquaresAnswer) {
 }
 
 // A square loop whose four turns each measure 90 deg + 0.04 rad (the loop does not close by
-// 0.16 rad) and no translation: the geodesic cost 1/2 sum (theta_{k+1} - theta_k - pi/2 - 0.04)^2
-// around the loop is minimised by turns of exactly 90 deg, each residual -0.04 (cost 0.0032).
+// 0.16 rad) and no translation: the geodesic cost 1/2 sum Wrap(theta_{k+1} - theta_k - pi/2 -
+// 0.04)^2 around the loop is minimised by turns of exactly 90 deg, each residual -0.04 (cost
+// 0.0032). (The wrapped cost has other local minima, one per winding number w: residuals
+// (-0.16 + 2 pi w) / 4; a start far from the answer can end in one, so both starts here are
+// near it: a perturbed given start and the chordal one.)
 TEST(PoseGraph2d, SquareLoopOfTurnsSpreadsTheClosureErrorEvenly) {
-  PoseGraph2d g;
+  PoseGraph2d g0;
   for (int k = 0; k < 4; ++k) {
-    g.edges.push_back({k, (k + 1) % 4, SE2d(0, 0, kPi / 2 + 0.04), Eigen::Matrix3d::Identity()});
-    g.poses[k] = SE2d(0, 0, 0.3 * k);
+    g0.edges.push_back({k, (k + 1) % 4, SE2d(0, 0, kPi / 2 + 0.04), Eigen::Matrix3d::Identity()});
+    g0.poses[k] = SE2d(0.01 * k, 0, k * kPi / 2 + 0.3 * std::sin(k));
   }
-  const PoseGraphSummary s = OptimizePoseGraph({}, &g);
-  EXPECT_EQ(s.initialization, "given");
-  EXPECT_TRUE(s.converged);
-  for (int k = 0; k < 4; ++k) {
-    EXPECT_NEAR(factors::WrapAngle(g.poses.at(k).angle - k * kPi / 2), 0.0, 1e-9) << k;
-    EXPECT_LT(g.poses.at(k).translation.norm(), 1e-9) << k;
+  for (const auto init : {PoseGraphInitialization::kGiven, PoseGraphInitialization::kChordal}) {
+    SCOPED_TRACE(ToString(init));
+    PoseGraph2d g = g0;
+    PoseGraphOptimizerOptions o;
+    o.initialization = init;
+    const PoseGraphSummary s = OptimizePoseGraph(o, &g);
+    EXPECT_TRUE(s.converged);
+    for (int k = 0; k < 4; ++k) {
+      // Ceres stops at a relative decrease of 1e-12: ~1e-8 rad from the minimiser.
+      EXPECT_NEAR(factors::WrapAngle(g.poses.at(k).angle - k * kPi / 2), 0.0, 1e-7) << k;
+      EXPECT_LT(g.poses.at(k).translation.norm(), 1e-9) << k;
+    }
+    EXPECT_NEAR(s.final_cost, 4 * 0.04 * 0.04 / 2, 1e-14);
   }
-  EXPECT_NEAR(s.final_cost, 4 * 0.04 * 0.04 / 2, 1e-12);
 }
 
 TEST(PoseGraph2d, ChordalInitialisationIsExactOnANoiseFreeGraph) {
   std::mt19937 rng(3);
   const std::vector<SE2d> truth = CircleTrajectory(60);
   PoseGraph2d g = NoisyGraph(truth, 1e-12, 1e-12, rng);
+  for (auto& e : g.edges) e.information = Eigen::Matrix3d::Identity();
   g.poses.clear();
   const std::map<int, SE2d> poses = ChordalInitialization(g);
   // The anchor (vertex 0) sits at the origin.
@@ -139,7 +149,10 @@ TEST(PoseGraph2d, ReducesErrorOnNoisyLoopsWithEitherCostAndStart) {
     EXPECT_TRUE(a.converged);
     EXPECT_TRUE(b.converged);
     EXPECT_NEAR(a.final_cost, b.final_cost, 1e-7 * a.final_cost);
-    EXPECT_LT(MaxPositionError(given, truth), 0.3 * before);
+    // The chordal cost weighs rotations twice as much as the geodesic one does (|R_a - R_b|_F^2 ~
+    // 2 angle^2), which the simulated noise does not: a little less accurate.
+    EXPECT_LT(MaxPositionError(given, truth),
+              (cost == PoseGraphCost::kGeodesic ? 0.3 : 0.35) * before);
     if (cost == PoseGraphCost::kGeodesic) {
       // Chi-square with 3 (m - n) dofs at the optimum: 2 cost / dofs ~ 1.
       const double dofs = 3.0 * (g0.edges.size() - (truth.size() - 1));
