@@ -285,9 +285,8 @@ class Reader {
     if (graph.poses.empty()) return;
     for (const auto& e : graph.edges) {
       if (graph.poses.count(e.from) == 0 || graph.poses.count(e.to) == 0) {
-        throw G2oError(path_ + ": edge " + std::to_string(e.from) + " -> " +
-                       std::to_string(e.to) + " refers to a vertex that has no " + vertex_tag +
-                       " line");
+        throw G2oError(path_ + ": edge " + std::to_string(e.from) + " -> " + std::to_string(e.to) +
+                       " refers to a vertex that has no " + vertex_tag + " line");
       }
     }
   }

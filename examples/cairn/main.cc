@@ -12,11 +12,11 @@
 //                   [--init given|chordal|given-or-chordal] [--strategy lm|dogleg]
 //                   [--repair-information none|drop-cross|isotropic|nearest-pd] [--force]
 //
-// Optimises an SE(3) or SE(2) pose graph (detected from the file's tags) and writes it; an existing output is kept unless --force. A
-// non-finite cost (an overflowing measurement) is an error, and nothing is written.
-// KITTI files without times (--gt-times, --est-times) are paired line by line: their pose counts
-// must agree, and they cannot be paired with timed poses.
-// Errors go to stderr with exit status 1.
+// Optimises an SE(3) or SE(2) pose graph (detected from the file's tags) and writes it; an existing
+// output is kept unless --force. A non-finite cost (an overflowing measurement) is an error, and
+// nothing is written. KITTI files without times (--gt-times, --est-times) are paired line by line:
+// their pose counts must agree, and they cannot be paired with timed poses. Errors go to stderr
+// with exit status 1.
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -342,7 +342,8 @@ int Run(int argc, char** argv) {
   AddDriftOptions(drift, &drift_args);
 
   PoseGraphArgs pose_graph_args;
-  CLI::App* posegraph = app.add_subcommand("posegraph", "optimise an SE(3) or SE(2) g2o pose graph");
+  CLI::App* posegraph =
+      app.add_subcommand("posegraph", "optimise an SE(3) or SE(2) g2o pose graph");
   AddPoseGraphOptions(posegraph, &pose_graph_args);
 
   // Subcommands defined in their own files (commands.h) run from their CLI11 callbacks.

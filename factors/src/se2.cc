@@ -25,8 +25,8 @@ Eigen::Matrix2d RotationDerivative(double theta) {
 }  // namespace
 
 bool SE2Manifold::Plus(const double* x, const double* delta, double* x_plus_delta) const {
-  const Eigen::Vector2d t = Eigen::Vector2d(x[0], x[1]) +
-                            Rotation2(x[2]) * Eigen::Vector2d(delta[0], delta[1]);
+  const Eigen::Vector2d t =
+      Eigen::Vector2d(x[0], x[1]) + Rotation2(x[2]) * Eigen::Vector2d(delta[0], delta[1]);
   x_plus_delta[0] = t.x();
   x_plus_delta[1] = t.y();
   x_plus_delta[2] = WrapAngle(x[2] + delta[2]);
@@ -41,8 +41,7 @@ bool SE2Manifold::PlusJacobian(const double* x, double* jacobian) const {
 }
 
 bool SE2Manifold::Minus(const double* y, const double* x, double* y_minus_x) const {
-  const Eigen::Vector2d d =
-      Rotation2(x[2]).transpose() * Eigen::Vector2d(y[0] - x[0], y[1] - x[1]);
+  const Eigen::Vector2d d = Rotation2(x[2]).transpose() * Eigen::Vector2d(y[0] - x[0], y[1] - x[1]);
   y_minus_x[0] = d.x();
   y_minus_x[1] = d.y();
   y_minus_x[2] = WrapAngle(y[2] - x[2]);

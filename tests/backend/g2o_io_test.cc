@@ -132,9 +132,8 @@ constexpr char kVertex2d1[] = "VERTEX_SE2 1 1 0 0.5\n";
 constexpr char kEdge2dInfo[] = " 10 0 0 10 0 40\n";
 
 TEST_F(G2oIoTest, Reads2dGraphsWithFixLines) {
-  const std::string path = Write(
-      "ok2d.g2o", std::string("# planar\n") + kVertex2d0 + kVertex2d1 + "FIX 0\n" +
-                      "EDGE_SE2 0 1 1 0 7 10 1 2 20 3 40\n");
+  const std::string path = Write("ok2d.g2o", std::string("# planar\n") + kVertex2d0 + kVertex2d1 +
+                                                 "FIX 0\n" + "EDGE_SE2 0 1 1 0 7 10 1 2 20 3 40\n");
   const G2oGraph read = ReadG2oGraph(path);
   EXPECT_EQ(read.dimension, 2);
   EXPECT_EQ(read.num_edges(), 1);
@@ -151,8 +150,8 @@ TEST_F(G2oIoTest, Reads2dGraphsWithFixLines) {
   EXPECT_NO_THROW(g.Check());
   // The 3D reader refuses 2D files; ReadG2oGraph reads 3D ones.
   EXPECT_THROW(ReadG2o(path), G2oError);
-  const std::string path3 = Write("ok3d.g2o", std::string(kVertex0) + kVertex1 +
-                                                  "EDGE_SE3:QUAT 0 1 1 0 0 0 0 0 1" + kEdgeInfo);
+  const std::string path3 = Write(
+      "ok3d.g2o", std::string(kVertex0) + kVertex1 + "EDGE_SE3:QUAT 0 1 1 0 0 0 0 0 1" + kEdgeInfo);
   const G2oGraph read3 = ReadG2oGraph(path3);
   EXPECT_EQ(read3.dimension, 3);
   EXPECT_EQ(read3.graph_3d.edges.size(), 1u);

@@ -9,9 +9,9 @@
 
 #include <unistd.h>
 
-#include <Eigen/Eigenvalues>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "cairn/backend/g2o_io.h"
 #include "cairn/backend/pose_graph_optimizer.h"
@@ -118,7 +118,7 @@ TEST(InformationRepair, PositiveDefiniteMatricesAreKeptAndBadBlocksNamed) {
 // A noisy 3D loop (a helix over a circle) whose every third edge gets cross blocks that make its
 // information indefinite; the diagonal blocks are those of the clean graph.
 struct GeneratedGraph {
-  PoseGraph clean;   // block-diagonal information
+  PoseGraph clean;    // block-diagonal information
   PoseGraph coupled;  // the same with indefinite cross blocks on every third edge
   std::vector<SE3d> truth;
   int indefinite = 0;
@@ -128,8 +128,9 @@ GeneratedGraph MakeGraph(int n, std::mt19937& rng) {
   GeneratedGraph out;
   for (int i = 0; i < n; ++i) {
     const double a = 2.0 * M_PI * i / n;
-    out.truth.emplace_back(SO3d::Exp({0.0, 0.1 * std::sin(a), a}),
-                           Eigen::Vector3d(5 * std::cos(a), 5 * std::sin(a), 0.3 * std::sin(2 * a)));
+    out.truth.emplace_back(
+        SO3d::Exp({0.0, 0.1 * std::sin(a), a}),
+        Eigen::Vector3d(5 * std::cos(a), 5 * std::sin(a), 0.3 * std::sin(2 * a)));
   }
   const double sigma_t = 0.02, sigma_r = 0.01;
   std::normal_distribution<double> noise(0.0, 1.0);
@@ -157,7 +158,8 @@ double MaxPositionError(const PoseGraph& g, const std::vector<SE3d>& truth) {
   double e = 0.0;
   for (size_t i = 0; i < truth.size(); ++i) {
     const SE3d expected = truth[0].Inverse() * truth[i];
-    e = std::max(e, (g.poses.at(static_cast<int>(i)).translation() - expected.translation()).norm());
+    e = std::max(e,
+                 (g.poses.at(static_cast<int>(i)).translation() - expected.translation()).norm());
   }
   return e;
 }
@@ -165,8 +167,7 @@ double MaxPositionError(const PoseGraph& g, const std::vector<SE3d>& truth) {
 class InformationRepairGraph : public testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("cairn_repair_" + std::to_string(::getpid()));
+    dir_ = std::filesystem::temp_directory_path() / ("cairn_repair_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
     std::mt19937 rng(41);
     graph_ = MakeGraph(60, rng);

@@ -144,8 +144,7 @@ TEST(PoseGraph2d, ReducesErrorOnNoisyLoopsWithEitherCostAndStart) {
     o.initialization = PoseGraphInitialization::kChordal;
     const PoseGraphSummary b = OptimizePoseGraph(o, &chordal);
     std::printf("%s: max position error %.4f m -> %.4f m, cost %.4f (given) %.4f (chordal)\n",
-                ToString(cost), before, MaxPositionError(given, truth), a.final_cost,
-                b.final_cost);
+                ToString(cost), before, MaxPositionError(given, truth), a.final_cost, b.final_cost);
     EXPECT_TRUE(a.converged);
     EXPECT_TRUE(b.converged);
     EXPECT_NEAR(a.final_cost, b.final_cost, 1e-7 * a.final_cost);
@@ -158,8 +157,7 @@ TEST(PoseGraph2d, ReducesErrorOnNoisyLoopsWithEitherCostAndStart) {
       const double dofs = 3.0 * (g0.edges.size() - (truth.size() - 1));
       EXPECT_NEAR(2.0 * a.final_cost / dofs, 1.0, 0.35);
     } else {
-      EXPECT_NEAR(2.0 * b.final_cost, SeSyncObjective(chordal, chordal.poses),
-                  1e-9 * b.final_cost);
+      EXPECT_NEAR(2.0 * b.final_cost, SeSyncObjective(chordal, chordal.poses), 1e-9 * b.final_cost);
     }
   }
 }
@@ -234,8 +232,9 @@ void ExpectPublishedOptimum(const std::string& file, double published) {
   o.parameter_tolerance = 1e-8;
   const PoseGraphSummary s = OptimizePoseGraph(o, &g);
   const double objective = SeSyncObjective(g, g.poses);
-  std::printf("%s: %zu vertices, %zu edges, SE-Sync objective %.6g (published %.4g), %d iterations\n",
-              file.c_str(), g.poses.size(), g.edges.size(), objective, published, s.iterations);
+  std::printf(
+      "%s: %zu vertices, %zu edges, SE-Sync objective %.6g (published %.4g), %d iterations\n",
+      file.c_str(), g.poses.size(), g.edges.size(), objective, published, s.iterations);
   EXPECT_TRUE(s.converged);
   EXPECT_NEAR(objective, published, 1e-3 * published);
 }

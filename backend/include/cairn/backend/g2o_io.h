@@ -62,9 +62,9 @@ struct G2oReadOptions {
 };
 
 struct G2oGraph {
-  int dimension = 3;      // 2: VERTEX_SE2 / EDGE_SE2 file, 3: VERTEX_SE3:QUAT / EDGE_SE3:QUAT
-  PoseGraph graph_3d;     // dimension 3
-  PoseGraph2d graph_2d;   // dimension 2
+  int dimension = 3;     // 2: VERTEX_SE2 / EDGE_SE2 file, 3: VERTEX_SE3:QUAT / EDGE_SE3:QUAT
+  PoseGraph graph_3d;    // dimension 3
+  PoseGraph2d graph_2d;  // dimension 2
   int not_positive_definite = 0;  // edges whose information as read is not positive definite
   int repaired = 0;               // edges whose information the repair policy replaced
   InformationRepair repair = InformationRepair::kNone;  // the policy applied

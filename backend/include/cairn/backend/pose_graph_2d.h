@@ -34,9 +34,9 @@
 namespace cairn::backend {
 
 struct PoseGraph2dEdge {
-  int from = 0;                                        // vertex id
-  int to = 0;                                          // vertex id
-  factors::SE2d from_T_to;                             // measurement
+  int from = 0;                                               // vertex id
+  int to = 0;                                                 // vertex id
+  factors::SE2d from_T_to;                                    // measurement
   Eigen::Matrix3d information = Eigen::Matrix3d::Identity();  // on [r_t (2); r_theta]
 };
 

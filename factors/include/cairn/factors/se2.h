@@ -73,9 +73,7 @@ struct SE2d {
 
   SE2d() = default;
   SE2d(double x, double y, double theta) : translation(x, y), angle(WrapAngle(theta)) {}
-  static SE2d FromData(const double* xytheta) {
-    return {xytheta[0], xytheta[1], xytheta[2]};
-  }
+  static SE2d FromData(const double* xytheta) { return {xytheta[0], xytheta[1], xytheta[2]}; }
   void ToData(double* xytheta) const {
     xytheta[0] = translation.x();
     xytheta[1] = translation.y();
@@ -163,10 +161,9 @@ struct ChordalSE2Factor : AutoDiffPoseFunctor<ChordalSE2Factor, 4, 3, 3> {
   bool operator()(const T* world_from_i, const T* world_from_j, T* residuals) const {
     using std::cos;
     using std::sin;
-    const Eigen::Matrix<T, 2, 1> r_t =
-        Eigen::Matrix<T, 2, 1>(world_from_j[0] - world_from_i[0],
-                               world_from_j[1] - world_from_i[1]) -
-        Rotation2(world_from_i[2]) * i_from_j_.translation.cast<T>();
+    const Eigen::Matrix<T, 2, 1> r_t = Eigen::Matrix<T, 2, 1>(world_from_j[0] - world_from_i[0],
+                                                              world_from_j[1] - world_from_i[1]) -
+                                       Rotation2(world_from_i[2]) * i_from_j_.translation.cast<T>();
     const T a = world_from_i[2] + T(i_from_j_.angle);
     residuals[0] = r_t(0);
     residuals[1] = r_t(1);
