@@ -217,9 +217,12 @@ TEST(PoseGraph2d, BadGraphsAreRejected) {
 }
 
 // SE-Sync's certified optima (SOURCE.md: Rosen et al., IJRR 2019, Table 1, 4 significant digits)
-// of the 2D graphs small enough for a unit test, on SE-Sync's objective, from the chordal start:
-// within 0.1 % (the acceptance of issue 17; the benchmark covers manhattan and ais2klinik).
-void ExpectPublishedOptimum(const std::string& file, double published) {
+// of the shared 2D graphs, on SE-Sync's objective, from the chordal start: within 0.1 % (the
+// acceptance of issue 17). `capped_iterations` caps ais2klinik's slow tail: the chordal cost is
+// within 0.01 % of the optimum after 20 iterations but creeps on for hundreds more, so there
+// the test asks for the objective, not for Ceres' convergence.
+// capped: stop at `max_iterations` without asking for convergence.
+void ExpectPublishedOptimum(const std::string& file, double published, int capped_iterations = 0) {
   CAIRN_REQUIRE_DATA(path, "pose_graph_benchmarks_sesync/" + file);
   G2oGraph read = ReadG2oGraph(path);
   ASSERT_EQ(read.dimension, 2);
@@ -230,13 +233,22 @@ void ExpectPublishedOptimum(const std::string& file, double published) {
   o.function_tolerance = 1e-8;
   o.gradient_tolerance = 1e-8;
   o.parameter_tolerance = 1e-8;
+  if (capped_iterations > 0) o.max_iterations = capped_iterations;
   const PoseGraphSummary s = OptimizePoseGraph(o, &g);
   const double objective = SeSyncObjective(g, g.poses);
   std::printf(
       "%s: %zu vertices, %zu edges, SE-Sync objective %.6g (published %.4g), %d iterations\n",
       file.c_str(), g.poses.size(), g.edges.size(), objective, published, s.iterations);
-  EXPECT_TRUE(s.converged);
+  if (capped_iterations == 0) EXPECT_TRUE(s.converged);
   EXPECT_NEAR(objective, published, 1e-3 * published);
+}
+
+TEST(PoseGraph2dRealData, ManhattanReachesThePublishedOptimum) {
+  ExpectPublishedOptimum("manhattan.g2o", 6.432e3);
+}
+
+TEST(PoseGraph2dRealData, Ais2klinikReachesThePublishedOptimum) {
+  ExpectPublishedOptimum("ais2klinik.g2o", 1.885e2, 30);
 }
 
 TEST(PoseGraph2dRealData, IntelReachesThePublishedOptimum) {
