@@ -1,5 +1,6 @@
 #include "cairn/factors/camera_models.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -38,20 +39,68 @@ std::string CheckIntrinsics(const double* params, int num_params, const char* co
 
 namespace internal {
 
-bool BernsteinPositive(const double* b, int depth) {
-  if (!(b[0] > 0.0) || !(b[4] > 0.0)) return false;  // the end values are exact
-  if (b[1] > 0.0 && b[2] > 0.0 && b[3] > 0.0) return true;
+bool BernsteinPositive(const double* b, int degree, int depth) {
+  const int n = degree;
+  if (!(b[0] > 0.0) || !(b[n] > 0.0)) return false;  // the end values are exact
+  bool all_positive = true;
+  for (int i = 1; i < n; ++i) all_positive = all_positive && b[i] > 0.0;
+  if (all_positive) return true;
   if (depth <= 0) return false;
   // de Casteljau subdivision at u = 1/2.
-  double left[5];
-  double right[5];
-  double work[5] = {b[0], b[1], b[2], b[3], b[4]};
-  for (int level = 0; level < 5; ++level) {
+  constexpr int kMaxDegree = 8;
+  double left[kMaxDegree + 1];
+  double right[kMaxDegree + 1];
+  double work[kMaxDegree + 1];
+  for (int i = 0; i <= n; ++i) work[i] = b[i];
+  for (int level = 0; level <= n; ++level) {
     left[level] = work[0];
-    right[4 - level] = work[4 - level];
-    for (int i = 0; i < 4 - level; ++i) work[i] = 0.5 * (work[i] + work[i + 1]);
+    right[n - level] = work[n - level];
+    for (int i = 0; i < n - level; ++i) work[i] = 0.5 * (work[i] + work[i + 1]);
   }
-  return BernsteinPositive(left, depth - 1) && BernsteinPositive(right, depth - 1);
+  return BernsteinPositive(left, n, depth - 1) && BernsteinPositive(right, n, depth - 1);
+}
+
+bool PolynomialPositiveUpTo(const double* c, int degree, double s_max) {
+  constexpr int kMaxDegree = 8;
+  // a_i = c_i s_max^i is the polynomial in u = s / s_max on [0, 1]; its Bernstein coefficients
+  // are b_j = sum_{i <= j} C(j, i) / C(n, i) a_i.
+  double a[kMaxDegree + 1];
+  double power = 1.0;
+  for (int i = 0; i <= degree; ++i) {
+    a[i] = c[i] * power;
+    power *= s_max;
+  }
+  double b[kMaxDegree + 1];
+  for (int j = 0; j <= degree; ++j) {
+    double sum = 0.0;
+    double ratio = 1.0;  // C(j, i) / C(n, i), from i = 0
+    for (int i = 0; i <= j; ++i) {
+      sum += ratio * a[i];
+      ratio *= static_cast<double>(j - i) / static_cast<double>(degree - i);
+    }
+    b[j] = sum;
+  }
+  return BernsteinPositive(b, degree, 24);
+}
+
+bool BrownConradyMonotonicUpTo(const double* k, double r2) {
+  if (!(r2 >= 0.0)) return false;
+  if (r2 == 0.0) return true;
+  // num = 1 + k1 s + k2 s^2 + k3 s^3, den = 1 + k4 s + k5 s^2 + k6 s^3, and the monotonicity
+  // polynomial P = (1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3) den - 2 s num (k4 + 2 k5 s + 3 k6 s^2).
+  const double num[4] = {1.0, k[0], k[1], k[2]};
+  const double den[4] = {1.0, k[3], k[4], k[5]};
+  const double d_num[4] = {1.0, 3.0 * k[0], 5.0 * k[1], 7.0 * k[2]};
+  const double d_den[3] = {k[3], 2.0 * k[4], 3.0 * k[5]};
+  const bool rational = k[3] != 0.0 || k[4] != 0.0 || k[5] != 0.0;
+  if (!rational) return PolynomialPositiveUpTo(d_num, 3, r2);
+  if (!PolynomialPositiveUpTo(den, 3, r2)) return false;
+  double P[7] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) P[i + j] += d_num[i] * den[j];
+    for (int j = 0; j < 3; ++j) P[i + j + 1] -= 2.0 * num[i] * d_den[j];
+  }
+  return PolynomialPositiveUpTo(P, 6, r2);
 }
 
 }  // namespace internal
@@ -64,22 +113,46 @@ std::string PinholeModel::CheckParams(const double* params) {
   return CheckIntrinsics(params, kNumParams, kNames);
 }
 
-// ---- Radial-tangential
-// ---------------------------------------------------------------------------
+// ---- Brown-Conrady (radtan, radtan5, rational)
+// -----------------------------------------------------------
 
-void RadialTangentialModel::Distort(const double* params, double x, double y, double* xd,
-                                    double* yd, double* d_xd_d_xy) {
+namespace {
+
+// d radial / ds at s = r2, given radial(r2).
+template <int N>
+double RadialSlope(const double* params, double r2, double radial) {
   const double k1 = params[4];
   const double k2 = params[5];
+  if constexpr (N == 4) {
+    (void)radial;
+    return k1 + 2.0 * k2 * r2;
+  } else {
+    const double d_num = k1 + r2 * (2.0 * k2 + 3.0 * params[8] * r2);
+    if constexpr (N == 5) {
+      (void)radial;
+      return d_num;
+    } else {
+      const double den = 1.0 + r2 * (params[9] + r2 * (params[10] + r2 * params[11]));
+      const double d_den = params[9] + r2 * (2.0 * params[10] + 3.0 * params[11] * r2);
+      return (d_num - radial * d_den) / den;
+    }
+  }
+}
+
+}  // namespace
+
+template <int N>
+void BrownConradyModel<N>::Distort(const double* params, double x, double y, double* xd,
+                                   double* yd, double* d_xd_d_xy) {
   const double p1 = params[6];
   const double p2 = params[7];
   const double r2 = x * x + y * y;
-  const double radial = 1.0 + r2 * (k1 + r2 * k2);
+  const double radial = Radial(params, r2);
   *xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
   *yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
   if (d_xd_d_xy != nullptr) {
-    // d radial / d(x, y) = 2 (k1 + 2 k2 r^2) (x, y).
-    const double d_radial = 2.0 * (k1 + 2.0 * k2 * r2);
+    // d radial / d(x, y) = 2 (d radial / ds) (x, y).
+    const double d_radial = 2.0 * RadialSlope<N>(params, r2, radial);
     d_xd_d_xy[0] = radial + d_radial * x * x + 2.0 * p1 * y + 6.0 * p2 * x;
     d_xd_d_xy[1] = d_radial * x * y + 2.0 * p1 * x + 2.0 * p2 * y;
     d_xd_d_xy[2] = d_xd_d_xy[1];
@@ -87,15 +160,16 @@ void RadialTangentialModel::Distort(const double* params, double x, double y, do
   }
 }
 
-bool RadialTangentialModel::ProjectWithJacobian(const double* params, const double* point,
-                                                double* uv, double* d_uv_d_point,
-                                                double* d_uv_d_params) {
+template <int N>
+bool BrownConradyModel<N>::ProjectWithJacobian(const double* params, const double* point,
+                                               double* uv, double* d_uv_d_point,
+                                               double* d_uv_d_params) {
   if (point[2] <= kMinDepth) return false;
   const double inv_z = 1.0 / point[2];
   const double x = point[0] * inv_z;
   const double y = point[1] * inv_z;
   const double r2 = x * x + y * y;
-  if (!(r2 < internal::RadialTangentialMaxRadiusSquared(params[4], params[5]))) return false;
+  if (!IsValidRadius(params, r2)) return false;
   const double fx = params[0];
   const double fy = params[1];
   double xd;
@@ -117,48 +191,156 @@ bool RadialTangentialModel::ProjectWithJacobian(const double* params, const doub
   if (d_uv_d_params != nullptr) {
     Eigen::Map<Eigen::Matrix<double, 2, kNumParams, Eigen::RowMajor>> J(d_uv_d_params);
     const double two_xy = 2.0 * x * y;
-    J << xd, 0.0, 1.0, 0.0, fx * x * r2, fx * x * r2 * r2, fx * two_xy, fx * (r2 + 2.0 * x * x),
-        0.0, yd, 0.0, 1.0, fy * y * r2, fy * y * r2 * r2, fy * (r2 + 2.0 * y * y), fy * two_xy;
+    const double fxx = fx * x;
+    const double fyy = fy * y;
+    J.template leftCols<8>() << xd, 0.0, 1.0, 0.0, fxx * r2, fxx * r2 * r2, fx * two_xy,
+        fx * (r2 + 2.0 * x * x), 0.0, yd, 0.0, 1.0, fyy * r2, fyy * r2 * r2,
+        fy * (r2 + 2.0 * y * y), fy * two_xy;
+    if constexpr (N >= 5) {
+      const double r6 = r2 * r2 * r2;
+      J(0, 8) = fxx * r6;
+      J(1, 8) = fyy * r6;
+    }
+    if constexpr (N == 8) {
+      // radial = num / den: d radial / d k_i = s^i / den (i = 1..3), -radial s^(i-3) / den
+      // (i = 4..6).
+      const double inv_den = 1.0 / (1.0 + r2 * (params[9] + r2 * (params[10] + r2 * params[11])));
+      const double radial = Radial(params, r2);
+      J.col(4) *= inv_den;
+      J.col(5) *= inv_den;
+      J.col(8) *= inv_den;
+      double s_power = r2;
+      for (int i = 0; i < 3; ++i) {
+        const double d_radial = -radial * s_power * inv_den;
+        J(0, 9 + i) = fxx * d_radial;
+        J(1, 9 + i) = fyy * d_radial;
+        s_power *= r2;
+      }
+    }
   }
   return true;
 }
 
-bool RadialTangentialModel::Unproject(const double* params, const double* uv, double* bearing) {
+template <int N>
+bool BrownConradyModel<N>::UndistortRadius(const double* params, double r_d, double* r) {
+  if (!(r_d >= 0.0) || !std::isfinite(r_d)) return false;
+  if (r_d == 0.0) {
+    *r = 0.0;
+    return true;
+  }
+  // f(r) = r radial(r^2) - r_d, strictly increasing on the domain, f(0) = -r_d < 0. Bracket the
+  // root: double hi until f(hi) >= 0, or find where the domain ends.
+  const auto f = [&](double radius) { return radius * Radial(params, radius * radius) - r_d; };
+  double lo = 0.0;
+  double hi = r_d;
+  bool bracketed = false;
+  for (int doubling = 0; doubling < 64 && !bracketed; ++doubling) {
+    if (!IsValidRadius(params, hi * hi)) {
+      // The domain ends in (lo, hi): bisect on validity to its edge, then test the edge.
+      double valid = lo;
+      for (int i = 0; i < 60; ++i) {
+        const double mid = 0.5 * (valid + hi);
+        (IsValidRadius(params, mid * mid) ? valid : hi) = mid;
+      }
+      if (!(f(valid) >= 0.0)) return false;  // r_d beyond the largest distorted radius
+      hi = valid;
+      bracketed = true;
+    } else if (f(hi) >= 0.0) {
+      bracketed = true;
+    } else {
+      lo = hi;
+      hi *= 2.0;
+    }
+  }
+  if (!bracketed) return false;
+  // Newton steps, safeguarded by bisection inside [lo, hi]. This stage only starts the full
+  // iterations of Unproject, which test the convergence: a bracket narrowed to rounding ends it.
+  const double tolerance = kTolerance * (1.0 + r_d);
+  double radius = lo > 0.0 ? lo : hi;
+  for (int iteration = 0; iteration < 200; ++iteration) {
+    const double s = radius * radius;
+    const double radial = Radial(params, s);
+    const double value = radius * radial - r_d;
+    if (std::abs(value) < tolerance || !(hi - lo > 1e-15 * hi)) break;
+    (value < 0.0 ? lo : hi) = radius;
+    // d(r radial)/dr = radial + 2 s d radial/ds.
+    const double slope = radial + 2.0 * s * RadialSlope<N>(params, s, radial);
+    double next = radius - value / slope;
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    radius = next;
+  }
+  *r = radius;
+  return true;
+}
+
+template <int N>
+bool BrownConradyModel<N>::Unproject(const double* params, const double* uv, double* bearing) {
   const double target_x = (uv[0] - params[2]) / params[0];
   const double target_y = (uv[1] - params[3]) / params[1];
   if (!std::isfinite(target_x) || !std::isfinite(target_y)) return false;
-  const double r2_max = internal::RadialTangentialMaxRadiusSquared(params[4], params[5]);
-  double x = target_x;
-  double y = target_y;
+  // Radial stage: the start of the full Newton iterations.
+  const double r_d = std::hypot(target_x, target_y);
+  double r;
+  if (!UndistortRadius(params, r_d, &r)) return false;
+  const double scale = r_d > 0.0 ? r / r_d : 1.0;
+  double x = target_x * scale;
+  double y = target_y * scale;
+  const double tolerance = kTolerance * (1.0 + r_d);
+  double xd;
+  double yd;
+  double D[4];
+  Distort(params, x, y, &xd, &yd, D);
+  double ex = xd - target_x;
+  double ey = yd - target_y;
   bool converged = false;
   for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
-    double xd;
-    double yd;
-    double D[4];
-    Distort(params, x, y, &xd, &yd, D);
-    const double ex = xd - target_x;
-    const double ey = yd - target_y;
-    if (std::abs(ex) < kTolerance && std::abs(ey) < kTolerance) {
+    if (std::abs(ex) < tolerance && std::abs(ey) < tolerance) {
       converged = true;
       break;
     }
     const double det = D[0] * D[3] - D[1] * D[2];
     if (!(std::abs(det) > 1e-12)) return false;
-    x -= (D[3] * ex - D[1] * ey) / det;
-    y -= (D[0] * ey - D[2] * ex) / det;
-    if (!std::isfinite(x) || !std::isfinite(y)) return false;
+    const double dx = -(D[3] * ex - D[1] * ey) / det;
+    const double dy = -(D[0] * ey - D[2] * ex) / det;
+    // Damping: halve the step until the residual decreases.
+    const double error = ex * ex + ey * ey;
+    bool decreased = false;
+    for (double step = 1.0; step > 1e-6 && !decreased; step *= 0.5) {
+      const double x_try = x + step * dx;
+      const double y_try = y + step * dy;
+      double D_try[4];
+      Distort(params, x_try, y_try, &xd, &yd, D_try);
+      const double ex_try = xd - target_x;
+      const double ey_try = yd - target_y;
+      if (ex_try * ex_try + ey_try * ey_try < error) {
+        x = x_try;
+        y = y_try;
+        ex = ex_try;
+        ey = ey_try;
+        std::copy(D_try, D_try + 4, D);
+        decreased = true;
+      }
+    }
+    if (!decreased) break;  // rounding floor: converged only if within tolerance (tested above)
   }
-  if (!converged || !(x * x + y * y < r2_max)) return false;
+  if (!converged) converged = std::abs(ex) < tolerance && std::abs(ey) < tolerance;
+  if (!converged || !IsValidRadius(params, x * x + y * y)) return false;
   Eigen::Map<Eigen::Vector3d> b(bearing);
   b << x, y, 1.0;
   b.normalize();
   return true;
 }
 
-std::string RadialTangentialModel::CheckParams(const double* params) {
-  static constexpr const char* kNames[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"};
+template <int N>
+std::string BrownConradyModel<N>::CheckParams(const double* params) {
+  static constexpr const char* kNames[] = {"fx", "fy", "cx", "cy", "k1", "k2",
+                                           "p1", "p2", "k3", "k4", "k5", "k6"};
   return CheckIntrinsics(params, kNumParams, kNames);
 }
+
+template struct BrownConradyModel<4>;
+template struct BrownConradyModel<5>;
+template struct BrownConradyModel<8>;
 
 // ---- Equidistant
 // ---------------------------------------------------------------------------------

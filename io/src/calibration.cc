@@ -76,8 +76,11 @@ factors::SE3d ReadTransform(const ConfigNode& node) {
                        Eigen::Vector3d(m.topRightCorner<3, 1>()));
 }
 
-// camera_model + distortion_model -> CameraModelType (EuRoC and Kalibr names).
-CameraModelType ModelType(const ConfigNode& map) {
+// camera_model + distortion_model + the number of coefficients -> CameraModelType (EuRoC, Kalibr
+// and ROS names).
+CameraModelType ModelType(const ConfigNode& map, const std::string& coefficients_key,
+                          const std::vector<double>& coefficients) {
+  const std::size_t num_coefficients = coefficients.size();
   std::string camera_model = "pinhole";
   map.Get("camera_model", &camera_model);
   if (camera_model != "pinhole") {
@@ -86,17 +89,39 @@ CameraModelType ModelType(const ConfigNode& map) {
   }
   std::string distortion = "none";
   map.Get("distortion_model", &distortion);
+  const auto expect = [&](const std::string& what) {
+    const std::optional<ConfigNode> c = map.Child(coefficients_key);
+    (c ? *c : map)
+        .Fail("expected " + what + " distortion coefficients for distortion_model " + distortion +
+              ", found " + std::to_string(num_coefficients));
+  };
   if (distortion == "radial-tangential" || distortion == "radtan" || distortion == "plumb_bob") {
-    return CameraModelType::kRadialTangential;
+    if (num_coefficients == 4) return CameraModelType::kRadialTangential;
+    if (num_coefficients == 5) return CameraModelType::kRadialTangentialK3;
+    expect("4 [k1, k2, p1, p2] or 5 [k1, k2, p1, p2, k3]");
+  }
+  if (distortion == "rational_polynomial" || distortion == "rational") {
+    if (num_coefficients == 8) return CameraModelType::kRational;
+    expect("8 [k1, k2, p1, p2, k3, k4, k5, k6]");
   }
   if (distortion == "equidistant" || distortion == "equi" || distortion == "fisheye" ||
       distortion == "kannala-brandt") {
-    return CameraModelType::kEquidistant;
+    if (num_coefficients == 4) return CameraModelType::kEquidistant;
+    expect("4 [k1, k2, k3, k4]");
   }
-  if (distortion == "none") return CameraModelType::kPinhole;
+  if (distortion == "none") {
+    for (const double c : coefficients) {
+      if (c != 0.0) {
+        map.RequiredChild(coefficients_key)
+            .Fail("non-zero coefficients with distortion_model none");
+      }
+    }
+    return CameraModelType::kPinhole;
+  }
   map.RequiredChild("distortion_model")
       .Fail("unknown camera model '" + distortion +
-            "' (known distortion models: radial-tangential, equidistant, none)");
+            "' (known distortion models: radial-tangential, rational_polynomial, equidistant, "
+            "none)");
 }
 
 factors::Camera MakeCamera(const ConfigNode& node, CameraModelType type, int width, int height,
@@ -110,7 +135,9 @@ factors::Camera MakeCamera(const ConfigNode& node, CameraModelType type, int wid
 
 // The camera of a EuRoC sensor.yaml or a Kalibr camchain entry.
 factors::Camera ReadCamera(const ConfigNode& map, const std::string& coefficients_key) {
-  const CameraModelType type = ModelType(map);
+  std::vector<double> coefficients;
+  map.Get(coefficients_key, &coefficients);
+  const CameraModelType type = ModelType(map, coefficients_key, coefficients);
   std::vector<int> resolution;
   map.GetRequired("resolution", &resolution);
   if (resolution.size() != 2) {
@@ -122,21 +149,7 @@ factors::Camera ReadCamera(const ConfigNode& map, const std::string& coefficient
     map.RequiredChild("intrinsics")
         .Fail("expected 4 numbers [fu, fv, cu, cv], found " + std::to_string(params.size()));
   }
-  std::vector<double> coefficients;
-  map.Get(coefficients_key, &coefficients);
-  if (type == CameraModelType::kPinhole) {
-    for (const double c : coefficients) {
-      if (c != 0.0) {
-        map.RequiredChild(coefficients_key)
-            .Fail("non-zero coefficients with distortion_model none");
-      }
-    }
-  } else {
-    if (coefficients.size() != 4) {
-      const std::optional<ConfigNode> c = map.Child(coefficients_key);
-      (c ? *c : map)
-          .Fail("expected 4 distortion coefficients, found " + std::to_string(coefficients.size()));
-    }
+  if (type != CameraModelType::kPinhole) {
     params.insert(params.end(), coefficients.begin(), coefficients.end());
   }
   return MakeCamera(map, type, resolution[0], resolution[1], std::move(params));
@@ -445,6 +458,7 @@ void WriteEurocCameraYaml(const std::string& path, const CameraCalibration& cali
   if (camera.model_type() != CameraModelType::kPinhole) {
     coefficients.assign(p.begin() + 4, p.end());
     if (camera.model_type() == CameraModelType::kEquidistant) distortion_model = "equidistant";
+    if (camera.model_type() == CameraModelType::kRational) distortion_model = "rational_polynomial";
   }
   File f = OpenForWriting(path);
   std::fprintf(f.get(), "%%YAML:1.0\n# General sensor definitions.\nsensor_type: camera\n");

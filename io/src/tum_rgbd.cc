@@ -94,12 +94,12 @@ factors::Camera TumCamera(TumIntrinsics preset, const std::string& path) {
   switch (preset) {
     case TumIntrinsics::kFreiburg1:
       return factors::Camera::Create(
-          CameraModelType::kRadialTangential, 640, 480,
-          {517.3, 516.5, 318.6, 255.3, 0.2624, -0.9531, -0.0054, 0.0026});
+          CameraModelType::kRadialTangentialK3, 640, 480,
+          {517.3, 516.5, 318.6, 255.3, 0.2624, -0.9531, -0.0054, 0.0026, 1.1633});
     case TumIntrinsics::kFreiburg2:
       return factors::Camera::Create(
-          CameraModelType::kRadialTangential, 640, 480,
-          {520.9, 521.0, 325.1, 249.7, 0.2312, -0.7849, -0.0033, -0.0001});
+          CameraModelType::kRadialTangentialK3, 640, 480,
+          {520.9, 521.0, 325.1, 249.7, 0.2312, -0.7849, -0.0033, -0.0001, 0.9172});
     case TumIntrinsics::kFreiburg3:
       return factors::Camera::Create(CameraModelType::kPinhole, 640, 480,
                                      {535.4, 539.2, 320.1, 247.6});

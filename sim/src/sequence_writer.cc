@@ -105,11 +105,15 @@ void WriteEurocCameraYaml(const fs::path& path, const std::string& name,
   const std::vector<double>& p = camera.params();
   std::string distortion_model = "radial-tangential";
   std::vector<double> coefficients(4, 0.0);
-  if (camera.model_type() == factors::CameraModelType::kRadialTangential) {
+  // OpenCV's order after fx, fy, cx, cy: 4 or 5 radial-tangential coefficients, 8 rational, or 4
+  // equidistant (io::ReadEurocCameraYaml reads them back into the same model).
+  if (camera.model_type() != factors::CameraModelType::kPinhole) {
     coefficients.assign(p.begin() + 4, p.end());
-  } else if (camera.model_type() == factors::CameraModelType::kEquidistant) {
+  }
+  if (camera.model_type() == factors::CameraModelType::kEquidistant) {
     distortion_model = "equidistant";
-    coefficients.assign(p.begin() + 4, p.end());
+  } else if (camera.model_type() == factors::CameraModelType::kRational) {
+    distortion_model = "rational_polynomial";
   }
   TextFile f(path.string());
   f << "%YAML:1.0\n"

@@ -5,7 +5,7 @@
 // covers [-0.5, width - 0.5) x [-0.5, height - 0.5) in pixels.
 //
 // Model names (CameraModelTypeToString / FromString, configuration files): "pinhole", "radtan",
-// "equidistant".
+// "equidistant", "radtan5", "rational" (camera_models.h).
 //
 // Residuals are written per model struct; VisitCameraModel turns a run-time type into the struct:
 //   VisitCameraModel(camera.model_type(), [&](auto model) {
@@ -27,11 +27,12 @@ namespace cairn::factors {
 
 // Every model type, in enum order.
 inline constexpr CameraModelType kCameraModelTypes[] = {
-    CameraModelType::kPinhole, CameraModelType::kRadialTangential, CameraModelType::kEquidistant};
+    CameraModelType::kPinhole, CameraModelType::kRadialTangential, CameraModelType::kEquidistant,
+    CameraModelType::kRadialTangentialK3, CameraModelType::kRational};
 
-// Calls f(Model{}) with the model struct (PinholeModel, RadialTangentialModel, EquidistantModel)
-// of `type` and returns its result; every call must return the same type. Throws
-// std::invalid_argument for a value outside the enum.
+// Calls f(Model{}) with the model struct (PinholeModel, RadialTangentialModel, EquidistantModel,
+// RadialTangentialK3Model, RationalModel) of `type` and returns its result; every call must return
+// the same type. Throws std::invalid_argument for a value outside the enum.
 template <typename F>
 auto VisitCameraModel(CameraModelType type, F&& f) {
   switch (type) {
@@ -41,12 +42,16 @@ auto VisitCameraModel(CameraModelType type, F&& f) {
       return std::forward<F>(f)(RadialTangentialModel{});
     case CameraModelType::kEquidistant:
       return std::forward<F>(f)(EquidistantModel{});
+    case CameraModelType::kRadialTangentialK3:
+      return std::forward<F>(f)(RadialTangentialK3Model{});
+    case CameraModelType::kRational:
+      return std::forward<F>(f)(RationalModel{});
   }
   throw std::invalid_argument("unknown CameraModelType value " +
                               std::to_string(static_cast<int>(type)));
 }
 
-// "pinhole", "radtan", "equidistant".
+// "pinhole", "radtan", "equidistant", "radtan5", "rational".
 std::string CameraModelTypeToString(CameraModelType type);
 // Inverse of CameraModelTypeToString; throws std::invalid_argument listing the known names.
 CameraModelType CameraModelTypeFromString(const std::string& name);

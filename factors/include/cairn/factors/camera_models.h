@@ -35,7 +35,14 @@
 
 namespace cairn::factors {
 
-enum class CameraModelType { kPinhole, kRadialTangential, kEquidistant };
+// Appended in the order the models were added (values are not stored anywhere; names are).
+enum class CameraModelType {
+  kPinhole,
+  kRadialTangential,
+  kEquidistant,
+  kRadialTangentialK3,
+  kRational
+};
 
 // Points closer than this to the camera plane (metres along z) are outside the domain of the
 // pinhole and radial-tangential models; the equidistant model, which sees beyond 90 degrees,
@@ -63,10 +70,21 @@ inline double RadialTangentialMaxRadiusSquared(double k1, double k2) {
   return 2.0 / denom;
 }
 
-// True when p(u) = sum_i b[i] C(4,i) u^i (1-u)^(4-i) > 0 on [0, 1], by Bernstein subdivision
-// (exact up to rounding and a 2^-depth resolution, where it answers false). Slow path of
-// EquidistantMonotonicUpTo.
-bool BernsteinPositive(const double* b, int depth);
+// True when p(u) = sum_i b[i] C(n,i) u^i (1-u)^(n-i) > 0 on [0, 1] (degree n <= 8), by Bernstein
+// subdivision (exact up to rounding and a 2^-depth resolution, where it answers false). Slow path
+// of EquidistantMonotonicUpTo and PolynomialPositiveUpTo.
+bool BernsteinPositive(const double* b, int degree, int depth);
+// The degree-4 case.
+inline bool BernsteinPositive(const double* b, int depth) { return BernsteinPositive(b, 4, depth); }
+
+// True when c[0] + c[1] s + ... + c[degree] s^degree > 0 for every s in [0, s_max] (degree <= 8,
+// s_max >= 0 and finite; false when a scaled coefficient overflows).
+bool PolynomialPositiveUpTo(const double* c, int degree, double s_max);
+
+// Brown-Conrady domain (BrownConradyModel): true when, for the radial coefficients
+// k = [k1, k2, k3, k4, k5, k6], den(s) = 1 + k4 s + k5 s^2 + k6 s^3 and P(s) of BrownConradyModel
+// are positive on [0, r2].
+bool BrownConradyMonotonicUpTo(const double* k, double r2);
 
 // Equidistant domain: true when d theta_d / d theta = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3 + 9 k4 s^4
 // (s = theta^2) is positive on [0, theta2], i.e. theta_d(theta) is strictly increasing there.
@@ -132,25 +150,81 @@ struct PinholeModel {
   static std::string CheckParams(const double* params);
 };
 
-// Radial-tangential (Brown-Conrady): EuRoC / Kalibr "pinhole-radtan", OpenCV plumb_bob with k3 = 0.
-// Params [fx, fy, cx, cy, k1, k2, p1, p2].
-//   x = X/Z, y = Y/Z, r^2 = x^2 + y^2, radial = 1 + k1 r^2 + k2 r^4
-//   x_d = x radial + 2 p1 x y + p2 (r^2 + 2 x^2)
-//   y_d = y radial + p1 (r^2 + 2 y^2) + 2 p2 x y
+// Radial-tangential (Brown-Conrady) with OpenCV's coefficient order, in three sizes:
+//   RadialTangentialModel   "radtan"    [fx, fy, cx, cy, k1, k2, p1, p2]           (EuRoC / Kalibr
+//                                        "pinhole-radtan", OpenCV plumb_bob with k3 = 0)
+//   RadialTangentialK3Model "radtan5"   [fx, fy, cx, cy, k1, k2, p1, p2, k3]       (OpenCV's default
+//                                        5 coefficients, ROS plumb_bob, TUM RGB-D fr1/fr2)
+//   RationalModel           "rational"  [fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6]
+//                                        (OpenCV CALIB_RATIONAL_MODEL, ROS rational_polynomial)
+// The params after (fx, fy, cx, cy) are OpenCV's distCoeffs vector of the same length.
+//   x = X/Z, y = Y/Z, s = r^2 = x^2 + y^2
+//   radial = (1 + k1 s + k2 s^2 + k3 s^3) / (1 + k4 s + k5 s^2 + k6 s^3)
+//            (k3 = 0 for radtan, k4 = k5 = k6 = 0 for radtan and radtan5)
+//   x_d = x radial + 2 p1 x y + p2 (s + 2 x^2)
+//   y_d = y radial + p1 (s + 2 y^2) + 2 p2 x y
 //   u = fx x_d + cx,  v = fy y_d + cy
-// Domain: Z > kMinDepth and r^2 < r2_max, where r2_max is the first radius (squared) at which the
-// radial part r * radial(r) stops increasing, i.e. the smallest positive root of
-// 1 + 3 k1 s + 5 k2 s^2 (+infinity when there is none, as for EuRoC). The tangential terms are
-// assumed small and do not enter the domain test (Unproject still checks its own convergence).
-// Unproject: Newton iterations on the 2x2 distortion, started at (x_d, y_d), at most
-// kMaxIterations, converged when the distortion residual is below kTolerance (normalised units).
-struct RadialTangentialModel {
-  static constexpr CameraModelType kType = CameraModelType::kRadialTangential;
-  static constexpr const char* kName = "radtan";
-  static constexpr int kNumParams = 8;
-  static constexpr const char* kParamsInfo = "fx, fy, cx, cy, k1, k2, p1, p2";
+// Domain: Z > kMinDepth and the radial part r radial(r^2) strictly increasing on [0, r], with
+// the denominator positive there (rational). d(r radial)/dr = P(s) / den(s)^2 with
+//   P(s) = (1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3) den(s) - 2 s num(s) (k4 + 2 k5 s + 3 k6 s^2),
+// so the test is P > 0 (and den > 0) on [0, r^2]: for radtan the closed form r^2 < r2_max, the
+// smallest positive root of 1 + 3 k1 s + 5 k2 s^2 (+infinity when there is none, as for EuRoC);
+// for radtan5 and rational Bernstein bounds of P and den on [0, r^2] (as the equidistant model).
+// The tangential terms are assumed small and do not enter the domain test.
+// Unproject: first the radial part alone, |(x_d, y_d)| = r radial(r^2), by Newton steps
+// safeguarded by bisection inside a bracket [lo, hi] of the domain (hi doubled from |(x_d, y_d)|
+// until it passes the target or leaves the domain; a target beyond the largest distorted radius
+// has no preimage and fails); then damped Newton on the full 2x2 distortion from that start, at
+// most kMaxIterations, converged when the residual is below kTolerance (1 + |(x_d, y_d)|)
+// (normalised units). False when either stage fails or the result is outside the domain.
+template <int kNumCoefficients>
+struct BrownConradyModel {
+  static_assert(kNumCoefficients == 4 || kNumCoefficients == 5 || kNumCoefficients == 8,
+                "Brown-Conrady models have 4, 5 or 8 coefficients");
+  static constexpr CameraModelType kType =
+      kNumCoefficients == 4   ? CameraModelType::kRadialTangential
+      : kNumCoefficients == 5 ? CameraModelType::kRadialTangentialK3
+                              : CameraModelType::kRational;
+  static constexpr const char* kName = kNumCoefficients == 4   ? "radtan"
+                                       : kNumCoefficients == 5 ? "radtan5"
+                                                               : "rational";
+  static constexpr int kNumParams = 4 + kNumCoefficients;
+  static constexpr const char* kParamsInfo =
+      kNumCoefficients == 4   ? "fx, fy, cx, cy, k1, k2, p1, p2"
+      : kNumCoefficients == 5 ? "fx, fy, cx, cy, k1, k2, p1, p2, k3"
+                              : "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6";
   static constexpr int kMaxIterations = 30;
   static constexpr double kTolerance = 1e-13;
+
+  // True when s = r^2 = `r2` lies in the radial domain (double or Jet; only the scalar parts of
+  // the coefficients are read).
+  template <typename T>
+  static bool IsValidRadius(const T* params, double r2) {
+    if constexpr (kNumCoefficients == 4) {
+      return r2 < internal::RadialTangentialMaxRadiusSquared(internal::ScalarPart(params[4]),
+                                                              internal::ScalarPart(params[5]));
+    } else {
+      double k[6] = {internal::ScalarPart(params[4]), internal::ScalarPart(params[5]),
+                     internal::ScalarPart(params[8]), 0.0, 0.0, 0.0};
+      if constexpr (kNumCoefficients == 8) {
+        for (int i = 0; i < 3; ++i) k[3 + i] = internal::ScalarPart(params[9 + i]);
+      }
+      return internal::BrownConradyMonotonicUpTo(k, r2);
+    }
+  }
+
+  // radial(s) of the header comment.
+  template <typename T>
+  static T Radial(const T* params, const T& r2) {
+    if constexpr (kNumCoefficients == 4) {
+      return T(1) + r2 * (params[4] + r2 * params[5]);
+    } else if constexpr (kNumCoefficients == 5) {
+      return T(1) + r2 * (params[4] + r2 * (params[5] + r2 * params[8]));
+    } else {
+      return (T(1) + r2 * (params[4] + r2 * (params[5] + r2 * params[8]))) /
+             (T(1) + r2 * (params[9] + r2 * (params[10] + r2 * params[11])));
+    }
+  }
 
   template <typename T>
   static bool Project(const T* params, const T* point, T* uv) {
@@ -159,14 +233,10 @@ struct RadialTangentialModel {
     const T x = point[0] * inv_z;
     const T y = point[1] * inv_z;
     const T r2 = x * x + y * y;
-    if (!(internal::ScalarPart(r2) <
-          internal::RadialTangentialMaxRadiusSquared(internal::ScalarPart(params[4]),
-                                                     internal::ScalarPart(params[5])))) {
-      return false;
-    }
+    if (!IsValidRadius(params, internal::ScalarPart(r2))) return false;
     const T& p1 = params[6];
     const T& p2 = params[7];
-    const T radial = T(1) + r2 * (params[4] + r2 * params[5]);
+    const T radial = Radial(params, r2);
     const T two_xy = T(2) * x * y;
     const T xd = x * radial + p1 * two_xy + p2 * (r2 + T(2) * x * x);
     const T yd = y * radial + p1 * (r2 + T(2) * y * y) + p2 * two_xy;
@@ -184,7 +254,19 @@ struct RadialTangentialModel {
   // (row-major, may be nullptr). Exposed for Unproject and the tests.
   static void Distort(const double* params, double x, double y, double* xd, double* yd,
                       double* d_xd_d_xy);
+
+  // The radial stage of Unproject: r in the domain with r radial(r^2) = r_d (r_d >= 0); false
+  // when r_d is beyond the largest distorted radius of the domain or not finite.
+  static bool UndistortRadius(const double* params, double r_d, double* r);
 };
+
+using RadialTangentialModel = BrownConradyModel<4>;
+using RadialTangentialK3Model = BrownConradyModel<5>;
+using RationalModel = BrownConradyModel<8>;
+
+extern template struct BrownConradyModel<4>;
+extern template struct BrownConradyModel<5>;
+extern template struct BrownConradyModel<8>;
 
 // Equidistant (Kannala-Brandt, 4 coefficients): TUM-VI / Kalibr "pinhole-equi" / OpenCV fisheye.
 // Params [fx, fy, cx, cy, k1, k2, k3, k4].

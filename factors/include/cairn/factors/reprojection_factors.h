@@ -9,7 +9,7 @@
 //
 // Conventions shared by all factors:
 //  - CameraModel is a model struct of camera_models.h (PinholeModel, RadialTangentialModel,
-//    EquidistantModel). Its intrinsics (ModelIntrinsics<CameraModel>, in the order of
+//    RadialTangentialK3Model, RationalModel, EquidistantModel). Its intrinsics (ModelIntrinsics<CameraModel>, in the order of
 //    CameraModel::kParamsInfo) and the extrinsics body_from_cam are const members, not parameter
 //    blocks; so is the observation uv_observed (pixels, origin at the centre of the top-left
 //    pixel).
@@ -22,14 +22,15 @@
 //    (pose_manifold.h).
 //  - Numerical failure contract: Evaluate / operator() return false when a point leaves the
 //    camera model's domain (camera_models.h: behind the camera, z <= kMinDepth, for pinhole and
-//    radtan; beyond 135 degrees off axis or a non-monotonic distortion for equidistant), so that
+//    the radial-tangential models, or where their radial distortion is no longer monotonic;
+//    beyond 135 degrees off axis or a non-monotonic distortion for equidistant), so that
 //    Ceres rejects the step.
 //  - Bad construction arguments (non-finite intrinsics, observations, extrinsics; sigma <= 0;
 //    covariance not SPD) throw std::invalid_argument naming the field.
-//  - Explicit instantiations for every camera model (PinholeModel, RadialTangentialModel,
-//    EquidistantModel) live in src/reprojection_factors.cc, so that the Ceres autodiff code is
-//    compiled once (hence `Create` is declared here and defined there, rather than inherited from
-//    the header-only CRTP base of pose_factor_common.h); a new model needs one line there.
+//  - Explicit instantiations for every camera model (the five structs above) live in
+//    src/reprojection_factors.cc, so that the Ceres autodiff code is compiled once (hence
+//    `Create` is declared here and defined there, rather than inherited from the header-only
+//    CRTP base of pose_factor_common.h); a new model needs one line there.
 //
 // Usage (Ceres takes ownership of the cost function; set SE3Manifold on every pose block):
 //   problem.AddResidualBlock(

@@ -1,7 +1,8 @@
 // Stereo: rectification of a calibrated pair and sub-pixel stereo matching along image rows.
 //
 // Rectification (StereoRectifier): for cameras (left, right) of a rig, OpenCV's stereoRectify
-// (radtan / pinhole; fisheye::stereoRectify for equidistant) computes the rotations
+// (pinhole, radtan, radtan5, rational: the model's coefficients are OpenCV's distCoeffs of 4, 5
+// or 8; fisheye::stereoRectify for equidistant) computes the rotations
 // rect_l_from_cam_l, rect_r_from_cam_r and one pinhole camera K shared by both rectified images,
 // with the right optical centre at x = +baseline in the left rectified frame (alpha = 0: every
 // rectified pixel is valid). The rectified rig has two PINHOLE cameras with

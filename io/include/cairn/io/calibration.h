@@ -11,11 +11,15 @@
 //   resolution: [width, height]
 //   camera_model: pinhole
 //   intrinsics: [fu, fv, cu, cv]
-//   distortion_model: radial-tangential | equidistant | none
-//   distortion_coefficients: [k1, k2, p1, p2] (radial-tangential) | [k1, k2, k3, k4] (equidistant)
-// mapped to factors::Camera "radtan" / "equidistant" / "pinhole" (params = intrinsics followed by
-// the coefficients). Accepted aliases: "radtan", "plumb_bob" (radial-tangential); "equi",
-// "fisheye", "kannala-brandt" (equidistant). Any other camera_model (omni, ds, eucm, ...) or
+//   distortion_model: radial-tangential | rational_polynomial | equidistant | none
+//   distortion_coefficients: [k1, k2, p1, p2] or [k1, k2, p1, p2, k3] (radial-tangential) |
+//                            [k1, k2, p1, p2, k3, k4, k5, k6] (rational_polynomial) |
+//                            [k1, k2, k3, k4] (equidistant)
+// mapped to factors::Camera "radtan" (4 coefficients) / "radtan5" (5) / "rational" /
+// "equidistant" / "pinhole" (params = intrinsics followed by the coefficients, OpenCV's order).
+// Accepted aliases: "radtan", "plumb_bob" (radial-tangential); "rational" (rational_polynomial);
+// "equi", "fisheye", "kannala-brandt" (equidistant). Another number of coefficients throws
+// ParseError naming the coefficients key. Any other camera_model (omni, ds, eucm, ...) or
 // distortion_model throws ParseError "<file>:<line>: camera_model: unknown camera model '<name>'
 // (known: ...)". The imu0/sensor.yaml variant holds T_BS (body_from_imu), rate_hz and the four
 // noise keys gyroscope_noise_density, gyroscope_random_walk, accelerometer_noise_density,
@@ -113,7 +117,8 @@ RigCalibration ReadRigCalibration(const std::string& path);
 // Writers of the EuRoC/ASL sensor.yaml files that ReadEurocCameraYaml / ReadImuYaml read back
 // (with the "%YAML:1.0" first line of the dataset). A pinhole camera is written with
 // distortion_model "radial-tangential" and zero coefficients, as EuRoC tools expect 4 of them;
-// it reads back as a radtan camera with zero distortion (same projection).
+// it reads back as a radtan camera with zero distortion (same projection). radtan5 is written as
+// "radial-tangential" with 5 coefficients, rational as "rational_polynomial" with 8.
 void WriteEurocCameraYaml(const std::string& path, const CameraCalibration& camera,
                           const std::string& comment = "");
 void WriteEurocImuYaml(const std::string& path, const ImuCalibration& imu,

@@ -132,8 +132,8 @@ std::string ToString(ImageMode mode);
 ImageMode ImageModeFromString(const std::string& name);
 
 // TUM RGB-D colour camera intrinsics (https://cvg.cit.tum.de/data/datasets/rgbd-dataset/
-// file_formats): fr1 / fr2 radial-tangential (their 5th coefficient k3 is dropped: factors'
-// radtan model has k1 k2 p1 p2), fr3 pinhole (its images are undistorted), the ROS default
+// file_formats): fr1 / fr2 the exact 5-coefficient radial-tangential calibrations ("radtan5":
+// k1 k2 p1 p2 k3), fr3 pinhole (its images are undistorted), the ROS default
 // 525 / 525 / 319.5 / 239.5. kAuto picks by the folder name ("freiburg1" or "fr1", ...) and falls
 // back to the ROS default.
 enum class TumIntrinsics { kAuto, kFreiburg1, kFreiburg2, kFreiburg3, kRosDefault };

@@ -15,7 +15,8 @@
 //   mav0/camN/data.csv                "#timestamp [ns],filename" then "<ns>,<ns>.png"
 //   mav0/camN/sensor.yaml             EuRoC format (T_BS = body_from_cam, rate_hz, resolution,
 //                                     camera_model pinhole, intrinsics, distortion_model
-//                                     radial-tangential | equidistant, distortion_coefficients)
+//                                     radial-tangential | rational_polynomial | equidistant,
+//                                     distortion_coefficients in OpenCV's order)
 //   mav0/camN/mask/<ns>.png           dynamic mask (255 where a moving object is seen), if masks
 //   mav0/imu0/data.csv                "#timestamp [ns],w_RS_S_x [rad s^-1],...,a_RS_S_z [m s^-2]"
 //   mav0/imu0/sensor.yaml             EuRoC format (T_BS identity, rate_hz, the 4 noise densities)
