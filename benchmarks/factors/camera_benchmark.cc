@@ -1,7 +1,8 @@
 // Camera projection: analytic ProjectWithJacobian (uv with d_uv_d_point and d_uv_d_params) vs the
 // templated Project on ceres::Jet<double, 3 + kNumParams> (the same two Jacobians by autodiff),
-// on the EuRoC (pinhole, radtan) and TUM-VI (equidistant) calibrations. Each iteration projects one
-// point from a fixed set of 1024 random in-domain points.
+// and Unproject of the projected pixels, on the EuRoC (pinhole, radtan), TUM RGB-D fr1 (radtan5)
+// and TUM-VI (equidistant) calibrations and a wide-angle rational lens. Each iteration projects
+// (unprojects) one point (pixel) from a fixed set of 1024 random in-domain points.
 #include <cmath>
 #include <random>
 #include <vector>
@@ -21,6 +22,10 @@ std::vector<double> BenchmarkParams() {
   } else if constexpr (Model::kType == CameraModelType::kRadialTangential) {
     return {458.654,     457.296,    367.215,    248.375,
             -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05};
+  } else if constexpr (Model::kType == CameraModelType::kRadialTangentialK3) {
+    return {517.3, 516.5, 318.6, 255.3, 0.2624, -0.9531, -0.0054, 0.0026, 1.1633};
+  } else if constexpr (Model::kType == CameraModelType::kRational) {
+    return {450.0, 452.0, 639.5, 399.5, 0.1, 0.002, 0.0004, -0.0003, 1e-4, 0.6, 0.01, 5e-4};
   } else {
     return {190.978,      190.973,     254.932,       256.897,
             0.0034823894, 0.000715034, -0.0020532361, 0.000202936};
@@ -82,6 +87,24 @@ void BM_AutoDiff(benchmark::State& state) {
   }
 }
 
+template <typename Model>
+void BM_Unproject(benchmark::State& state) {
+  const std::vector<double> params = BenchmarkParams<Model>();
+  std::vector<Eigen::Vector2d> pixels;
+  for (const Eigen::Vector3d& p : BenchmarkPoints<Model>()) {
+    pixels.emplace_back();
+    Model::ProjectWithJacobian(params.data(), p.data(), pixels.back().data(), nullptr, nullptr);
+  }
+  double bearing[3];
+  size_t i = 0;
+  for (auto _ : state) {
+    const bool ok = Model::Unproject(params.data(), pixels[i].data(), bearing);
+    benchmark::DoNotOptimize(ok);
+    benchmark::DoNotOptimize(bearing);
+    i = (i + 1) & 1023;
+  }
+}
+
 void BM_CameraProject_Pinhole_Analytic(benchmark::State& state) {
   BM_Analytic<PinholeModel>(state);
 }
@@ -100,12 +123,42 @@ void BM_CameraProject_Equidistant_Analytic(benchmark::State& state) {
 void BM_CameraProject_Equidistant_AutoDiff(benchmark::State& state) {
   BM_AutoDiff<EquidistantModel>(state);
 }
+void BM_CameraProject_RadialTangentialK3_Analytic(benchmark::State& state) {
+  BM_Analytic<RadialTangentialK3Model>(state);
+}
+void BM_CameraProject_RadialTangentialK3_AutoDiff(benchmark::State& state) {
+  BM_AutoDiff<RadialTangentialK3Model>(state);
+}
+void BM_CameraProject_Rational_Analytic(benchmark::State& state) {
+  BM_Analytic<RationalModel>(state);
+}
+void BM_CameraProject_Rational_AutoDiff(benchmark::State& state) {
+  BM_AutoDiff<RationalModel>(state);
+}
+void BM_CameraUnproject_RadialTangential(benchmark::State& state) {
+  BM_Unproject<RadialTangentialModel>(state);
+}
+void BM_CameraUnproject_RadialTangentialK3(benchmark::State& state) {
+  BM_Unproject<RadialTangentialK3Model>(state);
+}
+void BM_CameraUnproject_Rational(benchmark::State& state) { BM_Unproject<RationalModel>(state); }
+void BM_CameraUnproject_Equidistant(benchmark::State& state) {
+  BM_Unproject<EquidistantModel>(state);
+}
 BENCHMARK(BM_CameraProject_Pinhole_Analytic);
 BENCHMARK(BM_CameraProject_Pinhole_AutoDiff);
 BENCHMARK(BM_CameraProject_RadialTangential_Analytic);
 BENCHMARK(BM_CameraProject_RadialTangential_AutoDiff);
 BENCHMARK(BM_CameraProject_Equidistant_Analytic);
 BENCHMARK(BM_CameraProject_Equidistant_AutoDiff);
+BENCHMARK(BM_CameraProject_RadialTangentialK3_Analytic);
+BENCHMARK(BM_CameraProject_RadialTangentialK3_AutoDiff);
+BENCHMARK(BM_CameraProject_Rational_Analytic);
+BENCHMARK(BM_CameraProject_Rational_AutoDiff);
+BENCHMARK(BM_CameraUnproject_RadialTangential);
+BENCHMARK(BM_CameraUnproject_RadialTangentialK3);
+BENCHMARK(BM_CameraUnproject_Rational);
+BENCHMARK(BM_CameraUnproject_Equidistant);
 
 }  // namespace
 }  // namespace cairn::factors

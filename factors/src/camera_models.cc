@@ -94,6 +94,9 @@ bool BrownConradyMonotonicUpTo(const double* k, double r2) {
   const double d_den[3] = {k[3], 2.0 * k[4], 3.0 * k[5]};
   const bool rational = k[3] != 0.0 || k[4] != 0.0 || k[5] != 0.0;
   if (!rational) return PolynomialPositiveUpTo(d_num, 3, r2);
+  // The denominator at r2 in the Horner form of BrownConradyModel::Radial, so that the sign at the
+  // domain's edge (a pole) is the one Project sees, then on the whole interval.
+  if (!(1.0 + r2 * (k[3] + r2 * (k[4] + r2 * k[5])) > 0.0)) return false;
   if (!PolynomialPositiveUpTo(den, 3, r2)) return false;
   double P[7] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   for (int i = 0; i < 4; ++i) {
@@ -222,12 +225,8 @@ bool BrownConradyModel<N>::ProjectWithJacobian(const double* params, const doubl
 }
 
 template <int N>
-bool BrownConradyModel<N>::UndistortRadius(const double* params, double r_d, double* r) {
-  if (!(r_d >= 0.0) || !std::isfinite(r_d)) return false;
-  if (r_d == 0.0) {
-    *r = 0.0;
-    return true;
-  }
+double BrownConradyModel<N>::UndistortRadius(const double* params, double r_d) {
+  if (!(r_d > 0.0)) return 0.0;
   // f(r) = r radial(r^2) - r_d, strictly increasing on the domain, f(0) = -r_d < 0. Bracket the
   // root: double hi until f(hi) >= 0, or find where the domain ends.
   const auto f = [&](double radius) { return radius * Radial(params, radius * radius) - r_d; };
@@ -242,7 +241,7 @@ bool BrownConradyModel<N>::UndistortRadius(const double* params, double r_d, dou
         const double mid = 0.5 * (valid + hi);
         (IsValidRadius(params, mid * mid) ? valid : hi) = mid;
       }
-      if (!(f(valid) >= 0.0)) return false;  // r_d beyond the largest distorted radius
+      if (!(f(valid) >= 0.0)) return valid;  // r_d beyond the largest distorted radius
       hi = valid;
       bracketed = true;
     } else if (f(hi) >= 0.0) {
@@ -252,7 +251,7 @@ bool BrownConradyModel<N>::UndistortRadius(const double* params, double r_d, dou
       hi *= 2.0;
     }
   }
-  if (!bracketed) return false;
+  if (!bracketed) return lo;
   // Newton steps, safeguarded by bisection inside [lo, hi]. This stage only starts the full
   // iterations of Unproject, which test the convergence: a bracket narrowed to rounding ends it.
   const double tolerance = kTolerance * (1.0 + r_d);
@@ -269,8 +268,7 @@ bool BrownConradyModel<N>::UndistortRadius(const double* params, double r_d, dou
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
     radius = next;
   }
-  *r = radius;
-  return true;
+  return radius;
 }
 
 template <int N>
@@ -278,10 +276,10 @@ bool BrownConradyModel<N>::Unproject(const double* params, const double* uv, dou
   const double target_x = (uv[0] - params[2]) / params[0];
   const double target_y = (uv[1] - params[3]) / params[1];
   if (!std::isfinite(target_x) || !std::isfinite(target_y)) return false;
-  // Radial stage: the start of the full Newton iterations.
+  // Radial stage: the start of the full Newton iterations (the domain's edge when r_d is beyond
+  // the largest distorted radius: the tangential terms may still reach it from there).
   const double r_d = std::hypot(target_x, target_y);
-  double r;
-  if (!UndistortRadius(params, r_d, &r)) return false;
+  const double r = UndistortRadius(params, r_d);
   const double scale = r_d > 0.0 ? r / r_d : 1.0;
   double x = target_x * scale;
   double y = target_y * scale;

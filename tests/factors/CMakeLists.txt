@@ -2,6 +2,13 @@ cairn_add_test(factors lie_groups SOURCES lie_groups_test.cc DEPS cairn::factors
 cairn_add_test(factors pose_manifold SOURCES pose_manifold_test.cc DEPS cairn::factors)
 cairn_add_test(factors sqrt_information SOURCES sqrt_information_test.cc DEPS cairn::factors)
 cairn_add_test(factors camera_models SOURCES camera_models_test.cc DEPS cairn::factors)
+cairn_add_test(factors camera_models_brown_conrady SOURCES camera_models_brown_conrady_test.cc
+               DEPS cairn::factors)
+# OpenCV is a test-only dependency here: the Brown-Conrady models against cv::projectPoints and
+# cv::undistortPoints.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core calib3d)
+cairn_add_test(factors camera_models_opencv SOURCES camera_models_opencv_test.cc
+               DEPS cairn::factors opencv_core opencv_calib3d)
 cairn_add_test(factors camera SOURCES camera_test.cc DEPS cairn::factors)
 cairn_add_test(factors relative_pose_factors SOURCES relative_pose_factors_test.cc DEPS cairn::factors)
 cairn_add_test(factors pose_prior_factor SOURCES pose_prior_factor_test.cc DEPS cairn::factors)

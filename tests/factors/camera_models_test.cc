@@ -1,6 +1,8 @@
 // Camera models: hand-computed projections, domains, project/unproject round trips on the real
-// EuRoC (radtan) and TUM-VI (equidistant) calibrations, analytic Jacobians vs central differences,
-// and the templated (ceres::Jet) Project vs ProjectWithJacobian.
+// EuRoC (radtan), TUM RGB-D fr1 (radtan5) and TUM-VI (equidistant) calibrations and a wide-angle
+// rational camera, analytic Jacobians vs central differences, and the templated (ceres::Jet)
+// Project vs ProjectWithJacobian. More on the Brown-Conrady models in
+// camera_models_brown_conrady_test.cc, against OpenCV in camera_models_opencv_test.cc.
 #include <cmath>
 #include <random>
 #include <string>
@@ -20,6 +22,13 @@ constexpr double kPi = 3.14159265358979323846;
 // EuRoC MAV cam0 (Kalibr pinhole-radtan), 752 x 480.
 const std::vector<double> kEurocRadtan = {458.654,     457.296,    367.215,    248.375,
                                           -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05};
+// TUM RGB-D fr1 colour camera (OpenCV's 5 coefficients), 640 x 480.
+const std::vector<double> kTumFr1Radtan5 = {517.3,   516.5,   318.6,  255.3, 0.2624,
+                                            -0.9531, -0.0054, 0.0026, 1.1633};
+// A wide-angle 1280 x 800 camera with OpenCV's rational model (about 150 degrees across the
+// diagonal): the corners are 1.6 normalised units from the centre after distortion, 4.6 before.
+const std::vector<double> kWideRational = {450.0, 452.0,  639.5, 399.5, 0.1,   0.002,
+                                           0.0004, -0.0003, 1e-4, 0.6, 0.01, 5e-4};
 // TUM-VI cam0 (Kalibr pinhole-equi), 512 x 512.
 const std::vector<double> kTumViEquidistant = {
     190.978, 190.973, 254.932, 256.897, 0.0034823894, 0.000715034, -0.0020532361, 0.000202936};
@@ -37,6 +46,18 @@ struct Realistic<RadialTangentialModel> {
   static std::vector<double> Params() { return kEurocRadtan; }
   static constexpr int kWidth = 752;
   static constexpr int kHeight = 480;
+};
+template <>
+struct Realistic<RadialTangentialK3Model> {
+  static std::vector<double> Params() { return kTumFr1Radtan5; }
+  static constexpr int kWidth = 640;
+  static constexpr int kHeight = 480;
+};
+template <>
+struct Realistic<RationalModel> {
+  static std::vector<double> Params() { return kWideRational; }
+  static constexpr int kWidth = 1280;
+  static constexpr int kHeight = 800;
 };
 template <>
 struct Realistic<EquidistantModel> {
@@ -96,7 +117,8 @@ bool ProjectAnalytic(const std::vector<double>& params, const Eigen::Vector3d& p
 
 template <typename Model>
 class CameraModelTest : public ::testing::Test {};
-using Models = ::testing::Types<PinholeModel, RadialTangentialModel, EquidistantModel>;
+using Models = ::testing::Types<PinholeModel, RadialTangentialModel, RadialTangentialK3Model,
+                                RationalModel, EquidistantModel>;
 TYPED_TEST_SUITE(CameraModelTest, Models);
 
 // ---- Nominal values by hand

@@ -38,10 +38,16 @@ TEST(Camera, ModelNames) {
   EXPECT_EQ(CameraModelTypeToString(CameraModelType::kPinhole), "pinhole");
   EXPECT_EQ(CameraModelTypeToString(CameraModelType::kRadialTangential), "radtan");
   EXPECT_EQ(CameraModelTypeToString(CameraModelType::kEquidistant), "equidistant");
+  EXPECT_EQ(CameraModelTypeToString(CameraModelType::kRadialTangentialK3), "radtan5");
+  EXPECT_EQ(CameraModelTypeToString(CameraModelType::kRational), "rational");
   EXPECT_EQ(InvalidArgumentMessage([] { CameraModelTypeFromString("fisheye"); }),
-            "unknown camera model 'fisheye'; known models: pinhole, radtan, equidistant");
+            "unknown camera model 'fisheye'; known models: pinhole, radtan, equidistant, radtan5, "
+            "rational");
   EXPECT_EQ(CameraModelNumParams(CameraModelType::kPinhole), 4);
+  EXPECT_EQ(CameraModelNumParams(CameraModelType::kRadialTangential), 8);
   EXPECT_EQ(CameraModelNumParams(CameraModelType::kEquidistant), 8);
+  EXPECT_EQ(CameraModelNumParams(CameraModelType::kRadialTangentialK3), 9);
+  EXPECT_EQ(CameraModelNumParams(CameraModelType::kRational), 12);
   EXPECT_THAT(InvalidArgumentMessage([] { CameraModelNumParams(static_cast<CameraModelType>(7)); }),
               HasSubstr("unknown CameraModelType value 7"));
 }
@@ -64,6 +70,22 @@ TEST(Camera, CreateRejectsBadInput) {
             }),
             "camera params: the radtan model expects 8 parameters (fx, fy, cx, cy, k1, k2, p1, "
             "p2), got 4");
+  // A 4-coefficient calibration is not silently taken for radtan5 or rational.
+  EXPECT_EQ(InvalidArgumentMessage([] {
+              Camera::Create(CameraModelType::kRadialTangentialK3, 752, 480, kEurocRadtan);
+            }),
+            "camera params: the radtan5 model expects 9 parameters (fx, fy, cx, cy, k1, k2, p1, "
+            "p2, k3), got 8");
+  EXPECT_EQ(InvalidArgumentMessage(
+                [] { Camera::Create(CameraModelType::kRational, 752, 480, kEurocRadtan); }),
+            "camera params: the rational model expects 12 parameters (fx, fy, cx, cy, k1, k2, p1, "
+            "p2, k3, k4, k5, k6), got 8");
+  std::vector<double> bad_k6(12, 0.0);
+  bad_k6[0] = bad_k6[1] = 500.0;
+  bad_k6[11] = HUGE_VAL;
+  EXPECT_EQ(InvalidArgumentMessage(
+                [&] { Camera::Create(CameraModelType::kRational, 752, 480, bad_k6); }),
+            "camera params (rational): k6 must be finite, got inf");
   EXPECT_EQ(InvalidArgumentMessage([] {
               Camera::Create(CameraModelType::kPinhole, 752, 480, {-3.0, 457.0, 367.0, 248.0});
             }),

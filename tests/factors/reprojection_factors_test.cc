@@ -49,6 +49,26 @@ struct ModelTraits<RadialTangentialModel> {
   }
 };
 
+// TUM RGB-D fr1 (OpenCV's 5 coefficients).
+template <>
+struct ModelTraits<RadialTangentialK3Model> {
+  static ModelIntrinsics<RadialTangentialK3Model> Intrinsics() {
+    ModelIntrinsics<RadialTangentialK3Model> k;
+    k << 517.3, 516.5, 318.6, 255.3, 0.2624, -0.9531, -0.0054, 0.0026, 1.1633;
+    return k;
+  }
+};
+
+// A wide-angle lens with OpenCV's rational model.
+template <>
+struct ModelTraits<RationalModel> {
+  static ModelIntrinsics<RationalModel> Intrinsics() {
+    ModelIntrinsics<RationalModel> k;
+    k << 450.0, 452.0, 639.5, 399.5, 0.1, 0.002, 0.0004, -0.0003, 1e-4, 0.6, 0.01, 5e-4;
+    return k;
+  }
+};
+
 // TUM-VI cam0 (Kalibr pinhole-equi).
 template <>
 struct ModelTraits<EquidistantModel> {
@@ -237,7 +257,8 @@ class ReprojectionFactorsTest : public ::testing::Test {
   const ModelIntrinsics<Model> intrinsics_ = ModelTraits<Model>::Intrinsics();
 };
 
-using CameraModels = ::testing::Types<PinholeModel, RadialTangentialModel, EquidistantModel>;
+using CameraModels = ::testing::Types<PinholeModel, RadialTangentialModel, RadialTangentialK3Model,
+                                      RationalModel, EquidistantModel>;
 TYPED_TEST_SUITE(ReprojectionFactorsTest, CameraModels);
 
 TYPED_TEST(ReprojectionFactorsTest, MonoGradientCheckAndAutoDiffAgreement) {

@@ -79,7 +79,7 @@ TEST(CalibrationTest, EurocSensorYamlErrorsNameFileAndLine) {
   ExpectError([&] { ReadEurocCameraYaml(path); },
               path + ":" + std::to_string(LineOf(path, "distortion_model:")) +
                   ": distortion_model: unknown camera model 'fov' (known distortion models: "
-                  "radial-tangential, equidistant, none)");
+                  "radial-tangential, rational_polynomial, equidistant, none)");
 
   WriteText(path, Replace(original, "intrinsics: [458.654, 457.296, 367.215, 248.375]",
                           "intrinsics: [458.654, 457.296, 367.215]"));
@@ -180,6 +180,59 @@ TEST(CalibrationTest, EurocWritersRoundTrip) {
   EXPECT_EQ(imu_back.rate_hz, 200.0);
 }
 
+// OpenCV's 5- and 8-coefficient models in sensor.yaml files (radial-tangential with k3, ROS's
+// rational_polynomial), written back and read again; other counts are errors naming the line.
+TEST(CalibrationTest, FiveAndEightCoefficientModels) {
+  TempDir dir;
+  const std::string head =
+      "%YAML:1.0\nT_BS:\n  cols: 4\n  rows: 4\n  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, "
+      "0, 1]\nrate_hz: 30\nresolution: [640, 480]\ncamera_model: pinhole\n"
+      "intrinsics: [517.3, 516.5, 318.6, 255.3]\n";
+  const std::string path = dir / "sensor.yaml";
+  WriteText(path, head +
+                      "distortion_model: radial-tangential\n"
+                      "distortion_coefficients: [0.2624, -0.9531, -0.0054, 0.0026, 1.1633]\n");
+  const CameraCalibration k3 = ReadEurocCameraYaml(path);
+  EXPECT_EQ(k3.camera.model_type(), CameraModelType::kRadialTangentialK3);
+  EXPECT_EQ(k3.camera.params(), (std::vector<double>{517.3, 516.5, 318.6, 255.3, 0.2624, -0.9531,
+                                                     -0.0054, 0.0026, 1.1633}));
+  WriteText(path, head +
+                      "distortion_model: rational_polynomial\n"
+                      "distortion_coefficients: [0.1, 0.002, 4e-4, -3e-4, 1e-4, 0.6, 0.01, 5e-4]\n");
+  const CameraCalibration rational = ReadEurocCameraYaml(path);
+  EXPECT_EQ(rational.camera.model_type(), CameraModelType::kRational);
+  EXPECT_EQ(rational.camera.params(), (std::vector<double>{517.3, 516.5, 318.6, 255.3, 0.1, 0.002,
+                                                           4e-4, -3e-4, 1e-4, 0.6, 0.01, 5e-4}));
+  // Writers: the same model and parameters come back.
+  for (const CameraCalibration& cam : {k3, rational}) {
+    SCOPED_TRACE(factors::CameraModelTypeToString(cam.camera.model_type()));
+    WriteEurocCameraYaml(dir / "written.yaml", cam);
+    const CameraCalibration back = ReadEurocCameraYaml(dir / "written.yaml");
+    EXPECT_EQ(back.camera.model_type(), cam.camera.model_type());
+    EXPECT_EQ(back.camera.params(), cam.camera.params());
+    RigCalibration rig;
+    rig.rig.AddCamera("cam0", cam.camera, factors::SE3d());
+    WriteRigYaml(dir / "rig.yaml", rig);
+    EXPECT_EQ(ReadRigYaml(dir / "rig.yaml").rig.camera(0).params(), cam.camera.params());
+    EXPECT_THAT(ReadText(dir / "rig.yaml"),
+                HasSubstr("model: " + factors::CameraModelTypeToString(cam.camera.model_type())));
+  }
+  WriteText(path, head +
+                      "distortion_model: radial-tangential\n"
+                      "distortion_coefficients: [0.1, 0.002, 4e-4, -3e-4, 1e-4, 0.6]\n");
+  ExpectError([&] { ReadEurocCameraYaml(path); },
+              path + ":" + std::to_string(LineOf(path, "distortion_coefficients:")) +
+                  ": distortion_coefficients: expected 4 [k1, k2, p1, p2] or 5 [k1, k2, p1, p2, "
+                  "k3] distortion coefficients for distortion_model radial-tangential, found 6");
+  WriteText(path, head +
+                      "distortion_model: rational_polynomial\n"
+                      "distortion_coefficients: [0.1, 0.002, 4e-4, -3e-4, 1e-4]\n");
+  ExpectError([&] { ReadEurocCameraYaml(path); },
+              path + ":" + std::to_string(LineOf(path, "distortion_coefficients:")) +
+                  ": distortion_coefficients: expected 8 [k1, k2, p1, p2, k3, k4, k5, k6] "
+                  "distortion coefficients for distortion_model rational_polynomial, found 5");
+}
+
 TEST(CalibrationTest, RigYamlRoundTrip) {
   TempDir dir;
   RigCalibration rig;
@@ -228,7 +281,7 @@ TEST(CalibrationTest, RigYamlRoundTrip) {
   ExpectError([&] { ReadRigYaml(path); },
               path + ":" + std::to_string(LineOf(path, "model: omni")) +
                   ": cameras[1].model: unknown camera model 'omni'; known models: pinhole, radtan, "
-                  "equidistant");
+                  "equidistant, radtan5, rational");
   WriteText(path, Replace(text, "[457, 456, 380, 255]", "[457, 456, 380]"));
   try {
     ReadRigYaml(path);

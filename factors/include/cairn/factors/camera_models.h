@@ -173,10 +173,11 @@ struct PinholeModel {
 // The tangential terms are assumed small and do not enter the domain test.
 // Unproject: first the radial part alone, |(x_d, y_d)| = r radial(r^2), by Newton steps
 // safeguarded by bisection inside a bracket [lo, hi] of the domain (hi doubled from |(x_d, y_d)|
-// until it passes the target or leaves the domain; a target beyond the largest distorted radius
-// has no preimage and fails); then damped Newton on the full 2x2 distortion from that start, at
-// most kMaxIterations, converged when the residual is below kTolerance (1 + |(x_d, y_d)|)
-// (normalised units). False when either stage fails or the result is outside the domain.
+// until it passes the target or leaves the domain; beyond the largest distorted radius the start
+// is the domain's edge); then damped Newton on the full 2x2 distortion from that start, at most
+// kMaxIterations, converged when the residual is below kTolerance (1 + |(x_d, y_d)|) (normalised
+// units). False when it does not converge or the result is outside the domain: pixels past the
+// fold of a strongly barrel-distorted lens, or where large tangential terms fold the 2x2 map.
 template <int kNumCoefficients>
 struct BrownConradyModel {
   static_assert(kNumCoefficients == 4 || kNumCoefficients == 5 || kNumCoefficients == 8,
@@ -255,9 +256,10 @@ struct BrownConradyModel {
   static void Distort(const double* params, double x, double y, double* xd, double* yd,
                       double* d_xd_d_xy);
 
-  // The radial stage of Unproject: r in the domain with r radial(r^2) = r_d (r_d >= 0); false
-  // when r_d is beyond the largest distorted radius of the domain or not finite.
-  static bool UndistortRadius(const double* params, double r_d, double* r);
+  // The radial stage of Unproject: r in the domain with r radial(r^2) = r_d, to rounding; where
+  // r_d is beyond the largest distorted radius of the domain, the radius of its edge (0 for
+  // r_d <= 0 or NaN).
+  static double UndistortRadius(const double* params, double r_d);
 };
 
 using RadialTangentialModel = BrownConradyModel<4>;
