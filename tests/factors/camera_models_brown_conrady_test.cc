@@ -6,6 +6,7 @@
 // every model are in camera_models_test.cc.)
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -140,10 +141,11 @@ TEST(BrownConrady, ZeroExtraCoefficientsReduceToRadtan) {
     EXPECT_LE((J8 - J4).cwiseAbs().maxCoeff(), 1e-9);
     EXPECT_LE((P5.leftCols<8>() - P4).cwiseAbs().maxCoeff(), 1e-9);
     EXPECT_LE((P8.leftCols<8>() - P4).cwiseAbs().maxCoeff(), 1e-9);
-    // d uv / d k3 = f x r^6 (both models), d uv / d k4 = -f x r^2 (rational, radial = 1).
+    // d uv / d k3 = f x r^6 (both models), d uv / d k4 = -f y radial r^2 (rational, den = 1).
     const double r2 = point.x() * point.x() + point.y() * point.y();
+    const double radial = 1.0 + radtan[4] * r2 + radtan[5] * r2 * r2;
     EXPECT_NEAR(P5(0, 8), radtan[0] * point.x() * r2 * r2 * r2, 1e-9);
-    EXPECT_NEAR(P8(1, 9), -radtan[1] * point.y() * r2, 1e-9);
+    EXPECT_NEAR(P8(1, 9), -radtan[1] * point.y() * radial * r2, 1e-9);
     Eigen::Vector3d b4, b5, b8;
     ASSERT_TRUE(RadialTangentialModel::Unproject(radtan.data(), uv4.data(), b4.data()));
     ASSERT_TRUE(RadialTangentialK3Model::Unproject(k3.data(), uv4.data(), b5.data()));
@@ -236,8 +238,10 @@ TEST(BrownConrady, UndistortRadiusInvertsTheRadialDistortion) {
 // 168-degree rational lens (corners 84 degrees off the axis, r = 10 for r_d = 2) and a radtan5
 // lens whose corners lie within 6 % of the fold of its radial distortion.
 TEST(BrownConrady, UnprojectConvergesOverStronglyDistortedImages) {
-  const std::vector<double> wide = {380.0,  380.0, 639.5, 399.5, 0.1,  0.002,
-                                    0.0015, -0.001, 1e-4, 0.6,   0.01, 5e-4};
+  // (With tangential terms ten times larger, p1 = 1.5e-3, they fold the 2x2 map near the top right
+  // corner, 19 normalised units off axis, and 47 pixels there have no preimage.)
+  const std::vector<double> wide = {380.0, 380.0, 639.5, 399.5, 0.1,  0.002,
+                                    1e-4,  -5e-5, 1e-4,  0.6,   0.01, 5e-4};
   const GridResult rational = UnprojectGrid<RationalModel>(wide, -0.5, 1279.5, -0.5, 799.5, 2.0);
   EXPECT_EQ(rational.failed, 0);
   EXPECT_GT(rational.unprojected, 250000);
@@ -298,17 +302,99 @@ TEST(BrownConrady, UnprojectReportsPixelsBeyondTheFold) {
 TEST(BrownConrady, UnprojectNeverReturnsAWrongBearing) {
   const std::vector<double> k3 = {420.0, 420.0, 375.5, 239.5, -0.35, 0.15, 0.03, -0.02, -0.03};
   const GridResult a =
-      UnprojectGrid<RadialTangentialK3Model>(k3, -752.0, 1504.0, -480.0, 960.0, 4.0);
+      UnprojectGrid<RadialTangentialK3Model>(k3, -752.0, 1504.0, -480.0, 960.0, 6.0);
   EXPECT_GT(a.unprojected, 10000);
   EXPECT_GT(a.failed, 10000);
   EXPECT_LE(a.max_reprojection_error, 1e-6);
   const std::vector<double> rational = {380.0, 380.0, 639.5, 399.5, -0.2, 0.02,
                                         0.02,  0.01,  0.0,   0.3,   0.0,  0.0};
   const GridResult b =
-      UnprojectGrid<RationalModel>(rational, -1280.0, 2560.0, -800.0, 1600.0, 4.0);
+      UnprojectGrid<RationalModel>(rational, -1280.0, 2560.0, -800.0, 1600.0, 6.0);
   EXPECT_GT(b.unprojected, 10000);
   EXPECT_GT(b.failed, 0);
   EXPECT_LE(b.max_reprojection_error, 1e-6);
+}
+
+// The former radtan unprojection: plain Newton on the 2x2 distortion from (x_d, y_d), the same
+// tolerance and domain test; true with the normalised point (x, y).
+bool PlainNewtonUnproject(const std::vector<double>& p, const double* uv, double* xy) {
+  const double tx = (uv[0] - p[2]) / p[0];
+  const double ty = (uv[1] - p[3]) / p[1];
+  double x = tx;
+  double y = ty;
+  for (int iteration = 0; iteration < RationalModel::kMaxIterations; ++iteration) {
+    double xd, yd, D[4];
+    RationalModel::Distort(p.data(), x, y, &xd, &yd, D);
+    const double ex = xd - tx;
+    const double ey = yd - ty;
+    if (std::abs(ex) < RationalModel::kTolerance && std::abs(ey) < RationalModel::kTolerance) {
+      xy[0] = x;
+      xy[1] = y;
+      return RationalModel::IsValidRadius(p.data(), x * x + y * y);
+    }
+    const double det = D[0] * D[3] - D[1] * D[2];
+    if (!(std::abs(det) > 1e-12)) return false;
+    x -= (D[3] * ex - D[1] * ey) / det;
+    y -= (D[0] * ey - D[2] * ex) / det;
+    if (!std::isfinite(x) || !std::isfinite(y)) return false;
+  }
+  return false;
+}
+
+// Random strongly distorted cameras (barrel or pincushion k1, k2, k3, tangential up to 2e-3, and
+// for every second one a rational denominator), random pixels up to 2.3 normalised units from the
+// centre: Unproject succeeds wherever plain Newton from the distorted point does, almost always
+// at the same point, and on many pixels where it does not; whatever it accepts projects back.
+TEST(BrownConrady, UnprojectConvergesWherePlainNewtonDoesAndBeyond) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  int both = 0;
+  int only_bracketed = 0;
+  int only_plain = 0;
+  int different = 0;
+  for (int c = 0; c < 200; ++c) {
+    std::vector<double> p = {300.0,         300.0,         0.0,          0.0,
+                             0.6 * U(rng),  0.3 * U(rng),  2e-3 * U(rng), 2e-3 * U(rng),
+                             0.1 * U(rng),  0.0,           0.0,          0.0};
+    if (c % 2 == 1) {
+      p[9] = 2.0 * std::abs(U(rng));
+      p[10] = 0.5 * U(rng);
+      p[11] = 0.05 * U(rng);
+      p[4] += 0.7 * p[9];
+    }
+    for (int i = 0; i < 2000; ++i) {
+      const double uv[2] = {700.0 * U(rng), 450.0 * U(rng)};
+      SCOPED_TRACE(::testing::Message() << "seed 17, camera " << c << ", pixel " << uv[0] << " "
+                                        << uv[1]);
+      Eigen::Vector3d bearing;
+      double xy[2];
+      const bool bracketed = RationalModel::Unproject(p.data(), uv, bearing.data());
+      const bool plain = PlainNewtonUnproject(p, uv, xy);
+      if (bracketed) {
+        Eigen::Vector2d back;
+        ASSERT_TRUE(RationalModel::ProjectWithJacobian(p.data(), bearing.data(), back.data(),
+                                                       nullptr, nullptr));
+        EXPECT_LE((back - Eigen::Vector2d(uv[0], uv[1])).norm(), 1e-6);
+      }
+      if (bracketed && plain) {
+        ++both;
+        // Far off axis the tangential terms can fold the 2x2 map, and plain Newton may land on
+        // another preimage (one was 437 normalised units out): count them.
+        const double gap = std::hypot(bearing.x() / bearing.z() - xy[0],
+                                      bearing.y() / bearing.z() - xy[1]);
+        different += gap > 1e-9;
+      }
+      only_bracketed += bracketed && !plain;
+      only_plain += plain && !bracketed;
+    }
+  }
+  std::printf(
+      "400000 pixels: both %d (different points %d), only bracketed %d, only plain Newton %d\n",
+      both, different, only_bracketed, only_plain);
+  EXPECT_EQ(only_plain, 0);
+  EXPECT_LT(different, both / 1000);
+  EXPECT_GT(only_bracketed, 1000);
+  EXPECT_GT(both, 100000);
 }
 
 }  // namespace
