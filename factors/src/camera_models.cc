@@ -41,7 +41,7 @@ namespace internal {
 
 bool BernsteinPositive(const double* b, int degree, int depth) {
   const int n = degree;
-  if (!(b[0] > 0.0) || !(b[n] > 0.0)) return false;  // the end values are exact
+  if (!(b[0] > 0.0) || !(b[n] > 0.0)) return false;  // b[0], b[n] are p(0), p(1)
   bool all_positive = true;
   for (int i = 1; i < n; ++i) all_positive = all_positive && b[i] > 0.0;
   if (all_positive) return true;

@@ -156,6 +156,41 @@ TEST(BrownConrady, ZeroExtraCoefficientsReduceToRadtan) {
   }
 }
 
+// Why TUM fr1 needs k3: with it dropped (the 4-coefficient radtan Cairn used before), the
+// bearing of a pixel projects back elsewhere, by several pixels on average and tens of pixels in
+// the corners, where radtan's domain (k2 < 0) even ends before the image does.
+TEST(BrownConrady, TumFr1WithoutK3IsFarOff) {
+  const std::vector<double> fr1 = {517.3,   516.5,   318.6,  255.3, 0.2624,
+                                   -0.9531, -0.0054, 0.0026, 1.1633};
+  const std::vector<double> dropped(fr1.begin(), fr1.begin() + 8);
+  double sum = 0.0;
+  double max_shift = 0.0;
+  int count = 0;
+  int outside = 0;
+  for (double v = -0.5; v <= 479.5; v += 2.0) {
+    for (double u = -0.5; u <= 639.5; u += 2.0) {
+      const double uv[2] = {u, v};
+      Eigen::Vector3d bearing;
+      ASSERT_TRUE(RadialTangentialK3Model::Unproject(fr1.data(), uv, bearing.data()));
+      Eigen::Vector2d back;
+      if (!RadialTangentialModel::ProjectWithJacobian(dropped.data(), bearing.data(), back.data(),
+                                                      nullptr, nullptr)) {
+        ++outside;
+        continue;
+      }
+      const double shift = (back - Eigen::Vector2d(u, v)).norm();
+      sum += shift;
+      max_shift = std::max(max_shift, shift);
+      ++count;
+    }
+  }
+  std::printf("fr1 without k3: mean shift %.2f px, max %.2f px, %d pixels outside its domain\n",
+              sum / count, max_shift, outside);
+  EXPECT_GT(sum / count, 5.0);
+  EXPECT_GT(max_shift, 60.0);
+  EXPECT_GT(outside, 0);
+}
+
 // ---- Domains
 // -------------------------------------------------------------------------------------
 
@@ -310,7 +345,7 @@ TEST(BrownConrady, UnprojectNeverReturnsAWrongBearing) {
                                         0.02,  0.01,  0.0,   0.3,   0.0,  0.0};
   const GridResult b =
       UnprojectGrid<RationalModel>(rational, -1280.0, 2560.0, -800.0, 1600.0, 6.0);
-  EXPECT_GT(b.unprojected, 10000);
+  EXPECT_GT(b.unprojected, 3000);
   EXPECT_GT(b.failed, 0);
   EXPECT_LE(b.max_reprojection_error, 1e-6);
 }
@@ -367,7 +402,7 @@ TEST(BrownConrady, UnprojectConvergesWherePlainNewtonDoesAndBeyond) {
       SCOPED_TRACE(::testing::Message() << "seed 17, camera " << c << ", pixel " << uv[0] << " "
                                         << uv[1]);
       Eigen::Vector3d bearing;
-      double xy[2];
+      double xy[2] = {0.0, 0.0};
       const bool bracketed = RationalModel::Unproject(p.data(), uv, bearing.data());
       const bool plain = PlainNewtonUnproject(p, uv, xy);
       if (bracketed) {

@@ -15,6 +15,8 @@ cairn_add_test(frontend orb SOURCES orb_test.cc
 cairn_add_test(frontend map_initializer SOURCES map_initializer_test.cc DEPS cairn::frontend)
 cairn_add_test(frontend pose_optimizer SOURCES pose_optimizer_test.cc DEPS cairn::frontend)
 cairn_add_test(frontend imu_buffer SOURCES imu_buffer_test.cc DEPS cairn::frontend)
+# Rectification of distorted stereo rigs (radtan, radtan5, rational) through OpenCV.
+cairn_add_test(frontend stereo_rectifier SOURCES stereo_rectifier_test.cc DEPS cairn::frontend)
 
 # The rooms of tracking, each on a small synthetic scene with known answers.
 cairn_add_test(frontend frame_builder SOURCES frame_builder_test.cc
