@@ -145,8 +145,8 @@ double RadialSlope(const double* params, double r2, double radial) {
 }  // namespace
 
 template <int N>
-void BrownConradyModel<N>::Distort(const double* params, double x, double y, double* xd,
-                                   double* yd, double* d_xd_d_xy) {
+void BrownConradyModel<N>::Distort(const double* params, double x, double y, double* xd, double* yd,
+                                   double* d_xd_d_xy) {
   const double p1 = params[6];
   const double p2 = params[7];
   const double r2 = x * x + y * y;

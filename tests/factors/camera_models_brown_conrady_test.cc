@@ -95,8 +95,8 @@ TEST(BrownConrady, RadialTangentialK3Nominal) {
 }
 
 TEST(BrownConrady, RationalNominal) {
-  const double params[] = {400.0, 410.0, 320.0, 240.0, -0.3, 0.1, 0.001, -0.002,
-                           0.05,  0.2,   -0.1,  0.02};
+  const double params[] = {400.0, 410.0,  320.0, 240.0, -0.3, 0.1,
+                           0.001, -0.002, 0.05,  0.2,   -0.1, 0.02};
   // The same point: numerator 0.98525625 (above), denominator 1 + 0.05 (0.2 + 0.05 (-0.1 + 0.05 *
   // 0.02)) = 1.0097525, radial = 0.975740342311606, x_d = 0.194848068462321,
   // y_d = -0.0974240342311606.
@@ -215,8 +215,7 @@ TEST(BrownConrady, RadialTangentialK3DomainEndsWhereTheDistortionTurns) {
 
 TEST(BrownConrady, RationalDomainEndsAtTheTurnOrThePole) {
   // k4 = 0.5: r / (1 + s / 2) has d/dr = (1 - s / 2) / den^2: it turns at s = 2.
-  std::vector<double> params = {400.0, 400.0, 320.0, 240.0, 0.0, 0.0, 0.0, 0.0,
-                                0.0,   0.5,   0.0,   0.0};
+  std::vector<double> params = {400.0, 400.0, 320.0, 240.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0};
   EXPECT_TRUE(IsValid<RationalModel>(params, {std::sqrt(1.98), 0.0, 1.0}));
   EXPECT_FALSE(IsValid<RationalModel>(params, {std::sqrt(2.02), 0.0, 1.0}));
   // k4 = -0.5: r / (1 - s / 2) increases everywhere (d/dr = (1 + s / 2) / den^2 > 0) but has a
@@ -286,8 +285,7 @@ TEST(BrownConrady, UnprojectConvergesOverStronglyDistortedImages) {
   ASSERT_TRUE(RationalModel::Unproject(wide.data(), corner_uv, corner.data()));
   EXPECT_GT(std::acos(corner.z()), 1.4);  // more than 80 degrees off the axis
 
-  const std::vector<double> fold = {500.0, 500.0, 375.5, 239.5, -0.35,
-                                    0.15,  1e-3,  -5e-4, -0.03};
+  const std::vector<double> fold = {500.0, 500.0, 375.5, 239.5, -0.35, 0.15, 1e-3, -5e-4, -0.03};
   const GridResult k3 = UnprojectGrid<RadialTangentialK3Model>(fold, -0.5, 751.5, -0.5, 479.5, 2.0);
   EXPECT_EQ(k3.failed, 0);
   EXPECT_GT(k3.unprojected, 90000);
@@ -343,8 +341,7 @@ TEST(BrownConrady, UnprojectNeverReturnsAWrongBearing) {
   EXPECT_LE(a.max_reprojection_error, 1e-6);
   const std::vector<double> rational = {380.0, 380.0, 639.5, 399.5, -0.2, 0.02,
                                         0.02,  0.01,  0.0,   0.3,   0.0,  0.0};
-  const GridResult b =
-      UnprojectGrid<RationalModel>(rational, -1280.0, 2560.0, -800.0, 1600.0, 6.0);
+  const GridResult b = UnprojectGrid<RationalModel>(rational, -1280.0, 2560.0, -800.0, 1600.0, 6.0);
   EXPECT_GT(b.unprojected, 3000);
   EXPECT_GT(b.failed, 0);
   EXPECT_LE(b.max_reprojection_error, 1e-6);
@@ -388,9 +385,9 @@ TEST(BrownConrady, UnprojectConvergesWherePlainNewtonDoesAndBeyond) {
   int only_plain = 0;
   int different = 0;
   for (int c = 0; c < 200; ++c) {
-    std::vector<double> p = {300.0,         300.0,         0.0,          0.0,
-                             0.6 * U(rng),  0.3 * U(rng),  2e-3 * U(rng), 2e-3 * U(rng),
-                             0.1 * U(rng),  0.0,           0.0,          0.0};
+    std::vector<double> p = {300.0,        300.0,        0.0,           0.0,
+                             0.6 * U(rng), 0.3 * U(rng), 2e-3 * U(rng), 2e-3 * U(rng),
+                             0.1 * U(rng), 0.0,          0.0,           0.0};
     if (c % 2 == 1) {
       p[9] = 2.0 * std::abs(U(rng));
       p[10] = 0.5 * U(rng);
@@ -399,8 +396,8 @@ TEST(BrownConrady, UnprojectConvergesWherePlainNewtonDoesAndBeyond) {
     }
     for (int i = 0; i < 2000; ++i) {
       const double uv[2] = {700.0 * U(rng), 450.0 * U(rng)};
-      SCOPED_TRACE(::testing::Message() << "seed 17, camera " << c << ", pixel " << uv[0] << " "
-                                        << uv[1]);
+      SCOPED_TRACE(::testing::Message()
+                   << "seed 17, camera " << c << ", pixel " << uv[0] << " " << uv[1]);
       Eigen::Vector3d bearing;
       double xy[2] = {0.0, 0.0};
       const bool bracketed = RationalModel::Unproject(p.data(), uv, bearing.data());
@@ -415,8 +412,8 @@ TEST(BrownConrady, UnprojectConvergesWherePlainNewtonDoesAndBeyond) {
         ++both;
         // Far off axis the tangential terms can fold the 2x2 map, and plain Newton may land on
         // another preimage (one was 437 normalised units out): count them.
-        const double gap = std::hypot(bearing.x() / bearing.z() - xy[0],
-                                      bearing.y() / bearing.z() - xy[1]);
+        const double gap =
+            std::hypot(bearing.x() / bearing.z() - xy[0], bearing.y() / bearing.z() - xy[1]);
         different += gap > 1e-9;
       }
       only_bracketed += bracketed && !plain;

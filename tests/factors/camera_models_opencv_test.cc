@@ -28,16 +28,20 @@ struct TestCamera {
 template <typename Model>
 std::vector<TestCamera> Cameras() {
   if constexpr (Model::kType == CameraModelType::kRadialTangential) {
-    return {{"euroc",
-             {458.654, 457.296, 367.215, 248.375, -0.28340811, 0.07395907, 0.00019359,
-              1.76187114e-05},
-             752,
-             480}};
+    return {
+        {"euroc",
+         {458.654, 457.296, 367.215, 248.375, -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05},
+         752,
+         480}};
   } else if constexpr (Model::kType == CameraModelType::kRadialTangentialK3) {
-    return {{"tum_fr1", {517.3, 516.5, 318.6, 255.3, 0.2624, -0.9531, -0.0054, 0.0026, 1.1633},
-             640, 480},
-            {"tum_fr2", {520.9, 521.0, 325.1, 249.7, 0.2312, -0.7849, -0.0033, -0.0001, 0.9172},
-             640, 480}};
+    return {{"tum_fr1",
+             {517.3, 516.5, 318.6, 255.3, 0.2624, -0.9531, -0.0054, 0.0026, 1.1633},
+             640,
+             480},
+            {"tum_fr2",
+             {520.9, 521.0, 325.1, 249.7, 0.2312, -0.7849, -0.0033, -0.0001, 0.9172},
+             640,
+             480}};
   } else {
     return {{"moderate",
              {600.0, 601.0, 320.5, 240.5, -0.25, 0.08, 0.0012, -0.0008, 0.01, 0.05, 0.01, 0.002},
@@ -134,10 +138,10 @@ TYPED_TEST(CameraModelOpenCvTest, UnprojectAgreesWithCvUndistortPoints) {
     std::vector<cv::Point3d> points;
     RandomPoints<Model>(camera, 43, 500, &pixels, &points);
     std::vector<cv::Point2d> normalised;
-    cv::undistortPoints(pixels, normalised, CameraMatrix(camera.params), DistCoeffs(camera.params),
-                        cv::noArray(), cv::noArray(),
-                        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 1000,
-                                         1e-11));
+    cv::undistortPoints(
+        pixels, normalised, CameraMatrix(camera.params), DistCoeffs(camera.params), cv::noArray(),
+        cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 1000, 1e-11));
     for (std::size_t i = 0; i < pixels.size(); ++i) {
       const Eigen::Vector3d point(points[i].x, points[i].y, points[i].z);
       EXPECT_NEAR(point.x() / point.z(), normalised[i].x, 1e-9) << "pixel " << i;

@@ -27,8 +27,8 @@ const std::vector<double> kTumFr1Radtan5 = {517.3,   516.5,   318.6,  255.3, 0.2
                                             -0.9531, -0.0054, 0.0026, 1.1633};
 // A wide-angle 1280 x 800 camera with OpenCV's rational model (about 150 degrees across the
 // diagonal): the corners are 1.6 normalised units from the centre after distortion, 4.6 before.
-const std::vector<double> kWideRational = {450.0, 452.0,  639.5, 399.5, 0.1,   0.002,
-                                           0.0004, -0.0003, 1e-4, 0.6, 0.01, 5e-4};
+const std::vector<double> kWideRational = {450.0,  452.0,   639.5, 399.5, 0.1,  0.002,
+                                           0.0004, -0.0003, 1e-4,  0.6,   0.01, 5e-4};
 // TUM-VI cam0 (Kalibr pinhole-equi), 512 x 512.
 const std::vector<double> kTumViEquidistant = {
     190.978, 190.973, 254.932, 256.897, 0.0034823894, 0.000715034, -0.0020532361, 0.000202936};

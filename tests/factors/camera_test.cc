@@ -83,9 +83,9 @@ TEST(Camera, CreateRejectsBadInput) {
   std::vector<double> bad_k6(12, 0.0);
   bad_k6[0] = bad_k6[1] = 500.0;
   bad_k6[11] = HUGE_VAL;
-  EXPECT_EQ(InvalidArgumentMessage(
-                [&] { Camera::Create(CameraModelType::kRational, 752, 480, bad_k6); }),
-            "camera params (rational): k6 must be finite, got inf");
+  EXPECT_EQ(
+      InvalidArgumentMessage([&] { Camera::Create(CameraModelType::kRational, 752, 480, bad_k6); }),
+      "camera params (rational): k6 must be finite, got inf");
   EXPECT_EQ(InvalidArgumentMessage([] {
               Camera::Create(CameraModelType::kPinhole, 752, 480, {-3.0, 457.0, 367.0, 248.0});
             }),

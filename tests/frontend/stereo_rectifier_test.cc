@@ -59,8 +59,7 @@ void CheckRectification(CameraModelType type, const std::vector<double>& left_pa
   const int width = 640;
   const int height = 480;
   factors::CameraRig rig;
-  rig.AddCamera("cam0", factors::Camera::Create(type, width, height, left_params),
-                factors::SE3d());
+  rig.AddCamera("cam0", factors::Camera::Create(type, width, height, left_params), factors::SE3d());
   rig.AddCamera("cam1", factors::Camera::Create(type, width, height, right_params),
                 factors::SE3d(factors::SO3d::Exp(Eigen::Vector3d(0.004, -0.01, 0.003)),
                               Eigen::Vector3d(0.1, 0.002, -0.001)));
@@ -119,11 +118,10 @@ TEST(StereoRectifier, RationalRig) {
 }
 
 TEST(StereoRectifier, RadialTangentialRig) {
-  CheckRectification(CameraModelType::kRadialTangential,
-                     {458.654, 457.296, 320.215, 248.375, -0.28340811, 0.07395907, 0.00019359,
-                      1.76187114e-05},
-                     {457.587, 456.134, 319.891, 248.908, -0.28368365, 0.07451284, -0.00010473,
-                      -3.55590700e-05});
+  CheckRectification(
+      CameraModelType::kRadialTangential,
+      {458.654, 457.296, 320.215, 248.375, -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05},
+      {457.587, 456.134, 319.891, 248.908, -0.28368365, 0.07451284, -0.00010473, -3.55590700e-05});
 }
 
 }  // namespace

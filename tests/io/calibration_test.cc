@@ -196,9 +196,10 @@ TEST(CalibrationTest, FiveAndEightCoefficientModels) {
   EXPECT_EQ(k3.camera.model_type(), CameraModelType::kRadialTangentialK3);
   EXPECT_EQ(k3.camera.params(), (std::vector<double>{517.3, 516.5, 318.6, 255.3, 0.2624, -0.9531,
                                                      -0.0054, 0.0026, 1.1633}));
-  WriteText(path, head +
-                      "distortion_model: rational_polynomial\n"
-                      "distortion_coefficients: [0.1, 0.002, 4e-4, -3e-4, 1e-4, 0.6, 0.01, 5e-4]\n");
+  WriteText(path,
+            head +
+                "distortion_model: rational_polynomial\n"
+                "distortion_coefficients: [0.1, 0.002, 4e-4, -3e-4, 1e-4, 0.6, 0.01, 5e-4]\n");
   const CameraCalibration rational = ReadEurocCameraYaml(path);
   EXPECT_EQ(rational.camera.model_type(), CameraModelType::kRational);
   EXPECT_EQ(rational.camera.params(), (std::vector<double>{517.3, 516.5, 318.6, 255.3, 0.1, 0.002,

@@ -114,9 +114,8 @@ TEST_F(TumRgbdSyntheticTest, AssociatesDepthAndScalesIt) {
   const std::unique_ptr<Dataset> d = Open();
   // fr1 from the folder name, with TUM's five coefficients (k3 included).
   EXPECT_EQ(d->rig().camera(0).model_type(), CameraModelType::kRadialTangentialK3);
-  EXPECT_EQ(d->rig().camera(0).params(),
-            std::vector<double>({517.3, 516.5, 318.6, 255.3, 0.2624, -0.9531, -0.0054, 0.0026,
-                                 1.1633}));
+  EXPECT_EQ(d->rig().camera(0).params(), std::vector<double>({517.3, 516.5, 318.6, 255.3, 0.2624,
+                                                              -0.9531, -0.0054, 0.0026, 1.1633}));
   // Equal consecutive ground-truth times are accepted, as in the real fr2/desk file.
   EXPECT_EQ(d->ground_truth().size(), 4u);
   // Colour frame 2 (t = .243211) has no depth within 20 ms: dropped, as associate.py does.
@@ -152,9 +151,9 @@ TEST_F(TumRgbdSyntheticTest, AssociatesDepthAndScalesIt) {
   fr2.tum_intrinsics = TumIntrinsics::kFreiburg2;
   const std::unique_ptr<Dataset> freiburg2 = Open(fr2);
   EXPECT_EQ(freiburg2->rig().camera(0).model_type(), CameraModelType::kRadialTangentialK3);
-  EXPECT_EQ(freiburg2->rig().camera(0).params(),
-            std::vector<double>({520.9, 521.0, 325.1, 249.7, 0.2312, -0.7849, -0.0033, -0.0001,
-                                 0.9172}));
+  EXPECT_EQ(
+      freiburg2->rig().camera(0).params(),
+      std::vector<double>({520.9, 521.0, 325.1, 249.7, 0.2312, -0.7849, -0.0033, -0.0001, 0.9172}));
 
   // A tighter tolerance drops more frames; a calibration file replaces the preset.
   DatasetOptions tight;

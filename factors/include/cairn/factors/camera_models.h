@@ -151,15 +151,15 @@ struct PinholeModel {
 };
 
 // Radial-tangential (Brown-Conrady) with OpenCV's coefficient order, in three sizes:
-//   RadialTangentialModel   "radtan"    [fx, fy, cx, cy, k1, k2, p1, p2]           (EuRoC / Kalibr
-//                                        "pinhole-radtan", OpenCV plumb_bob with k3 = 0)
-//   RadialTangentialK3Model "radtan5"   [fx, fy, cx, cy, k1, k2, p1, p2, k3]       (OpenCV's default
-//                                        5 coefficients, ROS plumb_bob, TUM RGB-D fr1/fr2)
-//   RationalModel           "rational"  [fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6]
-//                                        (OpenCV CALIB_RATIONAL_MODEL, ROS rational_polynomial)
+//   RadialTangentialModel, "radtan": [fx, fy, cx, cy, k1, k2, p1, p2] (EuRoC / Kalibr
+//     "pinhole-radtan", OpenCV plumb_bob with k3 = 0);
+//   RadialTangentialK3Model, "radtan5": [fx, fy, cx, cy, k1, k2, p1, p2, k3] (OpenCV's default 5
+//     coefficients, ROS plumb_bob, TUM RGB-D fr1/fr2);
+//   RationalModel, "rational": [fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6] (OpenCV
+//     CALIB_RATIONAL_MODEL, ROS rational_polynomial).
 // The params after (fx, fy, cx, cy) are OpenCV's distCoeffs vector of the same length.
 //   x = X/Z, y = Y/Z, s = r^2 = x^2 + y^2
-//   radial = (1 + k1 s + k2 s^2 + k3 s^3) / (1 + k4 s + k5 s^2 + k6 s^3)
+//   radial = num(s) / den(s) = (1 + k1 s + k2 s^2 + k3 s^3) / (1 + k4 s + k5 s^2 + k6 s^3)
 //            (k3 = 0 for radtan, k4 = k5 = k6 = 0 for radtan and radtan5)
 //   x_d = x radial + 2 p1 x y + p2 (s + 2 x^2)
 //   y_d = y radial + p1 (s + 2 y^2) + 2 p2 x y
@@ -203,10 +203,13 @@ struct BrownConradyModel {
   static bool IsValidRadius(const T* params, double r2) {
     if constexpr (kNumCoefficients == 4) {
       return r2 < internal::RadialTangentialMaxRadiusSquared(internal::ScalarPart(params[4]),
-                                                              internal::ScalarPart(params[5]));
+                                                             internal::ScalarPart(params[5]));
     } else {
-      double k[6] = {internal::ScalarPart(params[4]), internal::ScalarPart(params[5]),
-                     internal::ScalarPart(params[8]), 0.0, 0.0, 0.0};
+      // [k1, k2, k3, k4, k5, k6], zeros for the coefficients the model lacks.
+      double k[6] = {};
+      k[0] = internal::ScalarPart(params[4]);
+      k[1] = internal::ScalarPart(params[5]);
+      k[2] = internal::ScalarPart(params[8]);
       if constexpr (kNumCoefficients == 8) {
         for (int i = 0; i < 3; ++i) k[3 + i] = internal::ScalarPart(params[9 + i]);
       }

@@ -9,10 +9,10 @@
 //
 // Conventions shared by all factors:
 //  - CameraModel is a model struct of camera_models.h (PinholeModel, RadialTangentialModel,
-//    RadialTangentialK3Model, RationalModel, EquidistantModel). Its intrinsics (ModelIntrinsics<CameraModel>, in the order of
-//    CameraModel::kParamsInfo) and the extrinsics body_from_cam are const members, not parameter
-//    blocks; so is the observation uv_observed (pixels, origin at the centre of the top-left
-//    pixel).
+//    RadialTangentialK3Model, RationalModel, EquidistantModel). Its intrinsics
+//    (ModelIntrinsics<CameraModel>, in the order of CameraModel::kParamsInfo) and the extrinsics
+//    body_from_cam are const members, not parameter blocks; so is the observation uv_observed
+//    (pixels, origin at the centre of the top-left pixel).
 //  - Pose blocks are world_from_body, [qx, qy, qz, qw, tx, ty, tz] (7), to be used with
 //    SE3Manifold (right perturbation T * Exp([rho; phi])). Point blocks are point_in_world
 //    [x, y, z] (3, metres, Euclidean).
