@@ -230,16 +230,26 @@ double BrownConradyModel<N>::UndistortRadius(const double* params, double r_d) {
   // f(r) = r radial(r^2) - r_d, strictly increasing on the domain, f(0) = -r_d < 0. Bracket the
   // root: double hi until f(hi) >= 0, or find where the domain ends.
   const auto f = [&](double radius) { return radius * Radial(params, radius * radius) - r_d; };
+  // The domain test, with radtan's closed-form bound computed once.
+  [[maybe_unused]] double r2_max = 0.0;
+  if constexpr (N == 4) r2_max = internal::RadialTangentialMaxRadiusSquared(params[4], params[5]);
+  const auto in_domain = [&](double radius) {
+    if constexpr (N == 4) {
+      return radius * radius < r2_max;
+    } else {
+      return IsValidRadius(params, radius * radius);
+    }
+  };
   double lo = 0.0;
   double hi = r_d;
   bool bracketed = false;
   for (int doubling = 0; doubling < 64 && !bracketed; ++doubling) {
-    if (!IsValidRadius(params, hi * hi)) {
+    if (!in_domain(hi)) {
       // The domain ends in (lo, hi): bisect on validity to its edge, then test the edge.
       double valid = lo;
       for (int i = 0; i < 60; ++i) {
         const double mid = 0.5 * (valid + hi);
-        (IsValidRadius(params, mid * mid) ? valid : hi) = mid;
+        (in_domain(mid) ? valid : hi) = mid;
       }
       if (!(f(valid) >= 0.0)) return valid;  // r_d beyond the largest distorted radius
       hi = valid;
@@ -278,7 +288,7 @@ bool BrownConradyModel<N>::Unproject(const double* params, const double* uv, dou
   if (!std::isfinite(target_x) || !std::isfinite(target_y)) return false;
   // Radial stage: the start of the full Newton iterations (the domain's edge when r_d is beyond
   // the largest distorted radius: the tangential terms may still reach it from there).
-  const double r_d = std::hypot(target_x, target_y);
+  const double r_d = std::sqrt(target_x * target_x + target_y * target_y);
   const double r = UndistortRadius(params, r_d);
   const double scale = r_d > 0.0 ? r / r_d : 1.0;
   double x = target_x * scale;
