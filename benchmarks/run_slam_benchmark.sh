@@ -28,9 +28,13 @@ name, mode, path = sys.argv[1:4]
 extra = sys.argv[4] if len(sys.argv) > 4 else ""
 s = json.load(open(path))
 ate = s["ate"]["rmse"] if s.get("ate") else float("nan")
+g = lambda k: s.get(k, float("nan"))
 print(f"{name:<22} {mode:<7} {s['frames']:>6} {s['tracked_frames']:>7} {s['lost_frames']:>5} "
-      f"{s['keyframes']:>4} {ate:>9.4f} {s['median_tracking_ms']:>8.2f} {s['p95_tracking_ms']:>8.2f} "
-      f"{s['median_smoother_ms']:>9.2f}  {extra}")
+      f"{s['keyframes']:>4} {g('keyframes_per_minute'):>6.1f} {ate:>9.4f} "
+      f"{s['median_tracking_ms']:>8.2f} {s['p95_tracking_ms']:>8.2f} "
+      f"{s['median_smoother_ms']:>9.2f} {s['p95_smoother_ms']:>8.2f} "
+      f"{g('median_smoother_cpu_ms'):>8.2f} {g('p95_smoother_cpu_ms'):>8.2f} "
+      f"{g('smoother_cpu_seconds_per_minute'):>8.2f}  {extra}")
 PY
 }
 
@@ -115,8 +119,10 @@ PY
 fi
 
 echo
-printf "%-22s %-7s %6s %7s %5s %4s %9s %8s %8s %9s  %s\n" sequence mode frames tracked lost kfs \
-  "ATE[m]" "trk_med" "trk_p95" "smooth_ms" "notes"
+printf "%-22s %-7s %6s %7s %5s %4s %6s %9s %8s %8s %9s %8s %8s %8s %8s  %s\n" sequence mode frames \
+  tracked lost kfs "kf/min" "ATE[m]" "trk_med" "trk_p95" "smooth_ms" "sm_p95" "cpu_med" "cpu_p95" \
+  "cpu_s/min" "notes"
 for r in "${rows[@]}"; do echo "$r"; done
-echo "(ATE: SE(3)-aligned for stereo/RGB-D, Sim(3) for mono; tracking ms per frame, smoother ms per"
-echo " keyframe; deterministic mode; duration ${duration} s, image scale ${scale}; outputs in $work)"
+echo "(ATE: SE(3)-aligned for stereo/RGB-D, Sim(3) for mono; tracking ms per frame; smoother ms per"
+echo " keyframe, wall (median, p95) and thread CPU (median, p95); cpu_s/min: smoother CPU seconds per"
+echo " minute of sequence; deterministic mode; duration ${duration} s, image scale ${scale}; outputs in $work)"

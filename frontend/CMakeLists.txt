@@ -36,6 +36,7 @@ target_sources(cairn_frontend PRIVATE
   src/pose_optimizer.cc
   src/relocalizer.cc
   src/stereo.cc
+  src/keyframe_decision.cc
   src/tracker.cc
   src/tracker_association.cc
   src/tracker_relocalization.cc

@@ -112,6 +112,7 @@ Smoother::Impl::Impl(SmootherOptions o, factors::CameraRig r)
 SmootherSummary Smoother::Impl::InsertKeyframe(Keyframe keyframe,
                                                std::vector<Landmark> new_landmarks) {
   const Clock::time_point start = Clock::now();
+  const double cpu_start = core::ThreadCpuSeconds();
   SmootherSummary summary;
   summary.keyframe_id = keyframe.id;
   const KeyframeId new_id = keyframe.id;
@@ -146,6 +147,7 @@ SmootherSummary Smoother::Impl::InsertKeyframe(Keyframe keyframe,
   LeaveWindow(&p, &summary);
   summary.marginalization_seconds = core::SecondsSince(t);
   summary.total_seconds = core::SecondsSince(start);
+  summary.cpu_seconds = core::ThreadCpuSeconds() - cpu_start;
   return summary;
 }
 

@@ -47,6 +47,7 @@ void LocalMap::AddKeyframe(std::unique_ptr<LocalKeyframe> keyframe, int max_keyf
   const backend::KeyframeId id = keyframe->id;
   keyframes_[id] = std::move(keyframe);
   keyframe_order_.push_back(id);
+  ++keyframes_added_;
   while (static_cast<int>(keyframe_order_.size()) > max_keyframes) {
     keyframes_.erase(keyframe_order_.front());
     keyframe_order_.erase(keyframe_order_.begin());
@@ -99,6 +100,7 @@ void LocalMap::Clear() {
   archived_.clear();
   keyframes_.clear();
   keyframe_order_.clear();
+  keyframes_added_ = 0;
 }
 
 }  // namespace cairn::frontend

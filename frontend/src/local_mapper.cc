@@ -51,7 +51,7 @@ struct LocalMapper::KeyframeContext {
   backend::KeyframeId id = -1;
   factors::SE3d world_from_cam;
   const FeatureSet* features = nullptr;
-  int keyframe_count = 0;  // local-map keyframes before this one
+  int keyframe_count = 0;  // LocalMap::keyframes_added() before this one
 };
 
 LocalMapper::LocalMapper(LocalMapperOptions options, const factors::CameraRig& rig, double baseline,
@@ -75,7 +75,7 @@ InsertedKeyframe LocalMapper::InsertKeyframe(Frame* frame, LocalMap* local_map) 
   c.id = local_map->NewKeyframeId();
   c.world_from_cam = frame->world_from_body * rig_.body_from_cam(0);
   c.features = &frame->features[0];
-  c.keyframe_count = local_map->keyframe_count();
+  c.keyframe_count = local_map->keyframes_added();
 
   InsertedKeyframe out;
   out.id = c.id;
@@ -270,7 +270,8 @@ int LocalMapper::TriangulateWith(const KeyframeContext& c, LocalKeyframe* partne
 
 std::vector<backend::LandmarkId> LocalMapper::CullLandmarks(LocalMap* local_map) const {
   std::vector<backend::LandmarkId> culled;
-  const int count = local_map->keyframe_count();
+  // Ages in keyframes added, not in the window's size (which stops growing at local_keyframes).
+  const int count = local_map->keyframes_added();
   const backend::KeyframeId oldest = local_map->oldest_keyframe();
   auto& landmarks = local_map->landmarks();
   for (auto it = landmarks.begin(); it != landmarks.end();) {

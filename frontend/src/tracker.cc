@@ -11,6 +11,7 @@
 #include "cairn/core/check.h"
 #include "cairn/core/enum_names.h"
 #include "cairn/core/stopwatch.h"
+#include "cairn/frontend/keyframe_decision.h"
 
 namespace cairn::frontend {
 
@@ -52,6 +53,14 @@ void TrackerOptions::Check() const {
   if (!(keyframe_tracked_ratio > 0 && keyframe_tracked_ratio <= 1)) {
     check.Fail("keyframe_tracked_ratio must be in (0, 1]");
   }
+  if (keyframe_reference_min_observations < 1) {
+    check.Fail("keyframe_reference_min_observations must be >= 1");
+  }
+  if (!(keyframe_weak_ratio >= 0 && keyframe_weak_ratio <= keyframe_tracked_ratio)) {
+    check.Fail("keyframe_weak_ratio must be in [0, keyframe_tracked_ratio]");
+  }
+  if (keyframe_min_tracked < 0) check.Fail("keyframe_min_tracked must be >= 0");
+  if (!(forced_keyframe_interval >= 0)) check.Fail("forced_keyframe_interval must be >= 0");
   if (local_keyframes < 1) check.Fail("local_keyframes must be >= 1");
   if (triangulation_keyframes < 1) check.Fail("triangulation_keyframes must be >= 1");
   if (map_reuse_keyframes < 0) check.Fail("map_reuse_keyframes must be >= 0");
@@ -332,14 +341,43 @@ void Tracker::ResetMap() {
 }
 
 bool Tracker::NeedKeyframe(Frame* frame, double* extraction_ms) {
-  const std::int64_t since = frame->id - last_keyframe_frame_id_;
-  if (since < options_.min_frames_between_keyframes) return false;
-  if (since >= options_.max_frames_between_keyframes) return true;
-  if (frame->timestamp - last_keyframe_timestamp_ >= options_.max_keyframe_interval) return true;
-  const int tracked = frame->NumTracked();
-  if (tracked < options_.keyframe_tracked_ratio * last_keyframe_tracked_) return true;
-  if (options_.mode == SensorMode::kMono) return false;
-  return NeedCloseKeyframe(frame, extraction_ms);
+  KeyframeRules rules;
+  rules.min_frames = options_.min_frames_between_keyframes;
+  rules.max_frames = options_.max_frames_between_keyframes;
+  rules.max_interval = options_.max_keyframe_interval;
+  rules.forced_interval = options_.forced_keyframe_interval;
+  rules.tracked_ratio = options_.keyframe_tracked_ratio;
+  rules.weak_ratio = options_.keyframe_weak_ratio;
+  rules.min_tracked = options_.keyframe_min_tracked;
+  rules.rule = options_.keyframe_rule;
+  KeyframeEvidence e;
+  e.frames_since_keyframe = frame->id - last_keyframe_frame_id_;
+  e.seconds_since_keyframe = frame->timestamp - last_keyframe_timestamp_;
+  e.tracked = frame->NumTracked();
+  e.reference_tracked =
+      rules.rule == KeyframeRule::kOrbSlam ? ReferenceTracked(*frame) : last_keyframe_tracked_;
+  e.mapper_idle = !mapper_idle_hook_ || mapper_idle_hook_();
+  if (options_.mode != SensorMode::kMono) {
+    e.need_close_points = [&] { return NeedCloseKeyframe(frame, extraction_ms); };
+  }
+  return frontend::NeedKeyframe(rules, e);
+}
+
+int Tracker::ReferenceTracked(const Frame& frame) const {
+  const LocalKeyframe* kf = local_map_.FindKeyframe(frame.reference_keyframe);
+  if (kf == nullptr) return last_keyframe_tracked_;
+  const int min_observations =
+      local_map_.keyframe_count() < 3 ? std::min(2, options_.keyframe_reference_min_observations)
+                                      : options_.keyframe_reference_min_observations;
+  // ORB-SLAM counts a stereo / RGB-D keyframe observation twice.
+  const int per_keyframe = options_.mode == SensorMode::kMono ? 1 : 2;
+  int n = 0;
+  for (int i = 0; i < kf->frame.num_features(); ++i) {
+    if (kf->frame.landmarks[i] < 0 || kf->frame.outliers[i]) continue;
+    const LocalLandmark* l = local_map_.FindLandmark(kf->frame.landmarks[i]);
+    if (l != nullptr && l->keyframe_observations * per_keyframe >= min_observations) ++n;
+  }
+  return n;
 }
 
 bool Tracker::NeedCloseKeyframe(Frame* frame, double* extraction_ms) {

@@ -169,6 +169,11 @@ void BindTracker(const io::ConfigNode& node, SystemOptions* system) {
   node.Get("max_frames_between_keyframes", &o->max_frames_between_keyframes);
   node.Get("max_keyframe_interval", &o->max_keyframe_interval);
   node.Get("keyframe_tracked_ratio", &o->keyframe_tracked_ratio);
+  node.Get("keyframe_reference_min_observations", &o->keyframe_reference_min_observations);
+  node.Get("keyframe_weak_ratio", &o->keyframe_weak_ratio);
+  node.Get("keyframe_min_tracked", &o->keyframe_min_tracked);
+  node.GetEnum("keyframe_rule", &o->keyframe_rule, &frontend::KeyframeRuleFromString);
+  node.Get("forced_keyframe_interval", &o->forced_keyframe_interval);
   node.Get("local_keyframes", &o->local_keyframes);
   node.Get("map_reuse_keyframes", &o->map_reuse_keyframes);
   if (auto c = node.Child("stereo")) BindStereo(*c, &o->stereo);
@@ -241,6 +246,7 @@ void BindInertial(const io::ConfigNode& node, InertialOptions* o) {
   node.Get("gravity_magnitude", &o->gravity_magnitude);
   node.Get("max_gap", &o->buffer.max_gap);
   node.Get("max_preintegration_seconds", &o->max_preintegration_seconds);
+  node.Get("keyframe_interval", &o->keyframe_interval);
   node.Get("static_initialization", &o->static_initialization);
   node.Get("refine_after", &o->refine_after);
   node.Get("refine_gravity_in_window", &o->refine_gravity_in_window);

@@ -104,6 +104,26 @@ std::string TimingCsv(const System& slam) {
   return out.str();
 }
 
+// smoother.csv: one row per smoother update: the problem's size and each phase's time.
+std::string SmootherCsv(const System& slam) {
+  std::ostringstream out;
+  out << "keyframe,timestamp,window,fixed_keyframes,landmarks,residuals,iterations,outliers,"
+         "left_window,build_ms,solve_ms,outlier_ms,resolve_ms,write_back_ms,marginalization_ms,"
+         "total_ms,cpu_ms\n";
+  out << std::setprecision(17);
+  for (const KeyframeRecord& k : slam.KeyframeRecords()) {
+    const backend::SmootherSummary& s = k.summary;
+    out << k.id << ',' << k.timestamp << ',' << s.window_size << ',' << s.num_fixed_keyframes
+        << ',' << s.num_landmarks << ',' << s.num_residuals << ',' << s.iterations << ','
+        << s.outliers_removed << ',' << s.left_window.size() << ',' << s.build_seconds * 1e3
+        << ',' << s.solve_seconds * 1e3 << ',' << s.outlier_seconds * 1e3 << ','
+        << s.resolve_seconds * 1e3 << ',' << s.write_back_seconds * 1e3 << ','
+        << s.marginalization_seconds * 1e3 << ',' << s.total_seconds * 1e3 << ','
+        << s.cpu_seconds * 1e3 << '\n';
+  }
+  return out.str();
+}
+
 // frames.csv, one row per frame as tracked: written as it goes into frames.csv.partial (whole
 // lines, flushed every `flush_every` frames, so a crash keeps what was done) and renamed to
 // frames.csv when the run's outputs are written.
@@ -187,6 +207,7 @@ void WriteOutputs(const RunOptions& options, const System& slam, const RunSummar
   io::WriteTumTrajectory((dir / "keyframes.txt").string(), slam.KeyframeTrajectory());
   io::WriteFileAtomically((dir / "timing.csv").string(), TimingCsv(slam));
   io::WriteFileAtomically((dir / "loops.csv").string(), LoopsCsv(slam));
+  io::WriteFileAtomically((dir / "smoother.csv").string(), SmootherCsv(slam));
   io::WriteFileAtomically((dir / "summary.json").string(), summary.ToJson());
 }
 
@@ -222,6 +243,14 @@ std::string RunSummary::ToJson() const {
   j["median_extraction_ms"] = median_extraction_ms;
   j["median_smoother_ms"] = median_smoother_ms;
   j["p95_smoother_ms"] = p95_smoother_ms;
+  j["median_smoother_cpu_ms"] = median_smoother_cpu_ms;
+  j["p95_smoother_cpu_ms"] = p95_smoother_cpu_ms;
+  j["smoother_seconds"] = smoother_seconds;
+  j["smoother_cpu_seconds"] = smoother_cpu_seconds;
+  j["sequence_seconds"] = sequence_seconds;
+  j["keyframes_per_minute"] = keyframes_per_minute;
+  j["smoother_seconds_per_minute"] = smoother_seconds_per_minute;
+  j["smoother_cpu_seconds_per_minute"] = smoother_cpu_seconds_per_minute;
   j["wall_seconds"] = wall_seconds;
   if (ate) {
     const eval::Statistics& st = ate->statistics;
@@ -397,7 +426,7 @@ void FeedFrame(io::Dataset* dataset, std::size_t i, double timestamp, frontend::
 
 // Frame counts and timing quantiles of the finished run.
 void SummariseFrames(const System& slam, RunSummary* summary) {
-  std::vector<double> tracking, extraction, smoother;
+  std::vector<double> tracking, extraction, smoother, smoother_cpu;
   summary->frames = static_cast<int>(slam.frames().size());
   for (const FrameRecord& f : slam.frames()) {
     if (f.result.frame_id >= 0) {
@@ -422,6 +451,7 @@ void SummariseFrames(const System& slam, RunSummary* summary) {
   }
   for (const KeyframeRecord& k : slam.KeyframeRecords()) {
     smoother.push_back(k.summary.total_seconds * 1e3);
+    smoother_cpu.push_back(k.summary.cpu_seconds * 1e3);
   }
   summary->tracked_ratio =
       summary->frames > 0 ? static_cast<double>(summary->tracked_frames) / summary->frames : 0.0;
@@ -430,6 +460,20 @@ void SummariseFrames(const System& slam, RunSummary* summary) {
   summary->median_extraction_ms = Quantile(extraction, 0.5);
   summary->median_smoother_ms = Quantile(smoother, 0.5);
   summary->p95_smoother_ms = Quantile(smoother, 0.95);
+  summary->median_smoother_cpu_ms = Quantile(smoother_cpu, 0.5);
+  summary->p95_smoother_cpu_ms = Quantile(smoother_cpu, 0.95);
+  for (double ms : smoother) summary->smoother_seconds += ms * 1e-3;
+  for (double ms : smoother_cpu) summary->smoother_cpu_seconds += ms * 1e-3;
+  if (!slam.frames().empty()) {
+    summary->sequence_seconds =
+        slam.frames().back().result.timestamp - slam.frames().front().result.timestamp;
+  }
+  if (summary->sequence_seconds > 0) {
+    const double minutes = summary->sequence_seconds / 60.0;
+    summary->keyframes_per_minute = static_cast<double>(smoother.size()) / minutes;
+    summary->smoother_seconds_per_minute = summary->smoother_seconds / minutes;
+    summary->smoother_cpu_seconds_per_minute = summary->smoother_cpu_seconds / minutes;
+  }
   const frontend::LoopCloserSummary loops = slam.LoopSummary();
   summary->loops_detected = loops.detected;
   summary->loops_accepted = loops.accepted;

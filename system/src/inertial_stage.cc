@@ -17,6 +17,9 @@ void InertialOptions::Check() const {
   core::RequirePositive("InertialOptions", "gravity_magnitude", gravity_magnitude);
   core::RequirePositive("InertialOptions", "max_preintegration_seconds",
                         max_preintegration_seconds);
+  core::RequirePositive("InertialOptions", "keyframe_interval", keyframe_interval);
+  core::Require(keyframe_interval <= max_preintegration_seconds,
+                "InertialOptions.keyframe_interval must be <= max_preintegration_seconds");
   core::RequirePositive("InertialOptions", "static_max_translation", static_max_translation);
   core::RequirePositive("InertialOptions", "static_max_rotation_deg", static_max_rotation_deg);
   buffer.Check();

@@ -50,6 +50,12 @@ class StageWorker {
     if (thread_.joinable()) thread_.join();
   }
 
+  // Nothing queued and no item being handled.
+  bool idle() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return queue_.empty() && !busy_;
+  }
+
   std::exception_ptr error() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return error_;
@@ -65,10 +71,13 @@ class StageWorker {
         if (queue_.empty()) return;  // stopped and drained
         item = std::move(queue_.front());
         queue_.pop_front();
+        busy_ = true;
         cv_.notify_all();
       }
       try {
         handler_(std::move(item));
+        std::lock_guard<std::mutex> lock(mutex_);
+        busy_ = false;
       } catch (const std::exception& e) {
         Fail(std::make_exception_ptr(std::runtime_error(name_ + ": " + e.what())));
         return;
@@ -93,6 +102,7 @@ class StageWorker {
   std::condition_variable cv_;
   std::deque<T> queue_;
   bool stop_ = false;
+  bool busy_ = false;  // the handler runs
   std::exception_ptr error_;
   std::thread thread_;
 };

@@ -1,5 +1,6 @@
 #include "cairn/system/system.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <map>
@@ -40,7 +41,14 @@ System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
                    const frontend::PluginRegistry& plugins)
     : options(std::move(o)) {
   options.Check();
-  tracker = std::make_unique<frontend::Tracker>(options.tracker, rig, plugins);
+  frontend::TrackerOptions tracker_options = options.tracker;
+  if (options.inertial.enabled) {
+    tracker_options.forced_keyframe_interval =
+        tracker_options.forced_keyframe_interval > 0
+            ? std::min(tracker_options.forced_keyframe_interval, options.inertial.keyframe_interval)
+            : options.inertial.keyframe_interval;
+  }
+  tracker = std::make_unique<frontend::Tracker>(tracker_options, rig, plugins);
   if (!options.place_recognition.plugin.empty()) {
     place_recognizer = plugins.Create<frontend::PlaceRecognizer>(options.place_recognition.plugin,
                                                                  options.place_recognition.options);
@@ -77,6 +85,7 @@ System::Impl::Impl(SystemOptions o, const factors::CameraRig& rig,
     mapper_worker = std::make_unique<StageWorker<MapperJob>>(
         "smoother worker", options.queue_capacity,
         [this](MapperJob job) { RunMapper(std::move(job)); });
+    tracker->SetMapperIdleHook([this] { return mapper_worker->idle(); });
   }
 }
 

@@ -21,6 +21,7 @@ cairn_add_test(frontend frame_builder SOURCES frame_builder_test.cc
                DEPS cairn::frontend cairn::plugins opencv_imgproc)
 cairn_add_test(frontend local_mapper SOURCES local_mapper_test.cc
                DEPS cairn::frontend cairn_test_plugin_registry)
+cairn_add_test(frontend keyframe_decision SOURCES keyframe_decision_test.cc DEPS cairn::frontend)
 cairn_add_test(frontend tracker SOURCES tracker_test.cc
                DEPS cairn::frontend cairn::plugins cairn::sim cairn::io)
 

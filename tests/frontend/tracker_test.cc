@@ -1,6 +1,6 @@
 // Tracker on a short rendered stereo sequence with known poses (no back-end): initialised at the
 // true first pose, it recovers every later pose from its local map; the keyframe decision follows
-// min/max_frames_between_keyframes; keyframe updates carry the map content; the extractor gets
+// min/max_frames_between_keyframes (the eager rule) or makes fewer keyframes (ORB-SLAM's rule); keyframe updates carry the map content; the extractor gets
 // the last frame's inlier count.
 #include "cairn/frontend/tracker.h"
 
@@ -103,6 +103,40 @@ TEST(TrackerTest, KeyframesFollowTheFrameInterval) {
   EXPECT_GE(static_cast<int>(run.updates[0].landmarks.added.size()), o.min_init_points);
   EXPECT_EQ(run.updates[0].keyframes[0].observations.size(), run.updates[0].landmarks.added.size());
   EXPECT_LE(tracker.num_keyframes(), o.local_keyframes);
+}
+
+int CountKeyframes(const TrackedRun& run) {
+  int n = 0;
+  for (const FrameResult& r : run.results) {
+    EXPECT_EQ(r.state, TrackingState::kOk);
+    n += r.is_keyframe ? 1 : 0;
+  }
+  return n;
+}
+
+// ORB-SLAM's rule makes fewer keyframes than the eager rule on the same frames, and
+// a busy mapper fewer still: then only the frame interval or weak tracking makes one.
+TEST(TrackerTest, KeyframesNeedATrackingDropAndAnIdleMapper) {
+  const test::RenderedSequence& seq = Sequence();
+  TrackerOptions eager = StereoOptions();  // the default rule
+  Tracker eager_tracker(eager, seq.rig, BuiltinPlugins());
+  const int eager_keyframes = CountKeyframes(TrackAll(&eager_tracker));
+
+  TrackerOptions o = StereoOptions();
+  o.keyframe_rule = KeyframeRule::kOrbSlam;
+  Tracker idle_tracker(o, seq.rig, BuiltinPlugins());
+  const int idle_keyframes = CountKeyframes(TrackAll(&idle_tracker));
+
+  o.max_frames_between_keyframes = 8;
+  Tracker busy_tracker(o, seq.rig, BuiltinPlugins());
+  busy_tracker.SetMapperIdleHook([] { return false; });
+  const TrackedRun busy = TrackAll(&busy_tracker);
+  const int busy_keyframes = CountKeyframes(busy);
+  std::printf("keyframes over %zu frames: eager %d, idle mapper %d, busy mapper %d\n",
+              seq.times.size(), eager_keyframes, idle_keyframes, busy_keyframes);
+  EXPECT_LT(idle_keyframes, eager_keyframes);
+  EXPECT_LE(busy_keyframes, idle_keyframes);
+  EXPECT_GE(busy_keyframes, 2);  // the interval still makes keyframes
 }
 
 using test_support::RecordingPlugins;  // recording_plugins.h

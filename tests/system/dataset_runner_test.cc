@@ -152,6 +152,33 @@ TEST(DatasetRunnerTest, SummaryJsonHasTheDocumentedKeys) {
                           "wall_seconds", "keyframes", "landmarks", "warnings"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
+  // The back-end's share per minute of sequence: 20 frames at the sequence's rate.
+  const double seconds = summary.frames > 1 ? summary.sequence_seconds : 0.0;
+  EXPECT_GT(seconds, 0.0);
+  EXPECT_DOUBLE_EQ(j.at("sequence_seconds").get<double>(), seconds);
+  EXPECT_NEAR(j.at("keyframes_per_minute").get<double>(), summary.keyframes * 60.0 / seconds,
+              1e-9);
+  EXPECT_NEAR(j.at("smoother_seconds_per_minute").get<double>(),
+              j.at("smoother_seconds").get<double>() * 60.0 / seconds, 1e-9);
+  // smoother.csv: a header and one row per keyframe, its phases summing to at most the total.
+  std::ifstream csv(out / "smoother.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(csv, line));
+  EXPECT_EQ(line.rfind("keyframe,timestamp,window,fixed_keyframes,landmarks", 0), 0u) << line;
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    std::vector<double> v;
+    std::stringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 17u) << line;
+    EXPECT_GE(v[2], 1) << line;  // window
+    double phases = 0.0;
+    for (int c = 9; c < 15; ++c) phases += v[c];
+    EXPECT_LE(phases, v[15] + 1e-6) << line;
+    EXPECT_GT(v[16], 0.0) << line;  // thread CPU time
+    ++rows;
+  }
+  EXPECT_EQ(rows, summary.keyframes);
   std::filesystem::remove_all(out);
 }
 

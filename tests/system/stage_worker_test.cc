@@ -1,6 +1,7 @@
 // StageWorker (system/src/stage_worker.h), the bounded-queue thread of each real-time stage:
 // items are handled in order on the worker thread, Push blocks while the queue is full (never
-// drops), Stop drains the queue, a handler exception is kept and stops the stage.
+// drops), Stop drains the queue, idle() tells whether anything is queued or running, a handler
+// exception is kept and stops the stage.
 #include "stage_worker.h"
 
 #include <atomic>
@@ -57,6 +58,28 @@ TEST(StageWorkerTest, PushWaitsWhileTheQueueIsFull) {
   EXPECT_TRUE(pushed.load());
   worker.Stop();
   EXPECT_EQ(handled.load(), 4);
+}
+
+// idle(): false from the moment an item is queued until its handler returned.
+TEST(StageWorkerTest, IsIdleOnlyWithNothingQueuedOrRunning) {
+  std::mutex gate;
+  gate.lock();
+  std::atomic<bool> started{false};
+  StageWorker<int> worker("test stage", 2, [&](int) {
+    started = true;
+    std::lock_guard<std::mutex> lock(gate);
+  });
+  EXPECT_TRUE(worker.idle());
+  ASSERT_TRUE(worker.Push(0));
+  EXPECT_FALSE(worker.idle());  // queued or already running
+  while (!started) std::this_thread::yield();
+  EXPECT_FALSE(worker.idle());  // running, queue empty
+  gate.unlock();
+  for (int i = 0; i < 1000 && !worker.idle(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_TRUE(worker.idle());
+  worker.Stop();
 }
 
 TEST(StageWorkerTest, AHandlerErrorIsKeptAndStopsTheStage) {

@@ -171,6 +171,9 @@ struct SmootherSummary {
   double write_back_seconds = 0.0;
   double marginalization_seconds = 0.0;
   double total_seconds = 0.0;
+  // CPU time of the calling thread over the update (with solver.num_threads = 1, the whole
+  // update's CPU time; on a loaded machine it stays near the unloaded wall time).
+  double cpu_seconds = 0.0;
 };
 
 class Smoother {

@@ -1,5 +1,8 @@
-// Wall-clock intervals on the steady clock, for the timings in Summary structs.
+// Wall-clock intervals on the steady clock, for the timings in Summary structs, and the calling
+// thread's CPU time (figures that hold on a loaded machine).
 #pragma once
+
+#include <time.h>
 
 #include <chrono>
 
@@ -15,6 +18,14 @@ inline double MillisecondsBetween(SteadyClock::time_point a, SteadyClock::time_p
 // Seconds from `since` to now.
 inline double SecondsSince(SteadyClock::time_point since) {
   return std::chrono::duration<double>(SteadyClock::now() - since).count();
+}
+
+// CPU time consumed by the calling thread so far [s] (CLOCK_THREAD_CPUTIME_ID): unlike wall time,
+// it does not grow while other processes hold the cores.
+inline double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
 }
 
 }  // namespace cairn::core

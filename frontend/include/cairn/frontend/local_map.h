@@ -34,7 +34,7 @@ struct LocalLandmark {
   float angle = 0.0f;
   double creation_distance = 1.0;  // from the creating camera (m)
   backend::KeyframeId created_by = -1;
-  int created_at_keyframe_count = 0;  // LocalMap::keyframe_count() when created
+  int created_at_keyframe_count = 0;  // LocalMap::keyframes_added() when created
   int visible = 1;
   int found = 1;
   int keyframe_observations = 1;
@@ -84,6 +84,8 @@ class LocalMap {
   backend::KeyframeId newest_keyframe() const;
   backend::KeyframeId oldest_keyframe() const;
   int keyframe_count() const { return static_cast<int>(keyframe_order_.size()); }
+  // Keyframes added since construction or Clear() (not bounded by the window): landmark ages.
+  int keyframes_added() const { return keyframes_added_; }
 
   // ---- ids ----
   backend::KeyframeId NewKeyframeId() { return next_keyframe_id_++; }
@@ -104,6 +106,7 @@ class LocalMap {
   LandmarkTable archived_;
   std::map<backend::KeyframeId, std::unique_ptr<LocalKeyframe>> keyframes_;
   std::vector<backend::KeyframeId> keyframe_order_;
+  int keyframes_added_ = 0;
   backend::KeyframeId next_keyframe_id_ = 0;
   backend::LandmarkId next_landmark_id_ = 0;
 };

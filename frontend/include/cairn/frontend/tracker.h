@@ -40,12 +40,14 @@
 //     prediction is INERTIAL_ONLY (kInertialOnly, the predicted pose, no landmarks) for up to
 //     max_inertial_only_seconds; the next frame tracks from the IMU prior as usual, without
 //     relocalisation.
-//  6. keyframe decision (ORB-SLAM's NeedNewKeyFrame, simplified): a keyframe is made when
-//     min_frames_between_keyframes have passed and any of: max_frames_between_keyframes or
-//     max_keyframe_interval seconds since the last one; tracked inliers < keyframe_tracked_ratio *
-//     those of the last keyframe; (stereo/RGB-D) fewer than 100 close tracked points (measured
-//     depth, or the landmark's depth in the camera when the feature has none) while > 70 close
-//     untracked points (measured depth) exist.
+//  6. keyframe decision (keyframe_decision.h, keyframe_rule): eager (default): any of
+//     max_frames_between_keyframes or max_keyframe_interval since the last one, tracked inliers <
+//     keyframe_tracked_ratio * those of the last keyframe, or (stereo/RGB-D) fewer than 100 close
+//     tracked points (measured depth, or the landmark's depth in the camera when the feature has
+//     none) while > 70 close untracked points (measured depth) exist. orbslam (ORB-SLAM's
+//     NeedNewKeyFrame): a tracking drop against the reference keyframe's well-observed landmarks
+//     or the close-point rule, when the mapper is idle or the interval has passed or tracking is
+//     weak. forced_keyframe_interval (inertial modes) makes one regardless.
 //  7. a keyframe: LocalMapper::InsertKeyframe (new landmarks, landmark culling), then the
 //     KeyframeUpdate goes to the KeyframeSink (System: inline, or the mapping thread's queue).
 //     SyncFromMap() (called by the System after a window optimisation) copies the optimised
@@ -74,6 +76,7 @@
 #include "cairn/factors/camera_rig.h"
 #include "cairn/frontend/frame.h"
 #include "cairn/frontend/frame_builder.h"
+#include "cairn/frontend/keyframe_decision.h"
 #include "cairn/frontend/local_map.h"
 #include "cairn/frontend/local_mapper.h"
 #include "cairn/frontend/map_bootstrapper.h"
@@ -112,10 +115,18 @@ struct TrackerOptions {
   int min_inliers = 20;             // tracking OK with at least this many inliers (>= 3)
   PoseOptimizerOptions pose;
   // Keyframes.
+  // Keyframe decision (keyframe_decision.h: c0, c1a, c2, c1c, c3); the reference-count, weak and
+  // min-tracked fields serve the kOrbSlam rule.
+  KeyframeRule keyframe_rule = KeyframeRule::kEager;
   int min_frames_between_keyframes = 0;
   int max_frames_between_keyframes = 20;
   double max_keyframe_interval = 1.0;    // seconds, > 0
   double keyframe_tracked_ratio = 0.75;  // in (0, 1]
+  // >= 1 (2 while the map has < 3 keyframes); a stereo / RGB-D keyframe counts two (ORB-SLAM).
+  int keyframe_reference_min_observations = 3;
+  double keyframe_weak_ratio = 0.25;            // in [0, keyframe_tracked_ratio]
+  int keyframe_min_tracked = 15;                // >= 0
+  double forced_keyframe_interval = 0.0;  // seconds, >= 0 (0 = off)
   int local_keyframes = 8;               // keyframes whose landmarks form the local map (>= 1)
   // Map reuse: the local map also takes the landmarks of up to this many Map keyframes most
   // covisible with the reference keyframe that left the local window (ORB-SLAM's local map:
@@ -232,6 +243,8 @@ class Tracker {
   void SetMotionPriorHook(MotionPriorHook hook) { motion_prior_hook_ = std::move(hook); }
   void SetKeyframeCallback(KeyframeCallback callback) { keyframe_callback_ = std::move(callback); }
   void SetLostHook(LostHook hook) { lost_hook_ = std::move(hook); }
+  // Whether the mapper is idle (the keyframe decision's c1b); unset: always idle.
+  void SetMapperIdleHook(std::function<bool()> hook) { mapper_idle_hook_ = std::move(hook); }
   // Relocalisation in the Map set by SetMap (required first) through the tracker's matcher;
   // `recognizer` (its database: the Map's keyframes) and `features` are not owned and must
   // outlive the tracker. `options` get the tracker's measurement model
@@ -290,6 +303,10 @@ class Tracker {
   std::vector<backend::KeyframeId> NearbyMapKeyframes(const Frame& frame) const;
   // Keyframes. NeedKeyframe may complete the frame's stereo matching (the close-point test).
   bool NeedKeyframe(Frame* frame, double* extraction_ms);
+  // The reference keyframe's landmarks with >= keyframe_reference_min_observations observations,
+  // a stereo / RGB-D keyframe counting two as in ORB-SLAM (the last keyframe's tracked count when
+  // it left the local map).
+  int ReferenceTracked(const Frame& frame) const;
   bool NeedCloseKeyframe(Frame* frame, double* extraction_ms);
   void MakeKeyframe(Frame* frame);
   // Relocalisation (tracker_relocalization.cc). TryRelocalize: true when the frame is tracked
@@ -314,6 +331,7 @@ class Tracker {
   MotionPriorHook motion_prior_hook_;
   KeyframeCallback keyframe_callback_;
   LostHook lost_hook_;
+  std::function<bool()> mapper_idle_hook_;
   std::unique_ptr<Relocalizer> relocalizer_;
 
   TrackingState state_ = TrackingState::kNotInitialized;

@@ -51,6 +51,10 @@ struct InertialOptions {
   double gravity_magnitude = factors::kDefaultGravityMagnitude;  // [m/s^2]
   frontend::ImuBufferOptions buffer;
   double max_preintegration_seconds = 5.0;  // [s], > 0
+  // The tracker makes a keyframe at least this often, whatever the tracking (its
+  // forced_keyframe_interval; ORB-SLAM3 uses 0.5 s), so preintegration intervals stay short; the
+  // default equals the eager rule's max_keyframe_interval. [s], in (0, max_preintegration_seconds].
+  double keyframe_interval = 1.0;
   bool static_initialization = true;        // try the standstill initialiser first
   // The standstill test: the IMU's (accel / gyro std over static_init.window; loose by default,
   // for a multicopter's rotor vibration: EuRoC V1_01 at rest has an accel std of 1.1 m/s^2 and a
