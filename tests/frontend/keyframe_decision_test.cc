@@ -1,12 +1,21 @@
-// The keyframe decision's rules one at a time (keyframe_decision.h): the tracking drop c2 is
-// necessary for c1a/c1b/c1c, c3 forces a keyframe, c0 forbids one, the close-point rule is
-// evaluated at most once and only where it decides, and the eager rule keeps its old meaning.
+// The keyframe decision's rules one at a time (keyframe_decision.h). ORB-SLAM's: the tracking
+// drop c2 is necessary for c1a/c1b/c1c, c3 forces a keyframe, c0 forbids one, the close-point
+// rule is evaluated at most once and only where it decides. The eager rule (the default): any
+// condition alone. The rule names round-trip.
 #include "cairn/frontend/keyframe_decision.h"
+
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
 namespace cairn::frontend {
 namespace {
+
+KeyframeRules OrbSlam() {
+  KeyframeRules rules;
+  rules.rule = KeyframeRule::kOrbSlam;
+  return rules;
+}
 
 KeyframeEvidence Evidence(int tracked, int reference, bool idle = true) {
   KeyframeEvidence e;
@@ -19,14 +28,14 @@ KeyframeEvidence Evidence(int tracked, int reference, bool idle = true) {
 }
 
 TEST(KeyframeDecisionTest, NeedsATrackingDropWhenTheMapperIsIdle) {
-  const KeyframeRules rules;  // ratio 0.75
+  const KeyframeRules rules = OrbSlam();  // ratio 0.75
   EXPECT_FALSE(NeedKeyframe(rules, Evidence(80, 100)));
   EXPECT_FALSE(NeedKeyframe(rules, Evidence(75, 100)));  // strictly below the ratio
   EXPECT_TRUE(NeedKeyframe(rules, Evidence(74, 100)));
 }
 
 TEST(KeyframeDecisionTest, TimeAloneDoesNotMakeAKeyframe) {
-  const KeyframeRules rules;
+  const KeyframeRules rules = OrbSlam();
   KeyframeEvidence e = Evidence(90, 100);
   e.frames_since_keyframe = 1000;
   e.seconds_since_keyframe = 50.0;
@@ -34,7 +43,7 @@ TEST(KeyframeDecisionTest, TimeAloneDoesNotMakeAKeyframe) {
 }
 
 TEST(KeyframeDecisionTest, ABusyMapperWaitsForTheIntervalOrWeakTracking) {
-  const KeyframeRules rules;  // max_frames 20, max_interval 1 s, weak ratio 0.25
+  const KeyframeRules rules = OrbSlam();  // max_frames 20, max_interval 1 s, weak ratio 0.25
   KeyframeEvidence e = Evidence(60, 100, /*idle=*/false);
   EXPECT_FALSE(NeedKeyframe(rules, e));  // dropped, but the mapper is busy
   e.frames_since_keyframe = 20;
@@ -50,14 +59,14 @@ TEST(KeyframeDecisionTest, ABusyMapperWaitsForTheIntervalOrWeakTracking) {
 }
 
 TEST(KeyframeDecisionTest, TooFewTrackedPointsMakeNoKeyframe) {
-  KeyframeRules rules;
+  KeyframeRules rules = OrbSlam();
   rules.min_tracked = 15;
   EXPECT_FALSE(NeedKeyframe(rules, Evidence(15, 100)));
   EXPECT_TRUE(NeedKeyframe(rules, Evidence(16, 100)));
 }
 
 TEST(KeyframeDecisionTest, TheClosePointRuleReplacesTheDropAndRunsOnlyWhereItDecides) {
-  const KeyframeRules rules;
+  const KeyframeRules rules = OrbSlam();
   int calls = 0;
   KeyframeEvidence e = Evidence(90, 100);
   e.need_close_points = [&calls] {
@@ -83,7 +92,7 @@ TEST(KeyframeDecisionTest, TheClosePointRuleReplacesTheDropAndRunsOnlyWhereItDec
 }
 
 TEST(KeyframeDecisionTest, MinFramesForbidsAndTheForcedIntervalForces) {
-  KeyframeRules rules;
+  KeyframeRules rules = OrbSlam();
   rules.min_frames = 6;
   rules.forced_interval = 0.5;
   KeyframeEvidence e = Evidence(10, 100);  // dropped
@@ -98,8 +107,8 @@ TEST(KeyframeDecisionTest, MinFramesForbidsAndTheForcedIntervalForces) {
 }
 
 TEST(KeyframeDecisionTest, TheEagerRuleMakesAKeyframeOnAnyCondition) {
-  KeyframeRules rules;
-  rules.rule = KeyframeRule::kEager;
+  const KeyframeRules rules;  // the default
+  ASSERT_EQ(rules.rule, KeyframeRule::kEager);
   KeyframeEvidence e = Evidence(90, 100, /*idle=*/false);
   EXPECT_FALSE(NeedKeyframe(rules, e));
   e.frames_since_keyframe = 20;
@@ -113,6 +122,14 @@ TEST(KeyframeDecisionTest, TheEagerRuleMakesAKeyframeOnAnyCondition) {
   e.tracked = 90;
   e.need_close_points = [] { return true; };
   EXPECT_TRUE(NeedKeyframe(rules, e));
+}
+
+TEST(KeyframeDecisionTest, RuleNamesRoundTrip) {
+  for (KeyframeRule r : {KeyframeRule::kEager, KeyframeRule::kOrbSlam}) {
+    EXPECT_EQ(KeyframeRuleFromString(ToString(r)), r);
+  }
+  EXPECT_STREQ(ToString(KeyframeRule::kOrbSlam), "orbslam");
+  EXPECT_THROW(KeyframeRuleFromString("sometimes"), std::invalid_argument);
 }
 
 }  // namespace

@@ -59,8 +59,10 @@ TEST_F(RelocalizerTest, RelocalisesFramesBetweenKeyframesAtTheirTruePose) {
   const test::RenderedSequence& seq = Sequence();
   ASSERT_GE(Map().map().num_keyframes(), 3);
   int tried = 0;
-  for (std::size_t k = 3; k < seq.times.size(); k += 6) {
-    if (Map().keyframe_frames.count(static_cast<std::int64_t>(k))) continue;
+  for (std::size_t start = 3; start < seq.times.size(); start += 6) {
+    std::size_t k = start;  // the first frame from `start` on that is not a keyframe
+    while (k < seq.times.size() && Map().keyframe_frames.count(static_cast<std::int64_t>(k))) ++k;
+    if (k >= seq.times.size()) break;
     ++tried;
     const Frame frame = BuildFrame(seq.times[k], seq.images[k]);
     RelocalizationSummary summary;
