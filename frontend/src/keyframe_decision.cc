@@ -36,8 +36,8 @@ bool NeedKeyframe(const KeyframeRules& rules, const KeyframeEvidence& e) {
   const bool dropped = e.tracked < rules.tracked_ratio * e.reference_tracked;
   const bool c2 = e.tracked > rules.min_tracked && (dropped || need_close());
   if (!c2) return false;
-  const bool c1a = e.frames_since_keyframe >= rules.max_frames ||
-                   e.seconds_since_keyframe >= rules.max_interval;
+  const bool c1a =
+      e.frames_since_keyframe >= rules.max_frames || e.seconds_since_keyframe >= rules.max_interval;
   if (c1a || e.mapper_idle) return true;
   const bool weak = e.tracked < rules.weak_ratio * e.reference_tracked;
   return e.need_close_points && (weak || need_close());

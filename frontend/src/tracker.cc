@@ -366,9 +366,9 @@ bool Tracker::NeedKeyframe(Frame* frame, double* extraction_ms) {
 int Tracker::ReferenceTracked(const Frame& frame) const {
   const LocalKeyframe* kf = local_map_.FindKeyframe(frame.reference_keyframe);
   if (kf == nullptr) return last_keyframe_tracked_;
-  const int min_observations =
-      local_map_.keyframe_count() < 3 ? std::min(2, options_.keyframe_reference_min_observations)
-                                      : options_.keyframe_reference_min_observations;
+  const int min_observations = local_map_.keyframe_count() < 3
+                                   ? std::min(2, options_.keyframe_reference_min_observations)
+                                   : options_.keyframe_reference_min_observations;
   // ORB-SLAM counts a stereo / RGB-D keyframe observation twice.
   const int per_keyframe = options_.mode == SensorMode::kMono ? 1 : 2;
   int n = 0;

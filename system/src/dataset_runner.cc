@@ -113,13 +113,12 @@ std::string SmootherCsv(const System& slam) {
   out << std::setprecision(17);
   for (const KeyframeRecord& k : slam.KeyframeRecords()) {
     const backend::SmootherSummary& s = k.summary;
-    out << k.id << ',' << k.timestamp << ',' << s.window_size << ',' << s.num_fixed_keyframes
-        << ',' << s.num_landmarks << ',' << s.num_residuals << ',' << s.iterations << ','
-        << s.outliers_removed << ',' << s.left_window.size() << ',' << s.build_seconds * 1e3
-        << ',' << s.solve_seconds * 1e3 << ',' << s.outlier_seconds * 1e3 << ','
-        << s.resolve_seconds * 1e3 << ',' << s.write_back_seconds * 1e3 << ','
-        << s.marginalization_seconds * 1e3 << ',' << s.total_seconds * 1e3 << ','
-        << s.cpu_seconds * 1e3 << '\n';
+    out << k.id << ',' << k.timestamp << ',' << s.window_size << ',' << s.num_fixed_keyframes << ','
+        << s.num_landmarks << ',' << s.num_residuals << ',' << s.iterations << ','
+        << s.outliers_removed << ',' << s.left_window.size() << ',' << s.build_seconds * 1e3 << ','
+        << s.solve_seconds * 1e3 << ',' << s.outlier_seconds * 1e3 << ',' << s.resolve_seconds * 1e3
+        << ',' << s.write_back_seconds * 1e3 << ',' << s.marginalization_seconds * 1e3 << ','
+        << s.total_seconds * 1e3 << ',' << s.cpu_seconds * 1e3 << '\n';
   }
   return out.str();
 }

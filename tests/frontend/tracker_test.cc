@@ -1,7 +1,7 @@
 // Tracker on a short rendered stereo sequence with known poses (no back-end): initialised at the
 // true first pose, it recovers every later pose from its local map; the keyframe decision follows
-// min/max_frames_between_keyframes (the eager rule) or makes fewer keyframes (ORB-SLAM's rule); keyframe updates carry the map content; the extractor gets
-// the last frame's inlier count.
+// min/max_frames_between_keyframes (the eager rule) or makes fewer keyframes (ORB-SLAM's rule);
+// keyframe updates carry the map content; the extractor gets the last frame's inlier count.
 #include "cairn/frontend/tracker.h"
 
 #include <cmath>

@@ -156,8 +156,7 @@ TEST(DatasetRunnerTest, SummaryJsonHasTheDocumentedKeys) {
   const double seconds = summary.frames > 1 ? summary.sequence_seconds : 0.0;
   EXPECT_GT(seconds, 0.0);
   EXPECT_DOUBLE_EQ(j.at("sequence_seconds").get<double>(), seconds);
-  EXPECT_NEAR(j.at("keyframes_per_minute").get<double>(), summary.keyframes * 60.0 / seconds,
-              1e-9);
+  EXPECT_NEAR(j.at("keyframes_per_minute").get<double>(), summary.keyframes * 60.0 / seconds, 1e-9);
   EXPECT_NEAR(j.at("smoother_seconds_per_minute").get<double>(),
               j.at("smoother_seconds").get<double>() * 60.0 / seconds, 1e-9);
   // smoother.csv: a header and one row per keyframe, its phases summing to at most the total.

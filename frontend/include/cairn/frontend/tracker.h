@@ -124,10 +124,10 @@ struct TrackerOptions {
   double keyframe_tracked_ratio = 0.75;  // in (0, 1]
   // >= 1 (2 while the map has < 3 keyframes); a stereo / RGB-D keyframe counts two (ORB-SLAM).
   int keyframe_reference_min_observations = 3;
-  double keyframe_weak_ratio = 0.25;            // in [0, keyframe_tracked_ratio]
-  int keyframe_min_tracked = 15;                // >= 0
+  double keyframe_weak_ratio = 0.25;      // in [0, keyframe_tracked_ratio]
+  int keyframe_min_tracked = 15;          // >= 0
   double forced_keyframe_interval = 0.0;  // seconds, >= 0 (0 = off)
-  int local_keyframes = 8;               // keyframes whose landmarks form the local map (>= 1)
+  int local_keyframes = 8;                // keyframes whose landmarks form the local map (>= 1)
   // Map reuse: the local map also takes the landmarks of up to this many Map keyframes most
   // covisible with the reference keyframe that left the local window (ORB-SLAM's local map:
   // revisited places are matched to their old landmarks, which bounds drift); 0 = off.

@@ -83,11 +83,11 @@ struct RunSummary {
   double p95_smoother_ms = 0.0;
   double median_smoother_cpu_ms = 0.0;  // the updates' thread CPU time (SmootherSummary)
   double p95_smoother_cpu_ms = 0.0;
-  double smoother_seconds = 0.0;   // all smoother updates together [s]
+  double smoother_seconds = 0.0;  // all smoother updates together [s]
   double smoother_cpu_seconds = 0.0;
-  double sequence_seconds = 0.0;   // from the first to the last frame tracked [s]
-  double keyframes_per_minute = 0.0;           // keyframes made / sequence minutes
-  double smoother_seconds_per_minute = 0.0;    // smoother_seconds / sequence minutes
+  double sequence_seconds = 0.0;             // from the first to the last frame tracked [s]
+  double keyframes_per_minute = 0.0;         // keyframes made / sequence minutes
+  double smoother_seconds_per_minute = 0.0;  // smoother_seconds / sequence minutes
   double smoother_cpu_seconds_per_minute = 0.0;
   double wall_seconds = 0.0;
   bool has_ground_truth = false;          // the dataset has ground truth

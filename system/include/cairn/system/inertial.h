@@ -55,7 +55,7 @@ struct InertialOptions {
   // forced_keyframe_interval; ORB-SLAM3 uses 0.5 s), so preintegration intervals stay short; the
   // default equals the eager rule's max_keyframe_interval. [s], in (0, max_preintegration_seconds].
   double keyframe_interval = 1.0;
-  bool static_initialization = true;        // try the standstill initialiser first
+  bool static_initialization = true;  // try the standstill initialiser first
   // The standstill test: the IMU's (accel / gyro std over static_init.window; loose by default,
   // for a multicopter's rotor vibration: EuRoC V1_01 at rest has an accel std of 1.1 m/s^2 and a
   // gyro std of 0.08 rad/s) AND the keyframes' visual motion over the window (at most
