@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
+#include <map>
 #include <memory>
+#include <optional>
+#include <set>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -48,6 +52,7 @@ void SmootherOptions::Check() const {
   const core::Checker check("SmootherOptions");
   if (window_size < 2) check.Fail("window_size must be >= 2");
   if (num_covisible_keyframes < 0) check.Fail("num_covisible_keyframes must be >= 0");
+  if (max_fixed_keyframes < 0) check.Fail("max_fixed_keyframes must be >= 0");
   if (num_covisible_keyframes > 0 && leave_policy == LeavePolicy::kMarginalize) {
     check.Fail("num_covisible_keyframes must be 0 with leave_policy kMarginalize");
   }
@@ -245,6 +250,7 @@ std::vector<const Observation*> Smoother::Impl::SelectObservations(
       if (IsActive(o.landmark_id, k)) candidates.insert(o.landmark_id);
     }
   }
+  const std::optional<std::set<KeyframeId>> fixed = SelectFixedKeyframes(optimized, candidates);
   std::vector<const Observation*> observations;
   for (LandmarkId l : candidates) {
     const Landmark& landmark = map.landmark(l);
@@ -252,6 +258,9 @@ std::vector<const Observation*> Smoother::Impl::SelectObservations(
     bool strong = false;
     for (const ObservationRef& r : landmark.observations) {
       if (marginalize && !Conditioning() && optimized.count(r.keyframe_id) == 0) continue;
+      if (fixed && optimized.count(r.keyframe_id) == 0 && fixed->count(r.keyframe_id) == 0) {
+        continue;
+      }
       if (!IsActive(l, r.keyframe_id)) continue;
       const Observation* o = map.keyframe(r.keyframe_id).FindObservation(r.camera_index, l);
       obs.push_back(o);
@@ -269,6 +278,29 @@ std::vector<const Observation*> Smoother::Impl::SelectObservations(
     }
   }
   return observations;
+}
+
+// max_fixed_keyframes > 0: the keyframes outside `optimized` observing the most `candidates`
+// (ties: the newest); nullopt: no limit.
+std::optional<std::set<KeyframeId>> Smoother::Impl::SelectFixedKeyframes(
+    const std::set<KeyframeId>& optimized, const std::set<LandmarkId>& candidates) const {
+  if (options.max_fixed_keyframes <= 0) return std::nullopt;
+  std::map<KeyframeId, int> shared;
+  for (LandmarkId l : candidates) {
+    for (const ObservationRef& r : map.landmark(l).observations) {
+      if (optimized.count(r.keyframe_id) == 0) ++shared[r.keyframe_id];
+    }
+  }
+  std::vector<std::pair<int, KeyframeId>> ranked;
+  ranked.reserve(shared.size());
+  for (const auto& [k, n] : shared) ranked.emplace_back(n, k);
+  std::sort(ranked.begin(), ranked.end(), std::greater<>());  // most shared, then newest
+  std::set<KeyframeId> fixed;
+  for (const auto& [n, k] : ranked) {
+    if (static_cast<int>(fixed.size()) >= options.max_fixed_keyframes) break;
+    fixed.insert(k);
+  }
+  return fixed;
 }
 
 void Smoother::Impl::AddVisualResiduals(const std::vector<const Observation*>& observations,

@@ -7,6 +7,7 @@
 #include <deque>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <utility>
 #include <vector>
@@ -96,6 +97,8 @@ class Smoother::Impl {
   bool IsActive(LandmarkId l, KeyframeId k) const;
   std::vector<const Observation*> SelectObservations(const std::set<KeyframeId>& optimized,
                                                      WindowProblem* p) const;
+  std::optional<std::set<KeyframeId>> SelectFixedKeyframes(
+      const std::set<KeyframeId>& optimized, const std::set<LandmarkId>& candidates) const;
   void AddVisualResiduals(const std::vector<const Observation*>& observations,
                           WindowProblem* p) const;
   void AddImuResiduals(const std::set<KeyframeId>& optimized, WindowProblem* p) const;

@@ -200,6 +200,7 @@ void BindTracker(const io::ConfigNode& node, SystemOptions* system) {
 void BindSmoother(const io::ConfigNode& node, backend::SmootherOptions* o) {
   node.Get("window_size", &o->window_size);
   node.Get("num_covisible_keyframes", &o->num_covisible_keyframes);
+  node.Get("max_fixed_keyframes", &o->max_fixed_keyframes);
   node.Get("min_covisibility_weight", &o->min_covisibility_weight);
   node.GetEnum("leave_policy", &o->leave_policy, &backend::LeavePolicyFromString);
   BindSolver(node, &o->solver);

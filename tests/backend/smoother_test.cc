@@ -44,6 +44,7 @@ TEST(SmootherOptionsTest, DefaultsPassAndBadFieldsAreNamed) {
       },
       "num_covisible_keyframes");
   expect_bad([](SmootherOptions& o) { o.min_covisibility_weight = 0; }, "min_covisibility_weight");
+  expect_bad([](SmootherOptions& o) { o.max_fixed_keyframes = -1; }, "max_fixed_keyframes");
   expect_bad([](SmootherOptions& o) { o.solver.linear_solver = ceres::DENSE_QR; },
              "solver.linear_solver");
   expect_bad([](SmootherOptions& o) { o.solver.loss_scale = 0.0; }, "solver.loss_scale");
@@ -349,6 +350,7 @@ struct RunResult {
   int marginalized = 0;
   double max_window = 0;
   int priors = 0;
+  int max_fixed = 0;  // largest SmootherSummary::num_fixed_keyframes
 };
 
 RunResult RunStream(const test::SyntheticStereoStream& stream, const SmootherOptions& options) {
@@ -373,6 +375,7 @@ RunResult RunStream(const test::SyntheticStereoStream& stream, const SmootherOpt
     out.outliers_removed += s.outliers_removed;
     out.marginalized += s.marginalized_keyframes;
     out.max_window = std::max<double>(out.max_window, s.window_size);
+    out.max_fixed = std::max(out.max_fixed, s.num_fixed_keyframes);
     out.estimate.clear();
     const auto lock = smoother.map().ReadLock();
     for (size_t j = 0; j <= k; ++j) {
@@ -473,6 +476,31 @@ TEST(SmootherTest, SparseSchurAndCovisibleKeyframesAgreeWithDefaults) {
   EXPECT_LT(e_dense, 0.02);
   EXPECT_LT(PositionRmse(stream, r_covisible.estimate), 0.02);
   EXPECT_GT(r_covisible.max_window, covisible.window_size);  // extras were selected
+}
+
+// max_fixed_keyframes bounds the fixed keyframes of each problem (a short window whose landmarks
+// long-lived keyframes also see); holding only the most covisible ones keeps the accuracy.
+TEST(SmootherTest, MaxFixedKeyframesBoundsTheProblemAndKeepsTheAccuracy) {
+  test::StereoStreamOptions so;
+  so.num_keyframes = 40;
+  so.target_observations = 60;
+  so.seed = 7;
+  const test::SyntheticStereoStream stream = test::SyntheticStereoStream::Generate(so);
+  SmootherOptions all;
+  all.window_size = 4;
+  all.max_fixed_keyframes = 0;
+  SmootherOptions few = all;
+  few.max_fixed_keyframes = 2;
+  const RunResult r_all = RunStream(stream, all);
+  const RunResult r_few = RunStream(stream, few);
+  const double e_all = PositionRmse(stream, r_all.estimate);
+  const double e_few = PositionRmse(stream, r_few.estimate);
+  std::printf("fixed keyframes: all %d (RMSE %.4f m), at most 2 (RMSE %.4f m)\n", r_all.max_fixed,
+              e_all, e_few);
+  EXPECT_GT(r_all.max_fixed, 2);  // the limit binds
+  EXPECT_LE(r_few.max_fixed, 2);
+  EXPECT_GE(r_few.max_fixed, 1);
+  EXPECT_LT(e_few, std::max(1.5 * e_all, 0.01));
 }
 
 // 5 % of the re-observations are replaced by random pixels: they must be rejected by the
