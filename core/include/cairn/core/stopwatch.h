@@ -2,7 +2,7 @@
 // thread's CPU time (figures that hold on a loaded machine).
 #pragma once
 
-#include <time.h>
+#include <ctime>
 
 #include <chrono>
 
@@ -23,7 +23,7 @@ inline double SecondsSince(SteadyClock::time_point since) {
 // CPU time consumed by the calling thread so far [s] (CLOCK_THREAD_CPUTIME_ID): unlike wall time,
 // it does not grow while other processes hold the cores.
 inline double ThreadCpuSeconds() {
-  timespec ts{};
+  std::timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
 }
