@@ -2,9 +2,8 @@
 // thread's CPU time (figures that hold on a loaded machine).
 #pragma once
 
-#include <ctime>
-
 #include <chrono>
+#include <ctime>
 
 namespace cairn::core {
 
