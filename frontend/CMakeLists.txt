@@ -7,6 +7,7 @@ cairn_add_library(frontend
     src/keyframe_features.cc
     src/loop_closer.cc
     src/loop_verification.cc
+    src/mask_provider.cc
     src/matcher.cc
     src/place_recognizer.cc
     src/plugin_options.cc
@@ -18,10 +19,12 @@ target_include_directories(cairn_frontend SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 # map bootstrapper (two-view initialisation), the tracker (association, pose-only optimisation,
 # keyframe decision), the local mapper, and geometric verification (OpenGV minimal solvers in
 # RANSAC, Sim(3)/SE(3) refinement). Only the Map's types of the back-end are used.
-find_package(OpenCV 4.6 REQUIRED COMPONENTS calib3d)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS calib3d video)
 find_package(opengv REQUIRED)
 target_sources(cairn_frontend PRIVATE
   src/absolute_pose_ransac.cc
+  src/dynamic_filter.cc
+  src/dynamic_stage.cc
   src/frame.cc
   src/frame_builder.cc
   src/imu_buffer.cc
@@ -38,7 +41,8 @@ target_sources(cairn_frontend PRIVATE
   src/stereo.cc
   src/tracker.cc
   src/tracker_association.cc
+  src/tracker_dynamic.cc
   src/tracker_relocalization.cc
   src/triangulation.cc
   src/two_view_refinement.cc)
-target_link_libraries(cairn_frontend PUBLIC cairn::map opencv_calib3d PRIVATE opengv)
+target_link_libraries(cairn_frontend PUBLIC cairn::map opencv_calib3d PRIVATE opengv opencv_video)

@@ -9,6 +9,9 @@ add_subdirectory(orb)
 add_subdirectory(superpoint_lightglue)
 add_subdirectory(alike)
 add_subdirectory(bow)
+# Mask providers (frontend/mask_provider.h).
+add_subdirectory(ground_truth_mask)
+add_subdirectory(onnx_segmentation)
 
 # Keep last: the registry of every plugin added above.
 cairn_add_plugin_registry(cairn_plugins BUILTIN)

@@ -100,6 +100,7 @@ void Run(const RunArgs& args) {
   dataset_options.ground_truth_path = args.ground_truth;
   dataset_options.calibration_path = args.calibration;
   dataset_options.times_path = args.times;
+  dataset_options.load_masks = cairn::system::NeedsDatasetMasks(options);
   if (options.tracker.mode != cairn::frontend::SensorMode::kStereo &&
       kind != cairn::io::DatasetKind::kTumRgbd) {
     // Only the first camera is needed.

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <exception>
+#include <functional>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -13,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cairn/core/stopwatch.h"
+#include "dynamic_stage.h"
 
 namespace cairn::frontend {
 
@@ -50,6 +52,7 @@ void FrameBuilderOptions::Check() const {
   stereo.Check();
   if (!(min_depth >= 0)) fail("min_depth", "must be >= 0");
   if (!(max_depth > min_depth)) fail("max_depth", "must be > min_depth");
+  dynamic.Check();
 }
 
 // ---- extraction worker ----------------------------------------------------------------------
@@ -146,6 +149,10 @@ FrameBuilder::FrameBuilder(FrameBuilderOptions options, const factors::CameraRig
                             TrackedBodyOffset(options_.mode, rig).Inverse() * rig.body_from_cam(0));
   }
   extractor_ = plugins.CreateFeatureExtractor(options_.features, options_.extractor_options);
+  if (options_.dynamic.enabled) {
+    dynamic_ = std::make_unique<internal::DynamicStage>(options_.dynamic, tracking_rig_.camera(0),
+                                                        plugins);
+  }
   if (stereo) {
     right_extractor_ =
         plugins.CreateFeatureExtractor(options_.features, options_.extractor_options);
@@ -162,6 +169,36 @@ FrameBuilder::~FrameBuilder() = default;
 
 double FrameBuilder::baseline() const { return rectifier_ ? rectifier_->baseline() : 0.0; }
 double FrameBuilder::fx() const { return rectifier_ ? rectifier_->fx() : 0.0; }
+
+const DynamicFrameReport& FrameBuilder::last_dynamic_report() const {
+  return dynamic_ ? dynamic_->report() : no_dynamic_report_;
+}
+
+bool FrameBuilder::NeedsDatasetMasks() const {
+  return options_.dynamic.NeedsDatasetMasks();
+}
+
+cv::Mat FrameBuilder::BeginDynamic(const Frame& frame, const cv::Mat& image,
+                                   const std::vector<cv::Mat>& dataset_masks) {
+  if (!dynamic_) return cv::Mat();
+  const cv::Mat dataset_mask = dataset_masks.empty() ? cv::Mat() : dataset_masks[0];
+  std::function<cv::Mat(const cv::Mat&)> to_tracking;
+  if (rectifier_) {
+    to_tracking = [this](const cv::Mat& m) {
+      cv::Mat rectified;
+      rectifier_->RectifyOne(0, m, &rectified);
+      return rectified;
+    };
+  }
+  return dynamic_->BeginFrame(frame.id, frame.timestamp, image, dataset_mask, to_tracking);
+}
+
+FeatureSet FrameBuilder::ExtractCamera0(const cv::Mat& gray, const cv::Mat& mask,
+                                        const cv::Mat& depth) {
+  FeatureSet features = extractor_->Extract(gray, mask);
+  if (dynamic_) dynamic_->Filter(gray, depth, &features);
+  return features;
+}
 
 void FrameBuilder::SetLastMatchCount(int matches) {
   extractor_->SetLastMatchCount(matches);
@@ -180,7 +217,7 @@ void FrameBuilder::CheckSize(const cv::Mat& m, int camera, const std::string& wh
 }
 
 Frame FrameBuilder::Build(double timestamp, const std::vector<cv::Mat>& images,
-                          const cv::Mat& depth) {
+                          const cv::Mat& depth, const std::vector<cv::Mat>& dataset_masks) {
   const int needed = options_.mode == SensorMode::kStereo ? 2 : 1;
   if (static_cast<int>(images.size()) != needed) {
     throw std::invalid_argument(std::string("Tracker: ") + ToString(options_.mode) + " takes " +
@@ -191,43 +228,48 @@ Frame FrameBuilder::Build(double timestamp, const std::vector<cv::Mat>& images,
   frame.id = next_frame_id_++;
   frame.timestamp = timestamp;
   if (options_.mode == SensorMode::kStereo) {
-    BuildStereo(images, &frame);
+    BuildStereo(images, dataset_masks, &frame);
   } else {
-    BuildMonoOrRgbd(images, depth, &frame);
+    BuildMonoOrRgbd(images, depth, dataset_masks, &frame);
   }
   return frame;
 }
 
-void FrameBuilder::BuildStereo(const std::vector<cv::Mat>& images, Frame* frame) {
+void FrameBuilder::BuildStereo(const std::vector<cv::Mat>& images,
+                               const std::vector<cv::Mat>& dataset_masks, Frame* frame) {
   const cv::Mat left = ToGray(images[0], "the left image");
   const cv::Mat right = ToGray(images[1], "the right image");
   CheckSize(left, 0, "the left image");
   CheckSize(right, 1, "the right image");
   cv::Mat left_rect;
   rectifier_->RectifyOne(0, left, &left_rect);
+  const cv::Mat mask = BeginDynamic(*frame, images[0], dataset_masks);
   frame->images = {left_rect};
   frame->pending_right = right;
   if (options_.stereo_every_frame && options_.parallel_extraction) {
     cv::Mat right_rect;
     rectifier_->RectifyOne(1, right, &right_rect);
     right_worker_->Submit(right_extractor_.get(), right_rect);
-    frame->features = {extractor_->Extract(left_rect)};
+    frame->features = {ExtractCamera0(left_rect, mask, cv::Mat())};
     FeatureSet right_features = right_worker_->Wait();
     frame->ResetAssociations();
     MatchStereo(right_rect, std::move(right_features), frame);
   } else {
-    frame->features = {extractor_->Extract(left_rect)};
+    frame->features = {ExtractCamera0(left_rect, mask, cv::Mat())};
     frame->ResetAssociations();
     if (options_.stereo_every_frame) CompleteStereo(frame);
   }
 }
 
 void FrameBuilder::BuildMonoOrRgbd(const std::vector<cv::Mat>& images, const cv::Mat& depth,
-                                   Frame* frame) {
+                                   const std::vector<cv::Mat>& dataset_masks, Frame* frame) {
   const cv::Mat gray = ToGray(images[0], "the image");
   CheckSize(gray, 0, "the image");
   frame->images = {gray};
-  frame->features = {extractor_->Extract(gray)};
+  const cv::Mat mask = BeginDynamic(*frame, images[0], dataset_masks);
+  const bool rgbd_depth = options_.mode == SensorMode::kRgbd && depth.type() == CV_32FC1 &&
+                          depth.size() == gray.size();
+  frame->features = {ExtractCamera0(gray, mask, rgbd_depth ? depth : cv::Mat())};
   frame->ResetAssociations();
   if (options_.mode == SensorMode::kRgbd) ReadDepth(depth, frame);
 }

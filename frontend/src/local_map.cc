@@ -21,7 +21,9 @@ void LocalMap::AddLandmark(backend::LandmarkId id, std::unique_ptr<LocalLandmark
 std::vector<backend::LandmarkId> LocalMap::LandmarkIds() const {
   std::vector<backend::LandmarkId> ids;
   ids.reserve(landmarks_.size());
-  for (const auto& [id, l] : landmarks_) ids.push_back(id);
+  for (const auto& [id, l] : landmarks_) {
+    if (!l->seen_moving) ids.push_back(id);
+  }
   return ids;
 }
 

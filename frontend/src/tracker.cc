@@ -73,6 +73,7 @@ void TrackerOptions::Check() const {
   if (redundant_keyframe_observers < 1) check.Fail("redundant_keyframe_observers must be >= 1");
   if (max_lost_frames < 1) check.Fail("max_lost_frames must be >= 1");
   if (!(max_inertial_only_seconds >= 0)) check.Fail("max_inertial_only_seconds must be >= 0");
+  dynamic.Check();
 }
 
 FrameBuilderOptions ToFrameBuilderOptions(const TrackerOptions& o) {
@@ -85,6 +86,7 @@ FrameBuilderOptions ToFrameBuilderOptions(const TrackerOptions& o) {
   b.max_depth = o.max_depth;
   b.stereo_every_frame = o.stereo_every_frame;
   b.parallel_extraction = o.parallel_extraction;
+  b.dynamic = o.dynamic;
   return b;
 }
 
@@ -148,12 +150,17 @@ FrameResult Tracker::Track(double timestamp, const std::vector<cv::Mat>& images,
   if (!std::isfinite(timestamp)) throw std::invalid_argument("Tracker: non-finite timestamp");
   const Clock::time_point t0 = Clock::now();
   frame_builder_->SetLastMatchCount(last_match_count_);
-  Frame frame = frame_builder_->Build(timestamp, images, depth);
+  Frame frame = frame_builder_->Build(timestamp, images, depth, std::exchange(dataset_masks_, {}));
   FrameResult result;
   result.frame_id = frame.id;
   result.timestamp = timestamp;
   result.num_features = frame.num_features();
   result.timing.extraction = core::MillisecondsBetween(t0, Clock::now());
+  if (const DynamicFrameReport& d = frame_builder_->last_dynamic_report(); d.ran) {
+    result.dynamic_rejected = d.rejected();
+    result.timing.dynamic = d.mask_ms + d.filter_ms;
+    result.moving_landmarks = CullMovingLandmarks(d);
+  }
   if (state_ == TrackingState::kNotInitialized) {
     Initialize(&frame, &result);
   } else {

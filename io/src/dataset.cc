@@ -151,6 +151,12 @@ void BindDatasetOptions(const ConfigNode& node, DatasetOptions* o) {
   node.Get("keep_frames_without_depth", &o->keep_frames_without_depth);
   node.GetEnum("tum_intrinsics", &o->tum_intrinsics, &TumIntrinsicsFromString);
   node.Get("times_path", &o->times_path);
+  node.Get("load_masks", &o->load_masks);
+}
+
+std::string MaskPathOf(const std::string& image_path) {
+  const fs::path image(image_path);
+  return (image.parent_path().parent_path() / "mask" / image.filename()).string();
 }
 
 std::unique_ptr<Dataset> OpenDataset(DatasetKind kind, const std::string& path,
@@ -229,6 +235,7 @@ CameraFrame RecordedDataset::LoadFrame(std::size_t index) const {
                    c < calibration_sources_.size() ? calibration_sources_[c] : "");
     frame.images[c] = std::move(image);
   }
+  if (options_.load_masks) LoadMasks(record, &frame);
   if (!record.depth_path.empty()) {
     const cv::Mat raw = Decode(record.depth_path, cv::IMREAD_ANYDEPTH, record.depth_source);
     if (raw.type() != CV_16UC1) {
@@ -244,6 +251,28 @@ CameraFrame RecordedDataset::LoadFrame(std::size_t index) const {
     raw.convertTo(frame.depth, CV_32FC1, 1.0 / options_.depth_scale);
   }
   return frame;
+}
+
+void RecordedDataset::LoadMasks(const FrameRecord& record, CameraFrame* frame) const {
+  const std::string when = "frame " + std::to_string(record.timestamp_ns) + ": ";
+  for (std::size_t c = 0; c < record.image_paths.size(); ++c) {
+    const std::string path = MaskPathOf(record.image_paths[c]);
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) {
+      FailAt(record.sources[c], path,
+             when + "mask '" + path + "' does not exist (load_masks is set)");
+    }
+    cv::Mat mask = Decode(path, cv::IMREAD_GRAYSCALE, record.sources[c]);
+    if (mask.size() != frame->images[c].size()) {
+      FailAt(record.sources[c], path,
+             when + "mask '" + path + "' is " + std::to_string(mask.cols) + "x" +
+                 std::to_string(mask.rows) + ", the image is " +
+                 std::to_string(frame->images[c].cols) + "x" +
+                 std::to_string(frame->images[c].rows));
+    }
+    frame->mask_paths.push_back(path);
+    frame->masks.push_back(std::move(mask));
+  }
 }
 
 void RequireFile(const std::string& path, const Source& source, const std::string& what) {

@@ -67,6 +67,9 @@ class RecordedDataset : public Dataset {
   }
 
  private:
+  // CameraFrame::masks of `record` (DatasetOptions::load_masks), checked against the images.
+  void LoadMasks(const FrameRecord& record, CameraFrame* frame) const;
+
   DatasetKind kind_;
   std::string name_;
   factors::CameraRig rig_;

@@ -7,6 +7,7 @@
 #include <ceres/types.h>
 
 #include "cairn/core/enum_names.h"
+#include "cairn/frontend/mask_provider.h"
 #include "cairn/frontend/place_recognizer.h"
 #include "cairn/frontend/registry.h"
 #include "cairn/system/system.h"
@@ -337,6 +338,46 @@ void BindGlobalBA(const io::ConfigNode& node, SystemOptions* o) {
   node.Get("global_ba_iterations", &o->global_ba.solver.max_iterations);
 }
 
+void BindDynamicFilter(const io::ConfigNode& node, frontend::DynamicFilterOptions* o) {
+  node.Get("lk_window", &o->lk_window);
+  node.Get("lk_levels", &o->lk_levels);
+  node.Get("lk_iterations", &o->lk_iterations);
+  node.Get("lk_min_eigen", &o->lk_min_eigen);
+  node.Get("flow_factor", &o->flow_factor);
+  node.Get("flow_margin", &o->flow_margin);
+  node.Get("ransac_flow_factor", &o->ransac_flow_factor);
+  node.Get("stationary_flow", &o->stationary_flow);
+  node.Get("stationary_dynamic_flow", &o->stationary_dynamic_flow);
+  node.Get("epipolar_threshold", &o->epipolar_threshold);
+  node.Get("ransac_confidence", &o->ransac_confidence);
+  node.Get("min_tracks", &o->min_tracks);
+  node.Get("depth_test", &o->depth_test);
+  node.Get("depth_ratio_threshold", &o->depth_ratio_threshold);
+  node.Get("max_depth_spread", &o->max_depth_spread);
+}
+
+// `dynamic: {enabled, geometric, mask_provider, mask: {...}, <filter keys>, debug_every,
+// ground_truth_counts}` (docs/dynamic.md).
+void BindDynamic(const io::ConfigNode& node, frontend::DynamicSceneOptions* o) {
+  node.Get("enabled", &o->enabled);
+  node.Get("geometric", &o->geometric);
+  node.Get("mask_provider", &o->mask_provider);
+  if (o->mask_provider.empty()) {
+    if (node.Child("mask")) node.Child("mask")->Fail("mask options given without a mask_provider");
+  } else {
+    BindPluginOptions<frontend::MaskProvider>(node, "mask", o->mask_provider, &o->mask_options,
+                                              "mask_provider");
+  }
+  BindDynamicFilter(node, &o->filter);
+  node.Get("debug_every", &o->debug_every);
+  node.Get("ground_truth_counts", &o->ground_truth_counts);
+  try {
+    o->Check();
+  } catch (const std::invalid_argument& e) {
+    node.Fail(e.what());
+  }
+}
+
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
   node.Get("deterministic", &options->deterministic);
   node.Get("queue_capacity", &options->queue_capacity);
@@ -353,6 +394,7 @@ void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
     BindGlobalBA(*c, options);
   }
   if (auto c = node.Child("relocalization")) BindRelocalization(*c, &options->relocalization);
+  if (auto c = node.Child("dynamic")) BindDynamic(*c, &options->tracker.dynamic);
 }
 
 SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults) {

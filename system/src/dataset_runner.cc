@@ -19,6 +19,7 @@
 
 #include "cairn/eval/gravity.h"
 #include "cairn/io/output_file.h"
+#include "dynamic_run.h"
 
 namespace cairn::system {
 
@@ -89,17 +90,17 @@ std::string LoopsCsv(const System& slam) {
 std::string TimingCsv(const System& slam) {
   std::ostringstream out;
   out << "kind,index,timestamp,extraction_ms,matching_ms,pose_optimization_ms,mapping_ms,"
-         "total_ms,smoother_ms\n";
+         "total_ms,smoother_ms,dynamic_ms,dynamic_rejected\n";
   out << std::setprecision(17);
   for (std::size_t i = 0; i < slam.frames().size(); ++i) {
     const frontend::FrameResult& f = slam.frames()[i].result;
     out << "frame," << i << ',' << f.timestamp << ',' << f.timing.extraction << ','
         << f.timing.matching << ',' << f.timing.pose_optimization << ',' << f.timing.mapping << ','
-        << f.timing.total << ",\n";
+        << f.timing.total << ",," << f.timing.dynamic << ',' << f.dynamic_rejected << '\n';
   }
   for (const KeyframeRecord& k : slam.KeyframeRecords()) {
     out << "keyframe," << k.id << ',' << k.timestamp << ",,,,,," << k.summary.total_seconds * 1e3
-        << '\n';
+        << ",,\n";
   }
   return out.str();
 }
@@ -223,6 +224,7 @@ std::string RunSummary::ToJson() const {
   j["median_smoother_ms"] = median_smoother_ms;
   j["p95_smoother_ms"] = p95_smoother_ms;
   j["wall_seconds"] = wall_seconds;
+  if (dynamic) j["dynamic"] = DynamicJson(*dynamic);
   if (ate) {
     const eval::Statistics& st = ate->statistics;
     j["ate"] = {{"rmse", st.rmse},
@@ -366,7 +368,7 @@ class ImuFeeder {
 // image whose size is not the calibration's ends the run (io::ImageSizeError: the calibration is
 // not that of these images).
 void FeedFrame(io::Dataset* dataset, std::size_t i, double timestamp, frontend::SensorMode mode,
-               System* slam, RunSummary* summary) {
+               System* slam, RunSummary* summary, DynamicCollector* dynamic) {
   io::CameraFrame frame;
   try {
     frame = dataset->LoadFrame(i);
@@ -378,6 +380,7 @@ void FeedFrame(io::Dataset* dataset, std::size_t i, double timestamp, frontend::
     summary->warnings.emplace_back(e.what());
     return;
   }
+  if (!frame.masks.empty()) slam->SetDatasetMasks(frame.masks);
   switch (mode) {
     case frontend::SensorMode::kMono:
       slam->TrackMono(frame.timestamp(), frame.images.at(0));
@@ -392,6 +395,9 @@ void FeedFrame(io::Dataset* dataset, std::size_t i, double timestamp, frontend::
       }
       slam->TrackRgbd(frame.timestamp(), frame.images.at(0), frame.depth);
       break;
+  }
+  if (dynamic != nullptr) {
+    dynamic->Add(i, slam->tracker().last_dynamic_report(), slam->frames().back().result);
   }
 }
 
@@ -503,6 +509,10 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
   FramePacer pacer(timestamps_ns, first, end, run_options.realtime_rate);
   FrameJournal journal(run_options);
   ImuFeeder imu(&dataset->imu_samples());
+  std::optional<DynamicCollector> dynamic;
+  if (options.tracker.dynamic.enabled) {
+    dynamic.emplace(options.tracker.dynamic, run_options.output_dir);
+  }
 
   auto finish = [&]() {
     slam.Shutdown();
@@ -512,6 +522,7 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
     SummariseFrames(slam, &summary);
     ComputeAte(*dataset, options.tracker.mode, &summary);
     SummariseInertialOnly(slam, &summary);
+    if (dynamic) summary.dynamic = dynamic->Summary();
     summary.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     WriteOutputs(run_options, slam, summary, &journal);
@@ -525,7 +536,7 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
     for (std::size_t i = pacer.Take(first); i < end && !stop_requested(); i = pacer.Take(i + 1)) {
       if (options.inertial.enabled) imu.FeedUntil(timestamps_ns[i], &slam);
       FeedFrame(dataset, i, static_cast<double>(timestamps_ns[i]) * 1e-9, options.tracker.mode,
-                &slam, &summary);
+                &slam, &summary, dynamic ? &*dynamic : nullptr);
       journal.Append(slam.frames().back());
       ++fed;
       if (run_options.progress) run_options.progress(i + 1 - first, end - first);

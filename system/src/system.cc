@@ -321,6 +321,10 @@ std::vector<backend::KeyframeId> System::LoopCloserKeyframes() const {
 
 const backend::Map& System::map() const { return impl_->smoother->map(); }
 const frontend::Tracker& System::tracker() const { return *impl_->tracker; }
+
+void System::SetDatasetMasks(std::vector<cv::Mat> masks) {
+  impl_->tracker->SetDatasetMasks(std::move(masks));
+}
 const SystemOptions& System::options() const { return impl_->options; }
 
 }  // namespace cairn::system

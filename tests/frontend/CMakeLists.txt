@@ -42,3 +42,8 @@ cairn_add_test(frontend relocalizer SOURCES relocalizer_test.cc
 # IMU initialisation (static and inertial-only MAP) on synthetic motion with known answers.
 cairn_add_test(frontend inertial_initializer SOURCES inertial_initializer_test.cc
                DEPS cairn::frontend cairn::sim cairn_synthetic_inertial)
+
+# The dynamic-feature filter (SAM-SLAM eq. 1-15) on synthetic correspondences and images with known
+# motion.
+cairn_add_test(frontend dynamic_filter SOURCES dynamic_filter_test.cc
+               DEPS cairn::frontend opencv_imgproc)

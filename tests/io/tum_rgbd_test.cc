@@ -162,6 +162,48 @@ TEST_F(TumRgbdSyntheticTest, AssociatesDepthAndScalesIt) {
   EXPECT_EQ(t->rig().camera(0).params()[0], 500.0);
 }
 
+TEST_F(TumRgbdSyntheticTest, ReadsMasksBesideTheImagesAndNamesTheFrameOfABadOne) {
+  const char* times[] = {"1305031102.175304", "1305031102.211214", "1305031102.243211",
+                         "1305031102.275326", "1305031102.311267"};
+  fs::create_directories(root_ + "/mask");
+  for (int i = 0; i < 5; ++i) {
+    cv::Mat mask = cv::Mat::zeros(480, 640, CV_8UC1);
+    mask(cv::Rect(10 * i, 20, 30, 40)).setTo(255);
+    ASSERT_TRUE(cv::imwrite(root_ + "/mask/" + times[i] + ".png", mask));
+  }
+  EXPECT_EQ(MaskPathOf(root_ + "/rgb/" + times[0] + ".png"),
+            root_ + "/mask/" + times[0] + ".png");
+  // Without load_masks nothing is read.
+  EXPECT_TRUE(Open()->LoadFrame(0).masks.empty());
+  DatasetOptions options;
+  options.load_masks = true;
+  options.keep_frames_without_depth = true;  // all 5 frames: index = line - 4
+  const CameraFrame frame = Open(options)->LoadFrame(1);
+  ASSERT_EQ(frame.masks.size(), 1u);
+  ASSERT_EQ(frame.masks[0].type(), CV_8UC1);
+  EXPECT_EQ(cv::countNonZero(frame.masks[0]), 30 * 40);
+  EXPECT_EQ(frame.masks[0].at<unsigned char>(20, 10), 255);
+  EXPECT_EQ(frame.mask_paths[0], root_ + "/mask/" + times[1] + ".png");
+  // A wrong-size mask and a missing one: errors naming the list's line and the frame.
+  ASSERT_TRUE(cv::imwrite(root_ + "/mask/" + times[3] + ".png", cv::Mat::zeros(240, 320, CV_8UC1)));
+  fs::remove(root_ + "/mask/" + times[4] + ".png");
+  const std::unique_ptr<Dataset> d = Open(options);
+  try {
+    d->LoadFrame(3);
+    ADD_FAILURE() << "no error for a wrong-size mask";
+  } catch (const ParseError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("rgb.txt:7: frame 1305031102275326000: mask '"));
+    EXPECT_THAT(e.what(), HasSubstr("is 320x240, the image is 640x480"));
+  }
+  try {
+    d->LoadFrame(4);
+    ADD_FAILURE() << "no error for a missing mask";
+  } catch (const ParseError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("rgb.txt:8: frame 1305031102311267000: mask '"));
+    EXPECT_THAT(e.what(), HasSubstr("does not exist (load_masks is set)"));
+  }
+}
+
 TEST_F(TumRgbdSyntheticTest, BadInputNamesFileAndLine) {
   const std::string rgb = root_ + "/rgb.txt";
   const std::string depth = root_ + "/depth.txt";

@@ -40,6 +40,9 @@ struct LocalLandmark {
   int keyframe_observations = 1;
   backend::KeyframeId last_keyframe = -1;
   bool revived = false;  // brought back from the archive: forgotten again, never culled
+  // The dynamic filter saw its feature move (Tracker, docs/dynamic.md): culled at the next
+  // keyframe whatever its age, and never tracked again.
+  bool seen_moving = false;
 };
 
 struct LocalKeyframe {
@@ -61,7 +64,7 @@ class LocalMap {
   const LocalLandmark* FindLandmark(backend::LandmarkId id) const;
   void AddLandmark(backend::LandmarkId id, std::unique_ptr<LocalLandmark> landmark);
   int num_landmarks() const { return static_cast<int>(landmarks_.size()); }
-  // Ids of every local landmark, increasing.
+  // Ids of the local landmarks, increasing, except those seen moving (LocalLandmark::seen_moving).
   std::vector<backend::LandmarkId> LandmarkIds() const;
 
   // ---- archive (map reuse) ----

@@ -158,6 +158,9 @@ struct TrackerOptions {
   bool parallel_extraction = true;
   // Pose of the first keyframe (world_from_body).
   factors::SE3d initial_world_from_body;
+  // Dynamic scenes (config `dynamic:` at the top level, docs/dynamic.md): masks and the geometric
+  // filter in the FrameBuilder; landmarks whose features it rejects are culled.
+  DynamicSceneOptions dynamic;
   // Throws std::invalid_argument naming the bad field.
   void Check() const;
 };
@@ -169,6 +172,7 @@ struct FrameTiming {
   double pose_optimization = 0.0;  // pose-only solves
   double mapping = 0.0;            // keyframe creation, triangulation, culling (not the smoother)
   double relocalization = 0.0;     // relocalisation attempts (Relocalizer::Relocalize)
+  double dynamic = 0.0;            // mask provider + dynamic filter (part of extraction)
   double total = 0.0;
 };
 
@@ -187,6 +191,9 @@ struct FrameResult {
   // The pose comes from relocalisation in the existing map (at keyframe relocalized_keyframe).
   bool relocalized = false;
   backend::KeyframeId relocalized_keyframe = -1;
+  // Dynamic scenes: features the dynamic filter removed, and landmarks culled as seen moving.
+  int dynamic_rejected = 0;
+  int moving_landmarks = 0;
   FrameTiming timing;
 };
 
@@ -245,6 +252,15 @@ class Tracker {
   // std::invalid_argument for a wrong number of images or sizes that differ from the rig.
   FrameResult Track(double timestamp, const std::vector<cv::Mat>& images,
                     const cv::Mat& depth = cv::Mat());
+  // The dataset's dynamic masks (one per input camera, CV_8UC1, non-zero on moving objects) of
+  // the NEXT Track call only (docs/dynamic.md): the ground_truth_mask provider and the dynamic
+  // report's ground-truth counts use them.
+  void SetDatasetMasks(std::vector<cv::Mat> masks) { dataset_masks_ = std::move(masks); }
+  // What the dynamic stage did to the last frame (FrameBuilder::last_dynamic_report()).
+  const DynamicFrameReport& last_dynamic_report() const {
+    return frame_builder_->last_dynamic_report();
+  }
+  bool NeedsDatasetMasks() const { return frame_builder_->NeedsDatasetMasks(); }
 
   // Copies keyframe poses and landmark points from the Map (read lock), drops landmarks the
   // back-end removed, and moves the last frame with its reference keyframe.
@@ -302,6 +318,10 @@ class Tracker {
   bool InitializeStereoRgbd(Frame* frame);
   bool InitializeMono(Frame* frame);
   void ResetMap();
+  // Dynamic scenes (tracker_dynamic.cc): marks the landmarks of the last frame's features that
+  // the dynamic filter saw move (their LK tracks end within 2 px of them) seen_moving, drops them
+  // from the last frame; returns how many.
+  int CullMovingLandmarks(const DynamicFrameReport& report);
 
   TrackerOptions options_;
   std::unique_ptr<FrameBuilder> frame_builder_;
@@ -323,6 +343,7 @@ class Tracker {
   double last_tracked_timestamp_ = 0.0;  // the last frame tracked OK
   int num_relocalizations_ = 0;
   int last_match_count_ = 0;  // fed to the extractor (FrameBuilder::SetLastMatchCount)
+  std::vector<cv::Mat> dataset_masks_;  // SetDatasetMasks, for the next Track only
   Frame last_frame_;
   factors::SE3d last_reference_from_body_;          // last frame relative to its reference keyframe
   std::optional<factors::SE3d> velocity_;           // T_prev^-1 T_last

@@ -101,6 +101,10 @@ struct CameraFrame {
   std::size_t index = 0;                 // 0, 1, 2, ... in stream order.
   std::vector<cv::Mat> images;           // Empty Mats when DatasetOptions::load_images is false.
   std::vector<std::string> image_paths;  // The files, always set.
+  // With DatasetOptions::load_masks: the dynamic mask of each camera (CV_8UC1, non-zero on
+  // moving objects; MaskPathOf(image_paths[i])), else empty.
+  std::vector<cv::Mat> masks;
+  std::vector<std::string> mask_paths;   // Set with load_masks.
   cv::Mat depth;                         // CV_32FC1 metres (TUM RGB-D), else empty.
   std::string depth_path;                // Empty when there is no depth.
   std::int64_t depth_timestamp_ns = 0;   // Time of the associated depth image.
@@ -184,6 +188,11 @@ struct DatasetOptions {
   TumIntrinsics tum_intrinsics = TumIntrinsics::kAuto;
   // KITTI: times file (default <path>/times.txt).
   std::string times_path;
+  // Read each frame's per-camera dynamic masks (cairn sim's ground truth: mav0/camN/mask/<ns>.png,
+  // rgbd/mask/<s>.png; MaskPathOf) into CameraFrame::masks. A frame whose mask file is missing,
+  // cannot be decoded or differs in size from its image is a ParseError from Next()/LoadFrame()
+  // naming the image's index file and line, the frame's timestamp and the mask.
+  bool load_masks = false;
 
   // Throws std::invalid_argument naming the bad field.
   void Check() const;
@@ -228,6 +237,10 @@ class Dataset {
   // The IMU log's kept and dropped rows and its gaps (all zero without an IMU log).
   virtual const ImuLogCounts& imu_log_counts() const;
 };
+
+// The mask file of an image: the folder "mask" beside the image's folder, the same file name
+// (mav0/cam0/data/<ns>.png -> mav0/cam0/mask/<ns>.png, rgbd/rgb/<s>.png -> rgbd/mask/<s>.png).
+std::string MaskPathOf(const std::string& image_path);
 
 // Binds a YAML map onto DatasetOptions (keys = the field names, enums by their ToString names,
 // ground_truth_format by TrajectoryFormat's: tum, kitti, euroc). Use with LoadOptions:

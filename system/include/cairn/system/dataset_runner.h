@@ -13,8 +13,11 @@
 //                   into frames.csv.partial (whole lines, flushed every journal_every frames: a
 //                   crash keeps what was done), renamed to frames.csv with the other outputs
 //   timing.csv      kind,index,timestamp,extraction_ms,matching_ms,pose_optimization_ms,
-//                   mapping_ms,total_ms,smoother_ms   (kind = frame | keyframe; the columns that do
-//                   not apply are empty)
+//                   mapping_ms,total_ms,smoother_ms,dynamic_ms,dynamic_rejected (kind = frame |
+//                   keyframe; the columns that do not apply are empty; dynamic_ms: mask provider +
+//                   dynamic filter, part of extraction_ms; dynamic_rejected: features removed)
+//   dynamic_debug/<index>.png  with dynamic.debug_every > 0: every that many frames, the tracking
+//                   image with its features coloured static / rejected (frontend::DrawDynamicReport)
 //   summary.json    status (complete | interrupted | error) and error, frames, tracked_frames,
 //                   inertial_only_frames, "inertial" {initialized, method, gravity,
 //                   gravity_error_deg, biases, rejected samples, ...} in the inertial modes,
@@ -22,7 +25,10 @@
 //                   existing map after a loss), keyframes, landmarks, median/p95 tracking ms,
 //                   median/p95 smoother ms, wall_seconds, realtime_rate, dropped_frames, and "ate"
 //                   {rmse, mean, median, max, matched_poses, alignment} when the dataset has ground
-//                   truth (SE(3) alignment; Sim(3) for mono); written with nlohmann-json
+//                   truth (SE(3) alignment; Sim(3) for mono), "dynamic" (DynamicRunSummary) with
+//                   dynamic.enabled; written with nlohmann-json
+// With dynamic.enabled and a dataset read with load_masks (NeedsDatasetMasks), each frame's
+// masks go to the tracker (System::SetDatasetMasks).
 // Real-time feeding (RunOptions::realtime_rate > 0): frame i arrives at wall time
 // start + (t_i - t_first) / realtime_rate, as from a camera driver that keeps only the newest
 // frame: the runner sleeps until the next frame arrives, and when tracking fell behind, the frames
@@ -48,6 +54,30 @@
 #include "cairn/system/system.h"
 
 namespace cairn::system {
+
+// The dynamic-scene stage over a run (config `dynamic:`, docs/dynamic.md), summary.json "dynamic".
+struct DynamicRunSummary {
+  int frames = 0;           // frames the stage ran on
+  long extracted = 0;       // camera-0 features before the filter
+  long rejected = 0;        // removed by the filter: flow + epipolar + depth
+  long rejected_flow = 0;
+  long rejected_epipolar = 0;
+  long rejected_depth = 0;
+  long moving_landmarks = 0;          // landmarks culled as seen moving
+  double mean_masked_fraction = 0.0;  // of the image, mask provider
+  double median_filter_ms = 0.0;      // geometric filter per frame (LK included)
+  double p95_filter_ms = 0.0;
+  double median_mask_ms = 0.0;  // mask provider per frame
+  // Against the dataset's ground-truth masks (dynamic.ground_truth_counts): features extracted on
+  // moving objects and those rejected, the same for the rest, and the two rates.
+  bool has_truth = false;
+  long truth_dynamic = 0;
+  long truth_dynamic_rejected = 0;
+  long truth_static = 0;
+  long truth_static_rejected = 0;
+  double DynamicRejectedRate() const;  // truth_dynamic_rejected / truth_dynamic (0 when none)
+  double StaticRejectedRate() const;   // truth_static_rejected / truth_static
+};
 
 struct RunSummary {
   // "complete", "interrupted" (RunOptions::stop) or "error" (then `error` holds the message).
@@ -90,6 +120,7 @@ struct RunSummary {
   std::optional<InertialStatus> inertial;
   std::optional<double> gravity_error_deg;
   std::vector<std::string> warnings;  // the dataset's (Dataset::warnings), unreadable frames
+  std::optional<DynamicRunSummary> dynamic;  // with dynamic.enabled
   io::Trajectory trajectory;
   // The summary.json text.
   std::string ToJson() const;
@@ -117,6 +148,10 @@ struct RunOptions {
 // cannot feed (stereo with one camera, RGB-D without depth), or bad options.
 RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
                       const RunOptions& run_options);
+
+// Whether a run with `options` needs the dataset opened with DatasetOptions::load_masks (the
+// ground_truth_mask provider or dynamic.ground_truth_counts).
+bool NeedsDatasetMasks(const SystemOptions& options);
 
 // p-quantile (0..1) of values by nearest rank (0 for none).
 double Quantile(std::vector<double> values, double p);

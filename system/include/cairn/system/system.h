@@ -164,6 +164,9 @@ class System {
   frontend::FrameResult TrackMono(double timestamp, const cv::Mat& image);
   frontend::FrameResult TrackStereo(double timestamp, const cv::Mat& left, const cv::Mat& right);
   frontend::FrameResult TrackRgbd(double timestamp, const cv::Mat& image, const cv::Mat& depth);
+  // The dataset's dynamic masks of the next Track* call (frontend::Tracker::SetDatasetMasks;
+  // docs/dynamic.md), one per input camera.
+  void SetDatasetMasks(std::vector<cv::Mat> masks);
   // Records a frame that could not be read (a corrupt image): counted as lost, no pose.
   void RecordUnreadableFrame(double timestamp);
   // Visual-inertial modes: one IMU sample (body = IMU frame; gyro [rad/s], accel [m/s^2]). Give
