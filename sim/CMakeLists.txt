@@ -16,5 +16,6 @@ cairn_add_library(sim
     src/blackout.cc
     src/scenario_builder.cc
     src/scenarios.cc
+    src/dynamic_objects.cc
   PUBLIC_DEPS cairn::factors opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS yaml-cpp Threads::Threads)

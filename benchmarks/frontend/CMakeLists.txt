@@ -26,3 +26,10 @@ target_include_directories(cairn_relocalizer_benchmark PRIVATE ${PROJECT_SOURCE_
 cairn_add_benchmark(cairn_inertial_initializer_benchmark
   SOURCES inertial_initializer_benchmark.cc
   DEPS cairn::frontend cairn_synthetic_inertial benchmark::benchmark_main)
+
+# cairn_dynamic_filter_benchmark: the dynamic-feature filter (LK + SAM-SLAM's flow, epipolar and
+# depth tests) per 640x480 frame, 500-2000 keypoints (docs/dynamic.md; goal <= 3 ms per frame).
+find_package(OpenCV 4.6 REQUIRED COMPONENTS imgproc)
+cairn_add_benchmark(cairn_dynamic_filter_benchmark
+  SOURCES dynamic_filter_benchmark.cc
+  DEPS cairn::frontend opencv_imgproc benchmark::benchmark_main)

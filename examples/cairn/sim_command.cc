@@ -21,6 +21,7 @@
 #include "cairn/sim/blackout.h"
 #include "cairn/sim/default_rig.h"
 #include "cairn/sim/imu_synthesis.h"
+#include "cairn/sim/dynamic_objects.h"
 #include "cairn/sim/scenarios.h"
 #include "cairn/sim/se3_spline.h"
 #include "cairn/sim/sequence_writer.h"
@@ -42,6 +43,7 @@ struct SimArgs {
   std::uint64_t seed = 0;
   bool depth = false;
   int moving_objects = 0;
+  int walkers = 0;  // walkers crossing the view (dynamic_objects.h); walking_static: 6 by default
   double low_light = 1.0;
   bool motion_blur = false;
   bool force = false;
@@ -201,6 +203,10 @@ cairn::sim::SE3Spline MakeTrajectory(const SimArgs& a, cairn::sim::ScenarioType 
     options.walk.duration = a.duration;
     return cairn::sim::AliasingTrajectory(options);
   }
+  if (scenario == cairn::sim::ScenarioType::kWalkingStatic) {
+    return cairn::sim::StaticTrajectory(cairn::sim::WalkingStaticPose(),
+                                        a.duration > 0.0 ? a.duration : 30.0);
+  }
   if (timed.empty()) return ProceduralTrajectory(a, world);
   cairn::sim::SplineFitOptions fit;
   fit.knot_spacing = a.knot_spacing;
@@ -208,6 +214,24 @@ cairn::sim::SE3Spline MakeTrajectory(const SimArgs& a, cairn::sim::ScenarioType 
   cairn::sim::SE3Spline spline = cairn::sim::SE3Spline::Fit(timed, fit, &summary);
   std::printf("%s: %s\n", a.trajectory.c_str(), summary.ToString().c_str());
   return spline;
+}
+
+// Walkers (--walkers, walking_static) and the escort box (escort) relative to camera 0's path.
+void AddDynamicObjects(const SimArgs& a, cairn::sim::ScenarioType scenario,
+                       const cairn::sim::SE3Spline& trajectory,
+                       const cairn::factors::CameraRig& rig, cairn::sim::World* world) {
+  const int walkers =
+      a.walkers > 0 ? a.walkers : (scenario == cairn::sim::ScenarioType::kWalkingStatic ? 6 : 0);
+  if (walkers > 0) {
+    cairn::sim::WalkersOptions options;
+    options.count = walkers;
+    options.seed = a.seed;
+    cairn::sim::AddWalkers(trajectory, rig.body_from_cam(0), rig.camera(0), options, world);
+  }
+  if (scenario == cairn::sim::ScenarioType::kEscort) {
+    cairn::sim::AddEscort(trajectory, rig.body_from_cam(0), cairn::sim::EscortCamFromBox(),
+                          cairn::sim::EscortBoxSize(), a.seed, world);
+  }
 }
 
 // The writer's options from the arguments (rig noise from --rig, blackouts, sensors).
@@ -277,6 +301,7 @@ void RunSim(const SimArgs& a) {
   cairn::sim::World world = MakeWorld(a, scenario, timed);
   if (a.moving_objects > 0) cairn::sim::AddRandomMovingObjects(a.moving_objects, a.seed, &world);
   const cairn::sim::SE3Spline trajectory = MakeTrajectory(a, scenario, world, timed);
+  AddDynamicObjects(a, scenario, trajectory, rig, &world);
 
   std::vector<cairn::sim::ImuSample> imu_log;
   if (!a.imu_from.empty()) {
@@ -336,6 +361,9 @@ void RegisterSimCommand(CLI::App* app) {
   sim->add_option("--seed", args->seed, "seed of all noise (and of the moving objects)")
       ->capture_default_str();
   sim->add_flag("--depth", args->depth, "also write the TUM RGB-D layout with depth (rgbd/)");
+  sim->add_option("--walkers", args->walkers,
+                  "boxes walking to and fro across camera 0's view, 2-4 m ahead (dynamic scenes)")
+      ->check(CLI::NonNegativeNumber);
   sim->add_option("--moving-objects", args->moving_objects, "number of moving boxes")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();

@@ -28,10 +28,12 @@ constexpr double kClearance = 0.5;
 // Depth of the aliasing rooms' cabinets and crates [m].
 constexpr double kCabinetDepth = 0.45;
 
-constexpr core::EnumNames<ScenarioType, 3> kScenarioNames(
+constexpr core::EnumNames<ScenarioType, 5> kScenarioNames(
     "scenario", {{{ScenarioType::kDefault, "default"},
                   {ScenarioType::kLongLoop, "long_loop"},
-                  {ScenarioType::kAliasing, "aliasing"}}});
+                  {ScenarioType::kAliasing, "aliasing"},
+                  {ScenarioType::kWalkingStatic, "walking_static"},
+                  {ScenarioType::kEscort, "escort"}}});
 
 // Boxes every ~spacing metres along the four sides of the rectangle |x| <= hx, |y| <= hy, keeping
 // `corner_gap` from the corners, standing `inset` metres inside (inset > 0) or outside (< 0) it
@@ -71,8 +73,24 @@ std::string ScenarioHelp() {
   return "default: the EuRoC-like room, procedural 40 s flight; "
          "long_loop: a 32 x 22 m corridor circuit walked twice (207 m, 140 s), revisits on the "
          "second lap; "
-         "aliasing: 8 identical rooms in a row walked through once (no revisit)";
+         "aliasing: 8 identical rooms in a row walked through once (no revisit); "
+         "walking_static: a camera standing still for 30 s while walkers cross its view; "
+         "escort: the procedural flight with a box moving with the camera (degenerate dynamic "
+         "case)";
 }
+
+factors::SE3d WalkingStaticPose() {
+  // Columns: body x (up) = world z, body y (right) = world -y, body z (forward) = world x.
+  Eigen::Matrix3d R;
+  R << 0, 0, 1, 0, -1, 0, 1, 0, 0;
+  return factors::SE3d(factors::SO3d(Eigen::Quaterniond(R)), Vector3d(-2.5, 0.5, 1.4));
+}
+
+factors::SE3d EscortCamFromBox() {
+  return factors::SE3d(factors::SO3d(), Vector3d(0.25, 0.15, 1.3));
+}
+
+Eigen::Vector3d EscortBoxSize() { return {0.45, 0.45, 0.45}; }
 
 void WalkOptions::Check() const {
   const core::Checker check("WalkOptions");

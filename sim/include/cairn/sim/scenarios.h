@@ -6,6 +6,12 @@
 //              where visual odometry drifts and loop closure must find every revisit.
 //   aliasing   a row of identical rooms walked through once, never revisiting a place: every loop
 //              a system accepts there is false.
+//   walking_static  DefaultWorld seen by a camera standing still (TUM's fr3/walking_static) for
+//              30 s, with walkers (dynamic_objects.h) crossing its view: the moving objects are
+//              all the image motion there is.
+//   escort     DefaultWorld, the default procedural flight, and a box moving with the camera
+//              (dynamic_objects.h AddEscort at EscortCamFromBox()): the degenerate dynamic case,
+//              an object whose image does not move.
 //
 // Frames and units as in world.h and se3_spline.h: world z up, floor at z = 0, metres, seconds;
 // the trajectories are world_from_body with the EuRoC body frame (+x up, +z forward = the
@@ -27,14 +33,15 @@
 #include <cstdint>
 #include <string>
 
+#include "cairn/factors/se3.h"
 #include "cairn/sim/se3_spline.h"
 #include "cairn/sim/world.h"
 
 namespace cairn::sim {
 
-enum class ScenarioType { kDefault, kLongLoop, kAliasing };
+enum class ScenarioType { kDefault, kLongLoop, kAliasing, kWalkingStatic, kEscort };
 
-// "default", "long_loop", "aliasing".
+// "default", "long_loop", "aliasing", "walking_static", "escort".
 std::string ToString(ScenarioType type);
 // Inverse of ToString; throws std::invalid_argument listing the known names.
 ScenarioType ScenarioTypeFromString(const std::string& name);
@@ -115,6 +122,14 @@ struct AliasingOptions {
 };
 
 World AliasingWorld(const AliasingOptions& options = AliasingOptions());
+
+// walking_static: the body pose (EuRoC body frame: +x up, +z forward) standing 1.4 m above the
+// floor of DefaultWorld at (-2.5, 0.5), looking along world +x across the room.
+factors::SE3d WalkingStaticPose();
+// escort: where the box rides in camera 0's frame (0.25 m right, 0.15 m down, 1.3 m ahead) and its
+// size (0.45 m cube): about 12 % of a 752 x 480 EuRoC image.
+factors::SE3d EscortCamFromBox();
+Eigen::Vector3d EscortBoxSize();
 SE3Spline AliasingTrajectory(const AliasingOptions& options = AliasingOptions());
 
 }  // namespace cairn::sim
