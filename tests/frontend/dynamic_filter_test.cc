@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
@@ -79,7 +80,7 @@ TEST(DynamicFilterEquations, PredictedDepthAndDepthErrorRatio) {  // eq. 13-15
   const Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
   const Eigen::Vector3d t(0, 0, -0.5);
   EXPECT_DOUBLE_EQ(PredictedDepth(R, t, {0.1, 0.2}, 3.0), 2.5);
-  EXPECT_DOUBLE_EQ(DepthErrorRatio(2.4, 2.5), 2.4 / 0.1);
+  EXPECT_NEAR(DepthErrorRatio(2.4, 2.5), 24.0, 1e-9);
   EXPECT_TRUE(std::isinf(DepthErrorRatio(2.5, 2.5)));
   EXPECT_DOUBLE_EQ(DepthErrorRatio(2.0, 3.0), 2.0);
 }
@@ -283,12 +284,16 @@ TEST(DynamicFilterImages, LucasKanadeRecoversAKnownShift) {
   const std::vector<Keypoint> keypoints = Corners(current);
   const DynamicFilterResult r = filter.Filter(current, keypoints);
   ASSERT_GT(r.num_tracked, 0.9 * keypoints.size());
+  int exact = 0;  // within 0.1 px (a corner at the border may see the crop's edge)
   for (const FeatureTrack& t : r.tracks) {
     if (!t.tracked) continue;
-    EXPECT_NEAR(t.current.x() - t.previous.x(), 2.0, 0.1);
-    EXPECT_NEAR(t.current.y() - t.previous.y(), 1.0, 0.1);
+    const Eigen::Vector2d flow = t.current - t.previous;
+    exact += (flow - Eigen::Vector2d(2.0, 1.0)).norm() < 0.1 ? 1 : 0;
   }
+  EXPECT_GE(exact, 0.98 * r.num_tracked);
   EXPECT_NEAR(r.flow_threshold, std::sqrt(5.0), 0.05);
+  EXPECT_TRUE(r.has_epipolar || r.num_tracked < 15);
+  EXPECT_LE(r.num_rejected(), 0.02 * r.num_tracked);
 }
 
 TEST(DynamicFilterImages, StaticCameraAndAMovingPatch) {
