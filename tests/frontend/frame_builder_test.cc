@@ -171,6 +171,79 @@ TEST(FrameBuilderTest, MatchCountFeedbackReachesTheExtractor) {
   EXPECT_EQ(*plugins.counts, (std::vector<int>{0, 321}));
 }
 
+// Dynamic scenes. The ground-truth mask provider's static mask reaches the extractor (no feature
+// on the masked square); a mask of the wrong size, or none, is an error naming the frame.
+TEST(FrameBuilderTest, DynamicStageMaskReachesTheExtractor) {
+  factors::CameraRig rig;
+  rig.AddCamera("cam0", Pinhole(), factors::SE3d());
+  FrameBuilderOptions o;
+  o.mode = SensorMode::kMono;
+  o.dynamic.enabled = true;
+  o.dynamic.geometric = false;
+  o.dynamic.mask_provider = "ground_truth_mask";
+  o.dynamic.mask_options.Set("dilation", 0);
+  FrameBuilder builder(o, rig, BuiltinPlugins());
+  EXPECT_TRUE(builder.NeedsDatasetMasks());
+  const cv::Mat image = Texture(kWidth, kHeight);
+  const cv::Rect masked(400, 60, 120, 120);
+  cv::Mat mask = cv::Mat::zeros(kHeight, kWidth, CV_8UC1);
+  mask(masked).setTo(255);
+  const Frame frame = builder.Build(0.0, {image}, cv::Mat(), {mask});
+  const DynamicFrameReport& r = builder.last_dynamic_report();
+  EXPECT_TRUE(r.ran);
+  EXPECT_NEAR(r.masked_fraction, 120.0 * 120.0 / (kWidth * kHeight), 1e-9);
+  ASSERT_GT(frame.num_features(), 100);
+  for (const Keypoint& kp : frame.features[0].keypoints) {
+    EXPECT_FALSE(masked.contains(kp.pt())) << kp.x << "," << kp.y;
+  }
+  try {
+    builder.Build(0.1, {image}, cv::Mat(), {cv::Mat::zeros(10, 10, CV_8UC1)});
+    ADD_FAILURE() << "no error for a wrong-size mask";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 1 (t = 0.100000000 s)"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(builder.Build(0.15, {image}, cv::Mat()), std::invalid_argument);  // no mask
+}
+
+// The geometric filter removes the features of a patch that moves while the camera stands still,
+// and counts them against the ground-truth mask given with the frame.
+TEST(FrameBuilderTest, DynamicStageFilterRemovesAMovingPatch) {
+  factors::CameraRig rig;
+  rig.AddCamera("cam0", Pinhole(), factors::SE3d());
+  FrameBuilderOptions o;
+  o.mode = SensorMode::kMono;
+  o.dynamic.enabled = true;
+  FrameBuilder builder(o, rig, BuiltinPlugins());
+  EXPECT_FALSE(builder.NeedsDatasetMasks());
+  const cv::Mat background = Texture(kWidth, kHeight);
+  cv::Mat patch = Texture(100, 100);
+  cv::flip(patch, patch, 1);
+  const cv::Rect before(150, 250, 100, 100), after(156, 252, 100, 100);  // moves (6, 2) px
+  cv::Mat first = background.clone(), second = background.clone();
+  patch.copyTo(first(before));
+  patch.copyTo(second(after));
+  builder.Build(0.0, {first}, cv::Mat());
+  EXPECT_EQ(builder.last_dynamic_report().rejected(), 0);  // nothing to track from yet
+  // The truth: where the patch was and is, with the LK window's margin (the background it
+  // uncovers changes appearance too).
+  cv::Mat truth = cv::Mat::zeros(kHeight, kWidth, CV_8UC1);
+  truth(cv::Rect(before.x - 10, before.y - 10, before.width + 26, before.height + 22)).setTo(255);
+  const Frame frame = builder.Build(0.05, {second}, cv::Mat(), {truth});
+  const DynamicFrameReport& r = builder.last_dynamic_report();
+  ASSERT_GT(frame.num_features(), 100);
+  const cv::Rect core(after.x + 12, after.y + 12, after.width - 24, after.height - 24);
+  for (const Keypoint& kp : frame.features[0].keypoints) {
+    EXPECT_FALSE(core.contains(kp.pt())) << kp.x << "," << kp.y;  // the patch's features are gone
+  }
+  EXPECT_GT(r.rejected_flow, 5);
+  EXPECT_EQ(frame.num_features(), r.extracted - r.rejected());
+  ASSERT_TRUE(r.has_truth);
+  EXPECT_GT(r.truth_dynamic, 5);
+  EXPECT_GE(r.truth_dynamic_rejected, 0.8 * r.truth_dynamic);
+  EXPECT_LE(r.truth_static_rejected, 2);
+}
+
 TEST(FrameBuilderTest, BadInputsThrow) {
   FrameBuilder builder(StereoOptions(), StereoRig(), BuiltinPlugins());
   const cv::Mat image = Texture(kWidth, kHeight);

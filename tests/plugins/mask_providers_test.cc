@@ -121,6 +121,7 @@ TEST(OnnxSegmentation, LabelsTheBandsAndMasksOnlyTheDynamicClasses) {
   plugins::onnx_segmentation::OnnxSegmentationOptions o;
   o.model = ModelPath("segmentation_bands.onnx");
   o.dynamic_classes = "1, 2";
+  o.dilation = 0;
   plugins::onnx_segmentation::OnnxSegmentationProvider both(o);
   EXPECT_EQ(both.num_classes(), 3);
   const cv::Mat labels = both.Labels(image);

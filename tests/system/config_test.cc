@@ -167,5 +167,48 @@ TEST(RelocalizationConfigTest, KeysAreBoundAndCheckedAtLoad) {
   EXPECT_EQ(negative_seed.Error().line(), 2u);
 }
 
+// The `dynamic:` block (docs/dynamic.md): keys bound into the tracker's options, the mask
+// provider's options checked against its schema, unknown keys and bad values at their line.
+TEST(DynamicConfigTest, KeysAreBoundAndCheckedAtLoad) {
+  const ConfigFile good(
+      "dynamic:\n"
+      "  enabled: true\n"
+      "  mask_provider: ground_truth_mask\n"
+      "  mask: {dilation: 5}\n"
+      "  flow_factor: 3.5\n"
+      "  epipolar_threshold: 1.5\n"
+      "  depth_ratio_threshold: 12\n"
+      "  lk_window: 21\n"
+      "  debug_every: 10\n"
+      "  ground_truth_counts: true\n");
+  const SystemOptions o = LoadSystemOptions(good.path());
+  const frontend::DynamicSceneOptions& d = o.tracker.dynamic;
+  EXPECT_TRUE(d.enabled);
+  EXPECT_TRUE(d.geometric);
+  EXPECT_EQ(d.mask_provider, "ground_truth_mask");
+  EXPECT_EQ(d.mask_options.GetInt("dilation", 0), 5);
+  EXPECT_DOUBLE_EQ(d.filter.flow_factor, 3.5);
+  EXPECT_DOUBLE_EQ(d.filter.epipolar_threshold, 1.5);
+  EXPECT_DOUBLE_EQ(d.filter.depth_ratio_threshold, 12.0);
+  EXPECT_EQ(d.filter.lk_window, 21);
+  EXPECT_EQ(d.debug_every, 10);
+  EXPECT_TRUE(d.NeedsDatasetMasks());
+  EXPECT_FALSE(LoadSystemOptions(ConfigFile("deterministic: true\n").path()).tracker.dynamic.enabled);
+
+  const ConfigFile unknown("dynamic:\n  enabled: true\n  flow_facter: 2\n");
+  const core::ParseError e = unknown.Error();
+  EXPECT_EQ(e.line(), 3u);
+  EXPECT_THAT(e.what(), HasSubstr("dynamic.flow_facter"));
+  const ConfigFile bad_window("dynamic:\n  lk_window: 8\n");
+  EXPECT_THAT(bad_window.Error().what(), HasSubstr("dynamic.lk_window must be odd"));
+  const ConfigFile bad_mask_key("dynamic:\n  mask_provider: ground_truth_mask\n  mask: {dilate: 2}\n");
+  EXPECT_EQ(bad_mask_key.Error().line(), 3u);
+  const ConfigFile unknown_provider("dynamic:\n  mask_provider: sam\n");
+  EXPECT_THAT(unknown_provider.Error().what(),
+              HasSubstr("unknown mask provider 'sam' (known: ground_truth_mask"));
+  const ConfigFile nothing("dynamic:\n  enabled: true\n  geometric: false\n");
+  EXPECT_THAT(nothing.Error().what(), HasSubstr("dynamic.enabled needs"));
+}
+
 }  // namespace
 }  // namespace cairn::system
