@@ -3,7 +3,8 @@
 // the goal (<= 3 ms per frame). The frames are a blurred-noise texture seen by a camera
 // that moves between them (a homography of the image: 2 px shift and 0.5 deg rotation) with a
 // 160 x 120 patch moving 6 px on its own; the RGB-D case adds a depth image (a plane 2.5 m away).
-// Keypoints: cv::goodFeaturesToTrack, `state.range(0)` of them.
+// Keypoints: cv::goodFeaturesToTrack, `state.range(0)` of them. CPU time is the figure to read
+// on a loaded machine (OpenCV's LK runs on its thread pool: CPU time sums its threads).
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -52,9 +53,17 @@ factors::Camera Pinhole() {
                                  {458.0, 457.0, 319.5, 239.5});
 }
 
+// state.range(1): LK window side (the default 9, or larger); state.range(2): 1 to
+// time LK alone (the tests skipped: min_tracks too high to run them).
 void BM_DynamicFilter(benchmark::State& state, bool rgbd) {
   const Frames f = MakeFrames(static_cast<int>(state.range(0)));
-  DynamicFeatureFilter filter(DynamicFilterOptions(), Pinhole());
+  DynamicFilterOptions options;
+  options.lk_window = static_cast<int>(state.range(1));
+  if (state.range(2) != 0) {
+    options.min_tracks = 1000000;
+    options.flow_factor = 1e9;
+  }
+  DynamicFeatureFilter filter(options, Pinhole());
   const cv::Mat depth = rgbd ? f.depth : cv::Mat();
   int rejected = 0;
   for (auto _ : state) {
@@ -71,14 +80,13 @@ void BM_DynamicFilter(benchmark::State& state, bool rgbd) {
 }
 
 BENCHMARK_CAPTURE(BM_DynamicFilter, mono_stereo, false)
-    ->Arg(500)
-    ->Arg(1000)
-    ->Arg(2000)
+    ->ArgsProduct({{500, 1000, 2000}, {9}, {0}})
+    ->Args({1000, 11, 0})
+    ->Args({1000, 15, 0})
+    ->Args({1000, 9, 1})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_DynamicFilter, rgbd, true)
-    ->Arg(500)
-    ->Arg(1000)
-    ->Arg(2000)
+    ->ArgsProduct({{500, 1000, 2000}, {9}, {0}})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -21,22 +21,19 @@ namespace {
 
 using Clock = core::SteadyClock;
 
-constexpr core::EnumNames<DynamicReason, 5> kReasonNames(
+constexpr core::EnumNames<DynamicReason, 6> kReasonNames(
     "dynamic reason", {{{DynamicReason::kStatic, "static"},
                         {DynamicReason::kUntracked, "untracked"},
                         {DynamicReason::kFlow, "flow"},
                         {DynamicReason::kEpipolar, "epipolar"},
-                        {DynamicReason::kDepth, "depth"}}});
+                        {DynamicReason::kDepth, "depth"},
+                        {DynamicReason::kPropagated, "propagated"}}});
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
   return *mid;
-}
-
-bool Rejected(DynamicReason r) {
-  return r == DynamicReason::kFlow || r == DynamicReason::kEpipolar || r == DynamicReason::kDepth;
 }
 
 }  // namespace
@@ -62,6 +59,8 @@ void DynamicFilterOptions::Check() const {
   check(depth_ratio_threshold > 1, "depth_ratio_threshold must be > 1, got ",
         depth_ratio_threshold);
   check(max_depth_spread > 0, "max_depth_spread must be > 0, got ", max_depth_spread);
+  check(propagation_frames >= 0, "propagation_frames must be >= 0, got ", propagation_frames);
+  check(propagation_radius > 0, "propagation_radius must be > 0, got ", propagation_radius);
 }
 
 void DynamicSceneOptions::Check() const {
@@ -87,8 +86,9 @@ cv::Mat DrawDynamicReport(const DynamicFrameReport& report) {
       case DynamicReason::kFlow: colour = cv::Scalar(0, 0, 255); break;
       case DynamicReason::kEpipolar: colour = cv::Scalar(255, 0, 255); break;
       case DynamicReason::kDepth: colour = cv::Scalar(255, 80, 0); break;
+      case DynamicReason::kPropagated: colour = cv::Scalar(0, 120, 255); break;
     }
-    if (report.reasons[i] != DynamicReason::kUntracked && report.reasons[i] != DynamicReason::kStatic) {
+    if (IsRejected(report.reasons[i])) {
       cv::line(out, report.previous[i], report.keypoints[i], colour, 1, cv::LINE_AA);
     }
     cv::circle(out, report.keypoints[i], 3, colour, 1, cv::LINE_AA);
@@ -96,7 +96,8 @@ cv::Mat DrawDynamicReport(const DynamicFrameReport& report) {
   const std::string text = "features " + std::to_string(report.extracted) + "  rejected flow " +
                            std::to_string(report.rejected_flow) + " epipolar " +
                            std::to_string(report.rejected_epipolar) + " depth " +
-                           std::to_string(report.rejected_depth);
+                           std::to_string(report.rejected_depth) + " propagated " +
+                           std::to_string(report.rejected_propagated);
   cv::putText(out, text, cv::Point(8, 18), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255),
               1, cv::LINE_AA);
   return out;
@@ -152,6 +153,7 @@ DynamicFeatureFilter::DynamicFeatureFilter(DynamicFilterOptions options,
 void DynamicFeatureFilter::Reset() {
   previous_pyramid_.clear();
   previous_depth_.release();
+  previous_rejected_.clear();
 }
 
 bool DynamicFeatureFilter::Normalize(const Eigen::Vector2d& uv, Eigen::Vector2d* x) const {
@@ -289,7 +291,7 @@ void DynamicFeatureFilter::DepthTest(const std::vector<Eigen::Vector2d>& x_prev,
   r->has_pose = true;
   for (std::size_t i = 0; i < r->reason.size(); ++i) {
     const FeatureTrack& t = r->tracks[i];
-    if (Rejected(r->reason[i]) || !t.tracked) continue;
+    if (IsRejected(r->reason[i]) || !t.tracked) continue;
     if (!(t.previous_depth > 0) || !(t.current_depth > 0)) continue;
     const double predicted = PredictedDepth(r->rotation, r->translation, x_prev[i],
                                             t.previous_depth);  // eq. 13
@@ -312,6 +314,31 @@ double DynamicFeatureFilter::SampleDepth(const cv::Mat& depth, const Eigen::Vect
     }
   }
   return z;
+}
+
+void DynamicFeatureFilter::Propagate(const std::vector<Keypoint>& keypoints,
+                                     DynamicFilterResult* r) {
+  const float radius = static_cast<float>(options_.propagation_radius);
+  std::vector<Rejection> rejected;
+  for (std::size_t i = 0; i < r->reason.size(); ++i) {
+    DynamicReason& reason = r->reason[i];
+    if (IsRejected(reason)) {
+      rejected.push_back({keypoints[i].pt(), 0});
+      continue;
+    }
+    if (reason != DynamicReason::kStatic || options_.propagation_frames == 0) continue;
+    const Eigen::Vector2d& p = r->tracks[i].previous;
+    const cv::Point2f from(static_cast<float>(p.x()), static_cast<float>(p.y()));
+    for (const Rejection& q : previous_rejected_) {
+      if (std::abs(q.pixel.x - from.x) <= radius && std::abs(q.pixel.y - from.y) <= radius) {
+        reason = DynamicReason::kPropagated;
+        ++r->num_propagated;
+        if (q.age + 1 < options_.propagation_frames) rejected.push_back({keypoints[i].pt(), q.age + 1});
+        break;
+      }
+    }
+  }
+  previous_rejected_ = std::move(rejected);
 }
 
 DynamicFilterResult DynamicFeatureFilter::Filter(const cv::Mat& gray,
@@ -353,6 +380,7 @@ DynamicFilterResult DynamicFeatureFilter::Filter(const cv::Mat& gray,
     }
   }
   DynamicFilterResult result = Classify(std::move(tracks));
+  Propagate(keypoints, &result);
   previous_pyramid_ = std::move(pyramid);
   previous_depth_ = depth.empty() ? cv::Mat() : depth.clone();
   result.time_ms = core::MillisecondsBetween(t0, Clock::now());

@@ -48,6 +48,10 @@ cv::Mat DynamicStage::BeginFrame(std::int64_t frame_id, double timestamp, const 
     return binary;
   };
   truth_ = dataset_mask.empty() ? cv::Mat() : map(dataset_mask);
+  if (!truth_.empty()) {
+    report_.truth_fraction =
+        static_cast<double>(cv::countNonZero(truth_)) / static_cast<double>(truth_.total());
+  }
   if (!provider_) return cv::Mat();
   const Clock::time_point t0 = Clock::now();
   const cv::Mat mask = provider_->StaticMask(request);
@@ -78,6 +82,7 @@ void DynamicStage::Filter(const cv::Mat& gray, const cv::Mat& depth, FeatureSet*
     report_.rejected_flow = r.num_flow;
     report_.rejected_epipolar = r.num_epipolar;
     report_.rejected_depth = r.num_depth;
+    report_.rejected_propagated = r.num_propagated;
     report_.filter_ms = r.time_ms;
   }
   std::vector<int> keep;
@@ -85,8 +90,7 @@ void DynamicStage::Filter(const cv::Mat& gray, const cv::Mat& depth, FeatureSet*
   report_.has_truth = !truth_.empty();
   for (int i = 0; i < n; ++i) {
     const DynamicReason reason = report_.reasons[static_cast<std::size_t>(i)];
-    const bool rejected = reason == DynamicReason::kFlow || reason == DynamicReason::kEpipolar ||
-                          reason == DynamicReason::kDepth;
+    const bool rejected = IsRejected(reason);
     if (!rejected) keep.push_back(i);
     if (!report_.has_truth) continue;
     const cv::Point2f& p = report_.keypoints[static_cast<std::size_t>(i)];

@@ -15,10 +15,7 @@ int Tracker::CullMovingLandmarks(const DynamicFrameReport& report) {
   const std::vector<Keypoint>& last = last_frame_.features[0].keypoints;
   int culled = 0;
   for (std::size_t i = 0; i < report.reasons.size(); ++i) {
-    const DynamicReason r = report.reasons[i];
-    if (r != DynamicReason::kFlow && r != DynamicReason::kEpipolar && r != DynamicReason::kDepth) {
-      continue;
-    }
+    if (!IsRejected(report.reasons[i])) continue;
     const cv::Point2f& p = report.previous[i];
     for (std::size_t j = 0; j < last.size() && j < last_frame_.landmarks.size(); ++j) {
       const backend::LandmarkId lid = last_frame_.landmarks[j];

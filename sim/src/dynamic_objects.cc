@@ -1,5 +1,6 @@
 #include "cairn/sim/dynamic_objects.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -51,6 +52,8 @@ void WalkersOptions::Check() const {
   check(sweep > 0 && sweep <= 2, "sweep must be in (0, 2], got ", sweep);
   check(min_size > 0 && max_size >= min_size, "min_size must be > 0 and max_size >= min_size");
   check(sample_period > 0, "sample_period must be > 0, got ", sample_period);
+  check(reanchor_period > sample_period, "reanchor_period must be > sample_period, got ",
+        reanchor_period);
 }
 
 void AddWalkers(const SE3Spline& trajectory, const factors::SE3d& body_from_cam,
@@ -69,9 +72,14 @@ void AddWalkers(const SE3Spline& trajectory, const factors::SE3d& body_from_cam,
     object.box.SetAllFaces(ObjectTexture(rng.Next(), k));
     object.path.type = ObjectPath::Type::kWaypoints;
     object.path.times = times;
+    const double offset = options.reanchor_period * k / options.count;
     for (double t : times) {
+      const double anchor =
+          std::clamp(std::floor((t + offset) / options.reanchor_period) * options.reanchor_period -
+                         offset,
+                     0.0, trajectory.duration());
       const factors::SE3d world_from_cam =
-          trajectory.Pose(trajectory.start_time() + t) * body_from_cam;
+          trajectory.Pose(trajectory.start_time() + anchor) * body_from_cam;
       const Eigen::Vector3d axis = world_from_cam.rotation() * Eigen::Vector3d::UnitZ();
       Eigen::Vector3d right = axis.cross(Eigen::Vector3d::UnitZ());  // levelled camera right
       if (right.norm() < 1e-6) right = world_from_cam.rotation() * Eigen::Vector3d::UnitX();

@@ -354,6 +354,8 @@ void BindDynamicFilter(const io::ConfigNode& node, frontend::DynamicFilterOption
   node.Get("depth_test", &o->depth_test);
   node.Get("depth_ratio_threshold", &o->depth_ratio_threshold);
   node.Get("max_depth_spread", &o->max_depth_spread);
+  node.Get("propagation_frames", &o->propagation_frames);
+  node.Get("propagation_radius", &o->propagation_radius);
 }
 
 // `dynamic: {enabled, geometric, mask_provider, mask: {...}, <filter keys>, debug_every,

@@ -41,12 +41,15 @@ void DynamicCollector::Add(std::size_t index, const frontend::DynamicFrameReport
   sum_.rejected_flow += report.rejected_flow;
   sum_.rejected_epipolar += report.rejected_epipolar;
   sum_.rejected_depth += report.rejected_depth;
+  sum_.rejected_propagated += report.rejected_propagated;
   sum_.moving_landmarks += result.moving_landmarks;
   masked_sum_ += report.masked_fraction;
   filter_ms_.push_back(report.filter_ms);
   mask_ms_.push_back(report.mask_ms);
   if (report.has_truth) {
     sum_.has_truth = true;
+    truth_fraction_sum_ += report.truth_fraction;
+    ++truth_frames_;
     sum_.truth_dynamic += report.truth_dynamic;
     sum_.truth_dynamic_rejected += report.truth_dynamic_rejected;
     sum_.truth_static += report.truth_static;
@@ -67,6 +70,7 @@ DynamicRunSummary DynamicCollector::Summary() const {
   s.median_filter_ms = Quantile(filter_ms_, 0.5);
   s.p95_filter_ms = Quantile(filter_ms_, 0.95);
   s.median_mask_ms = Quantile(mask_ms_, 0.5);
+  s.mean_truth_fraction = truth_frames_ > 0 ? truth_fraction_sum_ / truth_frames_ : 0.0;
   return s;
 }
 
@@ -78,13 +82,15 @@ nlohmann::ordered_json DynamicJson(const DynamicRunSummary& s) {
   j["rejected_flow"] = s.rejected_flow;
   j["rejected_epipolar"] = s.rejected_epipolar;
   j["rejected_depth"] = s.rejected_depth;
+  j["rejected_propagated"] = s.rejected_propagated;
   j["moving_landmarks"] = s.moving_landmarks;
   j["mean_masked_fraction"] = s.mean_masked_fraction;
   j["median_filter_ms"] = s.median_filter_ms;
   j["p95_filter_ms"] = s.p95_filter_ms;
   j["median_mask_ms"] = s.median_mask_ms;
   if (s.has_truth) {
-    j["truth"] = {{"dynamic_features", s.truth_dynamic},
+    j["truth"] = {{"mean_mask_fraction", s.mean_truth_fraction},
+                  {"dynamic_features", s.truth_dynamic},
                   {"dynamic_rejected", s.truth_dynamic_rejected},
                   {"dynamic_rejected_rate", s.DynamicRejectedRate()},
                   {"static_features", s.truth_static},

@@ -29,6 +29,8 @@ class DynamicCollector {
   std::string debug_dir_;
   DynamicRunSummary sum_;
   double masked_sum_ = 0.0;
+  double truth_fraction_sum_ = 0.0;
+  int truth_frames_ = 0;
   std::vector<double> filter_ms_, mask_ms_;
 };
 

@@ -327,6 +327,47 @@ TEST(DynamicFilterImages, StaticCameraAndAMovingPatch) {
   EXPECT_EQ(outside_rejected, 0);
 }
 
+// Step 5: a patch that moved (rejected by flow) and then stops stays rejected for
+// propagation_frames frames along its tracks; with propagation off it is static at once.
+TEST(DynamicFilterImages, ARejectionPropagatesAlongItsTracks) {
+  const cv::Mat background = Texture(kWidth, kHeight, 15);
+  const cv::Mat patch = Texture(120, 120, 16);
+  cv::Mat a = background.clone(), b = background.clone();
+  patch.copyTo(a(cv::Rect(200, 150, 120, 120)));
+  const cv::Rect moved(207, 150, 120, 120);
+  patch.copyTo(b(moved));
+  const cv::Rect core(moved.x + 12, moved.y + 12, moved.width - 24, moved.height - 24);
+  for (const int frames : {0, 2}) {
+    SCOPED_TRACE(frames);
+    DynamicFilterOptions o;
+    o.propagation_frames = frames;
+    DynamicFeatureFilter filter(o, Pinhole());
+    filter.Filter(a, Corners(a));
+    const std::vector<Keypoint> kb = Corners(b);
+    const DynamicFilterResult rb = filter.Filter(b, kb);  // the patch moves: flow
+    int moving = 0;
+    for (std::size_t i = 0; i < kb.size(); ++i) {
+      if (core.contains(kb[i].pt())) moving += rb.dynamic(static_cast<int>(i)) ? 1 : 0;
+    }
+    ASSERT_GT(moving, 10);
+    // It stands still now: frame c = b, d = b.
+    for (int step = 1; step <= 2; ++step) {
+      const DynamicFilterResult r = filter.Filter(b, kb);
+      int propagated = 0;
+      for (std::size_t i = 0; i < kb.size(); ++i) {
+        if (!core.contains(kb[i].pt())) continue;
+        propagated += r.reason[i] == DynamicReason::kPropagated ? 1 : 0;
+      }
+      if (step < frames + 1) {
+        EXPECT_GE(propagated, moving - 2) << "step " << step;
+      } else {
+        EXPECT_EQ(propagated, 0) << "step " << step;
+      }
+      EXPECT_EQ(r.num_propagated, r.num_rejected());  // no test fires on a still image
+    }
+  }
+}
+
 TEST(DynamicFilterImages, BadInputThrowsAndResetForgets) {
   DynamicFeatureFilter filter(DynamicFilterOptions(), Pinhole());
   EXPECT_THROW(filter.Filter(cv::Mat(10, 10, CV_8UC1, cv::Scalar(0)), {}), std::invalid_argument);

@@ -6,3 +6,4 @@ cairn_add_test(sim imu_synthesis SOURCES imu_synthesis_test.cc DEPS cairn::sim c
 cairn_add_test(sim sequence_writer SOURCES sequence_writer_test.cc DEPS cairn::sim cairn::io)
 cairn_add_test(sim blackout SOURCES blackout_test.cc DEPS cairn::sim)
 cairn_add_test(sim scenarios SOURCES scenarios_test.cc DEPS cairn::sim cairn::eval opencv_features2d)
+cairn_add_test(sim dynamic_objects SOURCES dynamic_objects_test.cc DEPS cairn::sim)

@@ -29,6 +29,11 @@
 //     relative depth error above 1 / depth_ratio_threshold) is dynamic. Depths are read at the
 //     rounded pixel and only where the 3x3 neighbourhood is within max_depth_spread of it
 //     (depth edges are not tested).
+//  5. Temporal consistency (Filter only; not in the paper): a feature that passes the tests but
+//     whose LK track starts within propagation_radius of a feature rejected in the previous frame
+//     is rejected too (kPropagated), for up to propagation_frames frames after the last frame a
+//     test fired on that track (0: off). An object whose motion a test sees only now and then
+//     (along its epipolar lines, too slow for one frame) stays rejected in between.
 // A feature is rejected when any test finds it dynamic. Masks (mask_provider.h) are applied
 // before this filter through the extractor's mask argument: features on a masked object are not
 // extracted at all (the paper's "feature points in the dynamic region are invalidated").
@@ -52,7 +57,7 @@ namespace cairn::frontend {
 
 struct DynamicFilterOptions {
   // Lucas-Kanade.
-  int lk_window = 15;             // window side [px], odd, >= 5
+  int lk_window = 9;              // window side [px], odd, >= 5 (15: 2.5x the time)
   int lk_levels = 3;              // pyramid levels above the image, in [0, 8]
   int lk_iterations = 20;         // per level, >= 1
   double lk_min_eigen = 1e-3;     // minimum eigenvalue of the window's gradient matrix, >= 0
@@ -70,6 +75,9 @@ struct DynamicFilterOptions {
   bool depth_test = true;
   double depth_ratio_threshold = 20.0;  // dynamic when dep_err < this, > 1
   double max_depth_spread = 0.05;       // relative spread allowed in the 3x3 neighbourhood, > 0
+  // Temporal consistency (step 5).
+  int propagation_frames = 3;         // frames a rejection carries along its track, >= 0
+  double propagation_radius = 2.0;    // [px], > 0
   // Throws std::invalid_argument naming the bad field ("dynamic.<field> ...").
   void Check() const;
 };
@@ -97,9 +105,23 @@ struct DynamicSceneOptions {
 };
 
 // Why a feature was rejected (or not).
-enum class DynamicReason : std::uint8_t { kStatic, kUntracked, kFlow, kEpipolar, kDepth };
-// "static", "untracked", "flow", "epipolar", "depth".
+// kPropagated: the feature passed the tests but its LK track starts on a feature rejected in the
+// previous frame (temporal consistency, step 5 of the header comment).
+enum class DynamicReason : std::uint8_t {
+  kStatic,
+  kUntracked,
+  kFlow,
+  kEpipolar,
+  kDepth,
+  kPropagated
+};
+// "static", "untracked", "flow", "epipolar", "depth", "propagated".
 const char* ToString(DynamicReason reason);
+// Whether `reason` rejects the feature (flow, epipolar, depth, propagated).
+inline bool IsRejected(DynamicReason reason) {
+  return reason == DynamicReason::kFlow || reason == DynamicReason::kEpipolar ||
+         reason == DynamicReason::kDepth || reason == DynamicReason::kPropagated;
+}
 
 // One correspondence of a feature between the previous and the current image.
 struct FeatureTrack {
@@ -126,12 +148,9 @@ struct DynamicFilterResult {
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();    // cur_from_prev [m]
   double time_ms = 0.0;
 
-  int num_rejected() const { return num_flow + num_epipolar + num_depth; }
-  bool dynamic(int i) const {
-    const DynamicReason r = reason[static_cast<std::size_t>(i)];
-    return r == DynamicReason::kFlow || r == DynamicReason::kEpipolar ||
-           r == DynamicReason::kDepth;
-  }
+  int num_propagated = 0;  // Filter only
+  int num_rejected() const { return num_flow + num_epipolar + num_depth + num_propagated; }
+  bool dynamic(int i) const { return IsRejected(reason[static_cast<std::size_t>(i)]); }
 };
 
 // What the dynamic-scene stage did to one frame (FrameBuilder::last_dynamic_report()).
@@ -141,12 +160,14 @@ struct DynamicFrameReport {
   int rejected_flow = 0;       // removed by each test
   int rejected_epipolar = 0;
   int rejected_depth = 0;
+  int rejected_propagated = 0;
   double masked_fraction = 0.0;  // of the image the mask provider masked out, in [0, 1]
   double mask_ms = 0.0;          // the mask provider
   double filter_ms = 0.0;        // the geometric filter (LK included)
   // Against the dataset's ground-truth dynamic mask, when one was given (has_truth): features
   // extracted on moving objects and how many of them were rejected, and the same for the rest.
   bool has_truth = false;
+  double truth_fraction = 0.0;  // of the image the ground-truth mask covers, in [0, 1]
   int truth_dynamic = 0;
   int truth_dynamic_rejected = 0;
   int truth_static = 0;
@@ -157,7 +178,9 @@ struct DynamicFrameReport {
   std::vector<DynamicReason> reasons;
   std::vector<cv::Point2f> previous;
   cv::Mat image;  // the tracking image, with debug_every > 0
-  int rejected() const { return rejected_flow + rejected_epipolar + rejected_depth; }
+  int rejected() const {
+    return rejected_flow + rejected_epipolar + rejected_depth + rejected_propagated;
+  }
 };
 
 // The debug image of a report: `report.image` in colour, features green (static), yellow
@@ -217,8 +240,16 @@ class DynamicFeatureFilter {
   DynamicFilterOptions options_;
   factors::Camera camera_;
   double focal_ = 1.0;  // mean focal length [px], normalised -> pixel distances
+  // Step 5: marks kPropagated from previous_rejected_, then keeps this frame's rejections.
+  void Propagate(const std::vector<Keypoint>& keypoints, DynamicFilterResult* r);
+
   std::vector<cv::Mat> previous_pyramid_;
   cv::Mat previous_depth_;
+  struct Rejection {
+    cv::Point2f pixel;
+    int age = 0;  // frames since a test fired on this track
+  };
+  std::vector<Rejection> previous_rejected_;
 };
 
 }  // namespace cairn::frontend

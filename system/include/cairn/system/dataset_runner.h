@@ -59,10 +59,11 @@ namespace cairn::system {
 struct DynamicRunSummary {
   int frames = 0;           // frames the stage ran on
   long extracted = 0;       // camera-0 features before the filter
-  long rejected = 0;        // removed by the filter: flow + epipolar + depth
+  long rejected = 0;        // removed by the filter: flow + epipolar + depth + propagated
   long rejected_flow = 0;
   long rejected_epipolar = 0;
   long rejected_depth = 0;
+  long rejected_propagated = 0;
   long moving_landmarks = 0;          // landmarks culled as seen moving
   double mean_masked_fraction = 0.0;  // of the image, mask provider
   double median_filter_ms = 0.0;      // geometric filter per frame (LK included)
@@ -71,6 +72,7 @@ struct DynamicRunSummary {
   // Against the dataset's ground-truth masks (dynamic.ground_truth_counts): features extracted on
   // moving objects and those rejected, the same for the rest, and the two rates.
   bool has_truth = false;
+  double mean_truth_fraction = 0.0;  // of the image the ground-truth masks cover
   long truth_dynamic = 0;
   long truth_dynamic_rejected = 0;
   long truth_static = 0;
