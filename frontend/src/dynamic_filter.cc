@@ -81,12 +81,23 @@ cv::Mat DrawDynamicReport(const DynamicFrameReport& report) {
   for (std::size_t i = 0; i < report.keypoints.size(); ++i) {
     cv::Scalar colour(0, 200, 0);  // BGR
     switch (report.reasons[i]) {
-      case DynamicReason::kStatic: break;
-      case DynamicReason::kUntracked: colour = cv::Scalar(0, 220, 220); break;
-      case DynamicReason::kFlow: colour = cv::Scalar(0, 0, 255); break;
-      case DynamicReason::kEpipolar: colour = cv::Scalar(255, 0, 255); break;
-      case DynamicReason::kDepth: colour = cv::Scalar(255, 80, 0); break;
-      case DynamicReason::kPropagated: colour = cv::Scalar(0, 120, 255); break;
+      case DynamicReason::kStatic:
+        break;
+      case DynamicReason::kUntracked:
+        colour = cv::Scalar(0, 220, 220);
+        break;
+      case DynamicReason::kFlow:
+        colour = cv::Scalar(0, 0, 255);
+        break;
+      case DynamicReason::kEpipolar:
+        colour = cv::Scalar(255, 0, 255);
+        break;
+      case DynamicReason::kDepth:
+        colour = cv::Scalar(255, 80, 0);
+        break;
+      case DynamicReason::kPropagated:
+        colour = cv::Scalar(0, 120, 255);
+        break;
     }
     if (IsRejected(report.reasons[i])) {
       cv::line(out, report.previous[i], report.keypoints[i], colour, 1, cv::LINE_AA);
@@ -211,8 +222,9 @@ void DynamicFeatureFilter::FlowTest(DynamicFilterResult* r,
     const FeatureTrack& t = r->tracks[i];
     if (!t.tracked) continue;
     const double f = (t.current - t.previous).norm();
-    const bool dynamic = r->stationary ? f > options_.stationary_dynamic_flow
-                                       : f >= options_.flow_factor * v && f >= v + options_.flow_margin;
+    const bool dynamic = r->stationary
+                             ? f > options_.stationary_dynamic_flow
+                             : f >= options_.flow_factor * v && f >= v + options_.flow_margin;
     if (dynamic) r->reason[i] = DynamicReason::kFlow;
     (*static_looking)[i] = !dynamic && f <= options_.ransac_flow_factor * v;
   }
@@ -333,7 +345,8 @@ void DynamicFeatureFilter::Propagate(const std::vector<Keypoint>& keypoints,
       if (std::abs(q.pixel.x - from.x) <= radius && std::abs(q.pixel.y - from.y) <= radius) {
         reason = DynamicReason::kPropagated;
         ++r->num_propagated;
-        if (q.age + 1 < options_.propagation_frames) rejected.push_back({keypoints[i].pt(), q.age + 1});
+        if (q.age + 1 < options_.propagation_frames)
+          rejected.push_back({keypoints[i].pt(), q.age + 1});
         break;
       }
     }
@@ -345,10 +358,10 @@ DynamicFilterResult DynamicFeatureFilter::Filter(const cv::Mat& gray,
                                                  const std::vector<Keypoint>& keypoints,
                                                  const cv::Mat& depth) {
   const Clock::time_point t0 = Clock::now();
-  core::Require(gray.type() == CV_8UC1 && gray.cols == camera_.width() &&
-                    gray.rows == camera_.height(),
-                "DynamicFeatureFilter: the image must be CV_8UC1 of ", camera_.width(), "x",
-                camera_.height(), ", got ", gray.cols, "x", gray.rows);
+  core::Require(
+      gray.type() == CV_8UC1 && gray.cols == camera_.width() && gray.rows == camera_.height(),
+      "DynamicFeatureFilter: the image must be CV_8UC1 of ", camera_.width(), "x", camera_.height(),
+      ", got ", gray.cols, "x", gray.rows);
   core::Require(depth.empty() || (depth.type() == CV_32FC1 && depth.size() == gray.size()),
                 "DynamicFeatureFilter: the depth image must be CV_32FC1 of the image's size");
   const cv::Size window(options_.lk_window, options_.lk_window);

@@ -174,9 +174,7 @@ const DynamicFrameReport& FrameBuilder::last_dynamic_report() const {
   return dynamic_ ? dynamic_->report() : no_dynamic_report_;
 }
 
-bool FrameBuilder::NeedsDatasetMasks() const {
-  return options_.dynamic.NeedsDatasetMasks();
-}
+bool FrameBuilder::NeedsDatasetMasks() const { return options_.dynamic.NeedsDatasetMasks(); }
 
 cv::Mat FrameBuilder::BeginDynamic(const Frame& frame, const cv::Mat& image,
                                    const std::vector<cv::Mat>& dataset_masks) {
@@ -267,8 +265,8 @@ void FrameBuilder::BuildMonoOrRgbd(const std::vector<cv::Mat>& images, const cv:
   CheckSize(gray, 0, "the image");
   frame->images = {gray};
   const cv::Mat mask = BeginDynamic(*frame, images[0], dataset_masks);
-  const bool rgbd_depth = options_.mode == SensorMode::kRgbd && depth.type() == CV_32FC1 &&
-                          depth.size() == gray.size();
+  const bool rgbd_depth =
+      options_.mode == SensorMode::kRgbd && depth.type() == CV_32FC1 && depth.size() == gray.size();
   frame->features = {ExtractCamera0(gray, mask, rgbd_depth ? depth : cv::Mat())};
   frame->ResetAssociations();
   if (options_.mode == SensorMode::kRgbd) ReadDepth(depth, frame);

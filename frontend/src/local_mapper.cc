@@ -280,7 +280,8 @@ std::vector<backend::LandmarkId> LocalMapper::CullLandmarks(LocalMap* local_map)
     bool forget = false;
     const bool rarely_found =
         l.visible > 0 && static_cast<double>(l.found) / l.visible < options_.min_found_ratio;
-    if (l.seen_moving || (!l.revived && age >= 2 && (rarely_found || l.keyframe_observations < 2))) {
+    if (l.seen_moving ||
+        (!l.revived && age >= 2 && (rarely_found || l.keyframe_observations < 2))) {
       cull = true;
     } else if (l.last_keyframe < oldest) {
       forget = true;  // out of the local window: stays in the Map (and the archive)

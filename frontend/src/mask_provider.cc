@@ -25,8 +25,8 @@ void CheckMaskSize(const cv::Mat& mask, const cv::Mat& image, const MaskRequest&
 cv::Mat StaticFromDynamic(const cv::Mat& dynamic, int dilation) {
   cv::Mat grown = dynamic;
   if (dilation > 0) {
-    const cv::Mat kernel = cv::getStructuringElement(
-        cv::MORPH_RECT, cv::Size(2 * dilation + 1, 2 * dilation + 1));
+    const cv::Mat kernel =
+        cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * dilation + 1, 2 * dilation + 1));
     cv::dilate(dynamic, grown, kernel);
   }
   cv::Mat static_mask;

@@ -74,10 +74,9 @@ void AddWalkers(const SE3Spline& trajectory, const factors::SE3d& body_from_cam,
     object.path.times = times;
     const double offset = options.reanchor_period * k / options.count;
     for (double t : times) {
-      const double anchor =
-          std::clamp(std::floor((t + offset) / options.reanchor_period) * options.reanchor_period -
-                         offset,
-                     0.0, trajectory.duration());
+      const double anchor = std::clamp(
+          std::floor((t + offset) / options.reanchor_period) * options.reanchor_period - offset,
+          0.0, trajectory.duration());
       const factors::SE3d world_from_cam =
           trajectory.Pose(trajectory.start_time() + anchor) * body_from_cam;
       const Eigen::Vector3d axis = world_from_cam.rotation() * Eigen::Vector3d::UnitZ();
@@ -85,8 +84,7 @@ void AddWalkers(const SE3Spline& trajectory, const factors::SE3d& body_from_cam,
       if (right.norm() < 1e-6) right = world_from_cam.rotation() * Eigen::Vector3d::UnitX();
       right.normalize();
       const double lateral = amplitude * Triangle((options.speed * t + phase) / amplitude);
-      const Eigen::Vector3d p =
-          world_from_cam.translation() + distance * axis + lateral * right;
+      const Eigen::Vector3d p = world_from_cam.translation() + distance * axis + lateral * right;
       const double yaw = std::atan2(axis.y(), axis.x());  // box x across, facing the camera
       object.path.poses.emplace_back(
           Eigen::Quaterniond(Eigen::AngleAxisd(yaw + M_PI / 2, Eigen::Vector3d::UnitZ())), p);
@@ -96,8 +94,8 @@ void AddWalkers(const SE3Spline& trajectory, const factors::SE3d& body_from_cam,
 }
 
 void AddEscort(const SE3Spline& trajectory, const factors::SE3d& body_from_cam,
-               const factors::SE3d& cam_from_box, const Eigen::Vector3d& size,
-               std::uint64_t seed, World* world, double sample_period) {
+               const factors::SE3d& cam_from_box, const Eigen::Vector3d& size, std::uint64_t seed,
+               World* world, double sample_period) {
   core::Require(sample_period > 0, "AddEscort: sample_period must be > 0");
   core::Require((size.array() > 0).all(), "AddEscort: size must be > 0");
   MovingObject object;

@@ -9,7 +9,9 @@
 namespace cairn::system {
 
 namespace {
-double Ratio(long a, long b) { return b > 0 ? static_cast<double>(a) / static_cast<double>(b) : 0.0; }
+double Ratio(long a, long b) {
+  return b > 0 ? static_cast<double>(a) / static_cast<double>(b) : 0.0;
+}
 }  // namespace
 
 double DynamicRunSummary::DynamicRejectedRate() const {

@@ -9,8 +9,8 @@
 #include <random>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
 namespace cairn::frontend {
@@ -116,8 +116,8 @@ struct Scene {
 
 // Static points in front of a camera moving by cur_from_prev = (R, t), seen with 0.1 px noise,
 // plus `num_movers` points moved 0.1 m off their epipolar plane between the frames.
-Scene MakeScene(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, int num_static,
-                int num_movers, bool with_depth, unsigned seed) {
+Scene MakeScene(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, int num_static, int num_movers,
+                bool with_depth, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> ux(-2.0, 2.0), uy(-1.5, 1.5), uz(2.5, 7.0);
   std::normal_distribution<double> noise(0.0, 0.1);
@@ -248,7 +248,8 @@ TEST(DynamicFilterClassify, TooFewTracksRunNoGeometricTest) {
   EXPECT_EQ(empty.num_rejected(), 0);
 }
 
-// ---- images (LK) ---------------------------------------------------------------------------------
+// ---- images (LK)
+// ---------------------------------------------------------------------------------
 
 cv::Mat Texture(int width, int height, int seed) {
   cv::Mat noise(height, width, CV_8UC1);
@@ -312,9 +313,9 @@ TEST(DynamicFilterImages, StaticCameraAndAMovingPatch) {
   const cv::Rect core(after.x + 10, after.y + 10, after.width - 20, after.height - 20);
   for (std::size_t i = 0; i < keypoints.size(); ++i) {
     const bool in_core = core.contains(keypoints[i].pt());
-    const bool near_patch = cv::Rect(after.x - 20, after.y - 20, after.width + 40,
-                                     after.height + 40)
-                                .contains(keypoints[i].pt());
+    const bool near_patch =
+        cv::Rect(after.x - 20, after.y - 20, after.width + 40, after.height + 40)
+            .contains(keypoints[i].pt());
     if (in_core) {
       ++inside;
       inside_rejected += r.dynamic(static_cast<int>(i)) ? 1 : 0;

@@ -171,8 +171,7 @@ TEST_F(TumRgbdSyntheticTest, ReadsMasksBesideTheImagesAndNamesTheFrameOfABadOne)
     mask(cv::Rect(10 * i, 20, 30, 40)).setTo(255);
     ASSERT_TRUE(cv::imwrite(root_ + "/mask/" + times[i] + ".png", mask));
   }
-  EXPECT_EQ(MaskPathOf(root_ + "/rgb/" + times[0] + ".png"),
-            root_ + "/mask/" + times[0] + ".png");
+  EXPECT_EQ(MaskPathOf(root_ + "/rgb/" + times[0] + ".png"), root_ + "/mask/" + times[0] + ".png");
   // Without load_masks nothing is read.
   EXPECT_TRUE(Open()->LoadFrame(0).masks.empty());
   DatasetOptions options;

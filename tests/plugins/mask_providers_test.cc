@@ -43,14 +43,13 @@ TEST(MaskProviders, TheRegistryServesTheNewKind) {
   EXPECT_NE(std::find(names.begin(), names.end(), "ground_truth_mask"), names.end());
   EXPECT_NE(std::find(names.begin(), names.end(), "onnx_segmentation"), names.end());
   const std::string error = ErrorOf([] { frontend::CreatePlugin<MaskProvider>("nope"); });
-  EXPECT_NE(error.find("unknown mask provider 'nope' (known: ground_truth_mask"),
-            std::string::npos)
+  EXPECT_NE(error.find("unknown mask provider 'nope' (known: ground_truth_mask"), std::string::npos)
       << error;
 }
 
 TEST(MaskProviders, GroundTruthMaskIsTheDilatedComplement) {
-  auto provider = frontend::CreatePlugin<MaskProvider>("ground_truth_mask",
-                                                       PluginOptions{{"dilation", "2"}});
+  auto provider =
+      frontend::CreatePlugin<MaskProvider>("ground_truth_mask", PluginOptions{{"dilation", "2"}});
   EXPECT_TRUE(provider->NeedsDatasetMasks());
   const cv::Mat image(48, 64, CV_8UC1, cv::Scalar(100));
   cv::Mat dynamic = cv::Mat::zeros(48, 64, CV_8UC1);
@@ -72,8 +71,7 @@ TEST(MaskProviders, GroundTruthMaskNamesTheFrameOfAMissingOrWrongSizeMask) {
   std::string error = ErrorOf([&] { provider->StaticMask(Request(image, cv::Mat())); });
   EXPECT_NE(error.find("frame 3 (t = 1.500000000 s)"), std::string::npos) << error;
   EXPECT_NE(error.find("no mask"), std::string::npos) << error;
-  error = ErrorOf(
-      [&] { provider->StaticMask(Request(image, cv::Mat::zeros(24, 32, CV_8UC1))); });
+  error = ErrorOf([&] { provider->StaticMask(Request(image, cv::Mat::zeros(24, 32, CV_8UC1))); });
   EXPECT_NE(error.find("frame 3"), std::string::npos) << error;
   EXPECT_NE(error.find("32x24"), std::string::npos) << error;
   EXPECT_NE(error.find("the image is 64x48"), std::string::npos) << error;
@@ -84,7 +82,8 @@ TEST(MaskProviders, GroundTruthMaskNamesTheFrameOfAMissingOrWrongSizeMask) {
             "");
 }
 
-// ---- onnx_segmentation ---------------------------------------------------------------------------
+// ---- onnx_segmentation
+// ---------------------------------------------------------------------------
 
 std::string ModelPath(const std::string& name) {
   return std::string(CAIRN_SEG_TEST_MODELS_DIR) + "/" + name;
@@ -111,9 +110,8 @@ cv::Mat BandImage() {
 
 TEST(OnnxSegmentation, LabelsTheBandsAndMasksOnlyTheDynamicClasses) {
   SKIP_WITHOUT_MODELS();
-  PluginOptions options{{"model", ModelPath("segmentation_bands.onnx")},
-                        {"dynamic_classes", "2"},
-                        {"dilation", "0"}};
+  PluginOptions options{
+      {"model", ModelPath("segmentation_bands.onnx")}, {"dynamic_classes", "2"}, {"dilation", "0"}};
   auto provider = frontend::CreatePlugin<MaskProvider>("onnx_segmentation", options);
   const cv::Mat image = BandImage();
   const cv::Mat mask = provider->StaticMask(Request(image, cv::Mat()));

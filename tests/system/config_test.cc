@@ -193,7 +193,8 @@ TEST(DynamicConfigTest, KeysAreBoundAndCheckedAtLoad) {
   EXPECT_EQ(d.filter.lk_window, 21);
   EXPECT_EQ(d.debug_every, 10);
   EXPECT_TRUE(d.NeedsDatasetMasks());
-  EXPECT_FALSE(LoadSystemOptions(ConfigFile("deterministic: true\n").path()).tracker.dynamic.enabled);
+  EXPECT_FALSE(
+      LoadSystemOptions(ConfigFile("deterministic: true\n").path()).tracker.dynamic.enabled);
 
   const ConfigFile unknown("dynamic:\n  enabled: true\n  flow_facter: 2\n");
   const core::ParseError e = unknown.Error();
@@ -201,7 +202,8 @@ TEST(DynamicConfigTest, KeysAreBoundAndCheckedAtLoad) {
   EXPECT_THAT(e.what(), HasSubstr("dynamic.flow_facter"));
   const ConfigFile bad_window("dynamic:\n  lk_window: 8\n");
   EXPECT_THAT(bad_window.Error().what(), HasSubstr("dynamic.lk_window must be odd"));
-  const ConfigFile bad_mask_key("dynamic:\n  mask_provider: ground_truth_mask\n  mask: {dilate: 2}\n");
+  const ConfigFile bad_mask_key(
+      "dynamic:\n  mask_provider: ground_truth_mask\n  mask: {dilate: 2}\n");
   EXPECT_EQ(bad_mask_key.Error().line(), 3u);
   const ConfigFile unknown_provider("dynamic:\n  mask_provider: sam\n");
   EXPECT_THAT(unknown_provider.Error().what(),

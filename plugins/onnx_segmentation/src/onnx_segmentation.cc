@@ -117,14 +117,15 @@ cv::Mat OnnxSegmentationProvider::Labels(const cv::Mat& image) {
   cv::Size size(fixed_width_, fixed_height_);
   if (size.width <= 0 || size.height <= 0) {
     size = options_.input_width > 0 ? cv::Size(options_.input_width, options_.input_height)
-                                     : image.size();
+                                    : image.size();
   }
   cv::Mat converted;
   if (channels_ == 1) {
     converted = image.type() == CV_8UC1 ? image : cv::Mat();
     if (converted.empty()) cv::cvtColor(image, converted, cv::COLOR_BGR2GRAY);
   } else {
-    cv::cvtColor(image, converted, image.type() == CV_8UC1 ? cv::COLOR_GRAY2RGB : cv::COLOR_BGR2RGB);
+    cv::cvtColor(image, converted,
+                 image.type() == CV_8UC1 ? cv::COLOR_GRAY2RGB : cv::COLOR_BGR2RGB);
   }
   cv::Mat resized;
   cv::resize(converted, resized, size, 0, 0, cv::INTER_AREA);

@@ -57,10 +57,10 @@ namespace cairn::frontend {
 
 struct DynamicFilterOptions {
   // Lucas-Kanade.
-  int lk_window = 9;              // window side [px], odd, >= 5 (15: 2.5x the time)
-  int lk_levels = 3;              // pyramid levels above the image, in [0, 8]
-  int lk_iterations = 20;         // per level, >= 1
-  double lk_min_eigen = 1e-3;     // minimum eigenvalue of the window's gradient matrix, >= 0
+  int lk_window = 9;           // window side [px], odd, >= 5 (15: 2.5x the time)
+  int lk_levels = 3;           // pyramid levels above the image, in [0, 8]
+  int lk_iterations = 20;      // per level, >= 1
+  double lk_min_eigen = 1e-3;  // minimum eigenvalue of the window's gradient matrix, >= 0
   // Flow test (eq. 10).
   double flow_factor = 4.0;              // dynamic when |f| >= flow_factor * v_thre, >= 1
   double flow_margin = 3.0;              // ... and |f| >= v_thre + flow_margin [px], >= 0
@@ -68,7 +68,7 @@ struct DynamicFilterOptions {
   double stationary_flow = 0.3;          // median |f| below: stationary camera [px], >= 0
   double stationary_dynamic_flow = 1.0;  // stationary camera: dynamic above [px], > 0
   // Epipolar test (eq. 11-12).
-  double epipolar_threshold = 1.0;  // [px], > 0
+  double epipolar_threshold = 1.0;   // [px], > 0
   double ransac_confidence = 0.999;  // in (0, 1)
   int min_tracks = 15;               // fewer static-looking tracks: no epipolar / depth test, >= 8
   // Depth test (eq. 13-15), RGB-D only.
@@ -76,8 +76,8 @@ struct DynamicFilterOptions {
   double depth_ratio_threshold = 20.0;  // dynamic when dep_err < this, > 1
   double max_depth_spread = 0.05;       // relative spread allowed in the 3x3 neighbourhood, > 0
   // Temporal consistency (step 5).
-  int propagation_frames = 3;         // frames a rejection carries along its track, >= 0
-  double propagation_radius = 2.0;    // [px], > 0
+  int propagation_frames = 3;       // frames a rejection carries along its track, >= 0
+  double propagation_radius = 2.0;  // [px], > 0
   // Throws std::invalid_argument naming the bad field ("dynamic.<field> ...").
   void Check() const;
 };
@@ -143,9 +143,9 @@ struct DynamicFilterResult {
   bool stationary = false;      // the camera did not move (median flow < stationary_flow)
   bool has_epipolar = false;    // F was estimated (the epipolar test ran)
   bool has_pose = false;        // R, t were estimated (the depth test ran)
-  Eigen::Matrix3d fundamental = Eigen::Matrix3d::Zero();  // F of normalised coordinates
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();   // cur_from_prev
-  Eigen::Vector3d translation = Eigen::Vector3d::Zero();    // cur_from_prev [m]
+  Eigen::Matrix3d fundamental = Eigen::Matrix3d::Zero();   // F of normalised coordinates
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // cur_from_prev
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();   // cur_from_prev [m]
   double time_ms = 0.0;
 
   int num_propagated = 0;  // Filter only
@@ -155,9 +155,9 @@ struct DynamicFilterResult {
 
 // What the dynamic-scene stage did to one frame (FrameBuilder::last_dynamic_report()).
 struct DynamicFrameReport {
-  bool ran = false;            // the stage is enabled (the counts below mean something)
-  int extracted = 0;           // camera-0 features before the filter
-  int rejected_flow = 0;       // removed by each test
+  bool ran = false;       // the stage is enabled (the counts below mean something)
+  int extracted = 0;      // camera-0 features before the filter
+  int rejected_flow = 0;  // removed by each test
   int rejected_epipolar = 0;
   int rejected_depth = 0;
   int rejected_propagated = 0;

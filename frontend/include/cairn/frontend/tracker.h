@@ -342,7 +342,7 @@ class Tracker {
   double lost_since_ = 0.0;              // timestamp of the first frame of the current loss
   double last_tracked_timestamp_ = 0.0;  // the last frame tracked OK
   int num_relocalizations_ = 0;
-  int last_match_count_ = 0;  // fed to the extractor (FrameBuilder::SetLastMatchCount)
+  int last_match_count_ = 0;            // fed to the extractor (FrameBuilder::SetLastMatchCount)
   std::vector<cv::Mat> dataset_masks_;  // SetDatasetMasks, for the next Track only
   Frame last_frame_;
   factors::SE3d last_reference_from_body_;          // last frame relative to its reference keyframe

@@ -104,10 +104,10 @@ struct CameraFrame {
   // With DatasetOptions::load_masks: the dynamic mask of each camera (CV_8UC1, non-zero on
   // moving objects; MaskPathOf(image_paths[i])), else empty.
   std::vector<cv::Mat> masks;
-  std::vector<std::string> mask_paths;   // Set with load_masks.
-  cv::Mat depth;                         // CV_32FC1 metres (TUM RGB-D), else empty.
-  std::string depth_path;                // Empty when there is no depth.
-  std::int64_t depth_timestamp_ns = 0;   // Time of the associated depth image.
+  std::vector<std::string> mask_paths;  // Set with load_masks.
+  cv::Mat depth;                        // CV_32FC1 metres (TUM RGB-D), else empty.
+  std::string depth_path;               // Empty when there is no depth.
+  std::int64_t depth_timestamp_ns = 0;  // Time of the associated depth image.
   bool has_depth() const { return !depth_path.empty(); }
   double timestamp() const { return static_cast<double>(timestamp_ns) * 1e-9; }
 };

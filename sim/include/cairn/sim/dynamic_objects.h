@@ -31,14 +31,14 @@
 namespace cairn::sim {
 
 struct WalkersOptions {
-  int count = 6;              // >= 1
-  double min_distance = 2.0;  // [m], > 0
-  double max_distance = 4.0;  // [m], >= min_distance
-  double speed = 1.2;         // across the view, relative to the camera [m/s], > 0
-  double sweep = 0.8;         // fraction of the view's half-width walked either side, in (0, 2]
-  double min_size = 0.6;      // box width [m], > 0
-  double max_size = 1.0;      // [m], >= min_size
-  double sample_period = 0.05;  // waypoint spacing [s], > 0
+  int count = 6;                 // >= 1
+  double min_distance = 2.0;     // [m], > 0
+  double max_distance = 4.0;     // [m], >= min_distance
+  double speed = 1.2;            // across the view, relative to the camera [m/s], > 0
+  double sweep = 0.8;            // fraction of the view's half-width walked either side, in (0, 2]
+  double min_size = 0.6;         // box width [m], > 0
+  double max_size = 1.0;         // [m], >= min_size
+  double sample_period = 0.05;   // waypoint spacing [s], > 0
   double reanchor_period = 5.0;  // [s], > sample_period
   std::uint64_t seed = 0;
   // Throws std::invalid_argument naming the bad field ("WalkersOptions.count ...").
@@ -52,8 +52,8 @@ void AddWalkers(const SE3Spline& trajectory, const factors::SE3d& body_from_cam,
 
 // Adds a textured box of `size` [m] fixed at cam_from_box in camera 0's frame (z forward).
 void AddEscort(const SE3Spline& trajectory, const factors::SE3d& body_from_cam,
-               const factors::SE3d& cam_from_box, const Eigen::Vector3d& size,
-               std::uint64_t seed, World* world, double sample_period = 0.05);
+               const factors::SE3d& cam_from_box, const Eigen::Vector3d& size, std::uint64_t seed,
+               World* world, double sample_period = 0.05);
 
 // A trajectory standing still at `world_from_body` for `duration` seconds (> 0) from t = 0.
 SE3Spline StaticTrajectory(const factors::SE3d& world_from_body, double duration);

@@ -17,7 +17,8 @@
 //                   keyframe; the columns that do not apply are empty; dynamic_ms: mask provider +
 //                   dynamic filter, part of extraction_ms; dynamic_rejected: features removed)
 //   dynamic_debug/<index>.png  with dynamic.debug_every > 0: every that many frames, the tracking
-//                   image with its features coloured static / rejected (frontend::DrawDynamicReport)
+//                   image with its features coloured static / rejected
+//                   (frontend::DrawDynamicReport)
 //   summary.json    status (complete | interrupted | error) and error, frames, tracked_frames,
 //                   inertial_only_frames, "inertial" {initialized, method, gravity,
 //                   gravity_error_deg, biases, rejected samples, ...} in the inertial modes,
@@ -57,9 +58,9 @@ namespace cairn::system {
 
 // The dynamic-scene stage over a run (config `dynamic:`, docs/dynamic.md), summary.json "dynamic".
 struct DynamicRunSummary {
-  int frames = 0;           // frames the stage ran on
-  long extracted = 0;       // camera-0 features before the filter
-  long rejected = 0;        // removed by the filter: flow + epipolar + depth + propagated
+  int frames = 0;      // frames the stage ran on
+  long extracted = 0;  // camera-0 features before the filter
+  long rejected = 0;   // removed by the filter: flow + epipolar + depth + propagated
   long rejected_flow = 0;
   long rejected_epipolar = 0;
   long rejected_depth = 0;
@@ -121,7 +122,7 @@ struct RunSummary {
   // gravity and the ground truth's (0, 0, -1) (eval::GravityErrorDegrees) [degrees].
   std::optional<InertialStatus> inertial;
   std::optional<double> gravity_error_deg;
-  std::vector<std::string> warnings;  // the dataset's (Dataset::warnings), unreadable frames
+  std::vector<std::string> warnings;         // the dataset's (Dataset::warnings), unreadable frames
   std::optional<DynamicRunSummary> dynamic;  // with dynamic.enabled
   io::Trajectory trajectory;
   // The summary.json text.
