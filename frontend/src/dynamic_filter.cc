@@ -21,13 +21,14 @@ namespace {
 
 using Clock = core::SteadyClock;
 
-constexpr core::EnumNames<DynamicReason, 6> kReasonNames(
+constexpr core::EnumNames<DynamicReason, 7> kReasonNames(
     "dynamic reason", {{{DynamicReason::kStatic, "static"},
                         {DynamicReason::kUntracked, "untracked"},
                         {DynamicReason::kFlow, "flow"},
                         {DynamicReason::kEpipolar, "epipolar"},
                         {DynamicReason::kDepth, "depth"},
-                        {DynamicReason::kPropagated, "propagated"}}});
+                        {DynamicReason::kPropagated, "propagated"},
+                        {DynamicReason::kRegion, "region"}}});
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -61,6 +62,11 @@ void DynamicFilterOptions::Check() const {
   check(max_depth_spread > 0, "max_depth_spread must be > 0, got ", max_depth_spread);
   check(propagation_frames >= 0, "propagation_frames must be >= 0, got ", propagation_frames);
   check(propagation_radius > 0, "propagation_radius must be > 0, got ", propagation_radius);
+  check(region_radius >= 0, "region_radius must be >= 0, got ", region_radius);
+  check(region_ratio > 0 && region_ratio <= 1, "region_ratio must be in (0, 1], got ",
+        region_ratio);
+  check(min_region_neighbours >= 1, "min_region_neighbours must be >= 1, got ",
+        min_region_neighbours);
 }
 
 void DynamicSceneOptions::Check() const {
@@ -97,6 +103,9 @@ cv::Mat DrawDynamicReport(const DynamicFrameReport& report) {
         break;
       case DynamicReason::kPropagated:
         colour = cv::Scalar(0, 120, 255);
+        break;
+      case DynamicReason::kRegion:
+        colour = cv::Scalar(0, 200, 255);
         break;
     }
     if (IsRejected(report.reasons[i])) {
@@ -152,9 +161,9 @@ double DepthErrorRatio(double depth, double predicted_depth) {
 
 // ---- the filter ---------------------------------------------------------------------------------
 
-DynamicFeatureFilter::DynamicFeatureFilter(DynamicFilterOptions options,
+DynamicFeatureFilter::DynamicFeatureFilter(const DynamicFilterOptions& options,
                                            const factors::Camera& camera)
-    : options_(std::move(options)), camera_(camera) {
+    : options_(options), camera_(camera) {
   options_.Check();
   // Every model's first two parameters are fx, fy (camera_models.h).
   focal_ = 0.5 * (camera_.params().at(0) + camera_.params().at(1));
@@ -175,6 +184,12 @@ bool DynamicFeatureFilter::Normalize(const Eigen::Vector2d& uv, Eigen::Vector2d*
 }
 
 DynamicFilterResult DynamicFeatureFilter::Classify(std::vector<FeatureTrack> tracks) const {
+  DynamicFilterResult r = ClassifyTests(std::move(tracks));
+  RegionTest(&r);
+  return r;
+}
+
+DynamicFilterResult DynamicFeatureFilter::ClassifyTests(std::vector<FeatureTrack> tracks) const {
   DynamicFilterResult r;
   const std::size_t n = tracks.size();
   r.reason.assign(n, DynamicReason::kStatic);
@@ -328,6 +343,49 @@ double DynamicFeatureFilter::SampleDepth(const cv::Mat& depth, const Eigen::Vect
   return z;
 }
 
+void DynamicFeatureFilter::RegionTest(DynamicFilterResult* r) const {
+  const double radius = options_.region_radius;
+  if (radius <= 0 || r->tracks.empty()) return;
+  // Buckets of side `radius` over the current pixels.
+  const int cols = static_cast<int>(std::ceil(camera_.width() / radius)) + 1;
+  const int rows = static_cast<int>(std::ceil(camera_.height() / radius)) + 1;
+  std::vector<std::vector<int>> cells(static_cast<std::size_t>(cols) * rows);
+  auto cell_of = [&](const Eigen::Vector2d& p, int* cx, int* cy) {
+    *cx = std::clamp(static_cast<int>(std::floor(p.x() / radius)), 0, cols - 1);
+    *cy = std::clamp(static_cast<int>(std::floor(p.y() / radius)), 0, rows - 1);
+  };
+  for (std::size_t i = 0; i < r->tracks.size(); ++i) {
+    int cx = 0, cy = 0;
+    cell_of(r->tracks[i].current, &cx, &cy);
+    cells[static_cast<std::size_t>(cy) * cols + cx].push_back(static_cast<int>(i));
+  }
+  std::vector<DynamicReason> out = r->reason;
+  for (std::size_t i = 0; i < r->tracks.size(); ++i) {
+    if (IsRejected(r->reason[i])) continue;
+    const Eigen::Vector2d& p = r->tracks[i].current;
+    int cx = 0, cy = 0, neighbours = 0, rejected = 0;
+    cell_of(p, &cx, &cy);
+    for (int y = std::max(0, cy - 1); y <= std::min(rows - 1, cy + 1); ++y) {
+      for (int x = std::max(0, cx - 1); x <= std::min(cols - 1, cx + 1); ++x) {
+        for (int j : cells[static_cast<std::size_t>(y) * cols + x]) {
+          if (j == static_cast<int>(i) ||
+              (r->tracks[static_cast<std::size_t>(j)].current - p).norm() > radius) {
+            continue;
+          }
+          ++neighbours;
+          rejected += IsRejected(r->reason[static_cast<std::size_t>(j)]) ? 1 : 0;
+        }
+      }
+    }
+    if (neighbours >= options_.min_region_neighbours &&
+        rejected >= options_.region_ratio * neighbours) {
+      out[i] = DynamicReason::kRegion;
+      ++r->num_region;
+    }
+  }
+  r->reason = std::move(out);
+}
+
 void DynamicFeatureFilter::Propagate(const std::vector<Keypoint>& keypoints,
                                      DynamicFilterResult* r) {
   const float radius = static_cast<float>(options_.propagation_radius);
@@ -392,8 +450,9 @@ DynamicFilterResult DynamicFeatureFilter::Filter(const cv::Mat& gray,
       }
     }
   }
-  DynamicFilterResult result = Classify(std::move(tracks));
+  DynamicFilterResult result = ClassifyTests(std::move(tracks));
   Propagate(keypoints, &result);
+  RegionTest(&result);
   previous_pyramid_ = std::move(pyramid);
   previous_depth_ = depth.empty() ? cv::Mat() : depth.clone();
   result.time_ms = core::MillisecondsBetween(t0, Clock::now());

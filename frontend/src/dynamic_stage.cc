@@ -83,6 +83,7 @@ void DynamicStage::Filter(const cv::Mat& gray, const cv::Mat& depth, FeatureSet*
     report_.rejected_epipolar = r.num_epipolar;
     report_.rejected_depth = r.num_depth;
     report_.rejected_propagated = r.num_propagated;
+    report_.rejected_region = r.num_region;
     report_.filter_ms = r.time_ms;
   }
   std::vector<int> keep;

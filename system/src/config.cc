@@ -356,6 +356,9 @@ void BindDynamicFilter(const io::ConfigNode& node, frontend::DynamicFilterOption
   node.Get("max_depth_spread", &o->max_depth_spread);
   node.Get("propagation_frames", &o->propagation_frames);
   node.Get("propagation_radius", &o->propagation_radius);
+  node.Get("region_radius", &o->region_radius);
+  node.Get("region_ratio", &o->region_ratio);
+  node.Get("min_region_neighbours", &o->min_region_neighbours);
 }
 
 // `dynamic: {enabled, geometric, mask_provider, mask: {...}, <filter keys>, debug_every,

@@ -26,7 +26,7 @@ bool NeedsDatasetMasks(const SystemOptions& options) {
 }
 
 DynamicCollector::DynamicCollector(const frontend::DynamicSceneOptions& options,
-                                   std::string output_dir)
+                                   const std::string& output_dir)
     : options_(options) {
   if (options_.debug_every > 0 && !output_dir.empty()) {
     debug_dir_ = (std::filesystem::path(output_dir) / "dynamic_debug").string();
@@ -44,6 +44,7 @@ void DynamicCollector::Add(std::size_t index, const frontend::DynamicFrameReport
   sum_.rejected_epipolar += report.rejected_epipolar;
   sum_.rejected_depth += report.rejected_depth;
   sum_.rejected_propagated += report.rejected_propagated;
+  sum_.rejected_region += report.rejected_region;
   sum_.moving_landmarks += result.moving_landmarks;
   masked_sum_ += report.masked_fraction;
   filter_ms_.push_back(report.filter_ms);
@@ -85,6 +86,7 @@ nlohmann::ordered_json DynamicJson(const DynamicRunSummary& s) {
   j["rejected_epipolar"] = s.rejected_epipolar;
   j["rejected_depth"] = s.rejected_depth;
   j["rejected_propagated"] = s.rejected_propagated;
+  j["rejected_region"] = s.rejected_region;
   j["moving_landmarks"] = s.moving_landmarks;
   j["mean_masked_fraction"] = s.mean_masked_fraction;
   j["median_filter_ms"] = s.median_filter_ms;

@@ -18,7 +18,7 @@ namespace cairn::system {
 class DynamicCollector {
  public:
   // `output_dir`: where dynamic_debug/ goes (empty: no debug images).
-  DynamicCollector(const frontend::DynamicSceneOptions& options, std::string output_dir);
+  DynamicCollector(const frontend::DynamicSceneOptions& options, const std::string& output_dir);
   // Frame `index` of the dataset: its report and result.
   void Add(std::size_t index, const frontend::DynamicFrameReport& report,
            const frontend::FrameResult& result);

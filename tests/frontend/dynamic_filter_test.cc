@@ -237,6 +237,36 @@ TEST(DynamicFilterClassify, FlowTestRejectsTracksFarAboveTheMeanFlow) {
   EXPECT_NEAR(r.flow_threshold, MeanFlow(s.tracks), 1e-12);
 }
 
+// Step 6: a static-looking track amid rejected ones is rejected by region; off by default.
+TEST(DynamicFilterClassify, RegionConsistencyRejectsTracksAmidRejectedOnes) {
+  Scene s = MakeScene(kR, kT, 300, 0, false, 6);
+  // A cluster of 12 points moving off their epipolar planes, and a static point amid them.
+  const Eigen::Vector3d centre(1.4, -0.7, 3.0);
+  for (int k = 0; k < 12; ++k) {
+    const Eigen::Vector3d P = centre + 0.05 * Eigen::Vector3d(std::cos(k), std::sin(k), 0.0);
+    const Eigen::Vector3d Q = kR * P + kT + 0.1 * (kR * P).cross(kT).normalized();
+    FeatureTrack t;
+    t.previous = Pixel(P);
+    t.current = Pixel(Q);
+    s.tracks.push_back(t);
+  }
+  // A static point at the cluster's centre (its current pixel ~16 px from the movers').
+  FeatureTrack amid;
+  amid.previous = Pixel(centre);
+  amid.current = Pixel(kR * centre + kT);
+  s.tracks.push_back(amid);
+  const DynamicFeatureFilter off(DynamicFilterOptions(), Pinhole());
+  const DynamicFilterResult r_off = off.Classify(s.tracks);
+  EXPECT_EQ(r_off.reason.back(), DynamicReason::kStatic);
+  EXPECT_EQ(r_off.num_region, 0);
+  DynamicFilterOptions o;
+  o.region_radius = 40.0;
+  const DynamicFeatureFilter on(o, Pinhole());
+  const DynamicFilterResult r = on.Classify(s.tracks);
+  EXPECT_EQ(r.reason.back(), DynamicReason::kRegion);
+  EXPECT_LE(r.num_region, 3);  // the static points far from the cluster stay
+}
+
 TEST(DynamicFilterClassify, TooFewTracksRunNoGeometricTest) {
   const Scene s = MakeScene(kR, kT, 10, 2, true, 5);
   const DynamicFeatureFilter filter(DynamicFilterOptions(), Pinhole());

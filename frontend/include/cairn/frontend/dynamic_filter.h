@@ -34,6 +34,11 @@
 //     is rejected too (kPropagated), for up to propagation_frames frames after the last frame a
 //     test fired on that track (0: off). An object whose motion a test sees only now and then
 //     (along its epipolar lines, too slow for one frame) stays rejected in between.
+//  6. Region consistency (not in the paper; SAM-SLAM decides per segmented region): a feature not
+//     rejected yet (tracked or not) whose neighbours within region_radius pixels are at least
+//     min_region_neighbours and at least region_ratio of them rejected is rejected too (kRegion):
+//     the points of one moving object whose own motion happens to lie along their epipolar lines.
+//     region_radius = 0 turns it off.
 // A feature is rejected when any test finds it dynamic. Masks (mask_provider.h) are applied
 // before this filter through the extractor's mask argument: features on a masked object are not
 // extracted at all (the paper's "feature points in the dynamic region are invalidated").
@@ -78,6 +83,10 @@ struct DynamicFilterOptions {
   // Temporal consistency (step 5).
   int propagation_frames = 3;       // frames a rejection carries along its track, >= 0
   double propagation_radius = 2.0;  // [px], > 0
+  // Region consistency (step 6).
+  double region_radius = 0.0;     // [px], >= 0 (0: off)
+  double region_ratio = 0.5;      // in (0, 1]
+  int min_region_neighbours = 4;  // >= 1
   // Throws std::invalid_argument naming the bad field ("dynamic.<field> ...").
   void Check() const;
 };
@@ -113,14 +122,16 @@ enum class DynamicReason : std::uint8_t {
   kFlow,
   kEpipolar,
   kDepth,
-  kPropagated
+  kPropagated,
+  kRegion
 };
-// "static", "untracked", "flow", "epipolar", "depth", "propagated".
+// "static", "untracked", "flow", "epipolar", "depth", "propagated", "region".
 const char* ToString(DynamicReason reason);
 // Whether `reason` rejects the feature (flow, epipolar, depth, propagated).
 inline bool IsRejected(DynamicReason reason) {
   return reason == DynamicReason::kFlow || reason == DynamicReason::kEpipolar ||
-         reason == DynamicReason::kDepth || reason == DynamicReason::kPropagated;
+         reason == DynamicReason::kDepth || reason == DynamicReason::kPropagated ||
+         reason == DynamicReason::kRegion;
 }
 
 // One correspondence of a feature between the previous and the current image.
@@ -149,7 +160,10 @@ struct DynamicFilterResult {
   double time_ms = 0.0;
 
   int num_propagated = 0;  // Filter only
-  int num_rejected() const { return num_flow + num_epipolar + num_depth + num_propagated; }
+  int num_region = 0;
+  int num_rejected() const {
+    return num_flow + num_epipolar + num_depth + num_propagated + num_region;
+  }
   bool dynamic(int i) const { return IsRejected(reason[static_cast<std::size_t>(i)]); }
 };
 
@@ -161,6 +175,7 @@ struct DynamicFrameReport {
   int rejected_epipolar = 0;
   int rejected_depth = 0;
   int rejected_propagated = 0;
+  int rejected_region = 0;
   double masked_fraction = 0.0;  // of the image the mask provider masked out, in [0, 1]
   double mask_ms = 0.0;          // the mask provider
   double filter_ms = 0.0;        // the geometric filter (LK included)
@@ -179,7 +194,8 @@ struct DynamicFrameReport {
   std::vector<cv::Point2f> previous;
   cv::Mat image;  // the tracking image, with debug_every > 0
   int rejected() const {
-    return rejected_flow + rejected_epipolar + rejected_depth + rejected_propagated;
+    return rejected_flow + rejected_epipolar + rejected_depth + rejected_propagated +
+           rejected_region;
   }
 };
 
@@ -207,16 +223,17 @@ class DynamicFeatureFilter {
  public:
   // `camera`: the tracking camera of the images (its Unproject gives normalised coordinates).
   // Calls options.Check().
-  DynamicFeatureFilter(DynamicFilterOptions options, const factors::Camera& camera);
+  DynamicFeatureFilter(const DynamicFilterOptions& options, const factors::Camera& camera);
 
-  // The tests of steps 2-4 on given tracks (no images): reason per track.
+  // The tests of steps 2-4 and the region consistency of step 6 on given tracks (no images):
+  // reason per track.
   DynamicFilterResult Classify(std::vector<FeatureTrack> tracks) const;
 
-  // Steps 1-4 on the current image: LK from `keypoints` into the previous image given to the
-  // last call, then Classify. `gray` CV_8UC1 of the camera's size; `depth` CV_32FC1 [m] of the
-  // same size or empty (no depth test). The first call (or after Reset) tracks nothing: every
-  // feature is kUntracked. Keeps this image's pyramid and depth for the next call. Throws
-  // std::invalid_argument for a wrong image type or size.
+  // Steps 1-6 on the current image: LK from `keypoints` into the previous image given to the
+  // last call, the tests, propagation, region consistency. `gray` CV_8UC1 of the camera's size;
+  // `depth` CV_32FC1 [m] of the same size or empty (no depth test). The first call (or after Reset)
+  // tracks nothing: every feature is kUntracked. Keeps this image's pyramid and depth for the next
+  // call. Throws std::invalid_argument for a wrong image type or size.
   DynamicFilterResult Filter(const cv::Mat& gray, const std::vector<Keypoint>& keypoints,
                              const cv::Mat& depth = cv::Mat());
 
@@ -240,6 +257,10 @@ class DynamicFeatureFilter {
   DynamicFilterOptions options_;
   factors::Camera camera_;
   double focal_ = 1.0;  // mean focal length [px], normalised -> pixel distances
+  // Steps 2-4.
+  DynamicFilterResult ClassifyTests(std::vector<FeatureTrack> tracks) const;
+  // Step 6 on the classified tracks (their current pixels).
+  void RegionTest(DynamicFilterResult* r) const;
   // Step 5: marks kPropagated from previous_rejected_, then keeps this frame's rejections.
   void Propagate(const std::vector<Keypoint>& keypoints, DynamicFilterResult* r);
 

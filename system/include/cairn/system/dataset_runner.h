@@ -60,11 +60,12 @@ namespace cairn::system {
 struct DynamicRunSummary {
   int frames = 0;      // frames the stage ran on
   long extracted = 0;  // camera-0 features before the filter
-  long rejected = 0;   // removed by the filter: flow + epipolar + depth + propagated
+  long rejected = 0;   // removed by the filter: every test, propagation, region
   long rejected_flow = 0;
   long rejected_epipolar = 0;
   long rejected_depth = 0;
   long rejected_propagated = 0;
+  long rejected_region = 0;
   long moving_landmarks = 0;          // landmarks culled as seen moving
   double mean_masked_fraction = 0.0;  // of the image, mask provider
   double median_filter_ms = 0.0;      // geometric filter per frame (LK included)
