@@ -346,7 +346,7 @@ void RegisterSimCommand(CLI::App* app) {
   sim->add_option("--scenario", args->scenario,
                   "built-in world and trajectory (" + cairn::sim::ScenarioHelp() +
                       "); --duration cuts a scenario's walk short")
-      ->check(CLI::IsMember({"default", "long_loop", "aliasing"}))
+      ->check(CLI::IsMember({"default", "long_loop", "aliasing", "walking_static", "escort"}))
       ->capture_default_str();
   sim->add_option("--world", args->world, "world YAML (default: the built-in EuRoC-like room)");
   sim->add_option("--rig", args->rig,
