@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "cairn/core/enum_names.h"
+#include "cairn/core/strings.h"
 #include "recorded_dataset.h"
 #include "text_file.h"
 
@@ -260,15 +261,13 @@ void RecordedDataset::LoadMasks(const FrameRecord& record, CameraFrame* frame) c
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) {
       FailAt(record.sources[c], path,
-             when + "mask '" + path + "' does not exist (load_masks is set)");
+             core::StrCat(when, "mask '", path, "' does not exist (load_masks is set)"));
     }
     cv::Mat mask = Decode(path, cv::IMREAD_GRAYSCALE, record.sources[c]);
     if (mask.size() != frame->images[c].size()) {
       FailAt(record.sources[c], path,
-             when + "mask '" + path + "' is " + std::to_string(mask.cols) + "x" +
-                 std::to_string(mask.rows) + ", the image is " +
-                 std::to_string(frame->images[c].cols) + "x" +
-                 std::to_string(frame->images[c].rows));
+             core::StrCat(when, "mask '", path, "' is ", mask.cols, "x", mask.rows,
+                          ", the image is ", frame->images[c].cols, "x", frame->images[c].rows));
     }
     frame->mask_paths.push_back(path);
     frame->masks.push_back(std::move(mask));
