@@ -59,13 +59,15 @@ double Clearance(const World& world, const factors::Trajectory& poses) {
 
 TEST(Scenarios, HaveNames) {
   for (const ScenarioType type :
-       {ScenarioType::kDefault, ScenarioType::kLongLoop, ScenarioType::kAliasing}) {
+       {ScenarioType::kDefault, ScenarioType::kLongLoop, ScenarioType::kAliasing,
+        ScenarioType::kWalkingStatic, ScenarioType::kEscort}) {
     EXPECT_EQ(ScenarioTypeFromString(ToString(type)), type);
     EXPECT_THAT(ScenarioHelp(), ::testing::HasSubstr(ToString(type) + ":"));
   }
   EXPECT_THAT([] { ScenarioTypeFromString("figure_eight"); },
               ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr(
-                  "unknown scenario 'figure_eight' (known: default, long_loop, aliasing)")));
+                  "unknown scenario 'figure_eight' (known: default, long_loop, aliasing, "
+                  "walking_static, escort)")));
 }
 
 TEST(LongLoop, IsAClosedWalkOfTwoLapsAtWalkingSpeed) {
