@@ -24,6 +24,9 @@ Eigen::Matrix<double, 6, 1> QvecToPhiScale() {
   return d;
 }
 
+// Larger values make the squared, weighted residuals overflow (1e50^2 x 1e50 < 1.8e308).
+constexpr double kMaxMagnitude = 1e50;
+
 class LineParser {
  public:
   LineParser(const std::string& path, int line_number, const std::string& line)
@@ -42,11 +45,17 @@ class LineParser {
     double value = 0.0;
     try {
       value = std::stod(token, &used);
+    } catch (const std::out_of_range&) {
+      Fail(std::string("'") + token + "' is out of the range of a double (" + field + ")");
     } catch (const std::exception&) {
       used = 0;
     }
     if (used != token.size()) Fail(std::string("'") + token + "' is not a number (" + field + ")");
     if (!std::isfinite(value)) Fail(std::string("non-finite value for ") + field);
+    if (std::abs(value) > kMaxMagnitude) {
+      Fail(std::string("'") + token + "' is too large for " + field + " (|value| > 1e50: the " +
+           "cost would overflow)");
+    }
     return value;
   }
 

@@ -216,6 +216,11 @@ LoopCorrectionSummary CorrectLoop(const LoopConstraint& loop,
   }
   summary.keyframes = static_cast<int>(g.before.size());
   const std::map<KeyframeId, Sim3d> solved = Solve(loop, options, g, &summary.pose_graph);
+  if (!summary.pose_graph.usable) {
+    // A failed solve (non-finite cost): the keyframes and points stay where they were.
+    summary.seconds = core::SecondsSince(start);
+    return summary;
+  }
   {
     auto lock = map->WriteLock();
     summary.landmarks_moved = WriteBack(g, solved, map);

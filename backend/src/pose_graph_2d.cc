@@ -228,6 +228,7 @@ PoseGraphSummary OptimizePoseGraph(const PoseGraphOptimizerOptions& options, Pos
   std::vector<int> constant(graph->fixed.begin(), graph->fixed.end());
   constant.push_back(anchor);
   internal::SolveWithConstantBlocks(options, &manifold, constant, &params, &problem, &summary);
+  if (!summary.usable) return summary;  // the given (or chordal) poses stay
   for (const auto& [id, p] : params) graph->poses[id] = SE2d::FromData(p.data());
   return summary;
 }

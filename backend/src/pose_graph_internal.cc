@@ -1,6 +1,7 @@
 #include "pose_graph_internal.h"
 
 #include <algorithm>
+#include <cmath>
 #include <queue>
 #include <stdexcept>
 #include <string>
@@ -97,6 +98,8 @@ void Solve(const PoseGraphOptimizerOptions& options, ceres::Problem* problem,
   summary->final_cost = s.final_cost;
   summary->iterations = static_cast<int>(s.iterations.size()) - 1;
   summary->converged = s.termination_type == ceres::CONVERGENCE;
+  summary->usable = s.IsSolutionUsable() && std::isfinite(s.initial_cost) &&
+                    std::isfinite(s.final_cost) && s.final_cost >= 0.0;
   summary->ceres_report = s.BriefReport();
 }
 

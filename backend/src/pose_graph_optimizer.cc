@@ -141,6 +141,7 @@ PoseGraphSummary OptimizePoseGraph(const PoseGraphOptimizerOptions& options, Pos
                              params[e.to].data());
   }
   SolveAnchored(options, &manifold, anchor, &params, &problem, &summary);
+  if (!summary.usable) return summary;  // the given (or chordal) poses stay
   for (const auto& [id, p] : params) graph->poses[id] = factors::SE3d::FromData(p.data());
   return summary;
 }
@@ -173,6 +174,7 @@ PoseGraphSummary OptimizeSim3PoseGraph(const PoseGraphOptimizerOptions& options,
         internal::EdgeLoss(options), params[e.from].data(), params[e.to].data());
   }
   SolveAnchored(options, &manifold, anchor, &params, &problem, &summary);
+  if (!summary.usable) return summary;  // the given poses stay
   for (const auto& [id, p] : params) graph->poses[id] = factors::Sim3d::FromData(p.data());
   return summary;
 }

@@ -284,7 +284,7 @@ void RunPoseGraph(const PoseGraphArgs& a) {
   const bool planar = file.dimension == 2;
   const backend::PoseGraphSummary s = planar ? OptimizePoseGraph(options, &file.graph_2d)
                                              : OptimizePoseGraph(options, &file.graph_3d);
-  if (!std::isfinite(s.initial_cost) || !std::isfinite(s.final_cost) || s.iterations < 0) {
+  if (!s.usable) {
     throw std::runtime_error(
         a.input + ": the optimisation failed (cost " + std::to_string(s.initial_cost) + " -> " +
         std::to_string(s.final_cost) + ": a measurement or an information value too large?); " +

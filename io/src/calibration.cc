@@ -12,6 +12,7 @@
 
 #include <Eigen/SVD>
 
+#include "cairn/factors/camera_models.h"
 #include "cairn/io/config.h"
 #include "text_file.h"
 
@@ -99,13 +100,132 @@ CameraModelType ModelType(const ConfigNode& map) {
             "' (known distortion models: radial-tangential, equidistant, none)");
 }
 
-factors::Camera MakeCamera(const ConfigNode& node, CameraModelType type, int width, int height,
-                           std::vector<double> params) {
-  try {
-    return factors::Camera::Create(type, width, height, std::move(params));
-  } catch (const std::invalid_argument& e) {
-    node.Fail(e.what());
+// The largest factor by which a lens model may stretch or shrink the radius of the image corners
+// (distorted radius / undistorted radius, radial terms only). Real radial-tangential lenses stay
+// well inside it (EuRoC: 0.79, TUM fr1: 0.97); k1 = 50 on a EuRoC camera gives 3.7.
+constexpr double kMaxRadialStretch = 2.5;
+
+// The normalised radius (fx = fy = 1) of the image corner farthest from the principal point.
+double CornerRadius(const factors::Camera& camera) {
+  const std::vector<double>& p = camera.params();
+  double r2 = 0.0;
+  for (const double u : {-0.5, camera.width() - 0.5}) {
+    for (const double v : {-0.5, camera.height() - 0.5}) {
+      const double x = (u - p[2]) / p[0];
+      const double y = (v - p[3]) / p[1];
+      r2 = std::max(r2, x * x + y * y);
+    }
   }
+  return std::sqrt(r2);
+}
+
+// The undistorted radius r in [0, r_max] where distorted(r) reaches `target` (distorted is
+// increasing there), or a negative value when it does not.
+template <typename Distorted>
+double SolveIncreasing(const Distorted& distorted, double target, double r_max) {
+  if (!(distorted(r_max) >= target)) return -1.0;
+  double lo = 0.0, hi = r_max;
+  for (int i = 0; i < 100; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (distorted(mid) < target ? lo : hi) = mid;
+  }
+  return hi;
+}
+
+// "" when the principal point lies in the image, else why not.
+std::string PrincipalPointProblem(const factors::Camera& camera) {
+  const std::vector<double>& p = camera.params();
+  if (p[2] >= 0.0 && p[2] <= camera.width() - 1.0 && p[3] >= 0.0 &&
+      p[3] <= camera.height() - 1.0) {
+    return {};
+  }
+  std::ostringstream msg;
+  msg << "the principal point (cx, cy) = (" << p[2] << ", " << p[3] << ") is outside the "
+      << camera.width() << "x" << camera.height() << " image";
+  return msg.str();
+}
+
+// "" when the lens model maps the whole image one to one (the distortion is monotonic out to the
+// farthest image corner, so it can be inverted) with a plausible stretch, else why not. Radial
+// terms only (the tangential terms are small in every real calibration).
+std::string DistortionProblem(const factors::Camera& camera) {
+  const std::vector<double>& p = camera.params();
+  const double corner = CornerRadius(camera);
+  std::ostringstream msg;
+  double r = 0.0;  // The undistorted radius of the farthest corner (equidistant: its angle).
+  if (camera.model_type() == CameraModelType::kRadialTangential) {
+    const double k1 = p[4], k2 = p[5];
+    const auto distorted = [&](double x) { return x * (1.0 + x * x * (k1 + x * x * k2)); };
+    const double r_fold = std::sqrt(factors::internal::RadialTangentialMaxRadiusSquared(k1, k2));
+    r = SolveIncreasing(distorted, corner, std::min(r_fold, 100.0 * corner + 10.0));
+    if (r < 0.0) {
+      msg << "the radial distortion (k1 = " << k1 << ", k2 = " << k2
+          << ") is not invertible over the image: it folds back at normalised radius " << r_fold
+          << ", before the image corners (distorted radius " << corner << ")";
+      return msg.str();
+    }
+  } else if (camera.model_type() == CameraModelType::kEquidistant) {
+    const double* k = p.data() + 4;
+    const auto distorted = [&](double t) {
+      const double t2 = t * t;
+      return t * (1.0 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))));
+    };
+    constexpr double kPi = 3.14159265358979323846;
+    r = SolveIncreasing(distorted, corner, kPi);
+    if (r < 0.0 || !factors::internal::EquidistantMonotonicUpTo(k, r * r)) {
+      msg << "the equidistant distortion (k1..k4 = " << k[0] << ", " << k[1] << ", " << k[2]
+          << ", " << k[3] << ") is not invertible over the image: theta_d(theta) is not "
+          << "increasing up to the image corners (theta_d = " << corner << ")";
+      return msg.str();
+    }
+  } else {
+    return {};
+  }
+  const double stretch = r > 0.0 ? corner / r : 1.0;
+  if (stretch > kMaxRadialStretch || stretch < 1.0 / kMaxRadialStretch) {
+    msg << "implausible distortion: it scales the radius of the image corners by " << stretch
+        << " (allowed " << 1.0 / kMaxRadialStretch << " to " << kMaxRadialStretch
+        << "); the coefficients do not belong to this camera";
+    return msg.str();
+  }
+  return {};
+}
+
+// Camera::Create with its errors at the node holding the bad value: the intrinsics (fx, fy, cx,
+// cy, and a principal point outside the image) or the distortion coefficients (not invertible
+// over the image, implausible).
+factors::Camera MakeCamera(const ConfigNode& intrinsics, const ConfigNode& distortion,
+                           CameraModelType type, int width, int height,
+                           const std::vector<double>& params) {
+  const auto create = [&]() {
+    try {
+      return factors::Camera::Create(type, width, height, params);
+    } catch (const std::invalid_argument& e) {
+      bool pinhole_ok = params.size() >= 4 && width > 0 && height > 0;
+      try {
+        if (pinhole_ok) {
+          factors::Camera::Create(CameraModelType::kPinhole, width, height,
+                                  {params[0], params[1], params[2], params[3]});
+        }
+      } catch (const std::invalid_argument&) {
+        pinhole_ok = false;
+      }
+      (pinhole_ok ? distortion : intrinsics).Fail(e.what());
+    }
+  };
+  const factors::Camera camera = create();
+  if (const std::string problem = PrincipalPointProblem(camera); !problem.empty()) {
+    intrinsics.Fail(problem);
+  }
+  if (const std::string problem = DistortionProblem(camera); !problem.empty()) {
+    distortion.Fail(problem);
+  }
+  return camera;
+}
+
+factors::Camera MakeCamera(const ConfigNode& node, CameraModelType type, int width, int height,
+                           const std::vector<double>& params) {
+  return MakeCamera(node, node, type, width, height, params);
 }
 
 // The camera of a EuRoC sensor.yaml or a Kalibr camchain entry.
@@ -115,6 +235,9 @@ factors::Camera ReadCamera(const ConfigNode& map, const std::string& coefficient
   map.GetRequired("resolution", &resolution);
   if (resolution.size() != 2) {
     map.RequiredChild("resolution").Fail("expected [width, height]");
+  }
+  if (resolution[0] <= 0 || resolution[1] <= 0) {
+    map.RequiredChild("resolution").Fail("width and height must be positive");
   }
   std::vector<double> params;
   map.GetRequired("intrinsics", &params);
@@ -139,7 +262,10 @@ factors::Camera ReadCamera(const ConfigNode& map, const std::string& coefficient
     }
     params.insert(params.end(), coefficients.begin(), coefficients.end());
   }
-  return MakeCamera(map, type, resolution[0], resolution[1], std::move(params));
+  const ConfigNode intrinsics = map.RequiredChild("intrinsics");
+  const std::optional<ConfigNode> distortion = map.Child(coefficients_key);
+  return MakeCamera(intrinsics, distortion ? *distortion : intrinsics, type, resolution[0],
+                    resolution[1], params);
 }
 
 void ReadNoise(const ConfigNode& map, factors::ImuNoise* noise) {
@@ -280,11 +406,19 @@ factors::CameraRig ReadKittiCalibration(const std::string& path, int width, int 
   });
   factors::CameraRig rig;
   const auto make = [&](std::size_t line, double fx, double fy, double cx, double cy) {
-    try {
-      return factors::Camera::Create(CameraModelType::kPinhole, width, height, {fx, fy, cx, cy});
-    } catch (const std::invalid_argument& e) {
-      throw ParseError(path, line, e.what());
+    const auto create = [&]() {
+      try {
+        return factors::Camera::Create(CameraModelType::kPinhole, width, height,
+                                       {fx, fy, cx, cy});
+      } catch (const std::invalid_argument& e) {
+        throw ParseError(path, line, e.what());
+      }
+    };
+    const factors::Camera camera = create();
+    if (const std::string problem = PrincipalPointProblem(camera); !problem.empty()) {
+      throw ParseError(path, line, problem);
     }
+    return camera;
   };
   if (gtsam_format) {
     const double* g = gtsam_values;
@@ -328,8 +462,8 @@ RigCalibration ReadRigYaml(const std::string& path) {
     if (resolution.size() != 2) cam.RequiredChild("resolution").Fail("expected [width, height]");
     std::vector<double> params;
     cam.GetRequired("params", &params);
-    const factors::Camera camera = MakeCamera(cam.RequiredChild("params"), type, resolution[0],
-                                              resolution[1], std::move(params));
+    const factors::Camera camera =
+        MakeCamera(cam.RequiredChild("params"), type, resolution[0], resolution[1], params);
     const factors::SE3d body_from_cam = ReadTransform(cam.RequiredChild("body_from_cam"));
     double rate = 0.0;
     cam.Get("rate_hz", &rate);

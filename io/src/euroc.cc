@@ -91,8 +91,10 @@ std::vector<CameraStream> ReadCameraStreams(const fs::path& mav0, const DatasetO
   return streams;
 }
 
-// Trims every stream to the time common to all (when asked, with more than one camera).
-void TrimToCommonInterval(const DatasetOptions& options, std::vector<CameraStream>* streams) {
+// Trims every stream to the time common to all (when asked, with more than one camera). More
+// than kFewDroppedRows rows dropped from one stream is reported in `warnings` with the count.
+void TrimToCommonInterval(const DatasetOptions& options, std::vector<CameraStream>* streams,
+                          std::vector<std::string>* warnings) {
   std::int64_t first = (*streams)[0].rows.front().timestamp_ns;
   std::int64_t last = (*streams)[0].rows.back().timestamp_ns;
   for (const CameraStream& s : *streams) {
@@ -104,11 +106,21 @@ void TrimToCommonInterval(const DatasetOptions& options, std::vector<CameraStrea
     if (first > last) {
       throw ParseError(s.index, 0, "no time common to all cameras (mismatched stereo streams)");
     }
-    s.rows.erase(std::remove_if(s.rows.begin(), s.rows.end(),
-                                [&](const CsvRow& r) {
-                                  return r.timestamp_ns < first || r.timestamp_ns > last;
-                                }),
-                 s.rows.end());
+    const auto outside = [&](const CsvRow& r) {
+      return r.timestamp_ns < first || r.timestamp_ns > last;
+    };
+    const std::size_t listed = s.rows.size();
+    const auto first_outside = std::find_if(s.rows.begin(), s.rows.end(), outside);
+    const std::size_t first_dropped_line = first_outside == s.rows.end() ? 0 : first_outside->line;
+    s.rows.erase(std::remove_if(s.rows.begin(), s.rows.end(), outside), s.rows.end());
+    const std::size_t dropped = listed - s.rows.size();
+    if (dropped > kFewDroppedRows) {
+      warnings->push_back(s.index + ":" + std::to_string(first_dropped_line) + ": " +
+                          std::to_string(dropped) + " of " + std::to_string(listed) +
+                          " rows dropped: outside the time common to all cameras (" +
+                          std::to_string(first) + " to " + std::to_string(last) +
+                          " ns; is another camera's data.csv cut short?)");
+    }
   }
 }
 
@@ -238,7 +250,8 @@ std::unique_ptr<Dataset> OpenEuroc(const std::string& path, const DatasetOptions
   // Cameras synchronised: identical timestamps in every camera, ends trimmed to the common
   // interval.
   std::vector<CameraStream> streams = ReadCameraStreams(mav0, options);
-  TrimToCommonInterval(options, &streams);
+  std::vector<std::string> warnings;
+  TrimToCommonInterval(options, &streams, &warnings);
   CheckStreamsMatch(streams);
   std::vector<FrameRecord> frames = MakeFrames(streams);
   std::vector<std::string> calibration_sources;
@@ -251,6 +264,7 @@ std::unique_ptr<Dataset> OpenEuroc(const std::string& path, const DatasetOptions
       tum_vi ? DatasetKind::kTumVi : DatasetKind::kEuroc, name, std::move(rig), std::move(imu),
       std::move(ground_truth), std::move(frames), std::move(samples), options);
   dataset->SetCalibrationSources(std::move(calibration_sources));
+  for (std::string& w : warnings) dataset->AddWarning(std::move(w));
   if (screen) dataset->SetImuLogReport(screen->warnings(), screen->counts());
   return dataset;
 }

@@ -60,11 +60,13 @@ class RecordedDataset : public Dataset {
   void SetCalibrationSources(std::vector<std::string> sources) {
     calibration_sources_ = std::move(sources);
   }
-  // The IMU log screen's findings (core/imu_log_screen.h).
-  void SetImuLogReport(std::vector<std::string> warnings, const ImuLogCounts& counts) {
-    warnings_ = std::move(warnings);
+  // The IMU log screen's findings (core/imu_log_screen.h), after the warnings added so far.
+  void SetImuLogReport(const std::vector<std::string>& warnings, const ImuLogCounts& counts) {
+    warnings_.insert(warnings_.end(), warnings.begin(), warnings.end());
     imu_log_counts_ = counts;
   }
+  // A reader's warning (dropped rows), "<file>:<line>: <what>".
+  void AddWarning(std::string warning) { warnings_.push_back(std::move(warning)); }
 
  private:
   DatasetKind kind_;
@@ -81,6 +83,10 @@ class RecordedDataset : public Dataset {
   std::vector<std::string> warnings_;
   ImuLogCounts imu_log_counts_;
 };
+
+// Rows of an index file that a reader may drop without a warning (unmatched stream ends: cameras
+// start and stop a few frames apart); more are reported with their count in warnings().
+inline constexpr std::size_t kFewDroppedRows = 5;
 
 // Throws ParseError(source or path) when `path` is not an existing regular file.
 void RequireFile(const std::string& path, const Source& source, const std::string& what);

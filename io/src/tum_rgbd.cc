@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "cairn/io/calibration.h"
@@ -109,6 +110,28 @@ factors::Camera TumCamera(TumIntrinsics preset, const std::string& path) {
   }
 }
 
+// TUM depth maps are 16-bit grayscale PNGs. Reads the PNG header (IHDR: bit depth at byte 24,
+// colour type at byte 25) and throws at the list line when it says otherwise; files that are not
+// PNGs, or too short to tell, are left to the decoder (Next(), LoadFrame()).
+void CheckDepthPngHeader(const std::string& path, const Source& source) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return;
+  unsigned char header[26] = {};
+  const std::size_t n = std::fread(header, 1, sizeof(header), f);
+  std::fclose(f);
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (n < sizeof(header) || !std::equal(kSignature, kSignature + 8, header)) return;
+  const int bit_depth = header[24];
+  const int colour_type = header[25];
+  if (bit_depth == 16 && colour_type == 0) return;
+  const std::string what =
+      "depth image '" + path + "' is a " + std::to_string(bit_depth) + "-bit " +
+      (colour_type == 0 ? "grayscale" : "colour") +
+      " PNG; TUM depth images are 16-bit single-channel PNGs (value = depth_scale x metres)";
+  if (source.file.empty()) throw ParseError(path, 0, what);
+  throw ParseError(source.file, source.line, what);
+}
+
 }  // namespace
 
 std::unique_ptr<Dataset> OpenTumRgbd(const std::string& path, const DatasetOptions& options) {
@@ -148,6 +171,7 @@ std::unique_ptr<Dataset> OpenTumRgbd(const std::string& path, const DatasetOptio
   }
 
   std::vector<FrameRecord> frames;
+  std::size_t dropped = 0, first_dropped = 0;
   for (std::size_t i = 0; i < rgb.size(); ++i) {
     FrameRecord f;
     f.timestamp_ns = rgb[i].timestamp_ns;
@@ -158,15 +182,23 @@ std::unique_ptr<Dataset> OpenTumRgbd(const std::string& path, const DatasetOptio
       f.depth_path = d.path;
       f.depth_source = d.source;
       f.depth_timestamp_ns = d.timestamp_ns;
+      if (options.load_images) CheckDepthPngHeader(d.path, d.source);
     } else if (!depth.empty() && !options.keep_frames_without_depth) {
+      if (dropped++ == 0) first_dropped = i;
       continue;
     }
     frames.push_back(std::move(f));
   }
 
+  // Calibration: the override, else a Cairn rig YAML beside the lists (`cairn sim --depth`
+  // writes <seq>/rgbd/rig.yaml), else the built-in intrinsics.
+  std::string calibration_path = options.calibration_path;
+  if (calibration_path.empty() && Exists(root / "rig.yaml")) {
+    calibration_path = (root / "rig.yaml").string();
+  }
   factors::CameraRig rig;
-  if (!options.calibration_path.empty()) {
-    const RigCalibration calibration = ReadRigYaml(options.calibration_path);
+  if (!calibration_path.empty()) {
+    const RigCalibration calibration = ReadRigYaml(calibration_path);
     rig.AddCamera("rgb", calibration.rig.camera(0), calibration.rig.body_from_cam(0));
   } else {
     rig.AddCamera("rgb", TumCamera(options.tum_intrinsics, path), factors::SE3d());
@@ -185,9 +217,21 @@ std::unique_ptr<Dataset> OpenTumRgbd(const std::string& path, const DatasetOptio
   auto dataset = std::make_unique<RecordedDataset>(
       DatasetKind::kTumRgbd, BaseName(path), std::move(rig), std::nullopt, std::move(ground_truth),
       std::move(frames), std::vector<ImuSample>(), options);
-  dataset->SetCalibrationSources({options.calibration_path.empty()
+  if (dropped > kFewDroppedRows) {
+    // associate.py drops a few colour frames; more means a short or sparse depth list.
+    const Source& at = rgb[first_dropped].source;
+    char tolerance_text[32];
+    std::snprintf(tolerance_text, sizeof(tolerance_text), "%g", options.max_association_difference);
+    dataset->AddWarning((at.file.empty() ? rgb[first_dropped].path
+                                         : at.file + ":" + std::to_string(at.line)) +
+                        ": " + std::to_string(dropped) + " of " + std::to_string(rgb.size()) +
+                        " colour frames dropped: no depth image within " +
+                        tolerance_text + " s (" +
+                        std::to_string(depth.size()) + " depth images listed)");
+  }
+  dataset->SetCalibrationSources({calibration_path.empty()
                                       ? "the built-in TUM intrinsics; pass a calibration file"
-                                      : options.calibration_path});
+                                      : calibration_path});
   return dataset;
 }
 

@@ -130,6 +130,13 @@ void System::Impl::ApplyLoop(const frontend::LoopClosure& closure) {
   record.event = closure.event;
   record.correction =
       backend::CorrectLoop(closure.constraint, loop_constraints, closure.fuse, o, map);
+  if (!record.correction.pose_graph.usable) {
+    // The pose graph failed (non-finite cost): the Map is as it was; the loop is recorded but
+    // not kept as a constraint, and no global BA runs.
+    std::lock_guard<std::mutex> lock(records_mutex);
+    loops.push_back(record);
+    return;
+  }
   smoother->ResetMarginalization();
   if (inertial) {
     RotateVelocities(record.correction.corrections, map);

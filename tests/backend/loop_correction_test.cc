@@ -228,5 +228,29 @@ TEST(CorrectLoop, RejectsBadLoopsBeforeChangingTheMap) {
   }
 }
 
+// A finite loop measurement whose residual overflows (1e200 m): the solve fails, the summary
+// says so and the Map's poses stay (issue 14 item 7).
+TEST(CorrectLoop, AFailedSolveLeavesThePosesAndSaysSo) {
+  for (const bool fix_scale : {true, false}) {
+    SCOPED_TRACE(fix_scale ? "metric" : "sim3");
+    DriftedMap d = MakeDriftedMap(0.004, 1.0);
+    const Map before = d.map;
+    LoopConstraint loop = TrueLoop(d);
+    loop.match_S_query =
+        Sim3d(loop.match_S_query.rotation(), Eigen::Vector3d(1e200, 0.0, 0.0), 1.0);
+    LoopCorrectionOptions options;
+    options.fix_scale = fix_scale;
+    const LoopCorrectionSummary s = CorrectLoop(loop, {}, {}, options, &d.map);
+    EXPECT_FALSE(s.pose_graph.usable) << s.pose_graph.ceres_report;
+    EXPECT_TRUE(s.corrections.empty());
+    EXPECT_EQ(s.landmarks_moved, 0);
+    for (KeyframeId id : d.map.KeyframeIds()) {
+      EXPECT_EQ(d.map.keyframe(id).world_from_body, before.keyframe(id).world_from_body);
+    }
+    // The same loop, measured right, is usable.
+    EXPECT_TRUE(CorrectLoop(TrueLoop(d), {}, {}, options, &d.map).pose_graph.usable);
+  }
+}
+
 }  // namespace
 }  // namespace cairn::backend

@@ -80,6 +80,29 @@ TEST(PoseGraphOptimizer, ReducesErrorOnNoisySyntheticLoop) {
   EXPECT_NEAR(2.0 * s.final_cost / dofs, 1.0, 0.35);
 }
 
+// Issue 14 item 7: an edge whose residual overflows gives a non-finite cost; the summary says
+// the solve is not usable and the graph keeps its given poses.
+TEST(PoseGraphOptimizer, NonFiniteCostIsNotUsableAndKeepsThePoses) {
+  std::mt19937 rng(5);
+  const std::vector<SE3d> truth = CircleTrajectory(20);
+  PoseGraph g = NoisyGraph(truth, 0.02, 0.01, rng);
+  EXPECT_TRUE(OptimizePoseGraph({}, &g).usable);
+  g.edges[3].from_T_to = SE3d(g.edges[3].from_T_to.rotation(), Eigen::Vector3d(1e200, 0, 0));
+  const std::map<int, SE3d> before = g.poses;
+  const PoseGraphSummary s = OptimizePoseGraph({}, &g);
+  EXPECT_FALSE(s.usable) << s.ceres_report;
+  for (const auto& [id, T] : before) {
+    EXPECT_EQ(g.poses.at(id).translation(), T.translation()) << "vertex " << id;
+  }
+  Sim3PoseGraph sim3;
+  for (const auto& [id, T] : before) sim3.poses[id] = factors::Sim3d(T);
+  for (const PoseGraphEdge& e : g.edges) {
+    sim3.edges.push_back({e.from, e.to, factors::Sim3d(e.from_T_to),
+                          Eigen::Matrix<double, 7, 7>::Identity()});
+  }
+  EXPECT_FALSE(OptimizeSim3PoseGraph({}, &sim3).usable);
+}
+
 TEST(PoseGraphOptimizer, NoiseFreeGraphFromChordalInitialisationIsExact) {
   std::mt19937 rng(3);
   const std::vector<SE3d> truth = CircleTrajectory(40);

@@ -102,14 +102,50 @@ TEST(CalibrationTest, EurocSensorYamlErrorsNameFileAndLine) {
                                     ": T_BS: the 3x3 block is not a rotation"));
   }
 
+  // A negative focal length is reported at the intrinsics line (issue 14 item 9: it was the
+  // map's first line).
   WriteText(path, Replace(original, "intrinsics: [458.654", "intrinsics: [-458.654"));
   try {
     ReadEurocCameraYaml(path);
     ADD_FAILURE() << "no exception";
   } catch (const ParseError& e) {
-    EXPECT_THAT(e.what(), HasSubstr(path + ":"));
+    EXPECT_THAT(e.what(), HasSubstr(path + ":" + std::to_string(LineOf(path, "intrinsics:")) +
+                                    ": intrinsics: "));
     EXPECT_THAT(e.what(), HasSubstr("fx"));
   }
+
+  // A principal point outside the image (issue 14 item 3).
+  WriteText(path, Replace(original, "367.215, 248.375]", "967.215, 248.375]"));
+  ExpectError([&] { ReadEurocCameraYaml(path); },
+              path + ":" + std::to_string(LineOf(path, "intrinsics:")) +
+                  ": intrinsics: the principal point (cx, cy) = (967.215, 248.375) is outside "
+                  "the 752x480 image");
+  WriteText(path, Replace(original, "367.215, 248.375]", "367.215, -2]"));
+  EXPECT_THROW(ReadEurocCameraYaml(path), ParseError);
+
+  // Absurd distortion: k1 = 50 stretches the corners 3.7 times; k1 = -2 folds back inside the
+  // image (not invertible). Both at the coefficients' line.
+  const std::string coefficients = "[-0.28340811, 0.07395907,";
+  const std::string at =
+      ":" + std::to_string(LineOf(path, "distortion_coefficients:")) + ": distortion_coefficients: ";
+  WriteText(path, Replace(original, coefficients, "[50, 0.07395907,"));
+  try {
+    ReadEurocCameraYaml(path);
+    ADD_FAILURE() << "no exception";
+  } catch (const ParseError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path + at + "implausible distortion"));
+  }
+  WriteText(path, Replace(original, coefficients, "[-2, 0.07395907,"));
+  try {
+    ReadEurocCameraYaml(path);
+    ADD_FAILURE() << "no exception";
+  } catch (const ParseError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path + at + "the radial distortion (k1 = -2, k2 = "
+                                                "0.0739591) is not invertible over the image"));
+  }
+  // The real coefficients pass, and so does a pure pinhole.
+  WriteText(path, original);
+  EXPECT_NO_THROW(ReadEurocCameraYaml(path));
   ExpectError([&] { ReadEurocCameraYaml(dir / "none.yaml"); },
               (dir / "none.yaml") + ": cannot open for reading (No such file or directory)");
 }

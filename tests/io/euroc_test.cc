@@ -285,6 +285,36 @@ TEST_F(EurocCopyTest, MismatchedStereoStreams) {
                                    " vs 4 in " + cam1 + ": mismatched stereo streams)");
 }
 
+// Issue 14 item 5: cam0/data.csv cut at a line boundary used to run on the common interval
+// without a word. A few trimmed rows stay silent (the fragment's 4); more are reported.
+TEST(EurocTrimTest, TrimmingMoreThanAFewRowsIsReported) {
+  CAIRN_REQUIRE_DATA(data, kEuroc);
+  TempDir dir;
+  MakeEurocCopy(data, dir.path(), 20, 50);
+  const std::string root = dir.path().string();
+  const std::string cam0 = root + "/mav0/cam0/data.csv";
+  const std::string cam1 = root + "/mav0/cam1/data.csv";
+  EXPECT_TRUE(OpenDataset(DatasetKind::kEuroc, root)->warnings().empty());
+  const std::vector<std::string> all0 = ReadLines(cam0);
+  const std::vector<std::string> all1 = ReadLines(cam1);
+  const auto first_rows = [](const std::vector<std::string>& lines, std::size_t rows) {
+    return JoinLines(std::vector<std::string>(lines.begin(), lines.begin() + 1 + rows));
+  };
+  WriteText(cam0, first_rows(all0, 8));  // The header and 8 rows: cam1 loses 12.
+  const std::unique_ptr<Dataset> d = OpenDataset(DatasetKind::kEuroc, root);
+  EXPECT_EQ(d->num_frames(), 8u);
+  ASSERT_EQ(d->warnings().size(), 1u);
+  EXPECT_THAT(d->warnings()[0], HasSubstr(cam1 + ":10: 12 of 20 rows dropped: outside the time "
+                                                 "common to all cameras ("));
+  EXPECT_THAT(d->warnings()[0], HasSubstr("is another camera's data.csv cut short?"));
+  // Three rows trimmed: silent, as for the fragment's cam1.
+  WriteText(cam0, first_rows(all0, 11));
+  WriteText(cam1, first_rows(all1, 8));
+  const std::unique_ptr<Dataset> few = OpenDataset(DatasetKind::kEuroc, root);
+  EXPECT_EQ(few->num_frames(), 8u);
+  EXPECT_TRUE(few->warnings().empty());
+}
+
 TEST_F(EurocCopyTest, CorruptImagesFailInNext) {
   // Truncate the cam0 image of row 3 (the second frame) to half its size.
   const std::string image = ImageOfRow("cam0", 3);

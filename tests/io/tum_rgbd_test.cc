@@ -1,6 +1,7 @@
 // TUM RGB-D reader: the real fragment (rgb/ only) and complete synthetic sequences (rgb.txt,
 // depth.txt, groundtruth.txt) with corrupted variants.
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -162,6 +163,85 @@ TEST_F(TumRgbdSyntheticTest, AssociatesDepthAndScalesIt) {
   EXPECT_EQ(t->rig().camera(0).params()[0], 500.0);
 }
 
+// Issue 14 item 3: `cairn sim --depth` writes <seq>/rgbd/rig.yaml; without --calibration the
+// reader uses it instead of the built-in intrinsics (which do not fit the rendered images).
+TEST_F(TumRgbdSyntheticTest, PicksUpTheRigYamlBesideTheLists) {
+  RigCalibration rig;
+  rig.rig.AddCamera(
+      "rgb",
+      factors::Camera::Create(CameraModelType::kPinhole, 640, 480, {400.0, 401.0, 320.0, 240.0}),
+      factors::SE3d());
+  WriteRigYaml(root_ + "/rig.yaml", rig);
+  const std::unique_ptr<Dataset> d = Open();
+  EXPECT_EQ(d->rig().camera(0).params(), (std::vector<double>{400.0, 401.0, 320.0, 240.0}));
+  // The override still wins.
+  RigCalibration other = rig;
+  other.rig = factors::CameraRig();
+  other.rig.AddCamera(
+      "rgb",
+      factors::Camera::Create(CameraModelType::kPinhole, 640, 480, {500.0, 500.0, 320.0, 240.0}),
+      factors::SE3d());
+  WriteRigYaml(dir_ / "other.yaml", other);
+  DatasetOptions options;
+  options.calibration_path = dir_ / "other.yaml";
+  EXPECT_EQ(Open(options)->rig().camera(0).params()[0], 500.0);
+  // A rig.yaml whose size is not the images' is named by the size error.
+  rig.rig = factors::CameraRig();
+  rig.rig.AddCamera(
+      "rgb",
+      factors::Camera::Create(CameraModelType::kPinhole, 320, 240, {200.0, 200.0, 160.0, 120.0}),
+      factors::SE3d());
+  WriteRigYaml(root_ + "/rig.yaml", rig);
+  try {
+    Open()->LoadFrame(0);
+    ADD_FAILURE() << "no exception";
+  } catch (const ImageSizeError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("(" + root_ + "/rig.yaml) says 320x240"));
+  }
+}
+
+// Issue 14 item 3: 8-bit depth PNGs are an error when the dataset opens, at the depth list line.
+TEST_F(TumRgbdSyntheticTest, EightBitDepthIsAnErrorAtOpen) {
+  const std::string depth_image = root_ + "/depth/1305031102.226738.png";
+  ASSERT_TRUE(cv::imwrite(depth_image, cv::Mat(480, 640, CV_8UC1, cv::Scalar(3))));
+  ExpectError([&] { Open(); }, root_ + "/depth.txt:5: depth image '" + depth_image +
+                                   "' is a 8-bit grayscale PNG; TUM depth images are 16-bit "
+                                   "single-channel PNGs (value = depth_scale x metres)");
+  ASSERT_TRUE(cv::imwrite(depth_image, cv::Mat(480, 640, CV_16UC3, cv::Scalar(3, 3, 3))));
+  EXPECT_THROW(Open(), ParseError);
+  DatasetOptions listing;  // Listing does not read image headers.
+  listing.load_images = false;
+  EXPECT_EQ(Open(listing)->num_frames(), 4u);
+}
+
+// Issue 14 item 5: a depth.txt cut short drops the colour frames after its end; more than a few
+// dropped frames are reported with their count.
+TEST_F(TumRgbdSyntheticTest, DroppedColourFramesAreCounted) {
+  EXPECT_TRUE(Open()->warnings().empty());  // One frame without depth: associate.py's way.
+  // 20 colour frames, depth for the first 5 only.
+  std::string rgb = "# color images\n";
+  std::string depth = "# depth maps\n";
+  for (int i = 0; i < 20; ++i) {
+    char t[32];
+    std::snprintf(t, sizeof(t), "1305031103.%06d", 100000 + 33000 * i);
+    rgb += std::string(t) + " rgb/" + t + ".png\n";
+    ASSERT_TRUE(
+        cv::imwrite(root_ + "/rgb/" + t + ".png", cv::Mat(480, 640, CV_8UC3, cv::Scalar(1))));
+    if (i < 5) {
+      depth += std::string(t) + " depth/" + t + ".png\n";
+      ASSERT_TRUE(cv::imwrite(root_ + "/depth/" + t + ".png",
+                              cv::Mat(480, 640, CV_16UC1, cv::Scalar(5000))));
+    }
+  }
+  WriteText(root_ + "/rgb.txt", rgb);
+  WriteText(root_ + "/depth.txt", depth);
+  const std::unique_ptr<Dataset> d = Open();
+  EXPECT_EQ(d->num_frames(), 5u);
+  ASSERT_EQ(d->warnings().size(), 1u);
+  EXPECT_EQ(d->warnings()[0], root_ + "/rgb.txt:7: 15 of 20 colour frames dropped: no depth "
+                                      "image within 0.02 s (5 depth images listed)");
+}
+
 TEST_F(TumRgbdSyntheticTest, BadInputNamesFileAndLine) {
   const std::string rgb = root_ + "/rgb.txt";
   const std::string depth = root_ + "/depth.txt";
@@ -190,9 +270,11 @@ TEST_F(TumRgbdSyntheticTest, BadInputNamesFileAndLine) {
   const std::unique_ptr<Dataset> d = Open();
   ExpectError([&] { d->LoadFrame(1); }, depth + ":5: cannot decode image '" + depth_image +
                                             "' (missing, unreadable, truncated or corrupt)");
+  // An 8-bit depth image written after the dataset opened is still caught by the decoder.
   cv::imwrite(depth_image, cv::Mat(480, 640, CV_8UC1, cv::Scalar(3)));
   ExpectError([&] { d->LoadFrame(1); },
               depth + ":5: depth image '" + depth_image + "' is not a 16-bit single-channel PNG");
+  cv::imwrite(depth_image, cv::Mat(480, 640, CV_16UC1, cv::Scalar(3)));
 
   // Ground truth lines.
   const std::string gt = root_ + "/groundtruth.txt";

@@ -72,6 +72,8 @@ struct LoopCorrectionSummary {
   // The correction of every keyframe, world_S_i' * world_T_i^-1 (its points move by it; scale 1
   // for metric maps): what moves anything expressed in the old map near keyframe i.
   std::map<KeyframeId, factors::Sim3d> corrections;
+  // pose_graph.usable false: the solve failed (a non-finite cost); the keyframes and points were
+  // left where they were (fused landmarks stay fused) and `corrections` is empty.
   PoseGraphSummary pose_graph;
   double seconds = 0.0;
 };

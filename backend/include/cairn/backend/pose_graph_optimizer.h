@@ -55,6 +55,11 @@ struct PoseGraphSummary {
   double final_cost = 0.0;     // Ceres cost at the end
   int iterations = 0;          // trust-region iterations
   bool converged = false;      // Ceres reported convergence
+  // The solve finished (converged or ran out of iterations) with finite initial and final costs,
+  // so the poses may be used. False (a non-finite cost, an overflowing measurement or
+  // information, a failed linear solve): the graph keeps the poses it was given (after the
+  // chordal initialisation when one ran) and ceres_report says why. Check it before using them.
+  bool usable = false;
   double initialization_seconds = 0.0;
   double solve_seconds = 0.0;
   std::string ceres_report;  // Ceres' one-line summary
