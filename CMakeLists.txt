@@ -7,6 +7,7 @@ option(CAIRN_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks and b
 option(CAIRN_BUILD_EXAMPLES "Build the command-line tool and API examples" ON)
 option(CAIRN_ENABLE_ASAN "Instrument everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(CAIRN_ENABLE_TSAN "Instrument everything with ThreadSanitizer (not with CAIRN_ENABLE_ASAN)" OFF)
+option(CAIRN_BUILD_FUZZERS "Build the libFuzzer targets of fuzz/ (clang; instruments every target with ASan+UBSan and coverage)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -48,6 +49,8 @@ add_subdirectory(system)
 if(CAIRN_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+# The reader entry points and their corpus replay test; the libFuzzer targets with CAIRN_BUILD_FUZZERS.
+add_subdirectory(fuzz)
 if(CAIRN_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()

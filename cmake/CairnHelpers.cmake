@@ -27,8 +27,16 @@ endif()
 # at the plain Release flags, so that they come from the ccache of the normal build.
 set(CAIRN_TSAN_TARGETS ".*" CACHE STRING "Regular expression of the targets that TSan instruments")
 
+if(CAIRN_BUILD_FUZZERS AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "CAIRN_BUILD_FUZZERS needs clang (libFuzzer): configure with CXX=clang++")
+endif()
+
 # The sanitizer flags of every Cairn target, and what its users must link.
 function(cairn_set_sanitizer_options target)
+  if(CAIRN_BUILD_FUZZERS)
+    # Coverage for libFuzzer in every target; the fuzzers link -fsanitize=fuzzer (fuzz/).
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
   if(CAIRN_ENABLE_ASAN)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
                                              -fno-sanitize-recover=undefined)

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -119,6 +120,10 @@ void BalProblem::Check() const {
 }
 
 BalProblem ReadBal(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw BalError(path + ":0: is a directory, not a BAL file");
+  }
   std::ifstream file(path);
   if (!file) throw BalError(path + ":0: cannot open BAL file");
   TokenReader in(path, &file);

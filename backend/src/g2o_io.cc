@@ -1,6 +1,7 @@
 #include "cairn/backend/g2o_io.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <set>
@@ -177,6 +178,10 @@ class Reader {
   }
 
   G2oGraph Read() {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path_, ec)) {
+      throw G2oError(path_ + ": is a directory, not a g2o file");
+    }
     std::ifstream file(path_);
     if (!file) throw G2oError(path_ + ": cannot open g2o file");
     std::string line;

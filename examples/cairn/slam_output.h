@@ -1,10 +1,13 @@
 // Terminal output shared by `cairn run` and `cairn demo`: a progress bar and the run summary.
 #pragma once
 
+#include <algorithm>
 #include <csignal>
 #include <cstddef>
 #include <cstdio>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cairn/system/dataset_runner.h"
 #include "commands.h"
@@ -29,6 +32,33 @@ class ProgressBar {
  private:
   bool enabled_;
 };
+
+// Prints the run's warnings, identical ones once with their count ("warning: X (81 times)"),
+// and at most kMaxPrinted distinct ones; summary.json keeps every one.
+inline void PrintWarnings(const std::vector<std::string>& warnings) {
+  constexpr std::size_t kMaxPrinted = 10;
+  std::vector<std::pair<std::string, std::size_t>> distinct;  // in first-seen order
+  for (const std::string& w : warnings) {
+    auto it = std::find_if(distinct.begin(), distinct.end(),
+                           [&](const auto& d) { return d.first == w; });
+    if (it == distinct.end()) {
+      distinct.emplace_back(w, 1);
+    } else {
+      ++it->second;
+    }
+  }
+  for (std::size_t i = 0; i < distinct.size() && i < kMaxPrinted; ++i) {
+    if (distinct[i].second == 1) {
+      std::printf("warning: %s\n", distinct[i].first.c_str());
+    } else {
+      std::printf("warning: %s (%zu times)\n", distinct[i].first.c_str(), distinct[i].second);
+    }
+  }
+  if (distinct.size() > kMaxPrinted) {
+    std::printf("warning: ... and %zu more (every warning is in summary.json)\n",
+                distinct.size() - kMaxPrinted);
+  }
+}
 
 inline void PrintRunSummary(const cairn::system::RunSummary& s) {
   std::printf(
@@ -84,7 +114,7 @@ inline void PrintRunSummary(const cairn::system::RunSummary& s) {
   } else {
     std::printf("ATE: no ground truth\n");
   }
-  for (const std::string& w : s.warnings) std::printf("warning: %s\n", w.c_str());
+  PrintWarnings(s.warnings);
 }
 
 // Ends the command with a non-zero status when the run did not complete: 1 with the reason

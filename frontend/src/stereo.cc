@@ -45,7 +45,13 @@ StereoRectifier::StereoRectifier(const factors::CameraRig& rig, int left, int ri
   const factors::Camera& cl = rig.camera(left);
   const factors::Camera& cr = rig.camera(right);
   if (cl.width() != cr.width() || cl.height() != cr.height()) {
-    throw std::invalid_argument("StereoRectifier: the stereo images differ in size");
+    const auto size = [](const factors::Camera& c) {
+      return std::to_string(c.width()) + "x" + std::to_string(c.height());
+    };
+    throw std::invalid_argument("StereoRectifier: the stereo images differ in size: camera '" +
+                                rig.name(left) + "' is " + size(cl) + ", camera '" +
+                                rig.name(right) + "' is " + size(cr) +
+                                " (check the resolution in their calibration files)");
   }
   const factors::SE3d left_from_right = rig.CamFromCam(left, right);
   const double baseline = left_from_right.translation().norm();

@@ -119,6 +119,24 @@ void ConfigNode::Fail(const std::string& what) const {
   throw ParseError(file(), line(), impl_->path.empty() ? what : impl_->path + ": " + what);
 }
 
+void ConfigNode::FailCheck(const std::string& message) const {
+  // The first word, "<Owner>.<field>" or "<Owner>::<field>", names the field.
+  const std::size_t space = message.find(' ');
+  const std::string word = message.substr(0, space);
+  const std::size_t dot = word.find_last_of(".:");
+  if (space != std::string::npos && dot != std::string::npos && dot + 1 < word.size() &&
+      IsMap()) {
+    const std::string field = word.substr(dot + 1);
+    const YAML::Node& map = impl_->node;
+    if (map[field]) {
+      if (const std::optional<ConfigNode> child = Child(field)) {
+        child->Fail(message.substr(space + 1));
+      }
+    }
+  }
+  Fail(message);
+}
+
 void ConfigNode::FailMissing(const std::string& key) const {
   Fail("required key '" + key + "' is missing");
 }

@@ -337,22 +337,44 @@ void BindGlobalBA(const io::ConfigNode& node, SystemOptions* o) {
   node.Get("global_ba_iterations", &o->global_ba.solver.max_iterations);
 }
 
+// A section's own Check() at its node, so that a bad value is reported at its key's line with
+// its key path ("run.yaml:3: smoother.window_size: must be >= 2"), not at the file's first
+// line with the C++ field name (SystemOptions::Check runs again after the whole file).
+template <typename Options>
+void CheckSection(const io::ConfigNode& node, const Options& options) {
+  try {
+    options.Check();
+  } catch (const std::invalid_argument& e) {
+    node.FailCheck(e.what());
+  }
+}
+
 void BindSystemOptions(const io::ConfigNode& node, SystemOptions* options) {
   node.Get("deterministic", &options->deterministic);
   node.Get("queue_capacity", &options->queue_capacity);
   node.Get("loop_queue_capacity", &options->loop_queue_capacity);
   if (auto c = node.Child("tracker")) BindTracker(*c, options);
   if (auto c = node.Child("inertial")) BindInertial(*c, &options->inertial);
-  if (auto c = node.Child("smoother")) BindSmoother(*c, &options->smoother);
+  if (auto c = node.Child("smoother")) {
+    BindSmoother(*c, &options->smoother);
+    CheckSection(*c, options->smoother);
+  }
   if (auto c = node.Child("place_recognition")) {
     BindPlaceRecognition(*c, &options->place_recognition);
   }
-  if (auto c = node.Child("loop_closing")) BindLoopClosing(*c, &options->loop_closing);
+  if (auto c = node.Child("loop_closing")) {
+    BindLoopClosing(*c, &options->loop_closing);
+    CheckSection(*c, options->loop_closing);
+  }
   if (auto c = node.Child("loop_correction")) {
     BindLoopCorrection(*c, &options->loop_correction);
     BindGlobalBA(*c, options);
+    CheckSection(*c, options->loop_correction);
   }
-  if (auto c = node.Child("relocalization")) BindRelocalization(*c, &options->relocalization);
+  if (auto c = node.Child("relocalization")) {
+    BindRelocalization(*c, &options->relocalization);
+    CheckSection(*c, options->relocalization);
+  }
 }
 
 SystemOptions LoadSystemOptions(const std::string& path, SystemOptions defaults) {

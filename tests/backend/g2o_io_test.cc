@@ -239,6 +239,13 @@ TEST_F(G2oIoTest, Malformed2dLinesNameFileAndLine) {
   }
   const std::string missing = Write("missing2d.g2o", v + "EDGE_SE2 0 5 1 0 0" + kEdge2dInfo);
   EXPECT_THROW(ReadG2oGraph(missing), G2oError);
+  // Issue 14 item 9: a directory said "pose graph is empty".
+  try {
+    ReadG2oGraph(dir_.string());
+    ADD_FAILURE() << "no exception";
+  } catch (const G2oError& e) {
+    EXPECT_EQ(std::string(e.what()), dir_.string() + ": is a directory, not a g2o file");
+  }
 }
 
 TEST(G2oIoRealData, ReadsSeSyncBenchmarks) {

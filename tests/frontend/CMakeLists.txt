@@ -7,6 +7,7 @@ cairn_add_plugin(grid_test TEST SOURCES grid_test_plugin.cc)
 cairn_add_plugin_registry(cairn_test_plugin_registry PLUGINS grid_test
                           FUNCTION cairn::test::RegisterTestPlugins)
 
+cairn_add_test(frontend stereo_rectifier SOURCES stereo_rectifier_test.cc DEPS cairn::frontend)
 cairn_add_test(frontend features SOURCES features_test.cc DEPS cairn::frontend)
 cairn_add_test(frontend registry SOURCES registry_test.cc
                DEPS cairn_test_plugin_registry cairn::plugins)

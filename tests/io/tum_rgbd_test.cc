@@ -354,7 +354,7 @@ TEST(TumRgbdOptionsTest, LoadsDatasetOptionsFromYaml) {
         LoadOptions<DatasetOptions>(ConfigNode::Load(path).RequiredChild("dataset"),
                                     BindDatasetOptions);
       },
-      path + ":2: dataset: DatasetOptions::depth_scale must be finite and positive");
+      path + ":2: dataset.depth_scale: must be finite and positive");
   WriteText(path, "dataset:\n  depth_scal: 1000\n");
   try {
     LoadOptions<DatasetOptions>(ConfigNode::Load(path).RequiredChild("dataset"),

@@ -105,6 +105,19 @@ TEST(PluginConfigTest, PluginChecksRunAtLoadAtTheValuesLine) {
   EXPECT_THAT(missing.Error().what(), HasSubstr("SuperPointOptions.extractor_model is required"));
 }
 
+// Issue 14 item 9: a section's Check() failure is reported at the key's line with the key path,
+// not at the file's first line with the C++ field name.
+TEST(PluginConfigTest, SectionChecksNameTheKeyAndItsLine) {
+  const ConfigFile file(
+      "deterministic: true\n"
+      "smoother:\n"
+      "  window_size: -5\n");
+  const core::ParseError e = file.Error();
+  EXPECT_EQ(e.line(), 3u);
+  EXPECT_THAT(e.what(), HasSubstr(file.path() + ":3: smoother.window_size: must be >= 2"));
+  EXPECT_THAT(e.what(), ::testing::Not(HasSubstr("SmootherOptions")));
+}
+
 TEST(PluginConfigTest, UnknownPluginNameListsTheKnownOnes) {
   const ConfigFile file("deterministic: true\ntracker:\n  features: sift\n");
   const core::ParseError e = file.Error();

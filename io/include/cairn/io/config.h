@@ -25,7 +25,8 @@
 //    "<file>:<line>: unknown key '<path>' (known here: a, b, c)" for the first key never read, so a
 //    typo in a configuration file never goes unnoticed.
 //  - LoadOptions calls Options::Check() after binding and turns its std::invalid_argument into a
-//    ParseError at the node's line ("<file>:<line>: <node path>: <Check message>").
+//    ParseError at the line of the field's key when the message names one ("<Owner>.<field> must
+//    ...": "<file>:<line>: <key path>: must ..."), else at the node's line (FailCheck).
 //  - Scalars: bool accepts true/false (also True, TRUE, yes, no, on, off); integers must be
 //    integral and in range (no "1.5"); doubles are finite decimal numbers (".inf"/".nan" are
 //    rejected); strings take the scalar text. Sequences give std::vector<>, with the element
@@ -123,6 +124,10 @@ class ConfigNode {
 
   // Throws ParseError(file(), line(), "<path>: <what>") (just "<what>" for the root).
   [[noreturn]] void Fail(const std::string& what) const;
+  // A Check() message "<Owner>.<field> must be ..." or "<Owner>::<field> must be ..." (STYLE.md
+  // 8) as a ParseError at the line of this map's key <field> when it has one
+  // ("run.yaml:3: smoother.window_size: must be >= 2"), else at this node (Fail(message)).
+  [[noreturn]] void FailCheck(const std::string& message) const;
 
   // Throws ParseError for the first key of this map, or of any map below it that was reached
   // through Child/RequiredChild/Elements, that was never read. Sequences of scalars and
@@ -147,7 +152,7 @@ Options LoadOptions(const ConfigNode& node, BindFunction&& bind, Options default
   try {
     defaults.Check();
   } catch (const std::invalid_argument& e) {
-    node.Fail(e.what());
+    node.FailCheck(e.what());
   }
   return defaults;
 }
