@@ -110,6 +110,7 @@ std::string EurocIndex() {
 
 // An ASL camera folder with sensor.yaml, two images and data.csv listing them.
 void WriteAslCamera(const fs::path& mav0) {
+  fs::create_directories(mav0 / "cam0" / "data");
   io::CameraCalibration c;
   c.name = "cam0";
   c.camera = SmallCamera();
@@ -117,7 +118,6 @@ void WriteAslCamera(const fs::path& mav0) {
   io::WriteEurocCameraYaml((mav0 / "cam0" / "sensor.yaml").string(), c, "fuzz fixture");
   const cv::Mat image(12, 16, CV_8UC1, cv::Scalar(128));
   for (const char* t : {kImage0, kImage1}) {
-    fs::create_directories(mav0 / "cam0" / "data");
     cv::imwrite((mav0 / "cam0" / "data" / (std::string(t) + ".png")).string(), image);
   }
   WriteBytes(mav0 / "cam0" / "data.csv", EurocIndex());

@@ -188,10 +188,10 @@ TEST(ConfigTest, CheckFailuresAndMissingKeys) {
   WriteText(path, "dataset: x\nsolver:\n  max_iterations: 0\n");
   // Check() runs on the whole AppOptions, reported at the root.
   ExpectError([&] { LoadApp(path); }, path + ":1: SolverOptions::max_iterations must be positive");
-  // Loading the sub-struct on its own reports at its node.
+  // Loading the sub-struct on its own reports at the field's key, with its key path (FailCheck).
   const ConfigNode root = ConfigNode::Load(path);
   ExpectError([&] { LoadOptions<SolverOptions>(root.RequiredChild("solver"), BindSolver); },
-              path + ":3: solver: SolverOptions::max_iterations must be positive");
+              path + ":3: solver.max_iterations: must be positive");
   WriteText(path, "solver:\n  max_iterations: 2\n");
   ExpectError([&] { LoadApp(path); }, path + ":1: required key 'dataset' is missing");
   WriteText(path, "dataset: x\nsolver:\n  mode: slow\n");
