@@ -18,6 +18,10 @@ while [ $# -gt 0 ]; do
     *) entries+=("$1"); shift ;;
   esac
 done
+if ! [ "$seconds" -ge 1 ] 2>/dev/null; then
+  echo "run_fuzzers.sh: --seconds must be a positive integer (libFuzzer reads 0 as no limit)" >&2
+  exit 2
+fi
 all=(euroc_index euroc_imu tumvi_index tum_index kitti_times sensor_yaml imu_yaml kalibr_camchain
      rig_yaml kitti_calib trajectory_tum trajectory_kitti trajectory_euroc g2o bal config vocabulary)
 [ ${#entries[@]} -eq 0 ] && entries=("${all[@]}")

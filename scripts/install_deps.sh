@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake ninja-build ccache clang-format clang-tidy universal-ctags
+  build-essential cmake ninja-build ccache clang clang-format clang-tidy universal-ctags
   libeigen3-dev libceres-dev libsuitesparse-dev libopencv-dev libopengv-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev

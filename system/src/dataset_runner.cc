@@ -483,6 +483,22 @@ void SummariseInertialOnly(const System& slam, RunSummary* summary) {
   }
 }
 
+// Why a run may have tracked nothing: frames read but with (almost) no features, as a dark,
+// blank or textureless sequence gives ("" when there are none).
+std::string FeaturelessReason(const System& slam) {
+  constexpr int kFewFeatures = 20;
+  int read = 0, featureless = 0;
+  for (const FrameRecord& f : slam.frames()) {
+    if (f.result.frame_id < 0) continue;  // unreadable
+    ++read;
+    if (f.result.num_features < kFewFeatures) ++featureless;
+  }
+  if (featureless == 0) return {};
+  return ": " + std::to_string(featureless) + " of " + std::to_string(read) +
+         " frames read had fewer than " + std::to_string(kFewFeatures) +
+         " features (dark, blank or textureless images?)";
+}
+
 }  // namespace
 
 RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
@@ -550,7 +566,8 @@ RunSummary RunDataset(io::Dataset* dataset, const SystemOptions& options,
     summary.error = "no frame was tracked (" + std::to_string(summary.frames) +
                     " frames: " + std::to_string(summary.unreadable_frames) + " unreadable, " +
                     std::to_string(summary.lost_frames - summary.unreadable_frames) + " lost, " +
-                    std::to_string(summary.not_initialized_frames) + " not initialised)";
+                    std::to_string(summary.not_initialized_frames) + " not initialised)" +
+                    FeaturelessReason(slam);
     WriteOutputs(run_options, slam, summary, &journal);
   }
   return summary;

@@ -221,6 +221,11 @@ TEST(DatasetRunnerTest, RunThatTracksNothingEndsWithAnError) {
   EXPECT_NE(summary.error.find("no frame was tracked (40 frames"), std::string::npos)
       << summary.error;
   EXPECT_NE(summary.error.find("40 not initialised"), std::string::npos) << summary.error;
+  // The reason a dark sequence gives (issue 14 item 3).
+  EXPECT_NE(summary.error.find("40 of 40 frames read had fewer than 20 features (dark, blank or "
+                               "textureless images?)"),
+            std::string::npos)
+      << summary.error;
   EXPECT_EQ(ReadJson(out / "summary.json").at("status").get<std::string>(), "error");
   std::filesystem::remove_all(out);
 }
