@@ -1,3 +1,4 @@
+// The entry points of io/ and backend/ readers (cairn_fuzz_readers: no system/ or plugins/).
 #include "fuzz_entry_points.h"
 
 #include <filesystem>
@@ -14,9 +15,6 @@
 #include "cairn/io/calibration.h"
 #include "cairn/io/dataset.h"
 #include "cairn/io/trajectory_io.h"
-#include "cairn/plugins/bow/vocabulary.h"
-#include "cairn/plugins/bow/vocabulary_io.h"
-#include "cairn/system/system.h"
 
 namespace cairn::fuzz {
 namespace {
@@ -80,27 +78,25 @@ void ReadKitti(const std::string& f) { io::ReadKittiTrajectory(f + "/trajectory_
 void ReadEuroc(const std::string& f) { io::ReadEurocTrajectory(f + "/trajectory_euroc.csv"); }
 void ReadG2o(const std::string& f) { backend::ReadG2oGraph(f + "/graph.g2o"); }
 void ReadBalFile(const std::string& f) { backend::ReadBal(f + "/problem.txt"); }
-void ReadConfig(const std::string& f) { system::LoadSystemOptions(f + "/config.yaml"); }
-void ReadVocab(const std::string& f) { plugins::bow::ReadVocabulary(f + "/vocabulary"); }
 
-const std::vector<EntryPoint> kEntryPoints = {
-    {"euroc_index", "euroc/mav0/cam0/data.csv", OpenEurocFixture},
-    {"euroc_imu", "euroc_imu/mav0/imu0/data.csv", OpenEurocImuFixture},
-    {"tumvi_index", "tumvi/mav0/cam0/data.csv", OpenTumViFixture},
-    {"tum_index", "tum/rgb.txt", OpenTumFixture},
-    {"kitti_times", "kitti/sequences/00/times.txt", OpenKittiFixture},
-    {"sensor_yaml", "sensor.yaml", ReadSensorYaml},
-    {"imu_yaml", "imu.yaml", ReadImuYamlFile},
-    {"kalibr_camchain", "camchain.yaml", ReadKalibr},
-    {"rig_yaml", "rig.yaml", ReadRig},
-    {"kitti_calib", "calib.txt", ReadKittiCalib},
-    {"trajectory_tum", "trajectory_tum.txt", ReadTum},
-    {"trajectory_kitti", "trajectory_kitti.txt", ReadKitti},
-    {"trajectory_euroc", "trajectory_euroc.csv", ReadEuroc},
-    {"g2o", "graph.g2o", ReadG2o},
-    {"bal", "problem.txt", ReadBalFile},
-    {"config", "config.yaml", ReadConfig},
-    {"vocabulary", "vocabulary", ReadVocab},
+std::string ReaderValidSeed(const std::string& name, const std::string& scratch);
+
+const std::vector<EntryPoint> kReaderEntryPoints = {
+    {"euroc_index", "euroc/mav0/cam0/data.csv", OpenEurocFixture, ReaderValidSeed},
+    {"euroc_imu", "euroc_imu/mav0/imu0/data.csv", OpenEurocImuFixture, ReaderValidSeed},
+    {"tumvi_index", "tumvi/mav0/cam0/data.csv", OpenTumViFixture, ReaderValidSeed},
+    {"tum_index", "tum/rgb.txt", OpenTumFixture, ReaderValidSeed},
+    {"kitti_times", "kitti/sequences/00/times.txt", OpenKittiFixture, ReaderValidSeed},
+    {"sensor_yaml", "sensor.yaml", ReadSensorYaml, ReaderValidSeed},
+    {"imu_yaml", "imu.yaml", ReadImuYamlFile, ReaderValidSeed},
+    {"kalibr_camchain", "camchain.yaml", ReadKalibr, ReaderValidSeed},
+    {"rig_yaml", "rig.yaml", ReadRig, ReaderValidSeed},
+    {"kitti_calib", "calib.txt", ReadKittiCalib, ReaderValidSeed},
+    {"trajectory_tum", "trajectory_tum.txt", ReadTum, ReaderValidSeed},
+    {"trajectory_kitti", "trajectory_kitti.txt", ReadKitti, ReaderValidSeed},
+    {"trajectory_euroc", "trajectory_euroc.csv", ReadEuroc, ReaderValidSeed},
+    {"g2o", "graph.g2o", ReadG2o, ReaderValidSeed},
+    {"bal", "problem.txt", ReadBalFile, ReaderValidSeed},
 };
 
 std::string EurocIndex() {
@@ -135,19 +131,6 @@ io::Trajectory SmallTrajectory() {
   return t;
 }
 
-plugins::bow::Vocabulary TinyVocabulary() {
-  plugins::bow::VocabularyData d;
-  d.descriptor = {frontend::DescriptorMetric::kHamming, 1, "tiny"};
-  d.branching = 2;
-  d.levels = 2;
-  d.weighting = plugins::bow::WordWeighting::kTfIdf;
-  d.parent = {0, 0, 0, 1, 1, 2, 2};
-  d.word = {-1, -1, -1, 0, 1, 2, 3};
-  d.word_weight = {1.0f, 2.0f, 0.5f, 0.0f};
-  d.binary = {0x00, 0x00, 0xFF, 0x00, 0x0F, 0xF0, 0xFF};
-  return plugins::bow::Vocabulary(d);
-}
-
 // A valid file written by the project's writer into `scratch`, read back as bytes.
 template <typename Writer>
 std::string Written(const std::string& scratch, const std::string& name, Writer&& write) {
@@ -158,7 +141,7 @@ std::string Written(const std::string& scratch, const std::string& name, Writer&
 }
 
 // The valid seed of each entry point.
-std::string ValidSeed(const std::string& name, const std::string& scratch) {
+std::string ReaderValidSeed(const std::string& name, const std::string& scratch) {
   if (name == "euroc_index" || name == "tumvi_index") return EurocIndex();
   if (name == "euroc_imu") {
     std::string s = "#timestamp [ns],w_RS_S_x,w_RS_S_y,w_RS_S_z,a_RS_S_x,a_RS_S_y,a_RS_S_z\n";
@@ -233,21 +216,16 @@ std::string ValidSeed(const std::string& name, const std::string& scratch) {
       backend::WriteBal(p, b);
     });
   }
-  if (name == "config") {
-    return "deterministic: true\ntracker:\n  mode: stereo\n  features: orb\n"
-           "smoother:\n  window_size: 10\nloop_closing:\n  enabled: false\n";
-  }
-  if (name == "vocabulary") return plugins::bow::SerializeVocabulary(TinyVocabulary());
   throw std::invalid_argument("fuzz: no seed for entry point '" + name + "'");
 }
 
 }  // namespace
 
-const std::vector<EntryPoint>& EntryPoints() { return kEntryPoints; }
+const std::vector<EntryPoint>& ReaderEntryPoints() { return kReaderEntryPoints; }
 
-const EntryPoint& FindEntryPoint(const std::string& name) {
+const EntryPoint& FindEntryPoint(const std::vector<EntryPoint>& entries, const std::string& name) {
   std::string known;
-  for (const EntryPoint& e : kEntryPoints) {
+  for (const EntryPoint& e : entries) {
     if (name == e.name) return e;
     known += (known.empty() ? "" : ", ") + std::string(e.name);
   }
@@ -258,7 +236,7 @@ void CreateFixture(const std::string& root) {
   const fs::path r(root);
   WriteAslCamera(r / "euroc" / "mav0");
   WriteAslCamera(r / "euroc_imu" / "mav0");
-  WriteBytes(r / "euroc_imu" / "mav0" / "imu0" / "data.csv", ValidSeed("euroc_imu", root));
+  WriteBytes(r / "euroc_imu" / "mav0" / "imu0" / "data.csv", ReaderValidSeed("euroc_imu", root));
   WriteAslCamera(r / "tumvi" / "mav0");
   const cv::Mat colour(12, 16, CV_8UC3, cv::Scalar(10, 20, 30));
   fs::create_directories(r / "tum" / "rgb");
@@ -272,7 +250,7 @@ void CreateFixture(const std::string& root) {
     cv::imwrite((kitti / "image_0" / f).string(), gray);
   }
   WriteBytes(kitti / "calib.txt", "P0: 20 0 7.5 0 0 20 5.5 0 0 0 1 0\n");
-  WriteBytes(kitti / "times.txt", ValidSeed("kitti_times", root));
+  WriteBytes(kitti / "times.txt", ReaderValidSeed("kitti_times", root));
 }
 
 Outcome RunOne(const EntryPoint& entry, std::string_view input, const std::string& root) {
@@ -290,7 +268,7 @@ Outcome RunOne(const EntryPoint& entry, std::string_view input, const std::strin
 
 std::vector<std::pair<std::string, std::string>> Seeds(const EntryPoint& entry,
                                                        const std::string& scratch) {
-  const std::string valid = ValidSeed(entry.name, scratch);
+  const std::string valid = entry.valid_seed(entry.name, scratch);
   std::vector<std::pair<std::string, std::string>> seeds = {{"valid_0", valid}};
   // Malformed variants: cut in half, one byte flipped in the middle, a line doubled, empty.
   seeds.emplace_back("half", valid.substr(0, valid.size() / 2));

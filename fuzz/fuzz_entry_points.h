@@ -20,12 +20,19 @@ struct EntryPoint {
   const char* input_file;  // the file the input becomes, relative to the fixture folder
   // Runs the reader on the fixture (the input already written to input_file).
   void (*run)(const std::string& fixture);
+  // A valid input (written by the project's writer, using `scratch` as a temporary folder).
+  std::string (*valid_seed)(const std::string& name, const std::string& scratch);
 };
 
-// Every entry point, in a fixed order.
+// The io/ and backend/ readers (library cairn_fuzz_readers, fuzz_entry_points.cc).
+const std::vector<EntryPoint>& ReaderEntryPoints();
+// The YAML configuration (system::LoadSystemOptions) and the bow vocabularies (library
+// cairn_fuzz_system, fuzz_system_entry_points.cc: links system/ and plugins/).
+const std::vector<EntryPoint>& SystemEntryPoints();
+// Both, in a fixed order (cairn_fuzz_system).
 const std::vector<EntryPoint>& EntryPoints();
-// The entry point named `name`; throws std::invalid_argument listing the known names.
-const EntryPoint& FindEntryPoint(const std::string& name);
+// The entry point named `name` in `entries`; throws std::invalid_argument listing the known names.
+const EntryPoint& FindEntryPoint(const std::vector<EntryPoint>& entries, const std::string& name);
 
 // Creates the fixture folders of every entry point under `root` (created if missing).
 void CreateFixture(const std::string& root);

@@ -1,5 +1,6 @@
 // libFuzzer target for one entry point of fuzz_entry_points.h, chosen at compile time
-// (CAIRN_FUZZ_ENTRY_POINT, e.g. "g2o"). The fixture lives in $CAIRN_FUZZ_DIR, else under
+// (CAIRN_FUZZ_ENTRY_POINT, e.g. "g2o"; CAIRN_FUZZ_SYSTEM_ENTRY_POINT for config and vocabulary,
+// which link system/ and plugins/). The fixture lives in $CAIRN_FUZZ_DIR, else under
 // /dev/shm (or the temp folder), one per process.
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "fuzz_entry_points.h"
 
@@ -30,7 +32,12 @@ extern "C" int LLVMFuzzerInitialize(int* /*argc*/, char*** /*argv*/) {
   g_root = (base / ("cairn_fuzz_" CAIRN_FUZZ_ENTRY_POINT "_" + std::to_string(::getpid())))
                .string();
   cairn::fuzz::CreateFixture(g_root);
-  g_entry = &cairn::fuzz::FindEntryPoint(CAIRN_FUZZ_ENTRY_POINT);
+#ifdef CAIRN_FUZZ_SYSTEM_ENTRY_POINT
+  const std::vector<cairn::fuzz::EntryPoint>& entries = cairn::fuzz::SystemEntryPoints();
+#else
+  const std::vector<cairn::fuzz::EntryPoint>& entries = cairn::fuzz::ReaderEntryPoints();
+#endif
+  g_entry = &cairn::fuzz::FindEntryPoint(entries, CAIRN_FUZZ_ENTRY_POINT);
   return 0;
 }
 

@@ -33,7 +33,7 @@ class FuzzReplayTest : public ::testing::TestWithParam<std::string> {
 };
 
 TEST_P(FuzzReplayTest, SeedsAreAcceptedOrRejectedWithAMessage) {
-  const EntryPoint& entry = FindEntryPoint(GetParam());
+  const EntryPoint& entry = FindEntryPoint(EntryPoints(), GetParam());
   const auto seeds = Seeds(entry, (root_ / "scratch").string());
   ASSERT_GE(seeds.size(), 4u);
   int rejected = 0;
@@ -52,7 +52,7 @@ TEST_P(FuzzReplayTest, SeedsAreAcceptedOrRejectedWithAMessage) {
 }
 
 TEST_P(FuzzReplayTest, CommittedCorpusReplays) {
-  const EntryPoint& entry = FindEntryPoint(GetParam());
+  const EntryPoint& entry = FindEntryPoint(EntryPoints(), GetParam());
   const fs::path corpus = fs::path(CAIRN_FUZZ_CORPUS_DIR) / entry.name;
   std::error_code ec;
   if (!fs::is_directory(corpus, ec)) GTEST_SKIP() << "no committed corpus in " << corpus;

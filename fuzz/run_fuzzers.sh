@@ -2,7 +2,7 @@
 # Runs the libFuzzer targets of fuzz/ and prints executions per target.
 #   fuzz/run_fuzzers.sh [--seconds S] [--build-dir DIR] [ENTRY_POINT...]
 # Builds cairn_fuzz_<entry point> in build-fuzz/ (clang++, ASan+UBSan, CAIRN_BUILD_FUZZERS=ON),
-# writes the generated seed corpus (cairn_fuzz_seeds) plus fuzz/corpus/<entry point>/ into
+# writes the generated seed corpus (cairn_fuzz_seeds, from build/ when built there) plus fuzz/corpus/<entry point>/ into
 # DIR/corpus/<entry point>/, runs each target for S seconds (default 60) in one process (one job), and prints
 # "entry point, executions, exec/s, crashes". Crash inputs are left in DIR/crashes/<entry point>/;
 # copy a fixed one into fuzz/corpus/<entry point>/ so the replay test keeps checking it.
@@ -34,14 +34,18 @@ fi
 CC=clang CXX=clang++ cmake -S "$root" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCAIRN_ENABLE_ASAN=ON -DCAIRN_BUILD_FUZZERS=ON -DCAIRN_BUILD_TESTS=OFF \
   -DCAIRN_BUILD_BENCHMARKS=OFF -DCAIRN_BUILD_EXAMPLES=OFF "${vocabulary_args[@]}" >/dev/null
-targets=(cairn_fuzz_seeds)
+# The seed writer of the ordinary build when there is one (it links everything; building it here
+# would instrument system/ and plugins/ even for the readers' fuzzers).
+seeds="$root/build/fuzz/cairn_fuzz_seeds"
+targets=()
+[ -x "$seeds" ] || { seeds="$build_dir/fuzz/cairn_fuzz_seeds"; targets+=(cairn_fuzz_seeds); }
 for e in "${entries[@]}"; do targets+=("cairn_fuzz_$e"); done
 cmake --build "$build_dir" -j "$(nproc)" --target "${targets[@]}"
 
 work="$build_dir/fuzz_run"
 rm -rf "$work/corpus"
 mkdir -p "$work/corpus" "$work/crashes" "$work/logs"
-"$build_dir/fuzz/cairn_fuzz_seeds" "$work/corpus"
+"$seeds" "$work/corpus"
 export ASAN_OPTIONS="detect_leaks=0:${ASAN_OPTIONS:-}"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:${UBSAN_OPTIONS:-}"
 printf "%-18s %12s %10s %8s\n" "entry point" executions "exec/s" crashes
