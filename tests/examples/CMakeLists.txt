@@ -132,9 +132,13 @@ cairn_add_cli_test(cairn_posegraph_nan_edge EXIT 1
                    ABSENT_FILE @WORK@/out.g2o
                    COMMAND posegraph --input ${_bad}/nan_edge.g2o --output @WORK@/out.g2o)
 cairn_add_cli_test(cairn_posegraph_overflowing_cost EXIT 1
-                   OUTPUT "cairn: .*overflow_edge.g2o: the optimisation failed \\(cost inf"
+                   OUTPUT "cairn: .*overflow_edge.g2o:4: '1e308' is too large for x \\(\\|value\\| > 1e50: the cost would overflow\\)"
                    ABSENT_FILE @WORK@/out.g2o
                    COMMAND posegraph --input ${_bad}/overflow_edge.g2o --output @WORK@/out.g2o)
+cairn_add_cli_test(cairn_posegraph_directory EXIT 1
+                   OUTPUT "cairn: .*fixtures: is a directory, not a g2o file"
+                   ABSENT_FILE @WORK@/out.g2o
+                   COMMAND posegraph --input ${_bad} --output @WORK@/out.g2o)
 cairn_add_cli_test(cairn_posegraph_2d EXIT 0
                    OUTPUT "4 vertices, 5 edges \\(SE\\(2\\)\\), initialisation given.*converged"
                    EXPECT_FILE @WORK@/square_optimised.g2o
