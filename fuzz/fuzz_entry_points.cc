@@ -152,8 +152,8 @@ std::string ReaderValidSeed(const std::string& name, const std::string& scratch)
     return s;
   }
   if (name == "tum_index") {
-    return std::string("# color images\n") + kTum0 + " rgb/" + kTum0 + ".png\n" + kTum1 +
-           " rgb/" + kTum1 + ".png\n";
+    return std::string("# color images\n") + kTum0 + " rgb/" + kTum0 + ".png\n" + kTum1 + " rgb/" +
+           kTum1 + ".png\n";
   }
   if (name == "kitti_times") return "0.000000e+00\n1.037359e-01\n";
   if (name == "sensor_yaml") {
@@ -164,8 +164,9 @@ std::string ReaderValidSeed(const std::string& name, const std::string& scratch)
     });
   }
   if (name == "imu_yaml") {
-    return Written(scratch, "imu.yaml",
-                   [](const std::string& p) { io::WriteEurocImuYaml(p, io::ImuCalibration(), "s"); });
+    return Written(scratch, "imu.yaml", [](const std::string& p) {
+      io::WriteEurocImuYaml(p, io::ImuCalibration(), "s");
+    });
   }
   if (name == "kalibr_camchain") {
     return "cam0:\n  T_cam_imu:\n  - [1, 0, 0, 0.1]\n  - [0, 1, 0, 0]\n  - [0, 0, 1, 0]\n"
@@ -199,7 +200,8 @@ std::string ReaderValidSeed(const std::string& name, const std::string& scratch)
     return Written(scratch, "graph.g2o", [](const std::string& p) {
       backend::PoseGraph g;
       const io::Trajectory t = SmallTrajectory();
-      for (std::size_t i = 0; i < t.size(); ++i) g.poses[static_cast<int>(i)] = t[i].world_from_body;
+      for (std::size_t i = 0; i < t.size(); ++i)
+        g.poses[static_cast<int>(i)] = t[i].world_from_body;
       for (int i = 0; i + 1 < static_cast<int>(t.size()); ++i) {
         g.edges.push_back({i, i + 1, t[i].world_from_body.Inverse() * t[i + 1].world_from_body,
                            backend::Matrix6d::Identity()});

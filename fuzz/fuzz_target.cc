@@ -26,11 +26,11 @@ extern "C" int LLVMFuzzerInitialize(int* /*argc*/, char*** /*argv*/) {
   const char* dir = std::getenv("CAIRN_FUZZ_DIR");
   std::error_code ec;
   const fs::path base =
-      dir != nullptr ? fs::path(dir)
-                     : (fs::is_directory("/dev/shm", ec) ? fs::path("/dev/shm")
-                                                         : fs::temp_directory_path());
-  g_root = (base / ("cairn_fuzz_" CAIRN_FUZZ_ENTRY_POINT "_" + std::to_string(::getpid())))
-               .string();
+      dir != nullptr
+          ? fs::path(dir)
+          : (fs::is_directory("/dev/shm", ec) ? fs::path("/dev/shm") : fs::temp_directory_path());
+  g_root =
+      (base / ("cairn_fuzz_" CAIRN_FUZZ_ENTRY_POINT "_" + std::to_string(::getpid()))).string();
   cairn::fuzz::CreateFixture(g_root);
 #ifdef CAIRN_FUZZ_SYSTEM_ENTRY_POINT
   const std::vector<cairn::fuzz::EntryPoint>& entries = cairn::fuzz::SystemEntryPoints();
@@ -42,7 +42,7 @@ extern "C" int LLVMFuzzerInitialize(int* /*argc*/, char*** /*argv*/) {
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  cairn::fuzz::RunOne(*g_entry,
-                      std::string_view(reinterpret_cast<const char*>(data), size), g_root);
+  cairn::fuzz::RunOne(*g_entry, std::string_view(reinterpret_cast<const char*>(data), size),
+                      g_root);
   return 0;
 }

@@ -21,7 +21,8 @@ class FuzzReplayTest : public ::testing::TestWithParam<std::string> {
  protected:
   void SetUp() override {
     root_ = fs::temp_directory_path() /
-            ("cairn_fuzz_replay_" + GetParam() + "_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+            ("cairn_fuzz_replay_" + GetParam() + "_" +
+             std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
     fs::remove_all(root_);
     CreateFixture(root_.string());
   }

@@ -39,8 +39,8 @@ inline void PrintWarnings(const std::vector<std::string>& warnings) {
   constexpr std::size_t kMaxPrinted = 10;
   std::vector<std::pair<std::string, std::size_t>> distinct;  // in first-seen order
   for (const std::string& w : warnings) {
-    auto it = std::find_if(distinct.begin(), distinct.end(),
-                           [&](const auto& d) { return d.first == w; });
+    auto it =
+        std::find_if(distinct.begin(), distinct.end(), [&](const auto& d) { return d.first == w; });
     if (it == distinct.end()) {
       distinct.emplace_back(w, 1);
     } else {

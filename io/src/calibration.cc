@@ -135,8 +135,7 @@ double SolveIncreasing(const Distorted& distorted, double target, double r_max) 
 // "" when the principal point lies in the image, else why not.
 std::string PrincipalPointProblem(const factors::Camera& camera) {
   const std::vector<double>& p = camera.params();
-  if (p[2] >= 0.0 && p[2] <= camera.width() - 1.0 && p[3] >= 0.0 &&
-      p[3] <= camera.height() - 1.0) {
+  if (p[2] >= 0.0 && p[2] <= camera.width() - 1.0 && p[3] >= 0.0 && p[3] <= camera.height() - 1.0) {
     return {};
   }
   std::ostringstream msg;
@@ -173,8 +172,8 @@ std::string DistortionProblem(const factors::Camera& camera) {
     constexpr double kPi = 3.14159265358979323846;
     r = SolveIncreasing(distorted, corner, kPi);
     if (r < 0.0 || !factors::internal::EquidistantMonotonicUpTo(k, r * r)) {
-      msg << "the equidistant distortion (k1..k4 = " << k[0] << ", " << k[1] << ", " << k[2]
-          << ", " << k[3] << ") is not invertible over the image: theta_d(theta) is not "
+      msg << "the equidistant distortion (k1..k4 = " << k[0] << ", " << k[1] << ", " << k[2] << ", "
+          << k[3] << ") is not invertible over the image: theta_d(theta) is not "
           << "increasing up to the image corners (theta_d = " << corner << ")";
       return msg.str();
     }
@@ -408,8 +407,7 @@ factors::CameraRig ReadKittiCalibration(const std::string& path, int width, int 
   const auto make = [&](std::size_t line, double fx, double fy, double cx, double cy) {
     const auto create = [&]() {
       try {
-        return factors::Camera::Create(CameraModelType::kPinhole, width, height,
-                                       {fx, fy, cx, cy});
+        return factors::Camera::Create(CameraModelType::kPinhole, width, height, {fx, fy, cx, cy});
       } catch (const std::invalid_argument& e) {
         throw ParseError(path, line, e.what());
       }

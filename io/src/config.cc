@@ -124,8 +124,7 @@ void ConfigNode::FailCheck(const std::string& message) const {
   const std::size_t space = message.find(' ');
   const std::string word = message.substr(0, space);
   const std::size_t dot = word.find_last_of(".:");
-  if (space != std::string::npos && dot != std::string::npos && dot + 1 < word.size() &&
-      IsMap()) {
+  if (space != std::string::npos && dot != std::string::npos && dot + 1 < word.size() && IsMap()) {
     const std::string field = word.substr(dot + 1);
     const YAML::Node& map = impl_->node;
     if (map[field]) {

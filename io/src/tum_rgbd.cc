@@ -222,12 +222,11 @@ std::unique_ptr<Dataset> OpenTumRgbd(const std::string& path, const DatasetOptio
     const Source& at = rgb[first_dropped].source;
     char tolerance_text[32];
     std::snprintf(tolerance_text, sizeof(tolerance_text), "%g", options.max_association_difference);
-    dataset->AddWarning((at.file.empty() ? rgb[first_dropped].path
-                                         : at.file + ":" + std::to_string(at.line)) +
-                        ": " + std::to_string(dropped) + " of " + std::to_string(rgb.size()) +
-                        " colour frames dropped: no depth image within " +
-                        tolerance_text + " s (" +
-                        std::to_string(depth.size()) + " depth images listed)");
+    dataset->AddWarning(
+        (at.file.empty() ? rgb[first_dropped].path : at.file + ":" + std::to_string(at.line)) +
+        ": " + std::to_string(dropped) + " of " + std::to_string(rgb.size()) +
+        " colour frames dropped: no depth image within " + tolerance_text + " s (" +
+        std::to_string(depth.size()) + " depth images listed)");
   }
   dataset->SetCalibrationSources({calibration_path.empty()
                                       ? "the built-in TUM intrinsics; pass a calibration file"

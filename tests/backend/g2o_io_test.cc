@@ -112,12 +112,11 @@ TEST_F(G2oIoTest, MalformedLinesNameFileAndLine) {
   // item 7: a 1e308 measurement gave cost -1 and exit 0).
   ExpectError(std::string(kVertex0) + "VERTEX_SE3:QUAT 1 1e400 0 0 0 0 0 1\n", 2,
               "'1e400' is out of the range of a double (x)");
-  ExpectError(std::string(kVertex0) + kVertex1 + "EDGE_SE3:QUAT 0 1 1e308 0 0 0 0 0 1" +
-                  kEdgeInfo,
+  ExpectError(std::string(kVertex0) + kVertex1 + "EDGE_SE3:QUAT 0 1 1e308 0 0 0 0 0 1" + kEdgeInfo,
               3, "'1e308' is too large for x");
-  ExpectError(std::string(kVertex0) + kVertex1 + edge01 +
-                  " 1e60 0 0 0 0 0 1 0 0 0 0 1 0 0 0 4 0 0 4 0 4\n",
-              3, "'1e60' is too large for information entry");
+  ExpectError(
+      std::string(kVertex0) + kVertex1 + edge01 + " 1e60 0 0 0 0 0 1 0 0 0 0 1 0 0 0 4 0 0 4 0 4\n",
+      3, "'1e60' is too large for information entry");
   ExpectError(std::string(kVertex0) + "VERTEX_SE3:QUAT 1 1 -inf 0 0 0 0 1\n", 2, "non-finite");
   ExpectError(std::string(kVertex0) + "VERTEX_SE3:QUAT -1 0 0 0 0 0 0 1\n", 2, "non-negative");
   ExpectError("EDGE_SE2 0 1 0 0 0 1 0 0 1 0 1\n", 1, "2D tag");

@@ -97,8 +97,8 @@ TEST(PoseGraphOptimizer, NonFiniteCostIsNotUsableAndKeepsThePoses) {
   Sim3PoseGraph sim3;
   for (const auto& [id, T] : before) sim3.poses[id] = factors::Sim3d(T);
   for (const PoseGraphEdge& e : g.edges) {
-    sim3.edges.push_back({e.from, e.to, factors::Sim3d(e.from_T_to),
-                          Eigen::Matrix<double, 7, 7>::Identity()});
+    sim3.edges.push_back(
+        {e.from, e.to, factors::Sim3d(e.from_T_to), Eigen::Matrix<double, 7, 7>::Identity()});
   }
   EXPECT_FALSE(OptimizeSim3PoseGraph({}, &sim3).usable);
 }

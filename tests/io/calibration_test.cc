@@ -126,8 +126,8 @@ TEST(CalibrationTest, EurocSensorYamlErrorsNameFileAndLine) {
   // Absurd distortion: k1 = 50 stretches the corners 3.7 times; k1 = -2 folds back inside the
   // image (not invertible). Both at the coefficients' line.
   const std::string coefficients = "[-0.28340811, 0.07395907,";
-  const std::string at =
-      ":" + std::to_string(LineOf(path, "distortion_coefficients:")) + ": distortion_coefficients: ";
+  const std::string at = ":" + std::to_string(LineOf(path, "distortion_coefficients:")) +
+                         ": distortion_coefficients: ";
   WriteText(path, Replace(original, coefficients, "[50, 0.07395907,"));
   try {
     ReadEurocCameraYaml(path);
@@ -140,8 +140,9 @@ TEST(CalibrationTest, EurocSensorYamlErrorsNameFileAndLine) {
     ReadEurocCameraYaml(path);
     ADD_FAILURE() << "no exception";
   } catch (const ParseError& e) {
-    EXPECT_THAT(e.what(), HasSubstr(path + at + "the radial distortion (k1 = -2, k2 = "
-                                                "0.0739591) is not invertible over the image"));
+    EXPECT_THAT(e.what(), HasSubstr(path + at +
+                                    "the radial distortion (k1 = -2, k2 = "
+                                    "0.0739591) is not invertible over the image"));
   }
   // The real coefficients pass, and so does a pure pinhole.
   WriteText(path, original);

@@ -238,8 +238,9 @@ TEST_F(TumRgbdSyntheticTest, DroppedColourFramesAreCounted) {
   const std::unique_ptr<Dataset> d = Open();
   EXPECT_EQ(d->num_frames(), 5u);
   ASSERT_EQ(d->warnings().size(), 1u);
-  EXPECT_EQ(d->warnings()[0], root_ + "/rgb.txt:7: 15 of 20 colour frames dropped: no depth "
-                                      "image within 0.02 s (5 depth images listed)");
+  EXPECT_EQ(d->warnings()[0], root_ +
+                                  "/rgb.txt:7: 15 of 20 colour frames dropped: no depth "
+                                  "image within 0.02 s (5 depth images listed)");
 }
 
 TEST_F(TumRgbdSyntheticTest, BadInputNamesFileAndLine) {
