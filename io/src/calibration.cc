@@ -212,7 +212,7 @@ factors::Camera MakeCamera(const ConfigNode& intrinsics, const ConfigNode& disto
       (pinhole_ok ? distortion : intrinsics).Fail(e.what());
     }
   };
-  const factors::Camera camera = create();
+  factors::Camera camera = create();
   if (const std::string problem = PrincipalPointProblem(camera); !problem.empty()) {
     intrinsics.Fail(problem);
   }
@@ -412,7 +412,7 @@ factors::CameraRig ReadKittiCalibration(const std::string& path, int width, int 
         throw ParseError(path, line, e.what());
       }
     };
-    const factors::Camera camera = create();
+    factors::Camera camera = create();
     if (const std::string problem = PrincipalPointProblem(camera); !problem.empty()) {
       throw ParseError(path, line, problem);
     }
