@@ -66,6 +66,15 @@ cairn_add_cli_test(cairn_sim_small EXIT 0
                    EXPECT_FILE @WORK@/sim_small/mav0/cam0/data.csv
                    COMMAND sim --out @WORK@/sim_small --duration 0.5 --image-scale 0.125
                            --moving-objects 1 --depth --force)
+# Issue 14 item 3: the documented `cairn sim --depth` output runs as a TUM sequence, its
+# rgbd/rig.yaml picked up by the reader (it used to report every frame unreadable).
+cairn_add_cli_test(cairn_run_tum_uses_the_sim_rig EXIT 0
+                   OUTPUT "frames 11, tracked [0-9]+ .*unreadable 0,"
+                   COMMAND run --dataset tum
+                           --path ${CMAKE_CURRENT_BINARY_DIR}/cli/cairn_sim_small/sim_small/rgbd
+                           --out @WORK@/out --force --quiet --deterministic)
+set_tests_properties(examples/cairn_run_tum_uses_the_sim_rig PROPERTIES
+                     DEPENDS examples/cairn_sim_small)
 cairn_add_cli_test(cairn_sim_long_loop_blackout EXIT 0
                    OUTPUT "wrote .*: 11 frames x 2 cameras.*, 2 dark frames"
                    EXPECT_FILE @WORK@/long_loop/revisits.csv
