@@ -1,6 +1,7 @@
 #include "cairn/backend/g2o_io.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <set>
@@ -24,6 +25,9 @@ Eigen::Matrix<double, 6, 1> QvecToPhiScale() {
   return d;
 }
 
+// Larger values make the squared, weighted residuals overflow (1e50^2 x 1e50 < 1.8e308).
+constexpr double kMaxMagnitude = 1e50;
+
 class LineParser {
  public:
   LineParser(const std::string& path, int line_number, const std::string& line)
@@ -42,11 +46,17 @@ class LineParser {
     double value = 0.0;
     try {
       value = std::stod(token, &used);
+    } catch (const std::out_of_range&) {
+      Fail(std::string("'") + token + "' is out of the range of a double (" + field + ")");
     } catch (const std::exception&) {
       used = 0;
     }
     if (used != token.size()) Fail(std::string("'") + token + "' is not a number (" + field + ")");
     if (!std::isfinite(value)) Fail(std::string("non-finite value for ") + field);
+    if (std::abs(value) > kMaxMagnitude) {
+      Fail(std::string("'") + token + "' is too large for " + field + " (|value| > 1e50: the " +
+           "cost would overflow)");
+    }
     return value;
   }
 
@@ -168,6 +178,10 @@ class Reader {
   }
 
   G2oGraph Read() {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path_, ec)) {
+      throw G2oError(path_ + ": is a directory, not a g2o file");
+    }
     std::ifstream file(path_);
     if (!file) throw G2oError(path_ + ": cannot open g2o file");
     std::string line;
