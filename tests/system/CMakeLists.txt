@@ -8,6 +8,11 @@ cairn_add_test(system dataset_runner SOURCES dataset_runner_test.cc
 if(CAIRN_BUILD_EXAMPLES)
   add_test(NAME system/cairn_run_interrupt
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cairn_run_interrupt_test.sh $<TARGET_FILE:cairn>)
+  # Missing/corrupt images, duplicate and out-of-order timestamps, truncated index files, a full
+  # disk, a failing --force rerun (and a read-only output folder when not root).
+  add_test(NAME system/cairn_run_fault_matrix
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cairn_run_fault_matrix_test.sh
+                   $<TARGET_FILE:cairn>)
 endif()
 cairn_add_test(system plugin_config SOURCES config_test.cc DEPS cairn::system)
 # Relocalisation after a blackout (stereo, RGB-D, mono) with a vocabulary trained in the test.
