@@ -88,6 +88,13 @@ fi
 row failing_force_rerun 1 "mono-inertial is not available" complete earlier_run --force --mode mono-inertial
 cmp -s "$work/failing_force_rerun/earlier_summary.json" "$work/failing_force_rerun/out/summary.json" ||
   fail "failing_force_rerun: summary.json changed"
+# A sequence dark throughout: every image replaced by a black frame of a rendered blackout.
+"$cairn" sim --out "$work/dark_seq" --duration 1 --image-scale 0.3 --blackout 0:0.5 --force > /dev/null
+dark() {
+  local black; black="$work/dark_seq/mav0/cam0/data/$(nth_image "$work/dark_seq" 1)"
+  for f in "$seq"/mav0/cam*/data/*.png; do cp "$black" "$f"; done
+}
+row dark_throughout 1 "no frame was tracked .*fewer than 20 features \(dark, blank or textureless" error dark
 # A full disk: files limited to 1 KiB (SIGXFSZ ignored, so writes fail with EFBIG).
 row="full_disk"; seq="$work/seq"; out="$work/full_disk/out"; mkdir -p "$work/full_disk"
 rc=0
