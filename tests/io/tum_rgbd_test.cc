@@ -212,7 +212,6 @@ TEST_F(TumRgbdSyntheticTest, ReadsMasksBesideTheImagesAndNamesTheFrameOfABadOne)
   }
 }
 
-
 // Issue 14 item 3: `cairn sim --depth` writes <seq>/rgbd/rig.yaml; without --calibration the
 // reader uses it instead of the built-in intrinsics (which do not fit the rendered images).
 TEST_F(TumRgbdSyntheticTest, PicksUpTheRigYamlBesideTheLists) {
