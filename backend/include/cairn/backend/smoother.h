@@ -127,9 +127,9 @@ struct SmootherOptions {
   int min_covisibility_weight = 15;  // shared landmarks to be selected (>= 1)
   // Keyframes outside the optimised set that observe its landmarks enter the problem held fixed
   // (ORB-SLAM's local BA): 0 = all of them; N > 0 = the N that observe the most of those
-  // landmarks (ties: the newest), the others' observations left out (>= 0). With dense
-  // keyframes a window's landmarks are seen by ~50 older keyframes; 20 of them hold the gauge as
-  // well (rendered MH_01 stereo: same ATE, 0.78x the median smoother CPU time, docs/backend.md).
+  // landmarks (ties: the newest), the others' observations left out (>= 0). 20 of them hold the
+  // gauge as well as all (rendered MH_01 stereo: same ATE, 0.9x the median and 0.73x the p95
+  // smoother CPU time, docs/backend.md).
   int max_fixed_keyframes = 20;
   LeavePolicy leave_policy = LeavePolicy::kFix;
   // Iterations, tolerances, linear solver (DENSE_SCHUR or SPARSE_SCHUR), threads, robust loss.
