@@ -13,16 +13,9 @@
 namespace cairn::backend {
 namespace {
 
+using internal::IndexVertices;
 using internal::SolveLeastSquares;
 using internal::Triplets;
-
-// Dense index of each non-anchor vertex (anchor -> -1).
-std::unordered_map<int, int> IndexVertices(const std::vector<int>& ids, int anchor) {
-  std::unordered_map<int, int> index;
-  int next = 0;
-  for (int id : ids) index[id] = id == anchor ? -1 : next++;
-  return index;
-}
 
 Eigen::Matrix3d ProjectToSO3(const Eigen::Matrix3d& M) {
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -42,18 +35,7 @@ IsotropicWeights SeSyncWeights(const PoseGraphEdge& edge) {
 std::map<int, factors::SE3d> ChordalInitialization(const PoseGraph& graph,
                                                    const ChordalInitializationOptions& options) {
   const std::vector<int> ids = graph.VertexIds();
-  if (ids.empty() || graph.edges.empty()) {
-    throw std::invalid_argument("chordal initialisation: the pose graph has no edges");
-  }
-  const int anchor = options.anchor_id < 0 ? ids.front() : options.anchor_id;
-  if (!std::binary_search(ids.begin(), ids.end(), anchor)) {
-    throw std::invalid_argument("chordal initialisation: anchor vertex " + std::to_string(anchor) +
-                                " is not in the graph");
-  }
-  std::vector<std::pair<int, int>> links;
-  links.reserve(graph.edges.size());
-  for (const PoseGraphEdge& e : graph.edges) links.emplace_back(e.from, e.to);
-  internal::CheckConnected(links, ids, anchor);
+  const int anchor = internal::ChordalAnchor(ids, graph.edges, options.anchor_id);
   const std::unordered_map<int, int> index = IndexVertices(ids, anchor);
   const int n = static_cast<int>(ids.size()) - 1;
   const int m = static_cast<int>(graph.edges.size());

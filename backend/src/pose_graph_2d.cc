@@ -20,14 +20,6 @@ namespace {
 
 using factors::SE2d;
 
-// Dense index of each non-anchor vertex (anchor -> -1).
-std::unordered_map<int, int> IndexVertices(const std::vector<int>& ids, int anchor) {
-  std::unordered_map<int, int> index;
-  int next = 0;
-  for (int id : ids) index[id] = id == anchor ? -1 : next++;
-  return index;
-}
-
 // Step 1 of the chordal initialisation: headings from the relaxed problem on (cos, sin).
 std::unordered_map<int, double> ChordalHeadings(const PoseGraph2d& graph,
                                                 const std::vector<int>& ids,
@@ -123,20 +115,9 @@ IsotropicWeights SeSyncWeights(const PoseGraph2dEdge& edge) {
 std::map<int, SE2d> ChordalInitialization(const PoseGraph2d& graph,
                                           const ChordalInitializationOptions& options) {
   const std::vector<int> ids = graph.VertexIds();
-  if (ids.empty() || graph.edges.empty()) {
-    throw std::invalid_argument("chordal initialisation: the pose graph has no edges");
-  }
-  const int anchor = options.anchor_id < 0 ? ids.front() : options.anchor_id;
-  if (!std::binary_search(ids.begin(), ids.end(), anchor)) {
-    throw std::invalid_argument("chordal initialisation: anchor vertex " + std::to_string(anchor) +
-                                " is not in the graph");
-  }
-  std::vector<std::pair<int, int>> links;
-  links.reserve(graph.edges.size());
-  for (const PoseGraph2dEdge& e : graph.edges) links.emplace_back(e.from, e.to);
-  internal::CheckConnected(links, ids, anchor);
+  const int anchor = internal::ChordalAnchor(ids, graph.edges, options.anchor_id);
   if (ids.size() == 1) return {{anchor, SE2d()}};
-  const std::unordered_map<int, int> index = IndexVertices(ids, anchor);
+  const std::unordered_map<int, int> index = internal::IndexVertices(ids, anchor);
   const std::unordered_map<int, double> headings = ChordalHeadings(graph, ids, index);
 
   // 2. Translations: sqrt(tau) (t_j - t_i) = sqrt(tau) R_i t_ij.

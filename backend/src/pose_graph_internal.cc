@@ -13,6 +13,13 @@
 
 namespace cairn::backend::internal {
 
+std::unordered_map<int, int> IndexVertices(const std::vector<int>& ids, int anchor) {
+  std::unordered_map<int, int> index;
+  int next = 0;
+  for (int id : ids) index[id] = id == anchor ? -1 : next++;
+  return index;
+}
+
 void CheckConnected(const std::vector<std::pair<int, int>>& links, const std::vector<int>& ids,
                     int anchor) {
   std::unordered_map<int, std::vector<int>> adjacency;

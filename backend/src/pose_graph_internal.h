@@ -2,8 +2,12 @@
 // pose_graph_optimizer.cc, pose_graph_2d.cc): connectivity, sparse least squares, Ceres set-up.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <map>
+#include <stdexcept>
+#include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -24,6 +28,30 @@ using Triplets = std::vector<Eigen::Triplet<double>>;
 // vertex A") unless every id of `ids` is reachable from `anchor` over the (from, to) `links`.
 void CheckConnected(const std::vector<std::pair<int, int>>& links, const std::vector<int>& ids,
                     int anchor);
+
+// The chordal initialisation's set-up shared by SE(3) and SE(2) graphs: the anchor
+// (`anchor_id`, or the smallest id when -1), checked to be a vertex to which every vertex is
+// connected over the edges (from, to). Throws std::invalid_argument for a graph without edges, an
+// unknown anchor or a disconnected vertex.
+template <typename Edge>
+int ChordalAnchor(const std::vector<int>& ids, const std::vector<Edge>& edges, int anchor_id) {
+  if (ids.empty() || edges.empty()) {
+    throw std::invalid_argument("chordal initialisation: the pose graph has no edges");
+  }
+  const int anchor = anchor_id < 0 ? ids.front() : anchor_id;
+  if (!std::binary_search(ids.begin(), ids.end(), anchor)) {
+    throw std::invalid_argument("chordal initialisation: anchor vertex " + std::to_string(anchor) +
+                                " is not in the graph");
+  }
+  std::vector<std::pair<int, int>> links;
+  links.reserve(edges.size());
+  for (const Edge& e : edges) links.emplace_back(e.from, e.to);
+  CheckConnected(links, ids, anchor);
+  return anchor;
+}
+
+// Dense index of each non-anchor vertex of `ids` (the anchor -> -1).
+std::unordered_map<int, int> IndexVertices(const std::vector<int>& ids, int anchor);
 
 // Solves the normal equations of A x = b (A rows x cols, given by triplets) for every column of
 // b. Throws std::invalid_argument when they are singular.
