@@ -106,21 +106,14 @@ std::map<int, factors::SE3d> ChordalInitialization(const PoseGraph& graph,
 double SeSyncObjective(const PoseGraph& graph, const std::map<int, factors::SE3d>& poses) {
   double f = 0.0;
   for (const PoseGraphEdge& e : graph.edges) {
-    const auto pi = poses.find(e.from);
-    const auto pj = poses.find(e.to);
-    if (pi == poses.end() || pj == poses.end()) {
-      throw std::invalid_argument("SeSyncObjective: vertex " +
-                                  std::to_string(pi == poses.end() ? e.from : e.to) +
-                                  " has no pose");
-    }
+    const auto [pi, pj] = internal::EdgePoses(poses, e, "SeSyncObjective");
     const IsotropicWeights w = SeSyncWeights(e);
-    const Eigen::Matrix3d Ri = pi->second.rotation().Matrix();
-    const Eigen::Matrix3d Rj = pj->second.rotation().Matrix();
+    const Eigen::Matrix3d Ri = pi->rotation().Matrix();
+    const Eigen::Matrix3d Rj = pj->rotation().Matrix();
     const Eigen::Matrix3d Rij = e.from_T_to.rotation().Matrix();
     f += w.kappa * (Rj - Ri * Rij).squaredNorm();
     f += w.tau *
-         (pj->second.translation() - pi->second.translation() - Ri * e.from_T_to.translation())
-             .squaredNorm();
+         (pj->translation() - pi->translation() - Ri * e.from_T_to.translation()).squaredNorm();
   }
   return f;
 }

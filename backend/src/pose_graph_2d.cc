@@ -151,19 +151,12 @@ std::map<int, SE2d> ChordalInitialization(const PoseGraph2d& graph,
 double SeSyncObjective(const PoseGraph2d& graph, const std::map<int, SE2d>& poses) {
   double f = 0.0;
   for (const PoseGraph2dEdge& e : graph.edges) {
-    const auto pi = poses.find(e.from);
-    const auto pj = poses.find(e.to);
-    if (pi == poses.end() || pj == poses.end()) {
-      throw std::invalid_argument("SeSyncObjective: vertex " +
-                                  std::to_string(pi == poses.end() ? e.from : e.to) +
-                                  " has no pose");
-    }
+    const auto [pi, pj] = internal::EdgePoses(poses, e, "SeSyncObjective");
     const IsotropicWeights w = SeSyncWeights(e);
-    const Eigen::Matrix2d Ri = pi->second.Rotation();
-    const Eigen::Matrix2d Rj = pj->second.Rotation();
+    const Eigen::Matrix2d Ri = pi->Rotation();
+    const Eigen::Matrix2d Rj = pj->Rotation();
     f += w.kappa * (Rj - Ri * e.from_T_to.Rotation()).squaredNorm();
-    f += w.tau * (pj->second.translation - pi->second.translation - Ri * e.from_T_to.translation)
-                     .squaredNorm();
+    f += w.tau * (pj->translation - pi->translation - Ri * e.from_T_to.translation).squaredNorm();
   }
   return f;
 }

@@ -50,6 +50,21 @@ int ChordalAnchor(const std::vector<int>& ids, const std::vector<Edge>& edges, i
   return anchor;
 }
 
+// The poses of `edge`'s two vertices in `poses`; std::invalid_argument ("<who>: vertex V has no
+// pose") when one is missing.
+template <typename Pose, typename Edge>
+std::pair<const Pose*, const Pose*> EdgePoses(const std::map<int, Pose>& poses, const Edge& edge,
+                                              const char* who) {
+  const auto pi = poses.find(edge.from);
+  const auto pj = poses.find(edge.to);
+  if (pi == poses.end() || pj == poses.end()) {
+    throw std::invalid_argument(std::string(who) + ": vertex " +
+                                std::to_string(pi == poses.end() ? edge.from : edge.to) +
+                                " has no pose");
+  }
+  return {&pi->second, &pj->second};
+}
+
 // Dense index of each non-anchor vertex of `ids` (the anchor -> -1).
 std::unordered_map<int, int> IndexVertices(const std::vector<int>& ids, int anchor);
 
